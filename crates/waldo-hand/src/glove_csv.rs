@@ -1,0 +1,300 @@
+//! Glove CSV files (spec `hand-model.md` §4): a header naming the 22 sensor columns in
+//! any order, optional `t`, `pair` and `separation_mm`, other columns ignored.
+//!
+//! Reading is all-or-nothing: the first problem is returned as an error naming the
+//! file, the 1-based line (header = line 1) and the column, and no rows are returned.
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::error::HandError;
+use crate::finger::Finger;
+use crate::profile::write_atomic;
+use crate::sensors::{GloveRecord, SENSOR_COUNT, SENSOR_NAMES};
+
+/// One row of a glove recording.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GloveRow {
+    /// Time (s), when the file has a `t` column.
+    pub t: Option<f64>,
+    /// In a calibration recording: the finger whose tip touches the thumb's tip.
+    pub pair: Option<Finger>,
+    /// In a separation test: the known distance between the two tips (mm).
+    pub separation_mm: Option<f64>,
+    /// The raw sensor values.
+    pub record: GloveRecord,
+    /// The row's line in its file (1-based; 0 for rows not read from a file).
+    pub line: u64,
+}
+
+/// A whole glove recording.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GloveRecording {
+    pub rows: Vec<GloveRow>,
+}
+
+impl GloveRecording {
+    /// Read a glove CSV file.
+    pub fn read(path: &Path) -> Result<Self, HandError> {
+        let file = std::fs::File::open(path)
+            .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        Self::from_reader(file, path)
+    }
+
+    /// Read glove CSV text; `path` only names the source in errors.
+    pub fn from_reader<R: Read>(reader: R, path: &Path) -> Result<Self, HandError> {
+        let err = |line: u64, column: &str, msg: String| HandError::Csv {
+            path: path.to_path_buf(),
+            line,
+            column: column.to_string(),
+            msg,
+        };
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(reader);
+        let headers = rdr
+            .headers()
+            .map_err(|e| err(1, "(header)", format!("cannot read the header: {e}")))?
+            .clone();
+        let mut sensor_col = [usize::MAX; SENSOR_COUNT];
+        let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
+        for (i, name) in headers.iter().enumerate() {
+            let name = name.trim_start_matches('\u{feff}');
+            let dup = |col: &str| err(1, col, "the column appears twice in the header".into());
+            if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == name) {
+                if sensor_col[k] != usize::MAX {
+                    return Err(dup(name));
+                }
+                sensor_col[k] = i;
+            } else {
+                let slot = match name {
+                    "t" => &mut t_col,
+                    "pair" => &mut pair_col,
+                    "separation_mm" => &mut sep_col,
+                    _ => continue,
+                };
+                if slot.is_some() {
+                    return Err(dup(name));
+                }
+                *slot = Some(i);
+            }
+        }
+        if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
+            return Err(err(1, SENSOR_NAMES[k], "the sensor column is missing from the header".into()));
+        }
+        let n_cols = headers.len();
+        let mut rows = Vec::new();
+        let mut rec = csv::StringRecord::new();
+        loop {
+            match rdr.read_record(&mut rec) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => {
+                    let line = e.position().map(|p| p.line()).unwrap_or(0);
+                    return Err(err(line, "(row)", format!("malformed CSV: {e}")));
+                }
+            }
+            let line = rec.position().map(|p| p.line()).unwrap_or(0);
+            if rec.len() < n_cols {
+                let missing = headers.get(rec.len()).unwrap_or("?");
+                return Err(err(
+                    line,
+                    missing,
+                    format!("the row has {} fields, the header {}", rec.len(), n_cols),
+                ));
+            }
+            if rec.len() > n_cols {
+                return Err(err(
+                    line,
+                    "(row)",
+                    format!("the row has {} fields, more than the header's {}", rec.len(), n_cols),
+                ));
+            }
+            let number = |col: usize, name: &str| -> Result<f64, HandError> {
+                let s = &rec[col];
+                match s.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    Ok(v) => Err(err(line, name, format!("`{s}` is not a finite number ({v})"))),
+                    Err(_) if s.is_empty() => Err(err(line, name, "the value is empty".into())),
+                    Err(_) => Err(err(line, name, format!("`{s}` is not a number"))),
+                }
+            };
+            let mut row = GloveRow { line, ..GloveRow::default() };
+            for k in 0..SENSOR_COUNT {
+                row.record.0[k] = number(sensor_col[k], SENSOR_NAMES[k])?;
+            }
+            if let Some(c) = t_col {
+                row.t = Some(number(c, "t")?);
+            }
+            if let Some(c) = sep_col {
+                if !rec[c].is_empty() {
+                    let v = number(c, "separation_mm")?;
+                    if v < 0.0 {
+                        return Err(err(line, "separation_mm", format!("a separation cannot be negative, got {v}")));
+                    }
+                    row.separation_mm = Some(v);
+                }
+            }
+            if let Some(c) = pair_col {
+                let s = &rec[c];
+                if !s.is_empty() {
+                    match s.parse::<Finger>() {
+                        Ok(Finger::Thumb) | Err(_) => {
+                            return Err(err(
+                                line,
+                                "pair",
+                                format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
+                            ))
+                        }
+                        Ok(f) => row.pair = Some(f),
+                    }
+                }
+            }
+            rows.push(row);
+        }
+        Ok(GloveRecording { rows })
+    }
+
+    /// The recording as glove CSV text: `t` first when any row has a time, the 22
+    /// sensors in spec order, then `pair` and `separation_mm` when any row has one.
+    /// Numbers are written in Rust's shortest round-trip form, so reading the text back
+    /// gives the same values bit for bit.
+    pub fn to_csv_string(&self) -> String {
+        use std::fmt::Write;
+        let has_t = self.rows.iter().any(|r| r.t.is_some());
+        let has_pair = self.rows.iter().any(|r| r.pair.is_some());
+        let has_sep = self.rows.iter().any(|r| r.separation_mm.is_some());
+        let mut s = String::with_capacity(64 + self.rows.len() * 200);
+        let mut cols: Vec<&str> = Vec::new();
+        if has_t {
+            cols.push("t");
+        }
+        cols.extend(SENSOR_NAMES);
+        if has_pair {
+            cols.push("pair");
+        }
+        if has_sep {
+            cols.push("separation_mm");
+        }
+        s.push_str(&cols.join(","));
+        s.push('\n');
+        for r in &self.rows {
+            if has_t {
+                let _ = write!(s, "{},", r.t.unwrap_or(0.0));
+            }
+            for (k, v) in r.record.0.iter().enumerate() {
+                if k > 0 {
+                    s.push(',');
+                }
+                let _ = write!(s, "{v}");
+            }
+            if has_pair {
+                s.push(',');
+                if let Some(f) = r.pair {
+                    s.push_str(f.name());
+                }
+            }
+            if has_sep {
+                s.push(',');
+                if let Some(v) = r.separation_mm {
+                    let _ = write!(s, "{v}");
+                }
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Write the recording atomically.
+    pub fn write(&self, path: &Path) -> Result<(), HandError> {
+        write_atomic(path, self.to_csv_string().as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> String {
+        SENSOR_NAMES.join(",")
+    }
+    fn zeros() -> String {
+        vec!["0"; SENSOR_COUNT].join(",")
+    }
+    fn read(text: &str) -> Result<GloveRecording, HandError> {
+        GloveRecording::from_reader(text.as_bytes(), Path::new("rec.csv"))
+    }
+
+    #[test]
+    fn columns_in_any_order_with_extras() {
+        let mut names: Vec<&str> = SENSOR_NAMES.to_vec();
+        names.reverse();
+        let text = format!(
+            "note,{},pair,t\nhello,{},index,0.5\n",
+            names.join(","),
+            (0..SENSOR_COUNT).rev().map(|i| i.to_string()).collect::<Vec<_>>().join(",")
+        );
+        let rec = read(&text).unwrap();
+        assert_eq!(rec.rows.len(), 1);
+        let r = rec.rows[0];
+        for k in 0..SENSOR_COUNT {
+            assert_eq!(r.record.0[k], k as f64);
+        }
+        assert_eq!(r.pair, Some(Finger::Index));
+        assert_eq!(r.t, Some(0.5));
+        assert_eq!(r.line, 2);
+    }
+
+    #[test]
+    fn errors_name_file_line_and_column() {
+        let e = read(&format!("{}\n", SENSOR_NAMES[..21].join(","))).unwrap_err().to_string();
+        assert!(e.contains("rec.csv") && e.contains("line 1") && e.contains("wrist_yaw"), "{e}");
+
+        let mut bad = vec!["0"; SENSOR_COUNT];
+        bad[5] = "abc";
+        let e = read(&format!("{}\n{}\n{}\n", header(), zeros(), bad.join(","))).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("index_pij") && e.contains("abc"), "{e}");
+
+        bad[5] = "NaN";
+        let e = read(&format!("{}\n{}\n", header(), bad.join(","))).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("index_pij") && e.contains("finite"), "{e}");
+
+        bad[5] = "inf";
+        assert!(read(&format!("{}\n{}\n", header(), bad.join(","))).is_err());
+
+        let e = read(&format!("{}\n{}\n", header(), vec!["0"; 10].join(","))).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains(SENSOR_NAMES[10]), "{e}");
+
+        let e = read(&format!("{},pair\n{},thumb\n", header(), zeros())).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("pair") && e.contains("thumb"), "{e}");
+        let e = read(&format!("{},pair\n{},elbow\n", header(), zeros())).unwrap_err().to_string();
+        assert!(e.contains("`pair`") && e.contains("elbow"), "{e}");
+
+        let e = read(&format!("{},separation_mm\n{},x\n", header(), zeros())).unwrap_err().to_string();
+        assert!(e.contains("separation_mm") && e.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn write_then_read_is_exact() {
+        let mut rec = GloveRecording::default();
+        for i in 0..5 {
+            let mut r = GloveRow { t: Some(i as f64 * 0.01), ..Default::default() };
+            for k in 0..SENSOR_COUNT {
+                r.record.0[k] = (i * 31 + k) as f64 * 0.123456789123 - 1.0 / 3.0;
+            }
+            r.pair = if i % 2 == 0 { Some(Finger::Ring) } else { None };
+            r.separation_mm = if i == 3 { Some(25.5) } else { None };
+            rec.rows.push(r);
+        }
+        let text = rec.to_csv_string();
+        let back = read(&text).unwrap();
+        assert_eq!(back.rows.len(), rec.rows.len());
+        for (a, b) in rec.rows.iter().zip(&back.rows) {
+            assert_eq!(a.record, b.record);
+            assert_eq!((a.t, a.pair, a.separation_mm), (b.t, b.pair, b.separation_mm));
+        }
+        assert_eq!(back.to_csv_string(), text);
+    }
+}

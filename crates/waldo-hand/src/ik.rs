@@ -1,0 +1,343 @@
+//! Inverse kinematics (Sec. 4.3): the joint angles that put a fingertip at a given point.
+//!
+//! Parallel fingers: the abduction from the plane of the flexion joints (Eq. 4-25, with
+//! the ERRATA sign), then, with DIJ = 2/3 PIJ (Eq. 4-24), the planar three-link reach
+//! as a one-variable equation in γ = PIJ/3 (Eq. 4-31), solved by a bracketed Newton
+//! iteration on the range where the reach shrinks monotonically (the smallest
+//! non-negative root, which the seed's tenth-order polynomial also selects); then MPJ.
+//!
+//! Thumb: four sensed degrees of freedom (TR, ABD, MPJ, IJ; MCtwist follows from the
+//! sensors) for a three-dimensional tip, so a one-dimensional redundancy, which the seed
+//! does not resolve. waldo resolves it by staying nearest a reference posture: damped
+//! least squares for the tip with the reference pulled in through the null space.
+
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point3, Vector3, Vector4};
+
+use crate::finger::Finger;
+use crate::kinematics::{Frame, HandData, HandModel};
+use crate::sensors::{FingerJoints, ThumbJoints};
+
+/// Why a tip cannot be reached.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IkError {
+    #[error("the {finger} tip at ({:.3}, {:.3}, {:.3}) mm is unreachable: {why}", tip.x, tip.y, tip.z)]
+    Unreachable { finger: Finger, tip: Point3<f64>, why: String },
+    #[error("the {finger} tip target has a non-finite coordinate")]
+    NotFinite { finger: Finger },
+}
+
+/// Biological joint ranges of a parallel finger (rad). The seed gives none; these are
+/// typical active ranges (the model itself accepts any angle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerLimits {
+    pub abd: (f64, f64),
+    pub mpj: (f64, f64),
+    pub pij: (f64, f64),
+    pub dij: (f64, f64),
+}
+
+impl Default for FingerLimits {
+    fn default() -> Self {
+        let d = f64::to_radians;
+        FingerLimits {
+            abd: (d(-35.0), d(35.0)),
+            mpj: (d(-40.0), d(100.0)),
+            pij: (d(0.0), d(120.0)),
+            dij: (d(0.0), d(80.0)),
+        }
+    }
+}
+
+impl FingerLimits {
+    /// The names of the joints outside their range (empty when all are inside).
+    pub fn violations(&self, j: &FingerJoints) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        let out = |x: f64, r: (f64, f64)| x < r.0 - 1e-12 || x > r.1 + 1e-12;
+        if out(j.abd, self.abd) {
+            v.push("abd");
+        }
+        if out(j.mpj, self.mpj) {
+            v.push("mpj");
+        }
+        if out(j.pij, self.pij) {
+            v.push("pij");
+        }
+        if out(j.dij, self.dij) {
+            v.push("dij");
+        }
+        v
+    }
+}
+
+/// A parallel finger's IK result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerIk {
+    pub joints: FingerJoints,
+    /// Whether the abduction was indeterminate (tip on the knuckle's y line) and the
+    /// given previous value was kept (Sec. 4.3.1.1).
+    pub degenerate: bool,
+}
+
+/// The squared planar reach of the three phalanges with PIJ = 3γ, DIJ = 2γ (Eq. 4-31).
+#[inline]
+fn reach_sq(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
+    l1 * l1 + l2 * l2 + l3 * l3
+        + 2.0 * l1 * l2 * (3.0 * g).cos()
+        + 2.0 * l1 * l3 * (5.0 * g).cos()
+        + 2.0 * l2 * l3 * (2.0 * g).cos()
+}
+
+#[inline]
+fn reach_sq_dg(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
+    -6.0 * l1 * l2 * (3.0 * g).sin() - 10.0 * l1 * l3 * (5.0 * g).sin() - 4.0 * l2 * l3 * (2.0 * g).sin()
+}
+
+/// The first γ > 0 at which the reach of Eq. 4-31 stops decreasing (capped at π/3,
+/// i.e. PIJ = 180°). On [0, γ_max] the reach is strictly decreasing, so each reachable
+/// distance has exactly one γ there: the seed's "minimum, positive real root".
+pub(crate) fn first_reach_minimum(l1: f64, l2: f64, l3: f64) -> f64 {
+    let cap = std::f64::consts::FRAC_PI_3;
+    let n = 600;
+    let mut prev = 1e-9;
+    for i in 1..=n {
+        let g = cap * i as f64 / n as f64;
+        if reach_sq_dg(l1, l2, l3, g) >= 0.0 {
+            // Refine the sign change of the derivative by bisection.
+            let (mut lo, mut hi) = (prev, g);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if reach_sq_dg(l1, l2, l3, mid) < 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return lo;
+        }
+        prev = g;
+    }
+    cap
+}
+
+impl HandModel {
+    /// Inverse kinematics of the index, middle, ring or little finger (Sec. 4.3.1):
+    /// the joint angles, with DIJ = 2/3 PIJ, that put the fingertip at `tip` (base
+    /// frame, mm). `last_abd` is the abduction to keep when it is indeterminate.
+    pub fn finger_ik(&self, f: Finger, tip: &Point3<f64>, last_abd: f64) -> Result<FingerIk, IkError> {
+        let k = f.parallel_index().expect("finger_ik is for the parallel fingers; see thumb_ik");
+        if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
+            return Err(IkError::NotFinite { finger: f });
+        }
+        let p = self.profile().finger(f);
+        let [_, l1, l2, l3] = p.lengths; // the three phalanges (ERRATA: the seed's L1..L3)
+        let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
+        // Eq. 4-25 (ERRATA sign): a positive abduction turns the finger toward −z.
+        let h = d.x.hypot(d.z);
+        let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
+        let abd = if degenerate {
+            last_abd
+        } else if d.x == 0.0 {
+            -std::f64::consts::FRAC_PI_2 * d.z.signum()
+        } else {
+            (-d.z / d.x).atan()
+        };
+        let (sa, ca) = abd.sin_cos();
+        // In-plane coordinates: u along the abducted x axis (cos, 0, −sin), v along y.
+        let u = d.x * ca - d.z * sa;
+        let v = d.y;
+        let r2 = u * u + v * v;
+        let alpha = v.atan2(u); // Eq. 4-27
+        let full = l1 + l2 + l3;
+        let unreachable = |why: String| IkError::Unreachable { finger: f, tip: *tip, why };
+        if r2 > full * full * (1.0 + 1e-12) {
+            return Err(unreachable(format!(
+                "{:.3} mm from the knuckle, beyond the finger's reach of {:.3} mm",
+                r2.sqrt(),
+                full
+            )));
+        }
+        let gmax = self.gamma_max[k];
+        let r2_min = reach_sq(l1, l2, l3, gmax);
+        if r2 < r2_min * (1.0 - 1e-12) {
+            return Err(unreachable(format!(
+                "{:.3} mm from the knuckle, closer than the fully flexed reach of {:.3} mm",
+                r2.sqrt(),
+                r2_min.sqrt()
+            )));
+        }
+        let g = solve_gamma(l1, l2, l3, r2, gmax);
+        let (pij, dij) = (3.0 * g, 2.0 * g); // Eq. 4-34
+        // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
+        // taken here as the argument of the planar chain so that no acos loses precision.
+        let cx = l1 + l2 * pij.cos() + l3 * (pij + dij).cos();
+        let cy = l2 * pij.sin() + l3 * (pij + dij).sin();
+        let mut mpj = alpha - cy.atan2(cx);
+        if mpj > std::f64::consts::PI {
+            mpj -= std::f64::consts::TAU;
+        } else if mpj <= -std::f64::consts::PI {
+            mpj += std::f64::consts::TAU;
+        }
+        Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
+    }
+}
+
+/// The unique γ in [0, γ_max] with reach_sq(γ) = r2 (reach_sq is decreasing there):
+/// Newton steps kept inside a shrinking bracket.
+fn solve_gamma(l1: f64, l2: f64, l3: f64, r2: f64, gmax: f64) -> f64 {
+    let g_of = |g: f64| reach_sq(l1, l2, l3, g) - r2;
+    let (mut lo, mut hi) = (0.0_f64, gmax);
+    if g_of(lo) <= 0.0 {
+        return 0.0;
+    }
+    if g_of(hi) >= 0.0 {
+        return hi;
+    }
+    // Near γ = 0 the reach is quadratic in γ: start from that estimate.
+    let c = 9.0 * l1 * l2 + 25.0 * l1 * l3 + 4.0 * l2 * l3;
+    let mut g = (g_of(0.0) / c).sqrt().clamp(lo, hi);
+    for _ in 0..100 {
+        let fg = g_of(g);
+        if fg > 0.0 {
+            lo = g;
+        } else {
+            hi = g;
+        }
+        let dg = reach_sq_dg(l1, l2, l3, g);
+        let mut next = if dg < 0.0 { g - fg / dg } else { f64::NAN };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - g).abs() <= 1e-16 * (1.0 + g) || hi - lo <= 1e-16 {
+            return next;
+        }
+        g = next;
+    }
+    g
+}
+
+/// Options of the thumb IK.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThumbIkOptions {
+    /// Accept when the tip is within this distance of the target (mm).
+    pub tolerance_mm: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+impl Default for ThumbIkOptions {
+    fn default() -> Self {
+        ThumbIkOptions { tolerance_mm: 1e-9, max_iterations: 200 }
+    }
+}
+
+/// A thumb IK result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThumbIk {
+    pub joints: ThumbJoints,
+    /// Distance left between the tip and the target (mm).
+    pub residual_mm: f64,
+    pub iterations: usize,
+}
+
+impl HandModel {
+    /// The MCtwist that the sensor model ties to given TR and ABD angles: both sensors
+    /// follow from (TR, ABD) through the 2 × 2 gain matrix, and MCtwist from the sensors.
+    /// Returns (mctwist, ∂/∂tr, ∂/∂abd), or `None` when the gain matrix is singular.
+    pub fn thumb_mctwist_of(&self, tr: f64, abd: f64) -> Option<(f64, f64, f64)> {
+        let t = &self.profile().thumb;
+        let det = t.gain.tr * t.gain.abd - t.cross.tr_abd * t.cross.abd_tr;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let (a, b) = (tr - t.offset.tr, abd - t.offset.abd);
+        let s_tr = (t.gain.abd * a - t.cross.tr_abd * b) / det;
+        let s_abd = (t.gain.tr * b - t.cross.abd_tr * a) / det;
+        let tw = t.offset.mctwist + t.cross.mctwist_abd * s_abd + t.cross.mctwist_tr * s_tr;
+        let d_tr = (t.cross.mctwist_tr * t.gain.abd - t.cross.mctwist_abd * t.cross.abd_tr) / det;
+        let d_abd = (t.cross.mctwist_abd * t.gain.tr - t.cross.mctwist_tr * t.cross.tr_abd) / det;
+        Some((tw, d_tr, d_abd))
+    }
+
+    /// Thumb inverse kinematics: the posture nearest `reference` (in the sensed joints
+    /// TR, ABD, MPJ, IJ; MCtwist follows the sensor model) whose tip is at `tip`.
+    ///
+    /// Each iteration is a damped least-squares step toward the target plus the
+    /// reference pulled in through the null space of the tip Jacobian, so the result is
+    /// the constrained minimiser of ‖q − q_ref‖ (locally). `data` is scratch space.
+    pub fn thumb_ik(
+        &self,
+        tip: &Point3<f64>,
+        reference: &ThumbJoints,
+        opts: &ThumbIkOptions,
+        data: &mut HandData,
+    ) -> Result<ThumbIk, IkError> {
+        let finger = Finger::Thumb;
+        if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
+            return Err(IkError::NotFinite { finger });
+        }
+        let unreachable = |why: String| IkError::Unreachable { finger, tip: *tip, why };
+        let q_ref = Vector4::new(reference.tr, reference.abd, reference.mpj, reference.ij);
+        let mut q = q_ref;
+        let mut frames = data.thumb;
+        let joints_of = |q: &Vector4<f64>| -> Option<(ThumbJoints, f64, f64)> {
+            let (tw, dtr, dabd) = self.thumb_mctwist_of(q[0], q[1])?;
+            Some((ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd))
+        };
+        let Some(_) = joints_of(&q) else {
+            return Err(unreachable("the thumb's TR/ABD gain matrix is singular".into()));
+        };
+        let lsum: f64 = self.profile().thumb.lengths.iter().sum();
+        let mut lambda = 1e-3 * lsum;
+        let mut best = f64::INFINITY;
+        for it in 0..opts.max_iterations {
+            let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+            self.forward_thumb(&mut frames, &j);
+            data.thumb = frames;
+            let e = tip.coords - frames[4].translation.vector;
+            let err = e.norm();
+            let jj = self.thumb_joint_jacobian(data);
+            // dtip/dq for q = (tr, abd, mpj, ij), MCtwist riding on tr and abd.
+            let jq = Matrix3x4::from_columns(&[
+                jj.column(0) + jj.column(2) * dtr,
+                jj.column(1) + jj.column(2) * dabd,
+                jj.column(3).into_owned(),
+                jj.column(4).into_owned(),
+            ]);
+            // Levenberg-style damping: shrink as the error falls, grow when it rises.
+            if err < best {
+                best = err;
+                lambda = (lambda * 0.3).max(1e-12);
+            } else {
+                lambda = (lambda * 4.0).min(10.0 * lsum);
+            }
+            let jjt = jq * jq.transpose() + Matrix3::identity() * (lambda * lambda);
+            let Some(inv) = jjt.try_inverse() else { break };
+            let pinv = jq.transpose() * inv;
+            let null = Matrix4::identity() - pinv * jq;
+            let pull = null * (q_ref - q);
+            if err <= opts.tolerance_mm && pull.norm() <= 1e-9 {
+                return Ok(ThumbIk { joints: j, residual_mm: err, iterations: it });
+            }
+            let step = pinv * e + pull * 0.5;
+            q += step;
+            if !q.iter().all(|v| v.is_finite()) {
+                break;
+            }
+        }
+        let (j, _, _) = joints_of(&q).expect("checked above");
+        self.forward_thumb(&mut frames, &j);
+        let err = (tip.coords - frames[4].translation.vector).norm();
+        if err <= opts.tolerance_mm.max(1e-6) {
+            return Ok(ThumbIk { joints: j, residual_mm: err, iterations: opts.max_iterations });
+        }
+        Err(unreachable(format!("the nearest thumb posture leaves the tip {err:.3} mm away")))
+    }
+}
+
+/// The tip frame a parallel finger would have with these joints (a convenience for
+/// callers that need the fingertip orientation after IK, as the rolling step does).
+pub fn finger_tip_frame(model: &HandModel, f: Finger, j: &FingerJoints) -> Frame {
+    let mut frames = [Frame::identity(); 5];
+    model.forward_finger(f, &mut frames, j);
+    frames[4]
+}
