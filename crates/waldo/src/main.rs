@@ -1,1 +1,69 @@
-fn main(){}
+//! `waldo`: the command line. Thin by design: it parses arguments, calls a library
+//! function, and prints. Every command exits 0 on success; on failure the last line on
+//! stderr is a one-line error. With `--json` a command prints one JSON document on
+//! stdout and nothing else there.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+mod output;
+
+/// Program a dexterous robot hand by demonstration.
+#[derive(Parser)]
+#[command(name = "waldo", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fingertip points of every row of a glove recording.
+    Tips(cmd::hand::TipsArgs),
+    /// Joint angles that put a finger's tip at a point (Sec. 4.3).
+    Ik(cmd::hand::IkArgs),
+    /// Inspect hand profiles.
+    #[command(subcommand)]
+    Hand(cmd::hand::HandCommand),
+    /// The whole path on the simulated glove wearer.
+    Demo(cmd::demo::DemoArgs),
+    // New subcommands go here.
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+                let _ = e.print();
+                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                    ExitCode::from(2)
+                } else {
+                    ExitCode::SUCCESS
+                };
+            }
+            // clap's own message, folded to one line.
+            let text = e.render().to_string();
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: bad arguments");
+            eprintln!("{}", first.trim());
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Command::Tips(a) => cmd::hand::tips(a),
+        Command::Ik(a) => cmd::hand::ik(a),
+        Command::Hand(c) => cmd::hand::hand(c),
+        Command::Demo(a) => cmd::demo::run(a),
+        // New subcommand dispatch goes here.
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}", output::one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}

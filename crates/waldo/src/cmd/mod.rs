@@ -1,0 +1,4 @@
+//! One module per command family.
+
+pub mod demo;
+pub mod hand;
