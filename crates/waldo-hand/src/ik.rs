@@ -258,6 +258,18 @@ impl HandModel {
         Some((tw, d_tr, d_abd))
     }
 
+    /// d tip / dq for the sensed thumb joints q = (TR, ABD, MPJ, IJ), with MCtwist riding
+    /// on TR and ABD (∂MCtwist/∂TR = `dtr`, ∂MCtwist/∂ABD = `dabd`).
+    pub fn thumb_sensed_jacobian(&self, data: &HandData, dtr: f64, dabd: f64) -> Matrix3x4<f64> {
+        let jj = self.thumb_joint_jacobian(data);
+        Matrix3x4::from_columns(&[
+            jj.column(0) + jj.column(2) * dtr,
+            jj.column(1) + jj.column(2) * dabd,
+            jj.column(3).into_owned(),
+            jj.column(4).into_owned(),
+        ])
+    }
+
     /// Thumb inverse kinematics: the posture nearest `reference` (in the sensed joints
     /// TR, ABD, MPJ, IJ; MCtwist follows the sensor model) whose tip is at `tip`.
     ///
@@ -287,48 +299,68 @@ impl HandModel {
             return Err(unreachable("the thumb's TR/ABD gain matrix is singular".into()));
         };
         let lsum: f64 = self.profile().thumb.lengths.iter().sum();
-        let mut lambda = 1e-3 * lsum;
-        let mut best = f64::INFINITY;
+        // Below this smallest eigenvalue of J Jᵀ the thumb is near a singularity: damp.
+        let near_singular = (1e-6 * lsum).powi(2);
+        let (mut gain, mut last_pull) = (1.0_f64, f64::INFINITY);
         for it in 0..opts.max_iterations {
             let (j, dtr, dabd) = joints_of(&q).expect("checked above");
             self.forward_thumb(&mut frames, &j);
             data.thumb = frames;
             let e = tip.coords - frames[4].translation.vector;
             let err = e.norm();
-            let jj = self.thumb_joint_jacobian(data);
-            // dtip/dq for q = (tr, abd, mpj, ij), MCtwist riding on tr and abd.
-            let jq = Matrix3x4::from_columns(&[
-                jj.column(0) + jj.column(2) * dtr,
-                jj.column(1) + jj.column(2) * dabd,
-                jj.column(3).into_owned(),
-                jj.column(4).into_owned(),
-            ]);
-            // Levenberg-style damping: shrink as the error falls, grow when it rises.
-            if err < best {
-                best = err;
-                lambda = (lambda * 0.3).max(1e-12);
-            } else {
-                lambda = (lambda * 4.0).min(10.0 * lsum);
-            }
-            let jjt = jq * jq.transpose() + Matrix3::identity() * (lambda * lambda);
-            let Some(inv) = jjt.try_inverse() else { break };
+            let jq = self.thumb_sensed_jacobian(data, dtr, dabd);
+            let jjt = jq * jq.transpose();
+            let min_eig = jjt.symmetric_eigenvalues().min();
+            let damping = if min_eig > near_singular { 0.0 } else { near_singular };
+            let Some(inv) = (jjt + Matrix3::identity() * damping).try_inverse() else { break };
             let pinv = jq.transpose() * inv;
+            // First-order optimality of min ‖q − q_ref‖² on the tip constraint: the
+            // reference's pull, projected on the null space, must vanish.
             let null = Matrix4::identity() - pinv * jq;
             let pull = null * (q_ref - q);
-            if err <= opts.tolerance_mm && pull.norm() <= 1e-9 {
+            if err <= opts.tolerance_mm && pull.norm() <= 1e-10 {
                 return Ok(ThumbIk { joints: j, residual_mm: err, iterations: it });
             }
-            let step = pinv * e + pull * 0.5;
+            // The projected pull ignores the constraint's curvature and can overshoot
+            // into a two-cycle; halve its gain whenever it stops shrinking.
+            let pn = pull.norm();
+            if pn > 0.9 * last_pull {
+                gain = (gain * 0.5).max(1.0 / 64.0);
+            }
+            last_pull = pn;
+            let mut step = pinv * e + pull * gain;
+            let n = step.norm();
+            if n > 0.3 {
+                step *= 0.3 / n; // stay where the linearisation holds
+            }
             q += step;
             if !q.iter().all(|v| v.is_finite()) {
                 break;
             }
         }
-        let (j, _, _) = joints_of(&q).expect("checked above");
-        self.forward_thumb(&mut frames, &j);
-        let err = (tip.coords - frames[4].translation.vector).norm();
-        if err <= opts.tolerance_mm.max(1e-6) {
-            return Ok(ThumbIk { joints: j, residual_mm: err, iterations: opts.max_iterations });
+        // The pull has not fully settled: polish the tip alone with Gauss–Newton steps.
+        let mut err = f64::INFINITY;
+        for _ in 0..30 {
+            let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+            self.forward_thumb(&mut frames, &j);
+            data.thumb = frames;
+            let e = tip.coords - frames[4].translation.vector;
+            err = e.norm();
+            if err <= opts.tolerance_mm {
+                return Ok(ThumbIk { joints: j, residual_mm: err, iterations: opts.max_iterations });
+            }
+            let jq = self.thumb_sensed_jacobian(data, dtr, dabd);
+            let jjt = jq * jq.transpose() + Matrix3::identity() * near_singular;
+            let Some(inv) = jjt.try_inverse() else { break };
+            let mut step = jq.transpose() * inv * e;
+            let n = step.norm();
+            if n > 0.3 {
+                step *= 0.3 / n;
+            }
+            q += step;
+            if !q.iter().all(|v| v.is_finite()) {
+                break;
+            }
         }
         Err(unreachable(format!("the nearest thumb posture leaves the tip {err:.3} mm away")))
     }

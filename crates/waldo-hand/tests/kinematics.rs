@@ -1,0 +1,256 @@
+//! Forward kinematics, Jacobians and inverse kinematics against independent references:
+//! closed-form poses, central finite differences, and FK(IK(x)) = x.
+
+use nalgebra::{Point3, Vector3};
+use proptest::prelude::*;
+use waldo_hand::{
+    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId,
+    ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
+};
+
+/// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
+fn perturbed_profile(u: &[f64]) -> HandProfile {
+    let mut p = HandProfile::default();
+    for (id, x) in ParamId::all().zip(u.iter().cycle()) {
+        if id.is_definitional() {
+            continue;
+        }
+        p.set_param(id, p.param(id) + 0.8 * x * id.rho());
+    }
+    p
+}
+
+fn unit_vec(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    prop::collection::vec(-1.0..1.0f64, n)
+}
+
+fn record_from(u: &[f64]) -> GloveRecord {
+    let mut r = GloveRecord::default();
+    for k in 0..SENSOR_COUNT {
+        r.0[k] = 1.2 * u[k];
+    }
+    r
+}
+
+fn joints_from(u: &[f64]) -> HandJoints {
+    let t = ThumbJoints { tr: 1.5 * u[0], abd: 1.5 * u[1], mctwist: 1.5 * u[2], mpj: 1.5 * u[3], ij: 1.5 * u[4] };
+    let mut fingers = [FingerJoints::default(); 4];
+    for (k, f) in fingers.iter_mut().enumerate() {
+        let b = 5 + 4 * k;
+        *f = FingerJoints { abd: 0.6 * u[b], mpj: 1.5 * u[b + 1], pij: 1.5 * u[b + 2], dij: 1.5 * u[b + 3] };
+    }
+    HandJoints { thumb: t, fingers }
+}
+
+fn assert_close(a: Vector3<f64>, b: Vector3<f64>, scale: f64, what: &str) {
+    let d = (a - b).norm();
+    assert!(d <= 1e-6 * scale.max(1.0), "{what}: analytic {a:?} vs finite difference {b:?} (|Δ| = {d:e})");
+}
+
+#[test]
+fn zero_pose_puts_the_index_tip_on_the_x_axis() {
+    let p = HandProfile::default();
+    let m = HandModel::new(p);
+    let mut d = HandData::new();
+    m.forward(&mut d, &HandJoints::default());
+    let l = p.index.lengths;
+    let tip = d.tip(Finger::Index);
+    assert!((tip - Point3::new(l.iter().sum(), 0.0, 0.0)).norm() < 1e-12, "{tip:?}");
+    // The middle finger sits at its base_z, the thumb's TR x axis along the base z.
+    let mid = d.tip(Finger::Middle);
+    assert!((mid - Point3::new(p.middle.lengths.iter().sum(), 0.0, -20.0)).norm() < 1e-12);
+    let lt = p.thumb.lengths;
+    // All thumb angles 0: TR x → base z; ABD x ∥ TR x; the whole thumb lies along base z.
+    let th = d.tip(Finger::Thumb);
+    assert!((th - Point3::new(0.0, 0.0, lt.iter().sum())).norm() < 1e-12, "{th:?}");
+}
+
+#[test]
+fn flexion_moves_the_tip_toward_the_palm_side() {
+    let m = HandModel::new(HandProfile::default());
+    let mut d = HandData::new();
+    let mut j = HandJoints::default();
+    j.fingers[0].mpj = std::f64::consts::FRAC_PI_2;
+    m.forward(&mut d, &j);
+    let l = HandProfile::default().index.lengths;
+    let tip = d.tip(Finger::Index);
+    assert!((tip - Point3::new(l[0], l[1] + l[2] + l[3], 0.0)).norm() < 1e-12, "{tip:?}");
+    // Positive abduction turns the finger toward −z.
+    let mut j = HandJoints::default();
+    j.fingers[0].abd = 0.3;
+    m.forward(&mut d, &j);
+    assert!(d.tip(Finger::Index).z < 0.0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn joint_and_length_jacobians_equal_finite_differences(pu in unit_vec(69), ju in unit_vec(21)) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let joints = joints_from(&ju);
+        let mut d = HandData::new();
+        m.forward(&mut d, &joints);
+        let h = 1e-6;
+        let mut dp = HandData::new();
+        let mut dm = HandData::new();
+        // Thumb joints.
+        let jt = m.thumb_joint_jacobian(&d);
+        for c in 0..5 {
+            let mut a = joints.thumb.to_array();
+            let mut b = a;
+            a[c] += h;
+            b[c] -= h;
+            let (mut jp, mut jm) = (joints, joints);
+            jp.thumb = ThumbJoints::from_array(a);
+            jm.thumb = ThumbJoints::from_array(b);
+            m.forward(&mut dp, &jp);
+            m.forward(&mut dm, &jm);
+            let fd = (dp.tip(Finger::Thumb) - dm.tip(Finger::Thumb)) / (2.0 * h);
+            assert_close(jt.column(c).into_owned(), fd, fd.norm(), &format!("thumb joint {c}"));
+        }
+        for f in Finger::PARALLEL {
+            let k = f.parallel_index().unwrap();
+            let jf = m.finger_joint_jacobian(&d, f);
+            for c in 0..4 {
+                let mut a = joints.fingers[k].to_array();
+                let mut b = a;
+                a[c] += h;
+                b[c] -= h;
+                let (mut jp, mut jm) = (joints, joints);
+                jp.fingers[k] = FingerJoints::from_array(a);
+                jm.fingers[k] = FingerJoints::from_array(b);
+                m.forward(&mut dp, &jp);
+                m.forward(&mut dm, &jm);
+                let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
+                assert_close(jf.column(c).into_owned(), fd, fd.norm(), &format!("{f} joint {c}"));
+            }
+        }
+        // Bone lengths: through the profile.
+        for f in Finger::ALL {
+            let jl = m.length_jacobian(&d, f);
+            for c in 0..4 {
+                let id = match f {
+                    Finger::Thumb => ParamId::thumb_length(c + 1),
+                    _ => ParamId::finger_length(f, c + 1),
+                };
+                let (mut pp, mut pm) = (profile, profile);
+                pp.set_param(id, profile.param(id) + h);
+                pm.set_param(id, profile.param(id) - h);
+                HandModel::new(pp).forward(&mut dp, &joints);
+                HandModel::new(pm).forward(&mut dm, &joints);
+                let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
+                assert_close(jl.column(c).into_owned(), fd, 1.0, &format!("{f} L{}", c + 1));
+            }
+        }
+    }
+
+    #[test]
+    fn parameter_jacobian_equals_finite_differences(pu in unit_vec(69), su in unit_vec(22)) {
+        let profile = perturbed_profile(&pu);
+        let record = record_from(&su);
+        let m = HandModel::new(profile);
+        let mut d = HandData::new();
+        m.forward_record(&mut d, &record);
+        let mut dp = HandData::new();
+        let mut dm = HandData::new();
+        for f in Finger::ALL {
+            let cols = m.tip_param_jacobian(&d, &record, f);
+            for id in ParamId::all() {
+                if id.is_definitional() {
+                    continue;
+                }
+                // Step relative to the parameter's scale.
+                let h = 1e-6 * id.rho();
+                let (mut pp, mut pm) = (profile, profile);
+                pp.set_param(id, profile.param(id) + h);
+                pm.set_param(id, profile.param(id) - h);
+                HandModel::new(pp).forward_record(&mut dp, &record);
+                HandModel::new(pm).forward_record(&mut dm, &record);
+                let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
+                let an = cols.get(id);
+                let scale = fd.norm().max(an.norm());
+                assert!((an - fd).norm() <= 1e-6 * scale.max(1.0),
+                    "{f} tip / {id}: analytic {an:?} vs fd {fd:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn finger_fk_of_ik_is_the_identity(pu in unit_vec(69), abd in -0.5..0.5f64, mpj in -0.6..1.6f64, g in 0.0..0.6f64) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let mut d = HandData::new();
+        for f in Finger::PARALLEL {
+            let k = f.parallel_index().unwrap();
+            let mut j = HandJoints::default();
+            j.fingers[k] = FingerJoints { abd, mpj, pij: 3.0 * g, dij: 2.0 * g };
+            m.forward(&mut d, &j);
+            let target = d.tip(f);
+            let sol = m.finger_ik(f, &target, 0.0).unwrap();
+            prop_assert!(!sol.degenerate);
+            let mut back = HandJoints::default();
+            back.fingers[k] = sol.joints;
+            m.forward(&mut d, &back);
+            let err = (d.tip(f) - target).norm();
+            prop_assert!(err < 1e-9, "{f}: |FK(IK(x)) − x| = {err:e} mm");
+            prop_assert!((sol.joints.dij - 2.0 / 3.0 * sol.joints.pij).abs() < 1e-12);
+            // The solution is the one that made the point (the valid branch).
+            prop_assert!((sol.joints.pij - 3.0 * g).abs() < 1e-6, "pij {} vs {}", sol.joints.pij, 3.0 * g);
+            prop_assert!((sol.joints.mpj - mpj).abs() < 1e-6);
+            prop_assert!((sol.joints.abd - abd).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn thumb_ik_reaches_and_stays_near_the_reference(pu in unit_vec(69), ju in unit_vec(5), du in unit_vec(4)) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let mut d = HandData::new();
+        // A reachable target: the tip of some thumb posture consistent with the sensor model.
+        let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.6 * ju[2] + 0.3, 0.5 * ju[3] + 0.3);
+        let (tw, _, _) = m.thumb_mctwist_of(tr, abd).unwrap();
+        let truth = ThumbJoints { tr, abd, mctwist: tw, mpj, ij };
+        let mut j = HandJoints::default();
+        j.thumb = truth;
+        m.forward(&mut d, &j);
+        let target = d.tip(Finger::Thumb);
+        // Start from a reference near the truth.
+        let reference = ThumbJoints { tr: tr + 0.1 * du[0], abd: abd + 0.1 * du[1], mctwist: 0.0, mpj: mpj + 0.1 * du[2], ij: ij + 0.1 * du[3] };
+        let sol = m.thumb_ik(&target, &reference, &ThumbIkOptions::default(), &mut d).unwrap();
+        j.thumb = sol.joints;
+        m.forward(&mut d, &j);
+        let err = (d.tip(Finger::Thumb) - target).norm();
+        prop_assert!(err < 1e-9, "thumb residual {err:e}");
+        // MCtwist obeys the sensor model.
+        let (tw2, _, _) = m.thumb_mctwist_of(sol.joints.tr, sol.joints.abd).unwrap();
+        prop_assert!((tw2 - sol.joints.mctwist).abs() < 1e-12);
+        // Nearest the reference: no farther than the truth, which also reaches the target.
+        let dist = |a: &ThumbJoints| ((a.tr - reference.tr).powi(2) + (a.abd - reference.abd).powi(2)
+            + (a.mpj - reference.mpj).powi(2) + (a.ij - reference.ij).powi(2)).sqrt();
+        prop_assert!(dist(&sol.joints) <= dist(&truth) + 1e-9, "{} > {}", dist(&sol.joints), dist(&truth));
+    }
+}
+
+#[test]
+fn unreachable_and_degenerate_targets() {
+    let m = HandModel::new(HandProfile::default());
+    let err = m.finger_ik(Finger::Index, &Point3::new(300.0, 0.0, 0.0), 0.0).unwrap_err();
+    assert!(err.to_string().contains("unreachable"), "{err}");
+    // Too close to the knuckle to reach with DIJ = 2/3 PIJ.
+    let err = m.finger_ik(Finger::Middle, &Point3::new(88.0, 1.0, -20.0), 0.0).unwrap_err();
+    assert!(err.to_string().contains("closer"), "{err}");
+    // Straight "above" the knuckle (on its y line): abduction indeterminate, keep the last.
+    let l = HandProfile::default().ring.lengths;
+    let mut j = HandJoints::default();
+    j.fingers[2] = FingerJoints { abd: 0.2, mpj: 1.4, pij: 0.3, dij: 0.2 };
+    let mut d = HandData::new();
+    m.forward(&mut d, &j);
+    let target = Point3::new(l[0], d.tip(Finger::Ring).y, -38.0);
+    let sol = m.finger_ik(Finger::Ring, &target, 0.25).unwrap();
+    assert!(sol.degenerate);
+    assert_eq!(sol.joints.abd, 0.25);
+    assert!(m.finger_ik(Finger::Index, &Point3::new(f64::NAN, 0.0, 0.0), 0.0).is_err());
+    assert!(m.thumb_ik(&Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d).is_err());
+}
