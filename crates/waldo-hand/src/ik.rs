@@ -8,10 +8,14 @@
 //!
 //! Thumb: four sensed degrees of freedom (TR, ABD, MPJ, IJ; MCtwist follows from the
 //! sensors) for a three-dimensional tip, so a one-dimensional redundancy, which the seed
-//! does not resolve. waldo resolves it by staying nearest a reference posture: damped
-//! least squares for the tip with the reference pulled in through the null space.
+//! does not resolve. waldo resolves it by staying nearest a reference posture (the
+//! virtual hand's last one): Gauss–Newton steps for the tip, with the reference's pull
+//! along the one null direction driven to zero by secant steps. The result is a local
+//! nearest posture; near the straight thumb, where the MPJ and IJ columns line up and
+//! the solution curve folds, a second local nearest posture lies beyond the fold, so
+//! the reference should be near the posture sought.
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point3, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3, Vector4};
 
 use crate::finger::Finger;
 use crate::kinematics::{Frame, HandData, HandModel};
@@ -301,7 +305,11 @@ impl HandModel {
         let lsum: f64 = self.profile().thumb.lengths.iter().sum();
         // Below this smallest eigenvalue of J Jᵀ the thumb is near a singularity: damp.
         let near_singular = (1e-6 * lsum).powi(2);
-        let (mut gain, mut last_pull) = (1.0_f64, f64::INFINITY);
+        // The redundancy is one-dimensional: along the null vector n of the tip Jacobian
+        // the reference's pull s = n·(q_ref − q) must vanish (first-order optimality of
+        // min ‖q − q_ref‖² on the tip constraint). s is driven to zero by secant steps,
+        // which account for the constraint's curvature that a plain projection ignores.
+        let mut prev: Option<(Vector4<f64>, f64, f64)> = None; // (n, s, t) of the last step
         for it in 0..opts.max_iterations {
             let (j, dtr, dabd) = joints_of(&q).expect("checked above");
             self.forward_thumb(&mut frames, &j);
@@ -314,25 +322,28 @@ impl HandModel {
             let damping = if min_eig > near_singular { 0.0 } else { near_singular };
             let Some(inv) = (jjt + Matrix3::identity() * damping).try_inverse() else { break };
             let pinv = jq.transpose() * inv;
-            // First-order optimality of min ‖q − q_ref‖² on the tip constraint: the
-            // reference's pull, projected on the null space, must vanish.
-            let null = Matrix4::identity() - pinv * jq;
-            let pull = null * (q_ref - q);
-            if err <= opts.tolerance_mm && pull.norm() <= 1e-10 {
+            let mut n = null_vector(&jq);
+            if let Some((pn, _, _)) = prev {
+                if n.dot(&pn) < 0.0 {
+                    n = -n;
+                }
+            }
+            let s = n.dot(&(q_ref - q));
+            if err <= opts.tolerance_mm && s.abs() <= 1e-10 {
                 return Ok(ThumbIk { joints: j, residual_mm: err, iterations: it });
             }
-            // The projected pull ignores the constraint's curvature and can overshoot
-            // into a two-cycle; halve its gain whenever it stops shrinking.
-            let pn = pull.norm();
-            if pn > 0.9 * last_pull {
-                gain = (gain * 0.5).max(1.0 / 64.0);
+            // s(t) ≈ s − h·t along n; h = 1 without curvature, else its secant estimate.
+            let h = match prev {
+                Some((_, s0, t0)) if t0.abs() > 1e-14 => ((s0 - s) / t0).clamp(0.05, 20.0),
+                _ => 1.0,
+            };
+            let t = s / h;
+            let mut step = pinv * e + n * t;
+            let norm = step.norm();
+            if norm > 0.3 {
+                step *= 0.3 / norm; // stay where the linearisation holds
             }
-            last_pull = pn;
-            let mut step = pinv * e + pull * gain;
-            let n = step.norm();
-            if n > 0.3 {
-                step *= 0.3 / n; // stay where the linearisation holds
-            }
+            prev = Some((n, s, t * (0.3 / norm).min(1.0)));
             q += step;
             if !q.iter().all(|v| v.is_finite()) {
                 break;
@@ -363,6 +374,23 @@ impl HandModel {
             }
         }
         Err(unreachable(format!("the nearest thumb posture leaves the tip {err:.3} mm away")))
+    }
+}
+
+/// The unit null vector of a full-rank 3 × 4 Jacobian: its signed 3 × 3 minors (the
+/// four-dimensional cross product of the three rows). Zero when the rank drops.
+fn null_vector(j: &Matrix3x4<f64>) -> Vector4<f64> {
+    const KEEP: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+    let minor = |k: usize| {
+        let [a, b, c] = KEEP[k];
+        Matrix3::from_columns(&[j.column(a), j.column(b), j.column(c)]).determinant()
+    };
+    let n = Vector4::new(minor(0), -minor(1), minor(2), -minor(3));
+    let len = n.norm();
+    if len > 0.0 {
+        n / len
+    } else {
+        n
     }
 }
 

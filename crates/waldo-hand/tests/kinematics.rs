@@ -209,15 +209,18 @@ proptest! {
         let m = HandModel::new(profile);
         let mut d = HandData::new();
         // A reachable target: the tip of some thumb posture consistent with the sensor model.
-        let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.6 * ju[2] + 0.3, 0.5 * ju[3] + 0.3);
+        // A flexed thumb, as in a pinch: near the straight thumb the MPJ and IJ columns line
+        // up and the solution curve folds, with a second nearest point beyond the fold.
+        let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.5 + 0.3 * ju[2], 0.45 + 0.3 * ju[3]);
         let (tw, _, _) = m.thumb_mctwist_of(tr, abd).unwrap();
         let truth = ThumbJoints { tr, abd, mctwist: tw, mpj, ij };
         let mut j = HandJoints::default();
         j.thumb = truth;
         m.forward(&mut d, &j);
         let target = d.tip(Finger::Thumb);
-        // Start from a reference near the truth.
-        let reference = ThumbJoints { tr: tr + 0.1 * du[0], abd: abd + 0.1 * du[1], mctwist: 0.0, mpj: mpj + 0.1 * du[2], ij: ij + 0.1 * du[3] };
+        // A reference near the truth (the virtual hand's last posture, say). Far from it,
+        // the solution curve may hold several local nearest points; near it, one.
+        let reference = ThumbJoints { tr: tr + 0.05 * du[0], abd: abd + 0.05 * du[1], mctwist: 0.0, mpj: mpj + 0.05 * du[2], ij: ij + 0.05 * du[3] };
         let sol = m.thumb_ik(&target, &reference, &ThumbIkOptions::default(), &mut d).unwrap();
         j.thumb = sol.joints;
         m.forward(&mut d, &j);
