@@ -184,11 +184,14 @@ impl HandProfile {
     }
 
     fn parse(text: &str, path: &Path) -> Result<Self, HandError> {
-        let json_err = |e: serde_json::Error| HandError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            msg: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
+        let json_err = |e: serde_json::Error| {
+            let msg = e.to_string().split(" at line ").next().unwrap_or_default().to_string();
+            // Name the field being read when the text broke (NaN, 1e999, a stray token).
+            let msg = match json_path_at(text, e.line(), e.column()) {
+                Some(field) => format!("field `{field}`: {msg}"),
+                None => msg,
+            };
+            HandError::Json { path: path.to_path_buf(), line: e.line(), column: e.column(), msg }
         };
         let value: Value = serde_json::from_str(text).map_err(json_err)?;
         let Value::Object(obj) = &value else {
@@ -344,6 +347,10 @@ fn check_shape(v: &Value, default: &Value, field: &str) -> Result<(), HandError>
                 let name = format!("{field}.{k}");
                 match d.get(k) {
                     Some(dsub) => check_shape(sub, dsub, &name)?,
+                    // Extra information beside a finger's parameters is allowed; inside
+                    // offset, gain or cross the names are a closed set, so a stranger
+                    // there is a typo.
+                    None if !field.contains('.') => {}
                     None => return Err(profile_err(name, "unknown field".into())),
                 }
             }
@@ -369,6 +376,77 @@ fn check_shape(v: &Value, default: &Value, field: &str) -> Result<(), HandError>
         (Value::Array(_), other) => Err(profile_err(field.into(), format!("must be an array, got {other}"))),
         (_, other) => Err(profile_err(field.into(), format!("must be a number, got {other}"))),
     }
+}
+
+/// The dotted path (`thumb.gain.tr`, `ring.lengths[2]`) of the JSON value being read at
+/// a (1-based) line and column of possibly malformed text: a forgiving scan that tracks
+/// object keys and array indices up to that point.
+fn json_path_at(text: &str, line: usize, column: usize) -> Option<String> {
+    enum Level {
+        Object(Option<String>),
+        Array(usize),
+    }
+    let mut offset = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            offset += l.char_indices().nth(column.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
+            break;
+        }
+        offset += l.len();
+    }
+    let mut stack: Vec<Level> = Vec::new();
+    let mut chars = text[..offset.min(text.len())].chars().peekable();
+    let mut expect_key = false;
+    while let Some(c) = chars.next() {
+        match c {
+            '{' => {
+                stack.push(Level::Object(None));
+                expect_key = true;
+            }
+            '[' => stack.push(Level::Array(0)),
+            '}' | ']' => {
+                stack.pop();
+            }
+            ',' => match stack.last_mut() {
+                Some(Level::Array(i)) => *i += 1,
+                Some(Level::Object(_)) => expect_key = true,
+                None => {}
+            },
+            ':' => expect_key = false,
+            '"' => {
+                let mut sbuf = String::new();
+                while let Some(d) = chars.next() {
+                    match d {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => break,
+                        _ => sbuf.push(d),
+                    }
+                }
+                if expect_key {
+                    if let Some(Level::Object(k)) = stack.last_mut() {
+                        *k = Some(sbuf);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut path = String::new();
+    for level in &stack {
+        match level {
+            Level::Object(Some(k)) => {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(k);
+            }
+            Level::Object(None) => {}
+            Level::Array(i) => path.push_str(&format!("[{i}]")),
+        }
+    }
+    (!path.is_empty()).then_some(path)
 }
 
 fn merge(base: &mut Value, over: &Value) {
@@ -642,7 +720,11 @@ mod tests {
         let e = err_of(r#"{"format":"waldo-hand/1","index":{"offset":{"mjp":0}}}"#);
         assert!(e.contains("index.offset.mjp") && e.contains("unknown"), "{e}");
         let e = err_of(r#"{"format":"waldo-hand/1","thumb":{"lengths":[1e999,1,1,1]}}"#);
-        assert!(e.contains("line 1"), "{e}");
+        assert!(e.contains("line 1") && e.contains("thumb.lengths[0]"), "{e}");
+        let e = err_of("{\"format\":\"waldo-hand/1\",\n \"ring\": {\"gain\": {\"mpj\": 0.8, \"pij\": NaN}}}");
+        assert!(e.contains("line 2") && e.contains("ring.gain.pij"), "{e}");
+        // Extra fields beside a finger's parameters are carried along, not refused.
+        assert!(HandProfile::from_json_str(r#"{"format":"waldo-hand/1","ring":{"note":"left out"}}"#).is_ok());
         let e = err_of(r#"{"format":"waldo-hand/1","thumb":{"lengths":[1,1,1]}}"#);
         assert!(e.contains("thumb.lengths") && e.contains("4 entries"), "{e}");
     }
