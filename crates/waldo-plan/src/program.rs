@@ -1,0 +1,206 @@
+//! The robot program file (`waldo-program/1` JSON): a robot model's name and joint
+//! names, a time-stamped joint trajectory, and grasp / release events.
+//!
+//! Reading validates everything a robot controller must be able to trust: the format,
+//! finite numbers, strictly increasing time, one value per joint, every sample inside
+//! the robot's joint ranges, events at times the trajectory covers. A program that fails
+//! any of these is refused with a one-line error naming the file and the offending entry.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use waldo_robot::RobotModel;
+
+/// The `format` string of a program file.
+pub const PROGRAM_FORMAT: &str = "waldo-program/1";
+
+/// What happens at an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventKind {
+    /// The named robot finger closes on the object (contact acquired).
+    Grasp,
+    /// The named robot finger lets go.
+    Release,
+}
+
+/// A grasp or release of one robot finger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    pub t: f64,
+    pub kind: EventKind,
+    pub finger: String,
+}
+
+/// One joint-space sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time (s) from the program's start.
+    pub t: f64,
+    /// Joint angles (rad), in the order of [`Program::joints`].
+    pub q: Vec<f64>,
+}
+
+/// A robot program.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Program {
+    pub format: String,
+    /// The robot model's name (`dexter`, `explorer`, or a description file's `name`).
+    pub robot: String,
+    /// Joint names, finger by finger, as the robot model lists them.
+    pub joints: Vec<String>,
+    pub samples: Vec<Sample>,
+    #[serde(default)]
+    pub events: Vec<Event>,
+    /// The grip squeeze the robot keeps on the object (mm of commanded penetration per
+    /// finger in contact): its internal grasp force through the impedance control.
+    #[serde(default)]
+    pub squeeze_mm: f64,
+}
+
+/// Why a program was refused.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ProgramError {
+    #[error("{file}: {msg}")]
+    Invalid { file: String, msg: String },
+}
+
+impl Program {
+    /// Validate against the robot model (see the module docs).
+    pub fn validate(&self, robot: &RobotModel, file: &str) -> Result<(), ProgramError> {
+        let bad = |msg: String| Err(ProgramError::Invalid { file: file.into(), msg });
+        if self.format != PROGRAM_FORMAT {
+            return bad(format!("field `format`: unknown format `{}` (expected `{PROGRAM_FORMAT}`)", self.format));
+        }
+        if self.robot != robot.name {
+            return bad(format!("field `robot`: the program is for `{}`, the model is `{}`", self.robot, robot.name));
+        }
+        let names = robot.joint_names();
+        if self.joints != names {
+            return bad(format!("field `joints`: expected {names:?}, got {:?}", self.joints));
+        }
+        if self.samples.is_empty() {
+            return bad("field `samples`: a program needs at least one sample".into());
+        }
+        if !self.squeeze_mm.is_finite() || self.squeeze_mm < 0.0 {
+            return bad(format!("field `squeeze_mm`: must be a finite non-negative number, got {}", self.squeeze_mm));
+        }
+        let mut last_t = f64::NEG_INFINITY;
+        for (i, s) in self.samples.iter().enumerate() {
+            if !s.t.is_finite() {
+                return bad(format!("samples[{i}].t: not a finite number"));
+            }
+            if s.t <= last_t {
+                return bad(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+            }
+            last_t = s.t;
+            if s.q.len() != names.len() {
+                return bad(format!("samples[{i}].q: {} values for {} joints", s.q.len(), names.len()));
+            }
+            let mut k = 0;
+            for f in &robot.fingers {
+                for j in &f.joints {
+                    let v = s.q[k];
+                    if !v.is_finite() {
+                        return bad(format!("samples[{i}].q[{k}] ({}): not a finite number", j.name));
+                    }
+                    if v < j.min - 1e-9 || v > j.max + 1e-9 {
+                        return bad(format!(
+                            "samples[{i}].q[{k}] ({}): {:.4} rad is outside the joint range [{:.4}, {:.4}]",
+                            j.name, v, j.min, j.max
+                        ));
+                    }
+                    k += 1;
+                }
+            }
+        }
+        let (t0, t1) = (self.samples[0].t, last_t);
+        for (i, e) in self.events.iter().enumerate() {
+            if !e.t.is_finite() || e.t < t0 - 1e-9 || e.t > t1 + 1e-9 {
+                return bad(format!("events[{i}].t: {} is outside the trajectory's [{t0}, {t1}] s", e.t));
+            }
+            if robot.finger(&e.finger).is_none() {
+                return bad(format!("events[{i}].finger: the robot has no finger `{}`", e.finger));
+            }
+        }
+        Ok(())
+    }
+
+    /// Read and validate a program file against a robot model.
+    pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
+        let p: Program = serde_json::from_str(&text).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
+        p.validate(robot, &file)?;
+        Ok(p)
+    }
+
+    /// Validate, then write atomically.
+    pub fn write(&self, path: &Path, robot: &RobotModel) -> Result<(), ProgramError> {
+        let file = path.display().to_string();
+        self.validate(robot, &file)?;
+        let mut text = serde_json::to_string_pretty(self).expect("a program serialises");
+        text.push('\n');
+        waldo_hand::profile::write_atomic(path, text.as_bytes())
+            .map_err(|e| ProgramError::Invalid { file, msg: e.to_string() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn program() -> Program {
+        let robot = RobotModel::dexter();
+        let q = vec![-0.3, -0.6, 0.3, 0.6];
+        Program {
+            format: PROGRAM_FORMAT.into(),
+            robot: robot.name.clone(),
+            joints: robot.joint_names(),
+            samples: vec![Sample { t: 0.0, q: q.clone() }, Sample { t: 0.01, q }],
+            events: vec![Event { t: 0.0, kind: EventKind::Grasp, finger: "left".into() }],
+            squeeze_mm: 2.0,
+        }
+    }
+
+    #[test]
+    fn a_valid_program_round_trips() {
+        let robot = RobotModel::dexter();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        program().write(&path, &robot).unwrap();
+        assert_eq!(Program::read(&path, &robot).unwrap(), program());
+    }
+
+    #[test]
+    fn limits_time_order_and_nan_are_refused() {
+        let robot = RobotModel::dexter();
+        let mut p = program();
+        p.samples[1].q[1] = 1.0; // left distal is ≤ 0
+        let e = p.validate(&robot, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[1].q[1]") && e.contains("left_distal") && e.contains("outside"), "{e}");
+        let mut p = program();
+        p.samples[1].t = 0.0;
+        let e = p.validate(&robot, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[1].t") && e.contains("increase"), "{e}");
+        let mut p = program();
+        p.samples[0].q[2] = f64::NAN;
+        assert!(p.validate(&robot, "p.json").unwrap_err().to_string().contains("finite"));
+        let mut p = program();
+        p.events[0].finger = "thumb".into();
+        assert!(p.validate(&robot, "p.json").is_err());
+        let mut p = program();
+        p.robot = "explorer".into();
+        assert!(p.validate(&robot, "p.json").is_err());
+        // Nothing is written for an invalid program.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        let mut p = program();
+        p.samples[0].t = f64::INFINITY;
+        assert!(p.write(&path, &robot).is_err());
+        assert!(!path.exists());
+        // JSON cannot carry NaN: a file with a null or a string there is refused.
+        std::fs::write(&path, serde_json::to_string(&program()).unwrap().replace("-0.3", "null")).unwrap();
+        assert!(Program::read(&path, &robot).is_err());
+    }
+}
