@@ -1,0 +1,333 @@
+//! The figures of waldo's stages, from plain data (the commands that produce the data
+//! call these and write the SVG beside their other outputs):
+//!
+//! - [`calibration_plot`]: closure per pose and each parameter's deviation in units of
+//!   its well radius ρ (Sec. 4.2, App. B);
+//! - [`separation_plot`]: the rod test of Figure 4-2 (calculated vs actual separation,
+//!   one standard deviation error bars, regression through the origin);
+//! - [`trajectory_plot`]: tracked vs true object trajectory per axis, as Figure 6-7;
+//! - [`robot_reproduction_plot`]: the robot's fingertip paths and its reproduction of
+//!   the demonstrated motion, planned vs executed (Ch. 7).
+
+use crate::figure::{Figure, LegendAt, Panel, Reference, Series, Style};
+use crate::svg::Svg;
+
+/// One object pose at a time: position (mm) and orientation quaternion [w, x, y, z].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseSample {
+    pub t: f64,
+    pub position: [f64; 3],
+    pub quaternion: [f64; 4],
+}
+
+type Quat = [f64; 4];
+
+fn q_norm(q: Quat) -> Quat {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    if !(n > 0.0) || !n.is_finite() {
+        return [1.0, 0.0, 0.0, 0.0];
+    }
+    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+}
+
+fn q_mul(a: Quat, b: Quat) -> Quat {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+fn q_conj(q: Quat) -> Quat {
+    [q[0], -q[1], -q[2], -q[3]]
+}
+
+/// The rotation vector (axis × angle, rad, |angle| ≤ π) of a unit quaternion.
+pub fn rotation_vector(q: [f64; 4]) -> [f64; 3] {
+    let mut q = q_norm(q);
+    if q[0] < 0.0 {
+        q = [-q[0], -q[1], -q[2], -q[3]];
+    }
+    let s = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    if s < 1e-12 {
+        return [2.0 * q[1], 2.0 * q[2], 2.0 * q[3]];
+    }
+    let angle = 2.0 * s.atan2(q[0]);
+    [q[1] / s * angle, q[2] / s * angle, q[3] / s * angle]
+}
+
+/// The angle (rad) of the rotation between two orientations, the angle of a⁻¹·b.
+pub fn rotation_angle_between(a: [f64; 4], b: [f64; 4]) -> f64 {
+    let d = q_mul(q_conj(q_norm(a)), q_norm(b));
+    let v = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    2.0 * v.atan2(d[0].abs())
+}
+
+/// Root mean square of values (NaN for none).
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in v.filter(|x| x.is_finite()) {
+        s += x * x;
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// Tracked against true trajectory errors, sample by sample (the shorter length).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryErrors {
+    /// RMS error of the centre per axis (mm).
+    pub rms_mm: [f64; 3],
+    /// RMS of the 3-D centre distance (mm).
+    pub rms_all_mm: f64,
+    /// RMS rotation error (rad): the angle of q_truth⁻¹·q.
+    pub rms_rad: f64,
+}
+
+/// Errors of `tracked` against `truth`, row by row (as `waldo track --truth` reports
+/// them); `None` when either is empty.
+pub fn trajectory_errors(tracked: &[PoseSample], truth: &[PoseSample]) -> Option<TrajectoryErrors> {
+    let n = tracked.len().min(truth.len());
+    if n == 0 {
+        return None;
+    }
+    let pairs = || tracked.iter().zip(truth.iter()).take(n);
+    let axis = |k: usize| rms(pairs().map(|(a, b)| a.position[k] - b.position[k]));
+    Some(TrajectoryErrors {
+        rms_mm: [axis(0), axis(1), axis(2)],
+        rms_all_mm: rms(pairs().map(|(a, b)| {
+            let d: f64 = (0..3).map(|k| (a.position[k] - b.position[k]).powi(2)).sum();
+            d.sqrt()
+        })),
+        rms_rad: rms(pairs().map(|(a, b)| rotation_angle_between(b.quaternion, a.quaternion))),
+    })
+}
+
+fn fmt_err(v: f64, unit: &str) -> String {
+    if v.is_finite() {
+        format!("RMS error {:.2} {unit}", v)
+    } else {
+        String::new()
+    }
+}
+
+/// Figure 6-7: the object's centre (x, y, z, mm) and rotation (about the base x, y, z
+/// axes since the first sample, rad) against time, tracked and true. Either may be
+/// empty (a session without ground truth plots the tracked trajectory alone). Panel
+/// titles carry the RMS error per axis when both are present.
+pub fn trajectory_plot(title: &str, tracked: &[PoseSample], truth: &[PoseSample]) -> Svg {
+    let errors = trajectory_errors(tracked, truth);
+    // Rotations are drawn relative to the first pose (truth's when present), in the
+    // base frame: the rotation vector of q(t) · q(0)⁻¹.
+    let q0 = truth.first().or(tracked.first()).map(|s| q_norm(s.quaternion)).unwrap_or([1.0, 0.0, 0.0, 0.0]);
+    let rotvec = |s: &PoseSample| rotation_vector(q_mul(q_norm(s.quaternion), q_conj(q0)));
+    let axes = ["x", "y", "z"];
+    let mut fig = Figure::new(title, 2).panel_size(470.0, 230.0);
+    for k in 0..6 {
+        let (pos, a) = (k % 2 == 0, k / 2);
+        let (name, unit) = if pos { (format!("centre {}", axes[a]), "mm") } else { (format!("rotation about {}", axes[a]), "rad") };
+        let err = errors.map(|e| if pos { e.rms_mm[a] } else { f64::NAN }).unwrap_or(f64::NAN);
+        let ptitle = if err.is_finite() { format!("{name}: {}", fmt_err(err, unit)) } else { name.clone() };
+        let mut p = Panel::new(&ptitle, "t (s)", &format!("{} ({unit})", if pos { axes[a].to_string() } else { format!("r{}", axes[a]) }));
+        let series = |samples: &[PoseSample]| -> Vec<(f64, f64)> {
+            samples.iter().map(|s| (s.t, if pos { s.position[a] } else { rotvec(s)[a] })).collect()
+        };
+        if !truth.is_empty() {
+            p.series.push(Series::line("true", series(truth), Style::named("#222").width(1.4)));
+        }
+        if !tracked.is_empty() {
+            p.series.push(Series::line("tracked", series(tracked), Style::color(1).width(1.6).dashed()));
+        }
+        if !pos {
+            p.y_include = vec![0.0];
+        }
+        p.legend = if k == 0 { LegendAt::TopRight } else { LegendAt::None };
+        fig.panels.push(p);
+    }
+    if let Some(e) = errors {
+        fig.title = format!("{title} — centre RMS {:.2} mm, rotation RMS {:.3} rad", e.rms_all_mm, e.rms_rad);
+    }
+    fig.render()
+}
+
+/// The closure of one calibration pose: the distance between the thumb tip and its
+/// `pair` tip under the fitted profile (mm).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosureRow {
+    /// The finger touching the thumb (`index`, `middle`, `ring`).
+    pub pair: String,
+    pub closure_mm: f64,
+}
+
+/// One set of parameter deviations in units of ρ, one per name of the figure's
+/// parameter list (e.g. "fitted − start", "fitted − truth").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deviations {
+    pub label: String,
+    pub values_rho: Vec<f64>,
+}
+
+/// Calibration quality: closure per pose (row order, coloured by pair, with each pair's
+/// RMS) and each free parameter's deviation in units of its well radius ρ, with the
+/// well radius (±1 ρ) and the "pressed" threshold (±0.9 ρ) drawn.
+pub fn calibration_plot(title: &str, rows: &[ClosureRow], params: &[String], deviations: &[Deviations]) -> Svg {
+    let width = (params.len() as f64 * 15.0 + 120.0).max(960.0);
+    let mut fig = Figure::new(title, 1).panel_size(width, 320.0);
+
+    let mut closure = Panel::new("closure per pose", "pose (row of the recording)", "|d_thumb − d_pair| (mm)");
+    let mut pairs: Vec<&str> = Vec::new();
+    for r in rows {
+        if !pairs.contains(&r.pair.as_str()) {
+            pairs.push(&r.pair);
+        }
+    }
+    for (k, pair) in pairs.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.pair == *pair)
+            .map(|(i, r)| ((i + 1) as f64, r.closure_mm))
+            .collect();
+        let r = rms(pts.iter().map(|p| p.1));
+        let mut st = Style::color(k);
+        st.marker = 2.2;
+        closure.series.push(Series::points(&format!("thumb–{pair} (RMS {r:.2} mm)"), pts, st));
+    }
+    closure.y_include = vec![0.0];
+    fig.panels.push(closure);
+
+    let mut dev = Panel::new("parameter deviation in units of the well radius ρ", "", "deviation / ρ");
+    dev.categories = Some(params.to_vec());
+    for (k, d) in deviations.iter().enumerate() {
+        dev.series.push(Series::bars(&d.label, d.values_rho.clone(), Style::color(k + 4)));
+    }
+    let well = Style::named("#d62728").dashed().width(1.0);
+    let press = Style::named("#ff7f0e").dashed().width(0.8);
+    dev.references = vec![
+        Reference { y: 1.0, label: "+ρ (well radius)".into(), style: well.clone() },
+        Reference { y: -1.0, label: "−ρ".into(), style: well },
+        Reference { y: 0.9, label: String::new(), style: press.clone() },
+        Reference { y: -0.9, label: String::new(), style: press },
+    ];
+    fig.panels.push(dev);
+    fig.render()
+}
+
+/// The computed separations of one rod length: mean and standard deviation (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RodPoint {
+    pub known_mm: f64,
+    pub mean_mm: f64,
+    pub sd_mm: f64,
+}
+
+/// One calibration's separation test: its rods and its regression slope through the
+/// origin (calculated = slope · actual).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeparationSeries {
+    pub label: String,
+    pub rods: Vec<RodPoint>,
+    pub slope: Option<f64>,
+}
+
+/// Figure 4-2: calculated against actual separation of the thumb and finger tips, one
+/// series per calibration (e.g. full and offsets-only), error bars of one standard
+/// deviation, each series' regression line through the origin, and the ideal y = x.
+pub fn separation_plot(title: &str, series: &[SeparationSeries]) -> Svg {
+    let mut p = Panel::new("calculated vs actual finger separation", "actual separation (mm)", "calculated separation (mm)");
+    let max_known = series.iter().flat_map(|s| s.rods.iter().map(|r| r.known_mm)).filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+    let top = if max_known > 0.0 { max_known * 1.1 } else { 1.0 };
+    p.series.push(Series::line("ideal (calculated = actual)", vec![(0.0, 0.0), (top, top)], Style::named("#999").dashed().width(1.0)));
+    for (k, s) in series.iter().enumerate() {
+        let pts = s.rods.iter().map(|r| (r.known_mm, r.mean_mm)).collect();
+        let err = s.rods.iter().map(|r| r.sd_mm).collect();
+        let mut st = Style::color(k);
+        st.marker = 3.5;
+        p.series.push(Series::points_with_errors(&s.label, pts, err, st));
+        if let Some(slope) = s.slope.filter(|v| v.is_finite()) {
+            p.series.push(Series::line(&format!("fit: {slope:.3} × actual"), vec![(0.0, 0.0), (top, slope * top)], Style::color(k).width(1.2)));
+        }
+    }
+    p.x_include = vec![0.0];
+    p.y_include = vec![0.0];
+    p.legend = LegendAt::TopLeft;
+    Figure::new(title, 1).panel_size(620.0, 440.0).panel(p).render()
+}
+
+/// One robot fingertip's path in the robot's plane (mm), as planned and as executed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FingerPath {
+    pub finger: String,
+    pub planned: Vec<(f64, f64)>,
+    pub executed: Vec<(f64, f64)>,
+}
+
+/// One reproduced quantity against time (e.g. the object's x, or its rotation): what
+/// the demonstration asked for and what the robot did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    pub name: String,
+    pub unit: String,
+    /// (t, value) samples of the demonstrated (planned) motion.
+    pub planned: Vec<(f64, f64)>,
+    /// (t, value) samples of the robot's execution.
+    pub executed: Vec<(f64, f64)>,
+}
+
+/// The robot's reproduction: fingertip paths in its plane (equal scales), then one
+/// panel per channel, planned (dark) vs executed (dashed), with the RMS difference when
+/// both have the same number of samples.
+pub fn robot_reproduction_plot(title: &str, paths: &[FingerPath], channels: &[Channel]) -> Svg {
+    let mut fig = Figure::new(title, 2).panel_size(470.0, 300.0);
+    let mut p = Panel::new("fingertip paths", "x (mm)", "y (mm)");
+    p.equal_aspect = true;
+    for (k, f) in paths.iter().enumerate() {
+        p.series.push(Series::line(&format!("{} planned", f.finger), f.planned.clone(), Style::color(k).width(1.2).dashed()));
+        p.series.push(Series::line(&format!("{} executed", f.finger), f.executed.clone(), Style::color(k).width(1.8)));
+    }
+    fig.panels.push(p);
+    for c in channels {
+        let mut title = c.name.clone();
+        if c.planned.len() == c.executed.len() && !c.planned.is_empty() {
+            let r = rms(c.planned.iter().zip(&c.executed).map(|(a, b)| a.1 - b.1));
+            if r.is_finite() {
+                title = format!("{}: {}", c.name, fmt_err(r, &c.unit));
+            }
+        }
+        let mut p = Panel::new(&title, "t (s)", &format!("{} ({})", c.name, c.unit));
+        p.series.push(Series::line("demonstrated", c.planned.clone(), Style::named("#222").width(1.4)));
+        p.series.push(Series::line("robot", c.executed.clone(), Style::color(2).width(1.6).dashed()));
+        fig.panels.push(p);
+    }
+    fig.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_vector_of_a_quarter_turn_about_y() {
+        let h = std::f64::consts::FRAC_PI_4;
+        let v = rotation_vector([h.cos(), 0.0, h.sin(), 0.0]);
+        assert!((v[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && v[0].abs() < 1e-12);
+        // q and −q are the same rotation.
+        let w = rotation_vector([-h.cos(), 0.0, -h.sin(), 0.0]);
+        assert!((w[1] - v[1]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn errors_of_identical_trajectories_are_zero() {
+        let s: Vec<PoseSample> =
+            (0..10).map(|i| PoseSample { t: i as f64, position: [i as f64, 0.0, 1.0], quaternion: [1.0, 0.0, 0.0, 0.0] }).collect();
+        let e = trajectory_errors(&s, &s).unwrap();
+        assert_eq!(e.rms_all_mm, 0.0);
+        assert!(e.rms_rad.abs() < 1e-12);
+        assert!(trajectory_errors(&[], &s).is_none());
+    }
+}
