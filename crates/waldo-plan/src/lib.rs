@@ -5,7 +5,17 @@
 //!
 //! - [`program`]: the `waldo-program/1` file: joint trajectory and grasp/release events,
 //!   validated on reading (finite, monotone time, within the robot's joint limits).
+//! - [`planner`]: the first planner, for planar two-fingered hands such as Dexter: the
+//!   virtual-finger grasp mapping, the demonstration brought into the robot's plane and
+//!   workspace, rolling fingertips, and the nearest feasible motion under per-axis
+//!   priority weights where the demonstration cannot be followed.
+//! - [`execute`]: the program run against a quasi-static object, compared with the
+//!   demonstration; dropped grasps are noticed.
 
+pub mod execute;
+pub mod planner;
 pub mod program;
 
+pub use execute::{compare, execute, Execution, Reproduction};
+pub use planner::{plan, Demonstration, Deviation, Plan, PlanError, PlanOptions, PlaneMapping, Pose2, Priority};
 pub use program::{Event, EventKind, Program, ProgramError, Sample, PROGRAM_FORMAT};

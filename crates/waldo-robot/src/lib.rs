@@ -355,6 +355,34 @@ impl RobotFinger {
         Some([branch(s2), branch(-s2)])
     }
 
+    /// Two-link IK ignoring the joint ranges, for planners that measure how far a target
+    /// is from feasible: the elbow branch nearest `prev`, and how far (mm) the target
+    /// lies outside the annulus the links reach (0 inside; outside, the straight or
+    /// folded chain pointing at the target). `None` for other than two joints.
+    pub fn ik_unlimited(&self, target: Point2<f64>, prev: &[f64]) -> Option<([f64; 2], f64)> {
+        if self.dof() != 2 || !(target.x.is_finite() && target.y.is_finite()) {
+            return None;
+        }
+        let (l1, l2) = (self.links[0], self.links[1]);
+        let r = (target - self.base).norm();
+        let (lo, hi) = ((l1 - l2).abs(), l1 + l2);
+        let excess = (r - hi).max(lo - r).max(0.0);
+        let reachable = if excess > 0.0 && r > 0.0 {
+            self.base + (target - self.base) * (r.clamp(lo, hi) / r)
+        } else {
+            target
+        };
+        let sols = self.two_link(0, self.base, self.base_angle, reachable)?;
+        let d = |c: &(f64, f64)| wrap(c.0 - prev[0]).powi(2) + wrap(c.1 - prev[1]).powi(2);
+        let best = if d(&sols[0]) <= d(&sols[1]) { sols[0] } else { sols[1] };
+        Some(([best.0, best.1], excess))
+    }
+
+    /// How far joint angles are outside their ranges (rad, summed over joints; 0 inside).
+    pub fn limit_excess(&self, q: &[f64]) -> f64 {
+        self.joints.iter().zip(q).map(|(j, v)| (j.min - v).max(0.0) + (v - j.max).max(0.0)).sum()
+    }
+
     /// Inverse kinematics for a tip position: the solution within limits nearest `prev`
     /// (two links: the elbow branch; three links: the tip orientation nearest the one
     /// `prev` had, searched outward from it). Writes `q`; errors when no solution inside
