@@ -1,0 +1,154 @@
+//! The commanded hand's input filter.
+//!
+//! A glove is noisy: 0.5° of joint noise is about 1 mm of fingertip jitter at 100 Hz.
+//! Unfiltered, that jitter moves a held object, and a finger whose spring is near the
+//! edge of its friction cone can be made to slide by it. The filter smooths the raw
+//! glove record (all 22 sensors; the sensor → joint model is affine, so this is the
+//! same as smoothing the joint angles) before the forward kinematics, so the commanded
+//! hand stays a posture of the hand model.
+//!
+//! [`TipFilter::Critical`] is a critically damped second-order low-pass, two cascaded
+//! exponential smoothers with the time constant τ each, exact for any time step
+//! (α = 1 − e^{−Δt/τ}): transfer function 1/(τs + 1)², no overshoot on a step, and a
+//! steady lag on a ramp of 2a/(1 − a)·Δt with a = e^{−Δt/τ} (→ 2τ as Δt → 0): 11.6 ms
+//! for the default τ = 10 ms at 100 Hz, i.e. 0.23 mm at 20 mm/s. White noise keeps
+//! 0.53 of its standard deviation at that setting (both measured by the tests below).
+//! [`TipFilter::None`] passes the record through.
+
+use waldo_hand::{GloveRecord, SENSOR_COUNT};
+
+/// The commanded-hand filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TipFilter {
+    /// Raw records (the thesis's behaviour).
+    None,
+    /// Critically damped second order with time constant `tau_s` (s) per pole.
+    Critical { tau_s: f64 },
+}
+
+impl Default for TipFilter {
+    /// τ = 10 ms: a 20 ms ramp lag, half the jitter.
+    fn default() -> Self {
+        TipFilter::Critical { tau_s: 0.010 }
+    }
+}
+
+impl TipFilter {
+    /// The steady lag on a ramp sampled every `dt` seconds (s).
+    pub fn ramp_lag_s(&self, dt: f64) -> f64 {
+        match self {
+            TipFilter::None => 0.0,
+            TipFilter::Critical { tau_s } => {
+                let a = (-dt / tau_s).exp();
+                2.0 * a / (1.0 - a) * dt
+            }
+        }
+    }
+}
+
+/// The filter's state: the two smoother stages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterState {
+    stage1: [f64; SENSOR_COUNT],
+    stage2: [f64; SENSOR_COUNT],
+    primed: bool,
+}
+
+impl Default for FilterState {
+    fn default() -> Self {
+        FilterState { stage1: [0.0; SENSOR_COUNT], stage2: [0.0; SENSOR_COUNT], primed: false }
+    }
+}
+
+impl FilterState {
+    /// Forget the history: the next record passes through unchanged.
+    pub fn reset(&mut self) {
+        self.primed = false;
+    }
+
+    /// Filter one record taken `dt` seconds after the previous one. The first record
+    /// after a reset initialises the state (no start-up transient).
+    pub fn apply(&mut self, filter: &TipFilter, record: &GloveRecord, dt: f64) -> GloveRecord {
+        match filter {
+            TipFilter::None => *record,
+            TipFilter::Critical { tau_s } => {
+                if !self.primed || !(*tau_s > 0.0) {
+                    self.stage1 = record.0;
+                    self.stage2 = record.0;
+                    self.primed = true;
+                    return *record;
+                }
+                let alpha = 1.0 - (-dt / tau_s).exp();
+                for k in 0..SENSOR_COUNT {
+                    self.stage1[k] += alpha * (record.0[k] - self.stage1[k]);
+                    self.stage2[k] += alpha * (self.stage1[k] - self.stage2[k]);
+                }
+                GloveRecord(self.stage2)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ramp_lag_is_two_time_constants_and_steps_do_not_overshoot() {
+        let f = TipFilter::Critical { tau_s: 0.010 };
+        let mut s = FilterState::default();
+        let dt = 0.01;
+        let mut last = 0.0;
+        for i in 0..400 {
+            let t = i as f64 * dt;
+            let mut r = GloveRecord::default();
+            r.0[3] = t; // a ramp of 1 unit/s
+            let y = s.apply(&f, &r, dt).0[3];
+            last = t - y;
+        }
+        // Discrete lag: 2·e^{−Δt/τ}/(1 − e^{−Δt/τ})·Δt = 11.6 ms at τ = Δt = 10 ms
+        // (the continuous 2τ = 20 ms minus the sample-and-hold's advance).
+        let expect = f.ramp_lag_s(dt);
+        assert!((last - expect).abs() < 1e-9 && (expect - 0.01164).abs() < 1e-5, "lag {last} vs {expect}");
+        let mut s = FilterState::default();
+        s.apply(&f, &GloveRecord::default(), dt);
+        let mut one = GloveRecord::default();
+        one.0[0] = 1.0;
+        let mut peak: f64 = 0.0;
+        for _ in 0..100 {
+            peak = peak.max(s.apply(&f, &one, dt).0[0]);
+        }
+        assert!(peak <= 1.0 && peak > 0.999);
+    }
+
+    #[test]
+    fn white_noise_reduction() {
+        let f = TipFilter::Critical { tau_s: 0.010 };
+        let mut s = FilterState::default();
+        let mut x = 0x9E3779B97F4A7C15u64;
+        let (mut sum_in, mut sum_out) = (0.0, 0.0);
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let mut r = GloveRecord::default();
+            r.0[0] = u;
+            let y = s.apply(&f, &r, 0.01).0[0];
+            if i > 100 {
+                sum_in += u * u;
+                sum_out += y * y;
+            }
+        }
+        let ratio = (sum_out / sum_in).sqrt();
+        assert!((ratio - 0.53).abs() < 0.01, "{ratio}");
+    }
+
+    #[test]
+    fn none_passes_through() {
+        let mut s = FilterState::default();
+        let mut r = GloveRecord::default();
+        r.0[5] = 3.0;
+        assert_eq!(s.apply(&TipFilter::None, &r, 0.01), r);
+    }
+}

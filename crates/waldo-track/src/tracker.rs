@@ -1,0 +1,690 @@
+//! The integrated algorithm of Sec. 6.3.5 (Fig. 6-6) as named stages over
+//! (`TrackModel`, `TrackState`), in the manner of MuJoCo's `mj_step`:
+//!
+//! | stage | in ⇒ out | thesis |
+//! |---|---|---|
+//! | [`commanded_hand`] | glove record ⇒ filtered record, commanded joints, commanded tips | 6.2, 4.1 |
+//! | [`solve_pose`] (A) | start pose, virtual tips on the object, commanded tips, contacts ⇒ pose, pushing, forces | 6.3.1, Eq. 6-1, 6-2 |
+//! | [`update_contacts`] (B) | pose, commanded tips ⇒ contacts acquired / released | 6.3.2, Fig. 6-3 |
+//! | [`slide`] (C) | pose, forces, normals ⇒ at most one finger moved to ψ = 0 | 6.3.3, Eq. 6-3, 6-4 |
+//! | D | any grasp change in B or C ⇒ back to A (at most `max_grasp_loops` times) | 6.3.5 |
+//! | [`roll`] (E) | start contacts, new pose, finger IK ⇒ rolled contacts | 6.3.4, Eq. 6-5..6-14 |
+//! | [`finish`] (F) | contacts ⇒ virtual postures, virtual tips, forces; checked finite | 6.3.5 |
+//!
+//! [`step`] runs them. The state is allocated once; a step allocates nothing.
+//!
+//! Two choices beyond the thesis, both with the thesis's behaviour one option away:
+//! - the commanded hand is filtered ([`TipFilter`]; `TipFilter::None` is the thesis);
+//! - A and E are repeated `roll_passes` times (A E A E A E by default; 1 is the thesis):
+//!   the thesis solves the pose with the contacts of the previous step and rolls after,
+//!   so the pose lags the rolling by a step (a geometric factor r/(R + r) per step for a
+//!   fingertip of radius r on a sphere of radius R); repeating the pair solves the step's
+//!   pose and contacts together.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector2, Vector3};
+use waldo_hand::{Finger, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions, SENSOR_NAMES};
+use waldo_scene::{Scene, Surface, SurfacePoint};
+
+use crate::error::TrackError;
+use crate::filter::{FilterState, TipFilter};
+use crate::hand::place_tip;
+use crate::pose::equilibrium_motion;
+use crate::roll::{roll_contact, RollOptions, RollReference};
+
+/// Options of the tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackOptions {
+    /// The commanded-hand filter.
+    pub filter: TipFilter,
+    /// Which digits take part (thumb first); the others never touch the object.
+    pub fingers: [bool; 5],
+    /// Cap on the returns from D to A within one step.
+    pub max_grasp_loops: usize,
+    /// How many times the pair (A, E) runs: 1 is the thesis, more solve the step's pose
+    /// and rolling together.
+    pub roll_passes: usize,
+    /// The rolling search.
+    pub roll: RollOptions,
+    /// The thumb's IK.
+    pub thumb_ik: ThumbIkOptions,
+}
+
+impl Default for TrackOptions {
+    fn default() -> Self {
+        TrackOptions {
+            filter: TipFilter::default(),
+            fingers: [true; 5],
+            max_grasp_loops: 8,
+            roll_passes: 3,
+            roll: RollOptions::default(),
+            thumb_ik: ThumbIkOptions { tolerance_mm: 1e-9, max_iterations: 200 },
+        }
+    }
+}
+
+/// The immutable model of a tracking run: the scene, the hand model of the calibrated
+/// profile, the options.
+#[derive(Debug, Clone)]
+pub struct TrackModel {
+    pub scene: Scene,
+    pub hand: HandModel,
+    pub options: TrackOptions,
+}
+
+impl TrackModel {
+    pub fn new(scene: Scene, profile: HandProfile, options: TrackOptions) -> Self {
+        TrackModel { scene, hand: HandModel::new(profile), options }
+    }
+}
+
+/// One finger of the virtual hand and its contact, in the object frame where it is
+/// fixed on the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerState {
+    /// In contact (the hysteresis state of Sec. 6.3.2).
+    pub contact: bool,
+    /// In contact and pushing: the commanded fingertip's cap overlaps the object (its
+    /// fingertip point is nearer than r to the surface). Only these exert force.
+    pub pushing: bool,
+    /// What happened to the finger in the last step.
+    pub acquired: bool,
+    pub released: bool,
+    pub slid: bool,
+    pub rolled: bool,
+    /// The virtual fingertip point (cap centre), object frame (d_curr of Eq. 6-1).
+    pub tip_obj: Point3<f64>,
+    /// The contact point on the object surface, object frame (ᵒᵇʲc of Eq. 6-5).
+    pub contact_obj: Point3<f64>,
+    /// The object's outward normal at the contact, object frame.
+    pub normal_obj: Vector3<f64>,
+    /// The virtual fingertip frame's orientation in the object frame.
+    pub tip_rot_obj: Matrix3<f64>,
+    /// The contact point in the fingertip frame (ᵗⁱᵖc of Eq. 6-5).
+    pub contact_tip: Point3<f64>,
+    /// The spring force on the object (base frame), k(d_comm − d_curr) when pushing.
+    pub force: Vector3<f64>,
+    /// The rolling displacement found in this step (warm start of the next pass).
+    pub roll_b: Vector2<f64>,
+}
+
+impl Default for FingerState {
+    fn default() -> Self {
+        FingerState {
+            contact: false,
+            pushing: false,
+            acquired: false,
+            released: false,
+            slid: false,
+            rolled: false,
+            tip_obj: Point3::origin(),
+            contact_obj: Point3::origin(),
+            normal_obj: Vector3::z(),
+            tip_rot_obj: Matrix3::identity(),
+            contact_tip: Point3::origin(),
+            force: Vector3::zeros(),
+            roll_b: Vector2::zeros(),
+        }
+    }
+}
+
+/// Counters over a run (for reports; never read by the algorithm).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackStats {
+    pub steps: u64,
+    pub acquisitions: u64,
+    pub releases: u64,
+    pub slides: u64,
+    /// Steps whose D loop hit `max_grasp_loops`.
+    pub grasp_loop_caps: u64,
+    /// Pose solves whose pushing set did not settle.
+    pub pose_unsettled: u64,
+    /// Rolls that could not start (IK out of reach) and kept the contact fixed.
+    pub roll_failures: u64,
+    /// Rolls that ended above tolerance.
+    pub roll_unconverged: u64,
+    /// Virtual postures that IK could not place (the previous posture was kept).
+    pub ik_failures: u64,
+}
+
+/// The tracker's mutable state (the "data" of the model/data pair).
+#[derive(Debug, Clone)]
+pub struct TrackState {
+    /// The object's pose: object frame → base frame.
+    pub pose: Isometry3<f64>,
+    /// Per digit, thumb first.
+    pub fingers: [FingerState; 5],
+    /// The commanded hand: the filtered record, its joints and fingertip points.
+    pub commanded_record: GloveRecord,
+    pub commanded_joints: HandJoints,
+    pub commanded: [Point3<f64>; 5],
+    /// The virtual hand: its posture and fingertip points (base frame).
+    pub virtual_joints: HandJoints,
+    pub virtual_tips: [Point3<f64>; 5],
+    /// D → A returns in the last step.
+    pub grasp_loops: usize,
+    pub stats: TrackStats,
+    start_pose: Isometry3<f64>,
+    start_fingers: [FingerState; 5],
+    start_virtual_joints: HandJoints,
+    filter: FilterState,
+    cmd_data: HandData,
+    scratch: HandData,
+    initialised: bool,
+}
+
+impl TrackState {
+    /// A fresh state at the scene's pose; the first step places the fingers.
+    pub fn new(model: &TrackModel) -> Self {
+        TrackState {
+            pose: model.scene.pose,
+            fingers: [FingerState::default(); 5],
+            commanded_record: GloveRecord::default(),
+            commanded_joints: HandJoints::default(),
+            commanded: [Point3::origin(); 5],
+            virtual_joints: HandJoints::default(),
+            virtual_tips: [Point3::origin(); 5],
+            grasp_loops: 0,
+            stats: TrackStats::default(),
+            start_pose: model.scene.pose,
+            start_fingers: [FingerState::default(); 5],
+            start_virtual_joints: HandJoints::default(),
+            filter: FilterState::default(),
+            cmd_data: HandData::new(),
+            scratch: HandData::new(),
+            initialised: false,
+        }
+    }
+
+    /// Start over: the next step is treated as the first record.
+    pub fn reset(&mut self, model: &TrackModel) {
+        *self = TrackState::new(model);
+    }
+
+    /// The state after the last step, as published (Step F).
+    pub fn record(&self) -> StepRecord {
+        let rot = self.pose.rotation;
+        StepRecord {
+            pose: self.pose,
+            contacts: self.fingers.map(|f| f.contact),
+            pushing: self.fingers.map(|f| f.pushing),
+            contact_points: self.fingers.map(|f| self.pose * f.contact_obj),
+            normals: self.fingers.map(|f| rot * f.normal_obj),
+            forces: self.fingers.map(|f| f.force),
+            virtual_tips: self.virtual_tips,
+            commanded_tips: self.commanded,
+            slid: self.fingers.map(|f| f.slid),
+            acquired: self.fingers.map(|f| f.acquired),
+            released: self.fingers.map(|f| f.released),
+            grasp_loops: self.grasp_loops,
+        }
+    }
+}
+
+/// What Step F publishes: everything a trajectory file or a viewer needs (base frame).
+/// Contact points and normals are meaningful for fingers in contact only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRecord {
+    pub pose: Isometry3<f64>,
+    pub contacts: [bool; 5],
+    pub pushing: [bool; 5],
+    pub contact_points: [Point3<f64>; 5],
+    pub normals: [Vector3<f64>; 5],
+    pub forces: [Vector3<f64>; 5],
+    pub virtual_tips: [Point3<f64>; 5],
+    pub commanded_tips: [Point3<f64>; 5],
+    pub slid: [bool; 5],
+    pub acquired: [bool; 5],
+    pub released: [bool; 5],
+    pub grasp_loops: usize,
+}
+
+/// A numerical margin for the pushing test inside the pose solve, so that a spring
+/// relaxed to zero length (a single finger pushing the object along) does not flip the
+/// active set by rounding.
+const PUSH_TOL: f64 = 1e-7;
+
+/// One glove record through the whole algorithm (Fig. 6-6). `dt` is the time since the
+/// previous record (s). On error the state is left as before the step.
+pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -> Result<(), TrackError> {
+    // Inputs are checked at the boundary (cf. MuJoCo's mj_checkPos): no NaN gets in.
+    if let Some(k) = record.0.iter().position(|v| !v.is_finite()) {
+        return Err(TrackError::NonFiniteRecord { sensor: SENSOR_NAMES[k], value: record.0[k] });
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(TrackError::BadTimeStep(dt));
+    }
+    let first = !d.initialised;
+    if first {
+        d.filter.reset();
+    }
+    commanded_hand(m, d, record, dt)?;
+    if first {
+        initial_contacts(m, d);
+        d.initialised = true;
+    }
+    begin(d);
+    let mut loops = 0;
+    loop {
+        solve_pose(m, d); // A
+        let mut changed = update_contacts(m, d); // B
+        changed |= slide(m, d); // C
+        if !changed {
+            break;
+        }
+        if loops >= m.options.max_grasp_loops {
+            d.stats.grasp_loop_caps += 1;
+            break;
+        }
+        loops += 1; // D: the grasp changed, solve the pose again
+    }
+    d.grasp_loops = loops;
+    let passes = m.options.roll_passes.max(1);
+    for pass in 0..passes {
+        roll(m, d); // E
+        if pass + 1 < passes {
+            solve_pose(m, d);
+        }
+    }
+    if let Err(e) = finish(m, d) {
+        // Keep the state of before the step.
+        d.pose = d.start_pose;
+        d.fingers = d.start_fingers;
+        d.virtual_joints = d.start_virtual_joints;
+        return Err(e);
+    }
+    d.stats.steps += 1;
+    Ok(())
+}
+
+/// The commanded hand: record ⇒ filtered record ⇒ commanded joints ⇒ commanded tips
+/// (forward kinematics under the calibrated profile, Sec. 6.2).
+pub fn commanded_hand(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -> Result<(), TrackError> {
+    let filtered = d.filter.apply(&m.options.filter, record, dt);
+    m.hand.forward_record(&mut d.cmd_data, &filtered);
+    let mut tips = [Point3::origin(); 5];
+    for f in Finger::ALL {
+        let p = d.cmd_data.tip(f);
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Err(TrackError::NonFiniteTip { finger: f.name() });
+        }
+        tips[f.index()] = p;
+    }
+    d.commanded_record = filtered;
+    d.commanded_joints = d.cmd_data.joints;
+    d.commanded = tips;
+    Ok(())
+}
+
+/// Place a finger in contact where its commanded tip projects onto the offset surface
+/// (the nearest place where its cap touches the object): object frame.
+fn touch_at(f: &mut FingerState, sp: &SurfacePoint, r: f64) {
+    f.contact_obj = sp.point;
+    f.normal_obj = sp.normal;
+    f.tip_obj = sp.point + sp.normal * r;
+    f.roll_b = Vector2::zeros();
+}
+
+/// The first record: the object at the scene's pose, each taking-part finger in
+/// contact when the scene lists it, or (no list) when its commanded tip is within r of
+/// the surface.
+fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
+    let r = m.scene.fingertip_radius;
+    d.pose = m.scene.pose;
+    d.virtual_joints = d.commanded_joints;
+    for f in Finger::ALL {
+        let i = f.index();
+        let local = d.pose.inverse_transform_point(&d.commanded[i]);
+        let sp = m.scene.object.closest(&local);
+        let st = &mut d.fingers[i];
+        *st = FingerState::default();
+        let wanted = match m.scene.contacts {
+            Some(list) => list[i],
+            None => sp.distance <= r,
+        };
+        if m.options.fingers[i] && wanted {
+            st.contact = true;
+            st.acquired = true;
+            touch_at(st, &sp, r);
+        }
+    }
+    balance_initial_contacts(m, d);
+    // Postures for the fingers in contact, and the fingertip contact points.
+    d.start_virtual_joints = d.virtual_joints;
+    d.start_pose = d.pose;
+    place_virtual_fingers(m, d, true);
+}
+
+/// The initial contacts are placed so that the scene's pose is the equilibrium of the
+/// first record's commanded tips: the object starts at rest where the scene puts it
+/// (Sec. 6.4.1 places the model's fingers "in the same grasp configuration as the
+/// user's hand"). The commanded tips alone do not say where on the object the fingers
+/// touch — the projection onto the offset surface is right only for a squeeze along
+/// the normals — so each contact is moved along the offset surface, as little as
+/// possible (minimum-norm Gauss–Newton from the projections), until the net spring
+/// force and moment (Eq. 6-1, 6-2) at the scene's pose vanish. With three contacts
+/// that is six equations in six unknowns; with more, the least displacement; with one
+/// nothing is done (one finger cannot hold an object at rest). If the correction would
+/// exceed one fingertip radius, the projections are kept.
+fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
+    use nalgebra::{SMatrix, SVector};
+    let r = m.scene.fingertip_radius;
+    let shape = &m.scene.object;
+    let mut idx = [0usize; 5];
+    let mut n = 0;
+    let mut comm = [Point3::origin(); 5];
+    for i in 0..5 {
+        comm[i] = d.pose.inverse_transform_point(&d.commanded[i]);
+        if d.fingers[i].contact && shape.sdf(&comm[i]) < r {
+            idx[n] = i;
+            n += 1;
+        }
+    }
+    if n < 2 {
+        return;
+    }
+    let scale = 1.0 / shape.bounding_radius().max(1.0);
+    let base: [Point3<f64>; 5] = d.fingers.map(|f| f.tip_obj);
+    let basis: [(Vector3<f64>, Vector3<f64>); 5] = d.fingers.map(|f| waldo_scene::tangent_basis(&f.normal_obj));
+    let place = |k: usize, b: &SVector<f64, 10>| -> SurfacePoint {
+        let i = idx[k];
+        let (e1, e2) = basis[i];
+        shape.closest(&(base[i] + e1 * b[2 * k] + e2 * b[2 * k + 1]))
+    };
+    let residual = |b: &SVector<f64, 10>| -> SVector<f64, 6> {
+        let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+        for k in 0..n {
+            let sp = place(k, b);
+            let a = sp.point + sp.normal * r;
+            let spring = comm[idx[k]] - a;
+            force += spring;
+            moment += a.coords.cross(&spring) * scale;
+        }
+        SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
+    };
+    let mut b = SVector::<f64, 10>::zeros();
+    let mut res = residual(&b);
+    let start = res.norm();
+    for _ in 0..20 {
+        if res.norm() <= 1e-11 * (1.0 + start) {
+            break;
+        }
+        let mut jac = SMatrix::<f64, 6, 10>::zeros();
+        let h = 1e-6;
+        for j in 0..2 * n {
+            let mut bp = b;
+            bp[j] += h;
+            let mut bm = b;
+            bm[j] -= h;
+            jac.set_column(j, &((residual(&bp) - residual(&bm)) / (2.0 * h)));
+        }
+        // Minimum-norm step: Δ = −Jᵀ (J Jᵀ + εI)⁻¹ R (ε guards rank loss, e.g. the
+        // moment about the line of two contacts, which is always zero).
+        let jjt = jac * jac.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-12;
+        let Some(inv) = jjt.pseudo_inverse(1e-10).ok() else { break };
+        let step = -(jac.transpose() * (inv * res));
+        let next = b + step;
+        let next_res = residual(&next);
+        if !(next_res.norm() < res.norm()) {
+            break;
+        }
+        b = next;
+        res = next_res;
+    }
+    let moved = (0..n).all(|k| (b[2 * k].hypot(b[2 * k + 1])) <= r);
+    if !moved || !(res.norm() < start) {
+        return;
+    }
+    for k in 0..n {
+        let sp = place(k, &b);
+        touch_at(&mut d.fingers[idx[k]], &sp, r);
+    }
+}
+
+/// Save the state at the start of the step: rolling works from it, and a D loop
+/// solves from its pose.
+fn begin(d: &mut TrackState) {
+    d.start_pose = d.pose;
+    for f in d.fingers.iter_mut() {
+        f.acquired = false;
+        f.released = false;
+        f.slid = false;
+        f.rolled = false;
+        f.roll_b = Vector2::zeros();
+    }
+    d.start_fingers = d.fingers;
+    d.start_virtual_joints = d.virtual_joints;
+}
+
+/// Whether a commanded tip (base frame) pushes on the object at `pose`: its cap
+/// overlaps the object, i.e. the fingertip point is nearer than r (± margin) to the surface.
+#[inline]
+fn pushes(m: &TrackModel, pose: &Isometry3<f64>, c: &Point3<f64>, margin: f64) -> bool {
+    let local = pose.inverse_transform_point(c);
+    m.scene.object.sdf(&local) < m.scene.fingertip_radius + margin
+}
+
+/// Step A, the quasi-static pose solve (Sec. 6.3.1): (start pose, virtual tips fixed on
+/// the object, commanded tips, contacts) ⇒ (pose, pushing, forces). The pose of zero
+/// net spring force and moment (Eq. 6-1, 6-2) over the fingers that push; the pushing
+/// set is evaluated at the solved pose and the solve repeated until it settles.
+pub fn solve_pose(m: &TrackModel, d: &mut TrackState) {
+    let mut active = [false; 5];
+    for i in 0..5 {
+        active[i] = d.fingers[i].contact && pushes(m, &d.start_pose, &d.commanded[i], -PUSH_TOL);
+    }
+    let p = d.fingers.map(|f| d.start_pose * f.tip_obj);
+    let mut pose = d.start_pose;
+    let mut settled = false;
+    for _ in 0..8 {
+        pose = equilibrium_motion(&p, &d.commanded, &active) * d.start_pose;
+        let mut next = [false; 5];
+        for i in 0..5 {
+            let margin = if active[i] { PUSH_TOL } else { -PUSH_TOL };
+            next[i] = d.fingers[i].contact && pushes(m, &pose, &d.commanded[i], margin);
+        }
+        if next == active {
+            settled = true;
+            break;
+        }
+        active = next;
+    }
+    if !settled {
+        d.stats.pose_unsettled += 1;
+    }
+    d.pose = pose;
+    for i in 0..5 {
+        let st = &mut d.fingers[i];
+        st.pushing = active[i];
+        st.force = if active[i] {
+            (d.commanded[i] - pose * st.tip_obj) * m.scene.stiffness // Eq. 6-1 term
+        } else {
+            Vector3::zeros()
+        };
+    }
+}
+
+/// Step B, contact acquisition and release (Sec. 6.3.2, Fig. 6-3), on the commanded
+/// fingertip point against the object at its new pose: a free finger comes into
+/// contact when that point is inside the object or within r of its surface; a finger
+/// in contact is released when it is farther than 2r. Between r and 2r nothing
+/// changes (the hysteresis against chatter). Returns whether the grasp changed.
+pub fn update_contacts(m: &TrackModel, d: &mut TrackState) -> bool {
+    let r = m.scene.fingertip_radius;
+    let mut changed = false;
+    for i in 0..5 {
+        if !m.options.fingers[i] {
+            continue;
+        }
+        let local = d.pose.inverse_transform_point(&d.commanded[i]);
+        let sp = m.scene.object.closest(&local);
+        let st = &mut d.fingers[i];
+        if !st.contact && sp.distance <= r {
+            st.contact = true;
+            st.acquired = true;
+            touch_at(st, &sp, r);
+            d.stats.acquisitions += 1;
+            changed = true;
+        } else if st.contact && sp.distance > 2.0 * r {
+            st.contact = false;
+            st.pushing = false;
+            st.released = true;
+            st.force = Vector3::zeros();
+            d.stats.releases += 1;
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// Step C, sliding (Sec. 6.3.3): a pushing finger whose spring force leaves the
+/// friction cone, ψ > atan μ with ψ the angle between the force and the inward normal
+/// (Eq. 6-3), may slide; only the one with the largest tangential force
+/// k‖d_comm − d_curr‖ sin ψ slides (Eq. 6-4 — the text prints cos ψ, which is the
+/// normal part), to the nearest place where it touches the object with ψ = 0: where
+/// its commanded tip projects onto the offset surface. Returns whether one slid.
+pub fn slide(m: &TrackModel, d: &mut TrackState) -> bool {
+    let cone = m.scene.friction.atan();
+    let mut best: Option<(usize, f64)> = None;
+    for i in 0..5 {
+        let st = &d.fingers[i];
+        if !(st.contact && st.pushing) {
+            continue;
+        }
+        let spring = d.commanded[i] - d.pose * st.tip_obj;
+        let len = spring.norm();
+        if !(len > 1e-12) {
+            continue;
+        }
+        let inward = -(d.pose.rotation * st.normal_obj);
+        let cos_psi = (spring.dot(&inward) / len).clamp(-1.0, 1.0); // Eq. 6-3
+        let psi = cos_psi.acos();
+        if psi > cone + 1e-12 {
+            let tangential = m.scene.stiffness * len * psi.sin(); // Eq. 6-4 (sin ψ)
+            if best.map_or(true, |(_, t)| tangential > t) {
+                best = Some((i, tangential));
+            }
+        }
+    }
+    let Some((i, _)) = best else { return false };
+    let local = d.pose.inverse_transform_point(&d.commanded[i]);
+    let sp = m.scene.object.closest(&local);
+    let st = &mut d.fingers[i];
+    touch_at(st, &sp, m.scene.fingertip_radius);
+    st.slid = true;
+    st.force = (d.commanded[i] - d.pose * st.tip_obj) * m.scene.stiffness;
+    d.stats.slides += 1;
+    true
+}
+
+/// Step E, rolling (Sec. 6.3.4): each finger that was in contact at the start of the
+/// step and has neither slid nor lost (or newly gained) contact rolls from its start
+/// contact to the one consistent with the object's new pose and the finger's IK
+/// (the thumb's resolved nearest its previous virtual posture). Contacts that cannot
+/// roll (IK out of reach) stay where they are on the object.
+pub fn roll(m: &TrackModel, d: &mut TrackState) {
+    let r = m.scene.fingertip_radius;
+    let pose = d.pose;
+    let rot_t = *pose.rotation.to_rotation_matrix().matrix();
+    for f in Finger::ALL {
+        let i = f.index();
+        let s0 = d.start_fingers[i];
+        let st = d.fingers[i];
+        if !(s0.contact && st.contact && !st.slid && !st.acquired && !st.released) {
+            continue;
+        }
+        let reference = RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
+        let (hand, refj, opts) = (&m.hand, &d.start_virtual_joints, &m.options.thumb_ik);
+        let scratch = &mut d.scratch;
+        let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
+            let world = pose * a;
+            let (rot_w, _) = place_tip(hand, f, &world, refj, opts, scratch)?;
+            Some(rot_t.transpose() * rot_w)
+        };
+        match roll_contact(&m.scene.object, r, &reference, st.roll_b, &m.options.roll, orient) {
+            Some(out) => {
+                let st = &mut d.fingers[i];
+                st.tip_obj = out.tip;
+                st.contact_obj = out.contact;
+                st.normal_obj = out.normal;
+                st.tip_rot_obj = out.tip_rot;
+                st.roll_b = out.b;
+                st.rolled = true;
+                if !out.converged {
+                    d.stats.roll_unconverged += 1;
+                }
+            }
+            None => d.stats.roll_failures += 1,
+        }
+    }
+}
+
+/// The virtual postures for the final contacts, the virtual tips and the fingertip
+/// contact points; free fingers follow the commanded hand.
+fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
+    let r = m.scene.fingertip_radius;
+    let rot_t = *d.pose.rotation.to_rotation_matrix().matrix();
+    for f in Finger::ALL {
+        let i = f.index();
+        if d.fingers[i].contact {
+            let world = d.pose * d.fingers[i].tip_obj;
+            let reference = if initial { d.commanded_joints } else { d.start_virtual_joints };
+            match place_tip(&m.hand, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch) {
+                Some((rot_w, posture)) => {
+                    posture.store(f, &mut d.virtual_joints);
+                    d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_w;
+                }
+                None => {
+                    // Out of reach: keep the previous posture (its orientation, carried
+                    // along with the object).
+                    d.stats.ik_failures += 1;
+                    copy_digit(f, &d.start_virtual_joints, &mut d.virtual_joints);
+                    if d.fingers[i].acquired || d.fingers[i].slid {
+                        let rot_cmd = *d.cmd_data.tip_frame(f).rotation.matrix();
+                        d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_cmd;
+                    }
+                }
+            }
+            d.virtual_tips[i] = world;
+            let st = &mut d.fingers[i];
+            // Eq. 6-5: the contact point in the fingertip frame.
+            st.contact_tip = Point3::from(st.tip_rot_obj.transpose() * (-st.normal_obj * r));
+        } else {
+            copy_digit(f, &d.commanded_joints, &mut d.virtual_joints);
+            d.virtual_tips[i] = d.commanded[i];
+            let rot_cmd = *d.cmd_data.tip_frame(f).rotation.matrix();
+            d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_cmd;
+        }
+    }
+}
+
+fn copy_digit(f: Finger, from: &HandJoints, to: &mut HandJoints) {
+    match f.parallel_index() {
+        None => to.thumb = from.thumb,
+        Some(k) => to.fingers[k] = from.fingers[k],
+    }
+}
+
+/// Step F: virtual postures and tips for the final contacts, the pushing set and the
+/// spring forces at the final pose; everything checked finite.
+pub fn finish(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
+    place_virtual_fingers(m, d, false);
+    for i in 0..5 {
+        let c = d.commanded[i];
+        let pushing = d.fingers[i].contact && pushes(m, &d.pose, &c, 0.0);
+        let st = &mut d.fingers[i];
+        st.pushing = pushing;
+        st.force = if pushing { (c - d.virtual_tips[i]) * m.scene.stiffness } else { Vector3::zeros() };
+    }
+    let t = d.pose.translation.vector;
+    let q = d.pose.rotation.quaternion();
+    if !(t.iter().all(|v| v.is_finite()) && q.coords.iter().all(|v| v.is_finite())) {
+        return Err(TrackError::NonFiniteState { what: "object pose" });
+    }
+    for i in 0..5 {
+        let ok = d.virtual_tips[i].coords.iter().all(|v| v.is_finite()) && d.fingers[i].force.iter().all(|v| v.is_finite());
+        if !ok {
+            return Err(TrackError::NonFiniteState { what: "virtual fingertip" });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! End-to-end: synthetic demonstrations with ground truth (a 50 mm sphere in the
+//! thumb, index and middle, Sec. 6.4.2) tracked from their glove records.
+
+use waldo_track::metrics::compare;
+use waldo_track::synth::{make_demo, sphere_grasp, SynthOptions};
+use waldo_track::{step, TipFilter, TrackModel, TrackOptions, TrackState};
+
+fn track(demo: &waldo_track::synth::SynthDemo, profile: waldo_hand::HandProfile, options: TrackOptions) -> (Vec<nalgebra::Isometry3<f64>>, TrackState) {
+    let model = TrackModel::new(demo.scene.clone(), profile, options);
+    let mut state = TrackState::new(&model);
+    let mut poses = Vec::new();
+    for r in &demo.records {
+        step(&model, &mut state, r, 0.01).unwrap();
+        poses.push(state.pose);
+    }
+    (poses, state)
+}
+
+#[test]
+fn noise_free_tracking_follows_the_truth() {
+    let grasp = sphere_grasp(false);
+    let demo = make_demo(&grasp, &SynthOptions::default()).unwrap();
+    for (name, filter, passes, mm, rad) in [
+        ("raw", TipFilter::None, 3, 0.5, 0.01),
+        ("raw, thesis (1 pass)", TipFilter::None, 1, 0.5, 0.01),
+        ("filtered", TipFilter::default(), 3, 0.5, 0.01),
+    ] {
+        let opts = TrackOptions { filter, roll_passes: passes, ..TrackOptions::default() };
+        let (poses, state) = track(&demo, grasp.profile.clone(), opts);
+        let e = compare(&poses, &demo.truth);
+        println!(
+            "{name}: rms {:.4} mm (x {:.4} y {:.4} z {:.4}), {:.5} rad; max {:.4} mm {:.5} rad; stats {:?}",
+            e.rms_all_mm, e.rms_mm[0], e.rms_mm[1], e.rms_mm[2], e.rms_rad, e.max_mm, e.max_rad, state.stats
+        );
+        assert!(e.rms_all_mm <= mm && e.rms_rad <= rad, "{name}: {e:?}");
+        assert_eq!(state.stats.releases + state.stats.slides, 0, "{name}: {:?}", state.stats);
+        assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false]);
+    }
+}
