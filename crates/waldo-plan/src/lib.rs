@@ -18,4 +18,4 @@ pub mod program;
 
 pub use execute::{compare, execute, Execution, Reproduction};
 pub use planner::{plan, Demonstration, Deviation, Plan, PlanError, PlanOptions, PlaneMapping, Pose2, Priority};
-pub use program::{Event, EventKind, Program, ProgramError, Sample, PROGRAM_FORMAT};
+pub use program::{Event, EventKind, Program, ProgramError, ProgramObject, Sample, PROGRAM_FORMAT};

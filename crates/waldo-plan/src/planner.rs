@@ -42,6 +42,42 @@ pub struct Demonstration {
     pub grasp_axis: Vector3<f64>,
 }
 
+impl Demonstration {
+    /// A demonstration from a tracked (or true) object trajectory, its scene, and the
+    /// fingertip points at the first frame (the commanded hand's, thumb first), from
+    /// which the grasp axis is taken: thumb toward the mean of the other digits in
+    /// contact. The object must be round in the plane it turns in: a sphere, or a
+    /// cylinder turning about its axis.
+    pub fn from_trajectory(
+        traj: &waldo_scene::Trajectory,
+        scene: &waldo_scene::Scene,
+        first_tips: &[nalgebra::Point3<f64>; 5],
+    ) -> Result<Self, PlanError> {
+        use waldo_scene::Shape;
+        let radius = match &scene.object {
+            Shape::Sphere(s) => s.radius,
+            Shape::Cylinder(c) => c.radius,
+            other => return Err(PlanError::Shape(format!("{other:?}"))),
+        };
+        if traj.rows.is_empty() {
+            return Err(PlanError::Empty);
+        }
+        let c0 = traj.rows[0].contacts;
+        let others: Vec<_> = (1..5).filter(|k| c0[*k]).map(|k| first_tips[k].coords).collect();
+        if !c0[0] || others.is_empty() {
+            return Err(PlanError::NoGrasp);
+        }
+        let mean = others.iter().sum::<Vector3<f64>>() / others.len() as f64;
+        Ok(Demonstration {
+            t: traj.rows.iter().map(|r| r.t).collect(),
+            poses: traj.rows.iter().map(|r| r.pose).collect(),
+            contacts: traj.rows.iter().map(|r| r.contacts).collect(),
+            radius,
+            grasp_axis: mean - first_tips[0].coords,
+        })
+    }
+}
+
 /// Per-axis priority weights of the alternative trajectory (Sec. 7.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Priority {
@@ -142,6 +178,8 @@ pub enum PlanError {
     NoPlacement(String),
     #[error("the object radius must be positive, got {0}")]
     Radius(f64),
+    #[error("the first planner handles round objects (a sphere, or a cylinder turning about its axis), not {0}")]
+    Shape(String),
 }
 
 /// One robot finger's rolling contact.
@@ -347,6 +385,11 @@ pub fn plan(demo: &Demonstration, robot: &RobotModel, opts: &PlanOptions) -> Res
         samples,
         events,
         squeeze_mm: opts.squeeze_mm,
+        object: Some(crate::program::ProgramObject {
+            radius: demo.radius,
+            planned: planned.iter().map(|p| [p.x, p.y, p.theta]).collect(),
+            demonstrated: demo_pose.iter().map(|p| [p.x, p.y, p.theta]).collect(),
+        }),
     };
     let mapping = PlaneMapping {
         normal: mapping_axes.0,

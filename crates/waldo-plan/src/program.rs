@@ -56,6 +56,21 @@ pub struct Program {
     /// finger in contact): its internal grasp force through the impedance control.
     #[serde(default)]
     pub squeeze_mm: f64,
+    /// Optional: the object the program is for and the motion it should produce, for a
+    /// simulated run to check against.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<ProgramObject>,
+}
+
+/// The object a program handles, in the robot's plane.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProgramObject {
+    /// Radius of the round object in the plane (mm).
+    pub radius: f64,
+    /// Per sample: [x, y, θ] the program should move the object to (mm, rad).
+    pub planned: Vec<[f64; 3]>,
+    /// Per sample: [x, y, θ] of the demonstration brought into the plane.
+    pub demonstrated: Vec<[f64; 3]>,
 }
 
 /// Why a program was refused.
@@ -114,6 +129,19 @@ impl Program {
                 }
             }
         }
+        if let Some(o) = &self.object {
+            if !(o.radius.is_finite() && o.radius > 0.0) {
+                return bad(format!("field `object.radius`: must be positive, got {}", o.radius));
+            }
+            for (name, path) in [("planned", &o.planned), ("demonstrated", &o.demonstrated)] {
+                if path.len() != self.samples.len() {
+                    return bad(format!("field `object.{name}`: {} poses for {} samples", path.len(), self.samples.len()));
+                }
+                if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+                    return bad(format!("object.{name}[{i}]: not finite"));
+                }
+            }
+        }
         let (t0, t1) = (self.samples[0].t, last_t);
         for (i, e) in self.events.iter().enumerate() {
             if !e.t.is_finite() || e.t < t0 - 1e-9 || e.t > t1 + 1e-9 {
@@ -160,6 +188,7 @@ mod tests {
             samples: vec![Sample { t: 0.0, q: q.clone() }, Sample { t: 0.01, q }],
             events: vec![Event { t: 0.0, kind: EventKind::Grasp, finger: "left".into() }],
             squeeze_mm: 2.0,
+            object: None,
         }
     }
 

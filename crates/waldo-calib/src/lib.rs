@@ -1,0 +1,45 @@
+//! # waldo-calib
+//!
+//! Closed-loop calibration of the hand model to one person (thesis Sec. 4.2 and
+//! Appendix B), with no external sensor: the person touches the thumb's tip to a
+//! finger's tip and moves while keeping contact; every glove record is then a closed
+//! kinematic chain, and the distance between the two modelled tips is the model's error.
+//!
+//! - [`calibrate`]: fits the free parameters of a [`waldo_hand::HandProfile`] to a
+//!   recording's paired rows. One pair (thumb–index) is the two-fingered calibration of
+//!   Sec. 4.2.1; several pairs are fitted simultaneously (Sec. 4.2.2.4, Eq. 4-23, B-21).
+//!   The fit is Gauss–Newton on the stacked closures Δd = d_T − d_f with a potential
+//!   well around p0 (Eq. 4-17, B-16), Marquardt scaling and damping (ERRATA's Eq. 4-19,
+//!   4-22) and adaptive step reduction; [`CalibOptions`] chooses the method (offsets,
+//!   gains, full), the well centre and the fixed/free parameters ([`Selection`]).
+//! - [`Report`]: RMS closure per pair and per row, iterations, convergence, how far each
+//!   parameter moved in units of its well radius ρ, and which ones press against the
+//!   well; text via `Display`, JSON via serde.
+//! - [`separation`]: the rod test of Figure 4-2 (computed vs known tip separation per
+//!   rod, regression slope through the origin).
+//! - `synth` (feature `synth`): simulated calibration recordings from a known hand,
+//!   for tests and benchmarks.
+//!
+//! ```
+//! use waldo_calib::{calibrate, CalibOptions};
+//! use waldo_hand::{GloveRecording, HandProfile};
+//! # fn run(rec: &GloveRecording) -> Result<(), waldo_calib::CalibError> {
+//! let fit = calibrate(&rec.rows, &HandProfile::default(), &CalibOptions::default())?;
+//! println!("RMS closure {:.2} mm after {} iterations", fit.report.rms_mm, fit.report.iterations);
+//! # Ok(()) }
+//! ```
+
+pub mod error;
+pub mod fit;
+pub mod qr;
+pub mod report;
+pub mod select;
+pub mod separation;
+#[cfg(feature = "synth")]
+pub mod synth;
+
+pub use error::CalibError;
+pub use fit::{calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress};
+pub use report::{Mode, PairReport, ParamReport, Report, RowClosure, Stop, PRESSED_RHO};
+pub use select::{parse_param, Method, Selection};
+pub use separation::{separation_test, RodReport, SeparationReport};

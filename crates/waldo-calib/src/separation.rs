@@ -1,0 +1,107 @@
+//! The separation test of Sec. 4.2.1.4 and Figure 4-2: the person holds rods of known
+//! length between the thumb tip and a finger tip; the calibrated model should compute
+//! tip separations proportional to the rod lengths. Reports the computed separation per
+//! rod (mean, standard deviation), the regression slope through the origin (linearity
+//! matters more than exact size, the thesis notes) and the residuals. The figure itself
+//! is drawn by `waldo-plot`'s `separation_plot`.
+
+use std::fmt;
+
+use serde::Serialize;
+use waldo_hand::{Finger, GloveRow, HandData, HandModel, HandProfile};
+
+use crate::error::CalibError;
+
+/// The computed separations of one rod.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RodReport {
+    /// The rod's known length (mm).
+    pub separation_mm: f64,
+    pub points: usize,
+    /// Mean computed tip separation (mm).
+    pub mean_mm: f64,
+    /// Sample standard deviation of the computed separation (mm; 0 for one point).
+    pub sd_mm: f64,
+}
+
+/// The result of a separation test.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SeparationReport {
+    /// One entry per distinct known separation, shortest first.
+    pub rods: Vec<RodReport>,
+    /// Number of rows used (rows with a `separation_mm`).
+    pub points: usize,
+    /// Slope k of computed = k · known, least squares through the origin over all
+    /// points; `None` when every known separation is 0.
+    pub slope: Option<f64>,
+    /// RMS of computed − k · known (mm): the non-linearity and scatter.
+    pub rms_residual_mm: f64,
+    /// RMS of computed − known (mm): the absolute error.
+    pub rms_error_mm: f64,
+    /// The fingers paired with the thumb in the used rows.
+    pub pairs: Vec<Finger>,
+}
+
+/// Compute the separation test for a recording under a profile. Rows without a
+/// `separation_mm` are skipped; a row without a `pair` uses the index.
+pub fn separation_test(rows: &[GloveRow], profile: &HandProfile) -> Result<SeparationReport, CalibError> {
+    profile.validate().map_err(|source| CalibError::Profile { what: "hand", source })?;
+    let model = HandModel::new(*profile);
+    let mut data = HandData::new();
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    let mut pairs: Vec<Finger> = Vec::new();
+    for r in rows {
+        let Some(known) = r.separation_mm else { continue };
+        let pair = r.pair.unwrap_or(Finger::Index);
+        if !pairs.contains(&pair) {
+            pairs.push(pair);
+        }
+        model.forward_record(&mut data, &r.record);
+        let computed = (data.tip(Finger::Thumb) - data.tip(pair)).norm();
+        if !computed.is_finite() {
+            return Err(CalibError::NonFinite { what: "hand", line: r.line });
+        }
+        points.push((known, computed));
+    }
+    if points.is_empty() {
+        return Err(CalibError::NoSeparations);
+    }
+    pairs.sort();
+    let mut knowns: Vec<f64> = points.iter().map(|p| p.0).collect();
+    knowns.sort_by(f64::total_cmp);
+    knowns.dedup();
+    let rods = knowns
+        .iter()
+        .map(|&s| {
+            let c: Vec<f64> = points.iter().filter(|p| p.0 == s).map(|p| p.1).collect();
+            let n = c.len() as f64;
+            let mean = c.iter().sum::<f64>() / n;
+            let var = if c.len() > 1 { c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+            RodReport { separation_mm: s, points: c.len(), mean_mm: mean, sd_mm: var.sqrt() }
+        })
+        .collect();
+    let sxx: f64 = points.iter().map(|p| p.0 * p.0).sum();
+    let sxy: f64 = points.iter().map(|p| p.0 * p.1).sum();
+    let slope = (sxx > 0.0).then(|| sxy / sxx);
+    let n = points.len() as f64;
+    let k = slope.unwrap_or(0.0);
+    let rms_residual_mm = (points.iter().map(|p| (p.1 - k * p.0).powi(2)).sum::<f64>() / n).sqrt();
+    let rms_error_mm = (points.iter().map(|p| (p.1 - p.0).powi(2)).sum::<f64>() / n).sqrt();
+    Ok(SeparationReport { rods, points: points.len(), slope, rms_residual_mm, rms_error_mm, pairs })
+}
+
+impl fmt::Display for SeparationReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let pairs: Vec<&str> = self.pairs.iter().map(|p| p.name()).collect();
+        writeln!(f, "separation test: {} points, thumb–{}", self.points, pairs.join("/"))?;
+        writeln!(f, "{:>10} {:>7} {:>12} {:>9}", "known mm", "points", "computed mm", "sd mm")?;
+        for r in &self.rods {
+            writeln!(f, "{:>10.2} {:>7} {:>12.2} {:>9.2}", r.separation_mm, r.points, r.mean_mm, r.sd_mm)?;
+        }
+        match self.slope {
+            Some(k) => writeln!(f, "slope through the origin {k:.4}; RMS residual {:.2} mm", self.rms_residual_mm)?,
+            None => writeln!(f, "no slope: every known separation is 0")?,
+        }
+        writeln!(f, "RMS computed − known {:.2} mm", self.rms_error_mm)
+    }
+}

@@ -1,0 +1,73 @@
+//! The documented failures: each is a typed error, and no profile comes out of it.
+
+use waldo_calib::synth::{pinch_recording, SynthOptions};
+use waldo_calib::{calibrate, parse_param, CalibError, CalibOptions};
+use waldo_hand::{Finger, GloveRow, HandProfile};
+
+fn index_rows(n: usize) -> Vec<GloveRow> {
+    pinch_recording(&HandProfile::default(), &[Finger::Index], &SynthOptions { rows_per_pair: n, seed: 31, ..Default::default() }).rows
+}
+
+fn fit(rows: &[GloveRow], opts: &CalibOptions) -> CalibError {
+    calibrate(rows, &HandProfile::default(), opts).expect_err("the fit must fail")
+}
+
+#[test]
+fn too_few_rows() {
+    // 27 free parameters in the two-finger full calibration need at least 18 rows.
+    let e = fit(&index_rows(10), &CalibOptions::default());
+    assert!(matches!(e, CalibError::TooFewRows { rows: 10, free: 27, needed: 18 }), "{e}");
+    assert!(e.to_string().contains("too few rows"), "{e}");
+    // The offsets-only calibration has 9 free parameters: 10 rows are enough for it.
+    let opts = CalibOptions { method: waldo_calib::Method::Offsets, ..Default::default() };
+    assert!(calibrate(&index_rows(10), &HandProfile::default(), &opts).is_ok());
+}
+
+#[test]
+fn degenerate_recording() {
+    // Every pose alike: nothing tells gains from offsets.
+    let one = index_rows(1)[0];
+    let rows: Vec<GloveRow> = (0..80).map(|i| GloveRow { line: i + 2, ..one }).collect();
+    let e = fit(&rows, &CalibOptions::default());
+    assert!(matches!(e, CalibError::Degenerate { .. }), "{e}");
+    assert!(e.to_string().contains("degenerate"), "{e}");
+    // A free parameter that no recorded tip depends on is degenerate too.
+    let opts = CalibOptions { free: vec![parse_param("pinky.gain.mpj").unwrap()], ..Default::default() };
+    let e = fit(&index_rows(80), &opts);
+    assert!(matches!(e, CalibError::Degenerate { ref weakest, .. } if weakest.contains("pinky.gain.mpj")), "{e}");
+}
+
+#[test]
+fn pinky_and_missing_pairs() {
+    let mut rows = index_rows(40);
+    for r in rows.iter_mut().skip(30) {
+        r.pair = Some(Finger::Pinky);
+    }
+    let e = fit(&rows, &CalibOptions::default());
+    assert!(matches!(e, CalibError::PinkyPair { line: 32 }), "{e}");
+    assert!(e.to_string().contains("not calibrated"), "{e}");
+    // Asking for the index alone ignores the pinky rows.
+    let opts = CalibOptions { pairs: Some(vec![Finger::Index]), ..Default::default() };
+    let ok = calibrate(&rows, &HandProfile::default(), &opts).unwrap();
+    assert_eq!(ok.report.skipped_rows, 10);
+    // A pair asked for but absent.
+    let opts = CalibOptions { pairs: Some(vec![Finger::Index, Finger::Ring]), ..Default::default() };
+    assert!(matches!(fit(&index_rows(40), &opts), CalibError::PairMissing { pair: Finger::Ring }));
+    // No pair at all.
+    let rows: Vec<GloveRow> = index_rows(40).into_iter().map(|r| GloveRow { pair: None, ..r }).collect();
+    assert!(matches!(fit(&rows, &CalibOptions::default()), CalibError::NoPairs));
+}
+
+#[test]
+fn bad_parameters_and_profiles() {
+    let opts = CalibOptions { free: vec![parse_param("index.base_z").unwrap()], ..Default::default() };
+    let e = fit(&index_rows(40), &opts);
+    assert!(matches!(e, CalibError::BadParam { .. }) && e.to_string().contains("index.base_z"), "{e}");
+    assert!(parse_param("index.L5").is_err());
+    let mut bad = HandProfile::default();
+    bad.thumb.lengths[1] = -3.0;
+    let e = calibrate(&index_rows(40), &bad, &CalibOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("thumb.lengths[1]"), "{e}");
+    let e = fit(&index_rows(40), &CalibOptions { well: Some(bad), ..Default::default() });
+    assert!(e.to_string().contains("well"), "{e}");
+}

@@ -1,0 +1,188 @@
+//! `waldo plan` and `waldo execute`: a demonstration → a robot program → its simulated run.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde_json::json;
+use waldo_hand::{GloveRecording, HandData, HandModel};
+use waldo_plan::{compare, execute, plan, Demonstration, Plan, PlanOptions, Pose2, Priority, Program};
+use waldo_robot::RobotModel;
+use waldo_scene::{Scene, Trajectory};
+
+use crate::cmd::hand::load_profile;
+use crate::output::print_json;
+
+/// A shipped robot by name, or a description file.
+pub fn load_robot(spec: &str) -> Result<RobotModel> {
+    if let Some(r) = RobotModel::builtin(spec) {
+        return Ok(r);
+    }
+    Ok(RobotModel::read(Path::new(spec))?)
+}
+
+/// `x=1,y=1,rot=10`: the per-axis priority weights.
+pub fn parse_priority(s: &str) -> Result<Priority> {
+    let mut p = Priority::default();
+    for part in s.split(',').filter(|p| !p.trim().is_empty()) {
+        let (k, v) = part.split_once('=').with_context(|| format!("--priority: `{part}` is not AXIS=WEIGHT"))?;
+        let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).with_context(|| format!("--priority: `{v}` is not a non-negative number"))?;
+        match k.trim() {
+            "x" => p.x = v,
+            "y" => p.y = v,
+            "rot" | "theta" => p.rot = v,
+            other => bail!("--priority: unknown axis `{other}` (x, y or rot)"),
+        }
+    }
+    Ok(p)
+}
+
+#[derive(Args)]
+pub struct PlanArgs {
+    /// Object trajectory (CSV, from `waldo track`, or a true trajectory).
+    pub trajectory: PathBuf,
+    /// The scene the trajectory was made in.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// The demonstration's glove recording (for the grasp at the first frame).
+    #[arg(long)]
+    pub demo: PathBuf,
+    /// Hand profile of the demonstrator (default: the defaults).
+    #[arg(long)]
+    pub hand: Option<PathBuf>,
+    /// Robot: `dexter`, `explorer`, or a description file.
+    #[arg(long, default_value = "dexter")]
+    pub robot: String,
+    /// Output program (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Priority weights where the demonstration cannot be followed: x=W,y=W,rot=W
+    /// (x, y in mm; rotation as arc length at the object's surface).
+    #[arg(long, default_value = "x=1,y=1,rot=1")]
+    pub priority: String,
+    /// Grip squeeze: commanded penetration per fingertip (mm).
+    #[arg(long, default_value_t = 2.0)]
+    pub squeeze: f64,
+    /// Print one JSON document.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Plan from files; shared with `waldo demo`.
+pub fn plan_files(
+    trajectory: &Path,
+    scene: &Path,
+    demo: &Path,
+    hand: Option<&Path>,
+    robot: &RobotModel,
+    opts: &PlanOptions,
+) -> Result<Plan> {
+    let traj = Trajectory::read(trajectory)?;
+    let scene = Scene::read(scene)?;
+    let rec = GloveRecording::read(demo)?;
+    let Some(first) = rec.rows.first() else { bail!("{}: the recording has no rows", demo.display()) };
+    let model = HandModel::new(load_profile(hand)?);
+    let mut data = HandData::new();
+    model.forward_record(&mut data, &first.record);
+    let d = Demonstration::from_trajectory(&traj, &scene, &data.tips())?;
+    Ok(plan(&d, robot, opts)?)
+}
+
+pub fn plan_json(p: &Plan) -> serde_json::Value {
+    let d = &p.deviation;
+    let m = &p.mapping;
+    json!({
+        "robot": p.program.robot,
+        "samples": p.program.samples.len(),
+        "events": p.program.events.len(),
+        "plane_normal": [m.normal.x, m.normal.y, m.normal.z],
+        "robot_x": [m.e1.x, m.e1.y, m.e1.z],
+        "start": [m.start.x, m.start.y],
+        "dropped": {"out_of_plane_rms_mm": m.out_of_plane_rms_mm, "off_axis_rotation_rms_rad": m.off_axis_rotation_rms_rad},
+        "deviation": {
+            "rms_mm": {"x": d.rms_x_mm, "y": d.rms_y_mm},
+            "max_mm": {"x": d.max_x_mm, "y": d.max_y_mm},
+            "rms_rad": d.rms_rot_rad,
+            "max_rad": d.max_rot_rad,
+            "frames": d.frames_deviating,
+            "first_t": d.first_deviation_t,
+        }
+    })
+}
+
+pub fn run_plan(a: PlanArgs) -> Result<()> {
+    let robot = load_robot(&a.robot)?;
+    if !(a.squeeze.is_finite() && a.squeeze >= 0.0) {
+        bail!("--squeeze: must be a non-negative number of mm");
+    }
+    let opts = PlanOptions { priority: parse_priority(&a.priority)?, squeeze_mm: a.squeeze, start: None };
+    let p = plan_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref(), &robot, &opts)?;
+    p.program.write(&a.out, &robot)?;
+    if a.json {
+        return print_json(&plan_json(&p));
+    }
+    let d = &p.deviation;
+    println!("program for {} written to {} ({} samples, {} events)", robot.name, a.out.display(), p.program.samples.len(), p.program.events.len());
+    println!(
+        "plane normal ({:.3}, {:.3}, {:.3}); dropped: {:.2} mm out of plane, {:.4} rad about other axes (RMS)",
+        p.mapping.normal.x, p.mapping.normal.y, p.mapping.normal.z, p.mapping.out_of_plane_rms_mm, p.mapping.off_axis_rotation_rms_rad
+    );
+    if d.frames_deviating == 0 {
+        println!("the demonstration is followed exactly in the plane");
+    } else {
+        println!(
+            "deviates in {} frames from t = {:.2} s: RMS x {:.2} mm, y {:.2} mm, rotation {:.4} rad (max {:.2}, {:.2} mm, {:.4} rad)",
+            d.frames_deviating, d.first_deviation_t.unwrap_or(0.0), d.rms_x_mm, d.rms_y_mm, d.rms_rot_rad, d.max_x_mm, d.max_y_mm, d.max_rot_rad
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct ExecuteArgs {
+    /// Robot program (JSON, from `waldo plan`).
+    pub program: PathBuf,
+    /// Robot: `dexter`, `explorer`, or a description file.
+    #[arg(long, default_value = "dexter")]
+    pub robot: String,
+    /// Print one JSON document.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn pose(p: &[f64; 3]) -> Pose2 {
+    Pose2 { x: p[0], y: p[1], theta: p[2] }
+}
+
+/// Execute a program and compare; shared with `waldo demo`.
+pub fn execute_program(prog: &Program, robot: &RobotModel) -> Result<(waldo_plan::Execution, waldo_plan::Reproduction, waldo_plan::Reproduction)> {
+    let Some(obj) = &prog.object else { bail!("the program names no object to run against (plan it with `waldo plan`)") };
+    let planned: Vec<Pose2> = obj.planned.iter().map(pose).collect();
+    let demonstrated: Vec<Pose2> = obj.demonstrated.iter().map(pose).collect();
+    let run = execute(prog, robot, obj.radius, planned[0]);
+    let vs_plan = compare(&run.poses, &planned);
+    let vs_demo = compare(&run.poses, &demonstrated);
+    Ok((run, vs_plan, vs_demo))
+}
+
+pub fn run_execute(a: ExecuteArgs) -> Result<()> {
+    let robot = load_robot(&a.robot)?;
+    let prog = Program::read(&a.program, &robot)?;
+    let (run, vs_plan, vs_demo) = execute_program(&prog, &robot)?;
+    if a.json {
+        return print_json(&json!({
+            "samples": run.poses.len(),
+            "dropped_at": run.dropped_at,
+            "max_slip_rad": run.max_slip_rad,
+            "vs_plan": {"rms_mm": vs_plan.rms_mm, "rms_rad": vs_plan.rms_rad, "max_mm": vs_plan.max_mm, "max_rad": vs_plan.max_rad},
+            "vs_demonstration": {"rms_mm": vs_demo.rms_mm, "rms_rad": vs_demo.rms_rad, "max_mm": vs_demo.max_mm, "max_rad": vs_demo.max_rad},
+        }));
+    }
+    match run.dropped_at {
+        Some(t) => println!("the robot lost the object at t = {t:.2} s: a human should take over here"),
+        None => println!("the robot held the object through all {} samples", run.poses.len()),
+    }
+    println!("object vs the plan: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)", vs_plan.rms_mm, vs_plan.rms_rad, vs_plan.max_mm, vs_plan.max_rad);
+    println!("object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)", vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad);
+    Ok(())
+}
