@@ -40,12 +40,13 @@ pub mod hand;
 pub mod metrics;
 pub mod pose;
 pub mod roll;
+pub mod run;
 pub mod synth;
 pub mod tracker;
 
 pub use error::TrackError;
 pub use filter::{FilterState, TipFilter};
 pub use tracker::{
-    commanded_hand, finish, roll, slide, solve_pose, step, update_contacts, FingerState, StepRecord, TrackModel,
-    TrackOptions, TrackState, TrackStats,
+    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, update_contacts, FingerState, StepRecord, TrackModel,
+    ThumbReference, TrackOptions, TrackState, TrackStats,
 };

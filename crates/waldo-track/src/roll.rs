@@ -52,7 +52,7 @@ pub struct RollReference {
 /// Convergence controls of the rolling search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RollOptions {
-    /// Stop when the path mismatch ‖y − x‖ is below this (mm).
+    /// Stop when the path mismatch ‖y − x‖ is below this (mm; default 1 nm).
     pub tolerance_mm: f64,
     /// Iteration cap.
     pub max_iterations: usize,
@@ -62,7 +62,7 @@ pub struct RollOptions {
 
 impl Default for RollOptions {
     fn default() -> Self {
-        RollOptions { tolerance_mm: 1e-9, max_iterations: 30, max_step_mm: 30.0 }
+        RollOptions { tolerance_mm: 1e-6, max_iterations: 30, max_step_mm: 30.0 }
     }
 }
 
@@ -102,13 +102,15 @@ struct Eval {
 /// fingertip frame's orientation (object frame) for a fingertip point (object frame)
 /// by the finger's inverse kinematics after the object moved, or `None` when that
 /// point is out of reach. `warm` is a starting displacement (zero, or a previous
-/// solution). Returns `None` when `orient` fails at the start; a failure later ends
-/// the search at the best point found.
+/// solution) and `jac` a starting estimate of ∂G/∂b (−I, or the last search's), which
+/// is updated in place. Returns `None` when `orient` fails at the start; a failure
+/// later ends the search at the best point found.
 pub fn roll_contact<S: Surface + ?Sized, F>(
     shape: &S,
     r: f64,
     reference: &RollReference,
     warm: Vector2<f64>,
+    jac: &mut Matrix2<f64>,
     opts: &RollOptions,
     mut orient: F,
 ) -> Option<RollOutcome>
@@ -161,12 +163,14 @@ where
     let mut best_b = b;
     let mut best_n = cur.g.norm();
     let mut best = cur;
-    let mut jac = -Matrix2::identity();
+    if !(jac.iter().all(|v| v.is_finite()) && jac.determinant().abs() > 1e-3) {
+        *jac = -Matrix2::identity();
+    }
     let mut iterations = 0;
     while iterations < opts.max_iterations && best_n > opts.tolerance_mm {
         iterations += 1;
         let Some(inv) = jac.try_inverse() else {
-            jac = -Matrix2::identity();
+            *jac = -Matrix2::identity();
             continue;
         };
         let mut step = -(inv * cur.g);
@@ -186,7 +190,7 @@ where
         // Broyden's update: J += (ΔG − JΔ) Δᵀ / ΔᵀΔ.
         let ss = step.norm_squared();
         if ss > 0.0 {
-            jac += (next.g - cur.g - jac * step) * step.transpose() / ss;
+            *jac += (next.g - cur.g - *jac * step) * step.transpose() / ss;
         }
         b = nb;
         cur = next;
@@ -199,6 +203,9 @@ where
         if ss.sqrt() < 1e-14 {
             break;
         }
+    }
+    if best_n > opts.tolerance_mm {
+        *jac = -Matrix2::identity(); // start afresh next time
     }
     Some(RollOutcome {
         tip: best.tip,
@@ -252,7 +259,7 @@ mod tests {
                 for &theta0 in &[0.0, 0.7, -1.2] {
                     let refc = reference(&shape, r, theta0, lambda);
                     let turn = Rotation3::from_axis_angle(&Vector3::y_axis(), delta);
-                    let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &RollOptions::default(), planar_orient(lambda, turn)).unwrap();
+                    let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), planar_orient(lambda, turn)).unwrap();
                     assert!(out.converged, "λ={lambda} Δ={delta}: residual {}", out.residual);
                     let u = big_r * delta / (big_r + r * (1.0 - lambda));
                     let w = turn * out.contact;
@@ -283,7 +290,7 @@ mod tests {
         let delta = 0.15;
         let turn = Rotation3::from_axis_angle(&axis, delta);
         let fixed = move |_: &Point3<f64>| Some(turn.inverse().into_inner());
-        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &RollOptions::default(), fixed).unwrap();
+        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed).unwrap();
         assert!(out.converged);
         let world_angle = (turn * out.tip).coords.angle(&refc.tip.coords);
         assert!((world_angle - big_r * delta / (big_r + r)).abs() < 1e-9, "{world_angle}");
@@ -301,7 +308,7 @@ mod tests {
         let delta = 0.3;
         let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), delta);
         let fixed = move |_: &Point3<f64>| Some(turn.inverse().into_inner());
-        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &RollOptions::default(), fixed).unwrap();
+        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed).unwrap();
         assert!(out.converged, "residual {}", out.residual);
         // In the cross-section it is a circle of radius rc: world angle rc·Δ/(rc + r).
         let w = turn * out.contact;
@@ -313,7 +320,7 @@ mod tests {
     fn no_motion_no_roll() {
         let shape = Shape::Sphere(Sphere { radius: 25.0 });
         let refc = reference(&shape, 8.0, 0.4, 0.7);
-        let out = roll_contact(&shape, 8.0, &refc, Vector2::zeros(), &RollOptions::default(), planar_orient(0.7, Rotation3::identity())).unwrap();
+        let out = roll_contact(&shape, 8.0, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), planar_orient(0.7, Rotation3::identity())).unwrap();
         assert_eq!(out.iterations, 0);
         assert!((out.tip - refc.tip).norm() < 1e-12);
     }

@@ -11,7 +11,7 @@
 //! posture) and are turned into glove records by the profile's inverse sensor model,
 //! optionally with Gaussian joint noise.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use waldo_hand::{
     sensors_from_joints, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions,
     ThumbJoints,
@@ -213,7 +213,7 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
                     let (rw, _) = place_tip(&model, f, &(pose * a), &refj, &thumb_opts, &mut scratch)?;
                     Some(rot_t.transpose() * rw)
                 };
-                let out = roll_contact(&shape, r, &tf.reference, Vector2::zeros(), &roll_opts, orient)
+                let out = roll_contact(&shape, r, &tf.reference, Vector2::zeros(), &mut -Matrix2::identity(), &roll_opts, orient)
                     .ok_or_else(|| format!("the true {f} cannot follow the object at t = {ts:.3} s"))?;
                 let (rw, posture) = place_tip(&model, f, &(pose * out.tip), &refj, &thumb_opts, &mut scratch)
                     .ok_or_else(|| format!("the true {f} cannot reach its contact at t = {ts:.3} s"))?;

@@ -21,13 +21,13 @@
 //!   fingertip of radius r on a sphere of radius R); repeating the pair solves the step's
 //!   pose and contacts together.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, Vector2, Vector3};
 use waldo_hand::{Finger, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions, SENSOR_NAMES};
 use waldo_scene::{Scene, Surface, SurfacePoint};
 
 use crate::error::TrackError;
 use crate::filter::{FilterState, TipFilter};
-use crate::hand::place_tip;
+use crate::hand::{place_tip, Posture};
 use crate::pose::equilibrium_motion;
 use crate::roll::{roll_contact, RollOptions, RollReference};
 
@@ -47,6 +47,19 @@ pub struct TrackOptions {
     pub roll: RollOptions,
     /// The thumb's IK.
     pub thumb_ik: ThumbIkOptions,
+    /// The posture the redundant thumb's IK stays nearest.
+    pub thumb_reference: ThumbReference,
+}
+
+/// The reference posture of the virtual thumb's IK (the thumb has four sensed joints
+/// for a three-dimensional tip, Sec. 4.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThumbReference {
+    /// The previous virtual posture: the smallest joint motion from step to step.
+    PreviousVirtual,
+    /// The commanded (measured) posture: the measured thumb resolves the redundancy,
+    /// so its null-space coordinate cannot drift away from the glove's.
+    Commanded,
 }
 
 impl Default for TrackOptions {
@@ -55,9 +68,10 @@ impl Default for TrackOptions {
             filter: TipFilter::default(),
             fingers: [true; 5],
             max_grasp_loops: 8,
-            roll_passes: 3,
+            roll_passes: 2,
             roll: RollOptions::default(),
             thumb_ik: ThumbIkOptions { tolerance_mm: 1e-9, max_iterations: 200 },
+            thumb_reference: ThumbReference::PreviousVirtual,
         }
     }
 }
@@ -103,8 +117,10 @@ pub struct FingerState {
     pub contact_tip: Point3<f64>,
     /// The spring force on the object (base frame), k(d_comm − d_curr) when pushing.
     pub force: Vector3<f64>,
-    /// The rolling displacement found in this step (warm start of the next pass).
+    /// The rolling displacement found last (warm start of the next search) and the
+    /// search's Jacobian estimate.
     pub roll_b: Vector2<f64>,
+    pub roll_jac: Matrix2<f64>,
 }
 
 impl Default for FingerState {
@@ -123,6 +139,7 @@ impl Default for FingerState {
             contact_tip: Point3::origin(),
             force: Vector3::zeros(),
             roll_b: Vector2::zeros(),
+            roll_jac: -Matrix2::identity(),
         }
     }
 }
@@ -142,6 +159,11 @@ pub struct TrackStats {
     pub roll_failures: u64,
     /// Rolls that ended above tolerance.
     pub roll_unconverged: u64,
+    /// Rolling searches run and their iterations in all (each one IK).
+    pub rolls: u64,
+    pub roll_iterations: u64,
+    /// A–E passes run in all.
+    pub roll_passes: u64,
     /// Virtual postures that IK could not place (the previous posture was kept).
     pub ik_failures: u64,
 }
@@ -169,6 +191,7 @@ pub struct TrackState {
     filter: FilterState,
     cmd_data: HandData,
     scratch: HandData,
+    ik_cache: [Option<(Point3<f64>, Matrix3<f64>, Posture)>; 5],
     initialised: bool,
 }
 
@@ -191,6 +214,7 @@ impl TrackState {
             filter: FilterState::default(),
             cmd_data: HandData::new(),
             scratch: HandData::new(),
+            ik_cache: [None; 5],
             initialised: false,
         }
     }
@@ -262,7 +286,7 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
         initial_contacts(m, d);
         d.initialised = true;
     }
-    begin(d);
+    begin_step(d);
     let mut loops = 0;
     loop {
         solve_pose(m, d); // A
@@ -280,9 +304,18 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
     d.grasp_loops = loops;
     let passes = m.options.roll_passes.max(1);
     for pass in 0..passes {
+        d.stats.roll_passes += 1;
         roll(m, d); // E
-        if pass + 1 < passes {
-            solve_pose(m, d);
+        if pass + 1 == passes {
+            break;
+        }
+        // A again with the rolled contacts; stop once the pose no longer moves.
+        let before = d.pose;
+        solve_pose(m, d);
+        let moved = (d.pose.translation.vector - before.translation.vector).norm();
+        if moved < 1e-7 && d.pose.rotation.angle_to(&before.rotation) < 1e-9 {
+            d.pose = before; // the pose the contacts were rolled for (within 0.1 nm)
+            break;
         }
     }
     if let Err(e) = finish(m, d) {
@@ -322,6 +355,7 @@ fn touch_at(f: &mut FingerState, sp: &SurfacePoint, r: f64) {
     f.normal_obj = sp.normal;
     f.tip_obj = sp.point + sp.normal * r;
     f.roll_b = Vector2::zeros();
+    f.roll_jac = -Matrix2::identity();
 }
 
 /// The first record: the object at the scene's pose, each taking-part finger in
@@ -440,16 +474,15 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
     }
 }
 
-/// Save the state at the start of the step: rolling works from it, and a D loop
-/// solves from its pose.
-fn begin(d: &mut TrackState) {
+/// Start of a step: (state) ⇒ (saved start pose, contacts, postures). Rolling works
+/// from them, and every pass through A solves from the saved pose.
+pub fn begin_step(d: &mut TrackState) {
     d.start_pose = d.pose;
     for f in d.fingers.iter_mut() {
         f.acquired = false;
         f.released = false;
         f.slid = false;
         f.rolled = false;
-        f.roll_b = Vector2::zeros();
     }
     d.start_fingers = d.fingers;
     d.start_virtual_joints = d.virtual_joints;
@@ -593,14 +626,20 @@ pub fn roll(m: &TrackModel, d: &mut TrackState) {
             continue;
         }
         let reference = RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
-        let (hand, refj, opts) = (&m.hand, &d.start_virtual_joints, &m.options.thumb_ik);
+        let refj = &ik_reference(m, d);
+        let (hand, opts) = (&m.hand, &m.options.thumb_ik);
         let scratch = &mut d.scratch;
+        let cache = &mut d.ik_cache[i];
         let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
             let world = pose * a;
-            let (rot_w, _) = place_tip(hand, f, &world, refj, opts, scratch)?;
+            let (rot_w, posture) = place_tip(hand, f, &world, refj, opts, scratch)?;
+            *cache = Some((world, rot_w, posture));
             Some(rot_t.transpose() * rot_w)
         };
-        match roll_contact(&m.scene.object, r, &reference, st.roll_b, &m.options.roll, orient) {
+        let mut jac = st.roll_jac;
+        let out = roll_contact(&m.scene.object, r, &reference, st.roll_b, &mut jac, &m.options.roll, orient);
+        d.fingers[i].roll_jac = jac;
+        match out {
             Some(out) => {
                 let st = &mut d.fingers[i];
                 st.tip_obj = out.tip;
@@ -609,6 +648,8 @@ pub fn roll(m: &TrackModel, d: &mut TrackState) {
                 st.tip_rot_obj = out.tip_rot;
                 st.roll_b = out.b;
                 st.rolled = true;
+                d.stats.rolls += 1;
+                d.stats.roll_iterations += out.iterations as u64;
                 if !out.converged {
                     d.stats.roll_unconverged += 1;
                 }
@@ -627,8 +668,15 @@ fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
         let i = f.index();
         if d.fingers[i].contact {
             let world = d.pose * d.fingers[i].tip_obj;
-            let reference = if initial { d.commanded_joints } else { d.start_virtual_joints };
-            match place_tip(&m.hand, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch) {
+            let reference = if initial { d.commanded_joints } else { ik_reference(m, d) };
+            // The rolling search's last IK is usually for this very point.
+            let cached = match d.ik_cache[i] {
+                Some((tip, rot_w, posture)) if !initial && d.fingers[i].rolled && tip == world => Some((rot_w, posture)),
+                _ => None,
+            };
+            let placed = cached.or_else(|| place_tip(&m.hand, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch));
+            d.ik_cache[i] = None;
+            match placed {
                 Some((rot_w, posture)) => {
                     posture.store(f, &mut d.virtual_joints);
                     d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_w;
@@ -655,6 +703,15 @@ fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
             d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_cmd;
         }
     }
+}
+
+/// The reference posture of the virtual hand's IK in this step.
+fn ik_reference(m: &TrackModel, d: &TrackState) -> HandJoints {
+    let mut j = d.start_virtual_joints;
+    if m.options.thumb_reference == ThumbReference::Commanded {
+        j.thumb = d.commanded_joints.thumb;
+    }
+    j
 }
 
 fn copy_digit(f: Finger, from: &HandJoints, to: &mut HandJoints) {

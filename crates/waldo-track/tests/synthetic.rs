@@ -21,9 +21,10 @@ fn noise_free_tracking_follows_the_truth() {
     let grasp = sphere_grasp(false);
     let demo = make_demo(&grasp, &SynthOptions::default()).unwrap();
     for (name, filter, passes, mm, rad) in [
-        ("raw", TipFilter::None, 3, 0.5, 0.01),
+        ("raw", TipFilter::None, 2, 0.5, 0.01),
+        ("raw, 3 passes", TipFilter::None, 3, 0.5, 0.01),
         ("raw, thesis (1 pass)", TipFilter::None, 1, 0.5, 0.01),
-        ("filtered", TipFilter::default(), 3, 0.5, 0.01),
+        ("filtered", TipFilter::default(), 2, 0.5, 0.01),
     ] {
         let opts = TrackOptions { filter, roll_passes: passes, ..TrackOptions::default() };
         let (poses, state) = track(&demo, grasp.profile.clone(), opts);
@@ -36,4 +37,28 @@ fn noise_free_tracking_follows_the_truth() {
         assert_eq!(state.stats.releases + state.stats.slides, 0, "{name}: {:?}", state.stats);
         assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false]);
     }
+}
+
+#[test]
+fn glove_noise_neither_drops_the_grasp_nor_slides_a_finger() {
+    // 0.5° of joint noise (about 1 mm of fingertip jitter), the true profile.
+    let grasp = sphere_grasp(false);
+    let demo = make_demo(&grasp, &SynthOptions { noise_deg: 0.5, seconds: 6.0, seed: 7, ..SynthOptions::default() }).unwrap();
+    let mut figures = Vec::new();
+    for (name, filter) in [("unfiltered", TipFilter::None), ("filtered (τ = 10 ms)", TipFilter::default()), ("filtered (τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 })] {
+        let opts = TrackOptions { filter, ..TrackOptions::default() };
+        let (poses, state) = track(&demo, grasp.profile.clone(), opts);
+        let e = compare(&poses, &demo.truth);
+        println!(
+            "{name}: rms {:.3} mm {:.4} rad; motion from start {:.3} mm {:.4} rad; max {:.3} mm; slides {} releases {}",
+            e.rms_all_mm, e.rms_rad, e.motion_rms_all_mm, e.motion_rms_rad, e.max_mm, state.stats.slides, state.stats.releases
+        );
+        assert_eq!(state.stats.releases, 0, "{name}");
+        assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false], "{name}");
+        assert!(e.motion_rms_all_mm <= 2.0 && e.motion_rms_rad <= 0.05, "{name}: {e:?}");
+        figures.push((e, state.stats.slides));
+    }
+    // The filter helps: less error, and no noise-driven slides.
+    assert!(figures[1].0.rms_all_mm < figures[0].0.rms_all_mm);
+    assert_eq!(figures[1].1, 0);
 }
