@@ -538,7 +538,7 @@ impl Fit {
         let rows = self.closures(fitted);
         let start_rows = self.closures(initial);
         let rms = |rs: &[RowClosure], f: Option<Finger>| {
-            let v: Vec<f64> = rs.iter().filter(|r| f.map_or(true, |f| r.pair == f)).map(|r| r.closure_mm).collect();
+            let v: Vec<f64> = rs.iter().filter(|r| f.is_none() || f == Some(r.pair)).map(|r| r.closure_mm).collect();
             ((v.iter().map(|x| x * x).sum::<f64>()) / v.len().max(1) as f64).sqrt()
         };
         let pair_reports = pairs

@@ -47,7 +47,7 @@ impl SynthOptions {
 /// A hand that differs from `base` in the parameters `selection` frees, each by a
 /// uniform random amount in ±`scale_rho`·ρ; the others keep `base`'s values.
 pub fn perturbed_profile(base: &HandProfile, selection: &Selection, scale_rho: f64, seed: u64) -> HandProfile {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_7e57);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_7e57);
     let mut p = *base;
     for id in ParamId::all() {
         let u: f64 = rng.gen_range(-1.0..1.0);

@@ -29,6 +29,10 @@ enum Command {
     Hand(cmd::hand::HandCommand),
     /// The whole path on the simulated glove wearer.
     Demo(cmd::demo::DemoArgs),
+    /// Fit a hand profile to a calibration recording (Sec. 4.2).
+    Calibrate(cmd::calibrate::CalibrateArgs),
+    /// Calculated vs known thumb-finger separation of a rod recording (Figure 4-2).
+    Separation(cmd::calibrate::SeparationArgs),
     // New subcommands go here.
 }
 
@@ -57,6 +61,8 @@ fn main() -> ExitCode {
         Command::Ik(a) => cmd::hand::ik(a),
         Command::Hand(c) => cmd::hand::hand(c),
         Command::Demo(a) => cmd::demo::run(a),
+        Command::Calibrate(a) => cmd::calibrate::calibrate(a),
+        Command::Separation(a) => cmd::calibrate::separation(a),
         // New subcommand dispatch goes here.
     };
     match result {

@@ -1,4 +1,5 @@
 //! One module per command family.
 
+pub mod calibrate;
 pub mod demo;
 pub mod hand;

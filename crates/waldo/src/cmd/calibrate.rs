@@ -1,0 +1,167 @@
+//! `waldo calibrate` (spec §6: fit a profile to a calibration recording, Sec. 4.2) and
+//! `waldo separation` (the rod test of Figure 4-2). The maths is in `waldo-calib`.
+//!
+//! A fit that stops at the iteration limit still lowered the closure: its profile is
+//! written, `converged` is false in the report, a warning goes to stderr, and the exit
+//! code is 0. A fit that cannot be done (too few rows, a degenerate recording, a pinky or
+//! missing pair, a bad parameter name, no progress at all) is an error and writes nothing.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use waldo_calib::{calibrate_with_progress, parse_param, separation_test, CalibOptions, Method};
+use waldo_hand::{Finger, GloveRecording, HandProfile};
+
+use crate::cmd::hand::load_profile;
+use crate::output::print_json;
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Calibration recording: a glove CSV whose rows name their `pair` (index, middle, ring).
+    pub recording: PathBuf,
+    /// Where to write the fitted profile (waldo-hand/1 JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Starting profile (default: the defaults).
+    #[arg(long)]
+    pub initial: Option<PathBuf>,
+    /// Centre p0 of the potential well (default: the starting profile).
+    #[arg(long)]
+    pub well: Option<PathBuf>,
+    /// Fit the angular offsets only (Sec. 4.2.1.1); the same as --method offsets.
+    #[arg(long)]
+    pub offsets_only: bool,
+    /// offsets (4.2.1.1), gains (offsets, gains, cross gains) or full (also bone lengths
+    /// and knuckle offsets); default full.
+    #[arg(long)]
+    pub method: Option<Method>,
+    /// Calibrate only these pairs, comma-separated (default: every pair in the recording).
+    #[arg(long, value_delimiter = ',')]
+    pub pairs: Vec<Finger>,
+    /// Hold a parameter at its starting value (repeatable), e.g. --fix thumb.L1.
+    #[arg(long, value_name = "PARAM")]
+    pub fix: Vec<String>,
+    /// Fit a parameter the defaults hold (repeatable), e.g. --free thumb.gain.tr.
+    #[arg(long, value_name = "PARAM")]
+    pub free: Vec<String>,
+    /// Iteration limit.
+    #[arg(long, default_value_t = 200)]
+    pub max_iterations: usize,
+    /// Also draw the closure per pose and the parameter moves in units of ρ (SVG).
+    #[arg(long, value_name = "OUT.svg")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON document (the report) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn calibrate(a: CalibrateArgs) -> Result<()> {
+    let rec = GloveRecording::read(&a.recording)?;
+    let initial = load_profile(a.initial.as_deref())?;
+    let well = a.well.as_deref().map(HandProfile::read).transpose()?;
+    let method = match (a.offsets_only, a.method) {
+        (true, Some(m)) if m != Method::Offsets => bail!("--offsets-only contradicts --method {}", m.name()),
+        (true, _) => Method::Offsets,
+        (false, m) => m.unwrap_or_default(),
+    };
+    let params = |names: &[String], flag: &str| -> Result<Vec<_>> {
+        names.iter().map(|n| parse_param(n).with_context(|| format!("--{flag}"))).collect()
+    };
+    let opts = CalibOptions {
+        method,
+        pairs: (!a.pairs.is_empty()).then(|| a.pairs.clone()),
+        fix: params(&a.fix, "fix")?,
+        free: params(&a.free, "free")?,
+        well,
+        max_iterations: a.max_iterations,
+        ..CalibOptions::default()
+    };
+
+    // A spinner on stderr, only for a person at a terminal.
+    let spinner = std::io::stderr().is_terminal().then(|| {
+        let s = indicatif::ProgressBar::new_spinner();
+        s.set_message("calibrating");
+        s
+    });
+    let result = calibrate_with_progress(&rec.rows, &initial, &opts, &mut |p| {
+        if let Some(s) = &spinner {
+            s.set_message(format!("iteration {}: RMS closure {:.3} mm", p.iteration, p.rms_mm));
+            s.tick();
+        }
+    });
+    if let Some(s) = &spinner {
+        s.finish_and_clear();
+    }
+    let fit = result.with_context(|| format!("calibrating from {}", a.recording.display()))?;
+    let r = &fit.report;
+
+    fit.profile.write(&a.out)?;
+    if let Some(path) = &a.plot {
+        let rows: Vec<waldo_plot::ClosureRow> =
+            r.rows.iter().map(|c| waldo_plot::ClosureRow { pair: c.pair.name().into(), closure_mm: c.closure_mm }).collect();
+        let names: Vec<String> = r.params.iter().map(|p| p.name.clone()).collect();
+        let deviations = [
+            waldo_plot::Deviations { label: "fitted − start".into(), values_rho: r.params.iter().map(|p| p.moved_rho).collect() },
+            waldo_plot::Deviations { label: "fitted − well centre".into(), values_rho: r.params.iter().map(|p| p.from_well_rho).collect() },
+        ];
+        let title = format!("calibration of {} (RMS {:.2} mm)", a.recording.display(), r.rms_mm);
+        waldo_plot::calibration_plot(&title, &rows, &names, &deviations).write(path)?;
+    }
+    if !r.converged {
+        eprintln!(
+            "warning: the fit did not converge in {} iterations ({:?}); the profile was written with RMS closure {:.3} mm",
+            r.iterations, r.stop, r.rms_mm
+        );
+    }
+    if a.json {
+        let mut v = r.to_json();
+        v["out"] = serde_json::Value::String(a.out.display().to_string());
+        print_json(&v)
+    } else {
+        print!("{r}");
+        eprintln!("wrote {}", a.out.display());
+        Ok(())
+    }
+}
+
+#[derive(Args)]
+pub struct SeparationArgs {
+    /// Recording whose rows carry `separation_mm` (and `pair`; index when absent).
+    pub recording: PathBuf,
+    /// Hand profile (default: the defaults).
+    #[arg(long)]
+    pub hand: Option<PathBuf>,
+    /// Draw Figure 4-2 (calculated vs actual separation) as SVG.
+    #[arg(long, value_name = "OUT.svg")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn separation(a: SeparationArgs) -> Result<()> {
+    let rec = GloveRecording::read(&a.recording)?;
+    let profile = load_profile(a.hand.as_deref())?;
+    let report = separation_test(&rec.rows, &profile).with_context(|| format!("{}", a.recording.display()))?;
+    if let Some(path) = &a.plot {
+        let label = a.hand.as_deref().map_or("default profile".to_string(), |p| p.display().to_string());
+        let series = waldo_plot::SeparationSeries {
+            label,
+            rods: report
+                .rods
+                .iter()
+                .map(|r| waldo_plot::RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm })
+                .collect(),
+            slope: report.slope,
+        };
+        waldo_plot::separation_plot(&format!("separation test: {}", a.recording.display()), &[series]).write(path)?;
+    }
+    if a.json {
+        print_json(&serde_json::to_value(&report)?)
+    } else {
+        print!("{report}");
+        Ok(())
+    }
+}

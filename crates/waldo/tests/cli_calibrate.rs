@@ -1,0 +1,137 @@
+//! `waldo calibrate` and `waldo separation` through the built binary (spec §6).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+use waldo_calib::synth::{pinch_recording, SynthOptions};
+use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
+
+fn waldo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_waldo")).args(args).output().expect("run waldo")
+}
+
+fn recording(dir: &Path, name: &str, pairs: &[Finger], rows: usize) -> String {
+    let rec = pinch_recording(&HandProfile::default(), pairs, &SynthOptions { rows_per_pair: rows, ..SynthOptions::realistic(41) });
+    let path = dir.join(name);
+    rec.write(&path).unwrap();
+    path.display().to_string()
+}
+
+fn last_stderr_line(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or_default().to_string()
+}
+
+#[test]
+fn calibrate_prints_the_report_and_writes_the_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = recording(dir.path(), "rec.csv", &[Finger::Index, Finger::Middle], 80);
+    let out = dir.path().join("hand.json");
+    let o = waldo(&["calibrate", &rec, "--out", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON document on stdout");
+    assert!(v["rms_mm"].as_f64().unwrap() < 4.0, "{}", v["rms_mm"]);
+    assert!(v["iterations"].as_u64().unwrap() > 0);
+    assert_eq!(v["converged"], Value::Bool(true));
+    for pair in ["index", "middle"] {
+        assert_eq!(v["pairs"][pair]["points"], 80, "{pair}");
+        assert!(v["pairs"][pair]["rms_mm"].as_f64().unwrap() < 4.0);
+    }
+    assert!(v["pairs"].get("ring").is_none());
+    let fitted = HandProfile::read(&out).expect("the profile parses");
+    assert_ne!(fitted, HandProfile::default());
+    // rms_mm is the closure under the written profile.
+    let model = HandModel::new(fitted);
+    let mut d = HandData::new();
+    let rows = GloveRecording::read(Path::new(&rec)).unwrap().rows;
+    let ss: f64 = rows
+        .iter()
+        .map(|r| {
+            model.forward_record(&mut d, &r.record);
+            (d.tip(Finger::Thumb) - d.tip(r.pair.unwrap())).norm_squared()
+        })
+        .sum();
+    assert!(((ss / rows.len() as f64).sqrt() - v["rms_mm"].as_f64().unwrap()).abs() < 1e-9);
+
+    // Offsets only, with a plot; the text report goes to stdout.
+    let out2 = dir.path().join("offsets.json");
+    let svg = dir.path().join("calib.svg");
+    let o = waldo(&["calibrate", &rec, "--out", out2.to_str().unwrap(), "--offsets-only", "--plot", svg.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("method offsets") && text.contains("RMS closure"), "{text}");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    assert!(HandProfile::read(&out2).is_ok());
+}
+
+#[test]
+fn failed_calibrations_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("hand.json");
+    let out_s = out.to_str().unwrap();
+    // Too few rows for 27 free parameters.
+    let few = recording(dir.path(), "few.csv", &[Finger::Index], 5);
+    let o = waldo(&["calibrate", &few, "--out", out_s, "--json"]);
+    assert!(!o.status.success());
+    assert!(o.stdout.is_empty());
+    let e = last_stderr_line(&o);
+    assert!(e.starts_with("error:") && e.contains("too few rows"), "{e}");
+    assert!(!out.exists());
+    // A pinky pair.
+    let text = std::fs::read_to_string(recording(dir.path(), "p.csv", &[Finger::Index], 40)).unwrap();
+    let pinky = dir.path().join("pinky.csv");
+    std::fs::write(&pinky, text.replace(",index\n", ",pinky\n")).unwrap();
+    let o = waldo(&["calibrate", pinky.to_str().unwrap(), "--out", out_s]);
+    assert!(!o.status.success());
+    assert!(last_stderr_line(&o).contains("not calibrated"), "{}", last_stderr_line(&o));
+    assert!(!out.exists());
+    // A parameter name that names nothing.
+    let rec = recording(dir.path(), "rec.csv", &[Finger::Index], 40);
+    let o = waldo(&["calibrate", &rec, "--out", out_s, "--fix", "thumb.L9"]);
+    assert!(!o.status.success());
+    assert!(last_stderr_line(&o).contains("thumb.L9"), "{}", last_stderr_line(&o));
+    assert!(!out.exists());
+    // No file left behind in the folder either (atomic writes leave no temporaries).
+    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| n.ends_with(".csv")), "{names:?}");
+}
+
+#[test]
+fn separation_reports_rods_and_draws_figure_4_2() {
+    let dir = tempfile::tempdir().unwrap();
+    // Tips held apart by "rods": the known separation is the default hand's own
+    // distance rounded to the nearest 10 mm, so the slope is close to 1.
+    let mut rec = pinch_recording(
+        &HandProfile::default(),
+        &[Finger::Index],
+        &SynthOptions { rows_per_pair: 60, contact_rms_mm: 35.0, seed: 42, ..Default::default() },
+    );
+    let model = HandModel::new(HandProfile::default());
+    let mut d = HandData::new();
+    for r in rec.rows.iter_mut() {
+        model.forward_record(&mut d, &r.record);
+        let gap = (d.tip(Finger::Thumb) - d.tip(Finger::Index)).norm();
+        r.separation_mm = Some(((gap / 10.0).round() * 10.0).max(10.0));
+        r.pair = None; // the index by default
+    }
+    let path = dir.path().join("rods.csv");
+    rec.write(&path).unwrap();
+    let svg = dir.path().join("sep.svg");
+    let o = waldo(&["separation", path.to_str().unwrap(), "--plot", svg.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["points"], 60);
+    let slope = v["slope"].as_f64().unwrap();
+    assert!((slope - 1.0).abs() < 0.1, "{slope}");
+    let rods = v["rods"].as_array().unwrap();
+    assert!(rods.len() >= 3, "{rods:?}");
+    for r in rods {
+        assert!(r["sd_mm"].as_f64().unwrap() <= 5.0 && r["points"].as_u64().unwrap() >= 1);
+    }
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // No rows with a separation: an error.
+    let plain = recording(dir.path(), "plain.csv", &[Finger::Index], 10);
+    let o = waldo(&["separation", &plain]);
+    assert!(!o.status.success());
+    assert!(last_stderr_line(&o).contains("separation_mm"), "{}", last_stderr_line(&o));
+}
