@@ -47,6 +47,6 @@ pub mod tracker;
 pub use error::TrackError;
 pub use filter::{FilterState, TipFilter};
 pub use tracker::{
-    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, update_contacts, FingerState, StepRecord, TrackModel,
+    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, step_commanded, update_contacts, FingerState, StepRecord, TrackModel,
     ThumbReference, TrackOptions, TrackState, TrackStats,
 };

@@ -282,7 +282,23 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
         d.filter.reset();
     }
     commanded_hand(m, d, record, dt)?;
-    if first {
+    run_stages(m, d)
+}
+
+/// The same step with the commanded fingertip points given directly (base frame)
+/// instead of a glove record: for experiments and comparisons on the same inputs. The
+/// commanded joints (the IK reference of the first step) stay as they were.
+pub fn step_commanded(m: &TrackModel, d: &mut TrackState, commanded: &[Point3<f64>; 5]) -> Result<(), TrackError> {
+    if let Some(f) = commanded.iter().position(|p| !p.coords.iter().all(|v| v.is_finite())) {
+        return Err(TrackError::NonFiniteTip { finger: Finger::ALL[f].name() });
+    }
+    d.commanded = *commanded;
+    run_stages(m, d)
+}
+
+/// Stages A..F after the commanded hand is known.
+fn run_stages(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
+    if !d.initialised {
         initial_contacts(m, d);
         d.initialised = true;
     }
