@@ -424,45 +424,18 @@ impl RobotFinger {
                 q[..2].copy_from_slice(&c);
                 Ok(())
             }
-            n => {
-                // Three or more: all but the last two joints keep their previous angles;
-                // the last link's direction is searched outward from its previous value.
+            _ => {
+                // Three or more: the last link's direction is searched outward from its
+                // previous value, each candidate solved exactly by `ik_pose`.
                 let (_, prev_dir) = self.tip(prev);
-                let fixed = n - 3;
-                let mut origin = self.base;
-                let mut a = self.base_angle;
-                for k in 0..fixed {
-                    a += prev[k];
-                    origin += dir(a) * self.links[k];
-                    q[k] = prev[k];
-                }
-                let last = self.links[n - 1];
                 let steps = 720;
                 for i in 0..=steps {
                     // 0, +δ, −δ, +2δ, ... up to ±π
                     let k = (i + 1) / 2;
                     let sign = if i % 2 == 1 { 1.0 } else { -1.0 };
-                    let phi = prev_dir + sign * k as f64 * PI / steps as f64 * 2.0;
-                    let wrist = target - dir(phi) * last;
-                    if let Some(sols) = self.two_link(fixed, origin, a, wrist) {
-                        let mut best: Option<(f64, [f64; 3])> = None;
-                        for (qa, qb) in sols {
-                            let qc = wrap(phi - a - qa - qb);
-                            let cand = [qa, qb, qc];
-                            let mut full = [0.0; MAX_JOINTS];
-                            full[..fixed].copy_from_slice(&q[..fixed]);
-                            full[fixed..n].copy_from_slice(&cand);
-                            if self.within_limits(&full[..n]) {
-                                let d: f64 = cand.iter().zip(&prev[fixed..n]).map(|(x, y)| (x - y).powi(2)).sum();
-                                if best.map(|(bd, _)| d < bd).unwrap_or(true) {
-                                    best = Some((d, cand));
-                                }
-                            }
-                        }
-                        if let Some((_, c)) = best {
-                            q[fixed..n].copy_from_slice(&c);
-                            return Ok(());
-                        }
+                    let phi = prev_dir + sign * k as f64 * 2.0 * PI / steps as f64;
+                    if self.ik_pose(target, phi, prev, q).is_ok() {
+                        return Ok(());
                     }
                 }
                 Err(unreachable("no tip orientation reaches it inside the joint ranges".into()))
