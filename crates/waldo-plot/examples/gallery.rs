@@ -34,8 +34,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     let ch = |n: &str, u: &str, f: fn(f64) -> f64| Channel {
         name: n.into(), unit: u.into(),
-        planned: (0..100).map(|i| (i as f64 * 0.05, f(i as f64 * 0.05))).collect(),
-        executed: (0..100).map(|i| (i as f64 * 0.05, f(i as f64 * 0.05 - 0.1))).collect(),
+        demonstrated: (0..100).map(|i| (i as f64 * 0.05, f(i as f64 * 0.05))).collect(),
+        planned: (0..100).map(|i| (i as f64 * 0.05, f(i as f64 * 0.05).clamp(-4.0, 4.0))).collect(),
+        executed: (0..100).map(|i| (i as f64 * 0.05, f(i as f64 * 0.05 - 0.1).clamp(-4.0, 4.0))).collect(),
     };
     robot_reproduction_plot("robot reproduction", &paths, &[ch("object x", "mm", |t| 5.0 * t.sin()), ch("object rotation", "rad", |t| 0.2 * t.cos())])
         .write(&out.join("robot.svg"))?;

@@ -80,6 +80,14 @@ impl Series {
     pub fn bars(label: &str, values: Vec<f64>, style: Style) -> Series {
         Series::Bars { label: label.to_string(), values, style }
     }
+    /// Whether the series has anything to draw (legends list only those).
+    pub fn has_data(&self) -> bool {
+        match self {
+            Series::Line { points, .. } => points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).nth(1).is_some(),
+            Series::Points { points, .. } => points.iter().any(|(x, y)| x.is_finite() && y.is_finite()),
+            Series::Bars { values, .. } => values.iter().any(|v| v.is_finite()),
+        }
+    }
     fn label(&self) -> &str {
         match self {
             Series::Line { label, .. } | Series::Points { label, .. } | Series::Bars { label, .. } => label,
@@ -372,7 +380,7 @@ fn draw_panel(c: &mut Canvas, p: &Panel, k: usize, x0: f64, y0: f64, w: f64, h: 
     c.end_group();
 
     // Legend.
-    let entries: Vec<&Series> = p.series.iter().filter(|s| !s.label().is_empty()).collect();
+    let entries: Vec<&Series> = p.series.iter().filter(|s| !s.label().is_empty() && s.has_data()).collect();
     if entries.is_empty() || p.legend == LegendAt::None {
         return;
     }

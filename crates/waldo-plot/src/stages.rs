@@ -203,6 +203,8 @@ pub fn calibration_plot(title: &str, rows: &[ClosureRow], params: &[String], dev
 
     let mut dev = Panel::new("parameter deviation in units of the well radius ρ", "", "deviation / ρ");
     dev.categories = Some(params.to_vec());
+    // Room above and below the well radius, so its lines and labels show.
+    dev.y_include = vec![-1.25, 1.25];
     for (k, d) in deviations.iter().enumerate() {
         dev.series.push(Series::bars(&d.label, d.values_rho.clone(), Style::color(k + 4)));
     }
@@ -267,21 +269,30 @@ pub struct FingerPath {
     pub executed: Vec<(f64, f64)>,
 }
 
-/// One reproduced quantity against time (e.g. the object's x, or its rotation): what
-/// the demonstration asked for and what the robot did.
-#[derive(Debug, Clone, PartialEq)]
+/// One reproduced quantity against time (e.g. the object's x in the robot's plane, or
+/// its rotation): what the demonstration did, what the program planned, and what the
+/// robot did. Any of the three may be empty.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Channel {
     pub name: String,
     pub unit: String,
-    /// (t, value) samples of the demonstrated (planned) motion.
+    /// (t, value) of the demonstration, brought into the robot's frame.
+    pub demonstrated: Vec<(f64, f64)>,
+    /// (t, value) the program plans (where the demonstration cannot be followed, the
+    /// nearest feasible motion).
     pub planned: Vec<(f64, f64)>,
-    /// (t, value) samples of the robot's execution.
+    /// (t, value) of the robot's (simulated or real) execution.
     pub executed: Vec<(f64, f64)>,
 }
 
+fn rms_between(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
+    (a.len() == b.len() && !a.is_empty()).then(|| rms(a.iter().zip(b).map(|(x, y)| x.1 - y.1))).filter(|v| v.is_finite())
+}
+
 /// The robot's reproduction: fingertip paths in its plane (equal scales), then one
-/// panel per channel, planned (dark) vs executed (dashed), with the RMS difference when
-/// both have the same number of samples.
+/// panel per channel — demonstrated (dark), planned (blue, dashed), executed (green) —
+/// titled with the RMS difference of the execution (else the plan) from the
+/// demonstration when they have the same number of samples.
 pub fn robot_reproduction_plot(title: &str, paths: &[FingerPath], channels: &[Channel]) -> Svg {
     let mut fig = Figure::new(title, 2).panel_size(470.0, 300.0);
     let mut p = Panel::new("fingertip paths", "x (mm)", "y (mm)");
@@ -293,15 +304,14 @@ pub fn robot_reproduction_plot(title: &str, paths: &[FingerPath], channels: &[Ch
     fig.panels.push(p);
     for c in channels {
         let mut title = c.name.clone();
-        if c.planned.len() == c.executed.len() && !c.planned.is_empty() {
-            let r = rms(c.planned.iter().zip(&c.executed).map(|(a, b)| a.1 - b.1));
-            if r.is_finite() {
-                title = format!("{}: {}", c.name, fmt_err(r, &c.unit));
-            }
+        let against = if c.executed.is_empty() { ("plan", &c.planned) } else { ("robot", &c.executed) };
+        if let Some(r) = rms_between(against.1, &c.demonstrated) {
+            title = format!("{}: {} vs demonstration RMS {:.2} {}", c.name, against.0, r, c.unit);
         }
         let mut p = Panel::new(&title, "t (s)", &format!("{} ({})", c.name, c.unit));
-        p.series.push(Series::line("demonstrated", c.planned.clone(), Style::named("#222").width(1.4)));
-        p.series.push(Series::line("robot", c.executed.clone(), Style::color(2).width(1.6).dashed()));
+        p.series.push(Series::line("demonstrated", c.demonstrated.clone(), Style::named("#222").width(1.4)));
+        p.series.push(Series::line("planned", c.planned.clone(), Style::color(0).width(1.4).dashed()));
+        p.series.push(Series::line("robot", c.executed.clone(), Style::color(2).width(1.6)));
         fig.panels.push(p);
     }
     fig.render()

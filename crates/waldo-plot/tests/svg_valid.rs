@@ -130,12 +130,13 @@ fn robot_plot_is_valid() {
     let ch = Channel {
         name: "object x".into(),
         unit: "mm".into(),
-        planned: (0..100).map(|i| (i as f64 * 0.01, i as f64 * 0.1)).collect(),
+        demonstrated: (0..100).map(|i| (i as f64 * 0.01, i as f64 * 0.1)).collect(),
+        planned: (0..100).map(|i| (i as f64 * 0.01, i as f64 * 0.1 + 0.25)).collect(),
         executed: (0..100).map(|i| (i as f64 * 0.01, i as f64 * 0.1 + 0.5)).collect(),
     };
     let c = check(&robot_reproduction_plot("robot", &paths, &[ch]));
-    assert_eq!(c.marks, 4 + 2);
-    assert!(c.texts.iter().any(|t| t == "object x: RMS error 0.50 mm"));
+    assert_eq!(c.marks, 4 + 3);
+    assert!(c.texts.iter().any(|t| t == "object x: robot vs demonstration RMS 0.50 mm"), "{:?}", c.texts);
 }
 
 #[test]
