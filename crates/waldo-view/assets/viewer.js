@@ -1,0 +1,554 @@
+// waldo view: draws a waldo-session/1 document with three.js (Sec. 6.2 of the thesis):
+// the commanded hand as lines, the virtual hand as cylispheres, the object (and its
+// true pose as a ghost), contacts and their forces, and the robot with its fingertip
+// paths; a timeline scrubs and plays the session at any speed. While the session is
+// live (`done` false) the page polls /session.json?since=N for new frames.
+//
+// For tests and scripts: ?frame=N (or ?t=S) sets the timeline, ?play=1 plays,
+// ?speed=X, ?follow=0. The page reports on <body data-…> and in #state (JSON):
+// status (loading | ready | error), frame, frames, hand segments, virtual capsules,
+// objects, contacts, robot links, the object's position and its position on screen.
+import * as THREE from '/three.module.js';
+
+const params = new URLSearchParams(location.search);
+const el = (id) => document.getElementById(id);
+const body = document.body;
+
+function fail(msg) {
+  body.dataset.status = 'error';
+  const e = el('error');
+  e.hidden = false;
+  e.textContent = msg;
+  publish();
+}
+
+// ---------------------------------------------------------------- scene
+let renderer;
+try {
+  renderer = new THREE.WebGLRenderer({ antialias: true });
+} catch (e) {
+  fail('WebGL is not available in this browser: ' + e.message);
+  throw e;
+}
+renderer.setPixelRatio(window.devicePixelRatio || 1);
+el('view').appendChild(renderer.domElement);
+
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0xeef0f3);
+scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8f99, 1.6));
+const sun = new THREE.DirectionalLight(0xffffff, 1.8);
+sun.position.set(-200, 500, 300);
+scene.add(sun);
+
+const camera = new THREE.PerspectiveCamera(40, 1, 1, 20000);
+camera.up.set(1, 0, 0); // the fingers point up the screen (base frame x)
+const controls = new THREE.OrbitControls(camera, renderer.domElement);
+controls.enableDamping = false;
+
+// The hand's base frame: x along the index metacarpal, y out of the palm, z to the thumb.
+const world = new THREE.Group();
+scene.add(world);
+const grid = new THREE.GridHelper(600, 15, 0xc4c8cf, 0xdde0e4);
+grid.position.y = -60; // a floor behind the back of the hand, in the x–z plane
+world.add(grid);
+world.add(new THREE.AxesHelper(25));
+
+// Materials.
+const M = {
+  commanded: new THREE.LineBasicMaterial({ color: 0x111111 }),
+  joints: new THREE.PointsMaterial({ color: 0x111111, size: 5, sizeAttenuation: false }),
+  virtual: new THREE.MeshStandardMaterial({ color: 0xe2b48c, roughness: 0.7, transparent: true, opacity: 0.5, depthWrite: false }),
+  object: new THREE.MeshStandardMaterial({ color: 0xe8772e, roughness: 0.5, transparent: true, opacity: 0.55, depthWrite: false }),
+  objectWire: new THREE.LineBasicMaterial({ color: 0xa84a0e, transparent: true, opacity: 0.45 }),
+  truth: new THREE.LineBasicMaterial({ color: 0x666666, transparent: true, opacity: 0.5 }),
+  contact: new THREE.MeshBasicMaterial({ color: 0xd62728 }),
+  robot: new THREE.MeshStandardMaterial({ color: 0x3d6db5, roughness: 0.45, metalness: 0.2 }),
+  robotTip: new THREE.MeshStandardMaterial({ color: 0x23457a, roughness: 0.4 }),
+  pathAll: new THREE.LineBasicMaterial({ color: 0x3d6db5, transparent: true, opacity: 0.3 }),
+  pathDone: new THREE.LineBasicMaterial({ color: 0x1b3f8f }),
+};
+const unitSphere = new THREE.SphereGeometry(1, 20, 14);
+const unitCylinder = new THREE.CylinderGeometry(1, 1, 1, 20, 1, true);
+const Y = new THREE.Vector3(0, 1, 0);
+
+// Instanced shapes: one draw call per kind and material, however many are drawn.
+const tmpM = new THREE.Matrix4(), tmpQ = new THREE.Quaternion(), tmpV = new THREE.Vector3(), tmpS = new THREE.Vector3();
+class Instanced {
+  constructor(parent, geometry, material) { this.parent = parent; this.geometry = geometry; this.material = material; this.n = 0; this.alloc(16); }
+  alloc(cap) {
+    const old = this.mesh;
+    this.mesh = new THREE.InstancedMesh(this.geometry, this.material, cap);
+    this.mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    this.mesh.frustumCulled = false;
+    this.mesh.count = 0;
+    if (old) {
+      for (let i = 0; i < this.n; i++) { old.getMatrixAt(i, tmpM); this.mesh.setMatrixAt(i, tmpM); }
+      this.parent.remove(old);
+      old.dispose();
+    }
+    this.parent.add(this.mesh);
+    this.cap = cap;
+  }
+  begin() { this.n = 0; }
+  push(m) { if (this.n === this.cap) this.alloc(this.cap * 2); this.mesh.setMatrixAt(this.n++, m); }
+  end() { this.mesh.count = this.n; this.mesh.instanceMatrix.needsUpdate = true; }
+}
+
+// Balls of any radius.
+class Balls extends Instanced {
+  constructor(parent, material) { super(parent, unitSphere, material); }
+  add(x, y, z, r) { this.push(tmpM.makeScale(r, r, r).setPosition(x, y, z)); }
+}
+
+// Cylispheres (Sec. 6.2): a cylinder of radius r from a to b with a ball on each end.
+class Cylispheres {
+  constructor(parent, material) { this.balls = new Balls(parent, material); this.cyl = new Instanced(parent, unitCylinder, material); this.n = 0; }
+  begin() { this.balls.begin(); this.cyl.begin(); this.n = 0; }
+  add(ax, ay, az, bx, by, bz, r) {
+    this.balls.add(ax, ay, az, r);
+    this.balls.add(bx, by, bz, r);
+    tmpV.set(bx - ax, by - ay, bz - az);
+    const len = tmpV.length();
+    if (len > 1e-6) {
+      tmpQ.setFromUnitVectors(Y, tmpV.divideScalar(len));
+      tmpV.set((ax + bx) / 2, (ay + by) / 2, (az + bz) / 2);
+      this.cyl.push(tmpM.compose(tmpV, tmpQ, tmpS.set(r, len, r)));
+    }
+    this.n++;
+  }
+  end() { this.balls.end(); this.cyl.end(); }
+}
+
+// A pool of arrows, shown as needed per frame.
+class Arrows {
+  constructor(parent) { this.parent = parent; this.items = []; this.n = 0; }
+  begin() { this.n = 0; }
+  add(p, v, len) {
+    if (this.n === this.items.length) { const a = new THREE.ArrowHelper(Y, new THREE.Vector3(), 10, 0xd62728); this.parent.add(a); this.items.push(a); }
+    const a = this.items[this.n++];
+    a.position.set(p[0], p[1], p[2]);
+    a.setDirection(v);
+    a.setLength(len, Math.min(8, len * 0.35), Math.min(5, len * 0.2));
+    a.visible = true;
+  }
+  end() { for (let i = this.n; i < this.items.length; i++) this.items[i].visible = false; }
+}
+
+// Layers.
+const layer = {
+  commanded: new THREE.Group(), virtual: new THREE.Group(), object: new THREE.Group(),
+  truth: new THREE.Group(), contacts: new THREE.Group(), robot: new THREE.Group(),
+};
+for (const g of Object.values(layer)) world.add(g);
+
+const handGeom = new THREE.BufferGeometry();
+const handLines = new THREE.LineSegments(handGeom, M.commanded);
+const handPoints = new THREE.Points(handGeom, M.joints);
+handLines.frustumCulled = false;
+handPoints.frustumCulled = false;
+layer.commanded.add(handLines, handPoints);
+let handCapacity = 0;
+
+const virtualHand = new Cylispheres(layer.virtual, M.virtual);
+const contactDots = new Balls(layer.contacts, M.contact);
+const contactArrows = new Arrows(layer.contacts);
+
+// The robot lives in its own frame, placed in the view by header.robot.placement.
+const robotFrame = new THREE.Group();
+layer.robot.add(robotFrame);
+const robotLinks = new Cylispheres(robotFrame, M.robot);
+const robotTips = new Balls(robotFrame, M.robotTip);
+const robotContactDots = new Balls(robotFrame, M.contact);
+const robotContactArrows = new Arrows(robotFrame);
+let robotPaths = []; // per finger: {all: Line, done: Line}
+
+// Objects: the (tracked) object, its true pose, and the robot's object.
+let objectMesh = null, truthMesh = null, robotObjectMesh = null;
+
+function objectGeometry(o) {
+  if (!o) return null;
+  switch (o.shape) {
+    case 'sphere': return new THREE.SphereGeometry(o.radius, 36, 24);
+    case 'ellipsoid': { const g = new THREE.SphereGeometry(1, 36, 24); g.scale(o.radii[0], o.radii[1], o.radii[2]); return g; }
+    case 'cylinder': { const g = new THREE.CylinderGeometry(o.radius, o.radius, 2 * o.half_length, 36); g.rotateX(Math.PI / 2); return g; }
+    case 'box': {
+      const [a, b, c] = o.half_extents;
+      const r = Math.min(o.corner_radius || 0, a, b, c);
+      return r > 0 ? new THREE.RoundedBoxGeometry(2 * a, 2 * b, 2 * c, 4, r) : new THREE.BoxGeometry(2 * a, 2 * b, 2 * c);
+    }
+    default: return null;
+  }
+}
+
+function objectSize(o) {
+  if (!o) return 10;
+  switch (o.shape) {
+    case 'sphere': return o.radius;
+    case 'ellipsoid': return Math.max(...o.radii);
+    case 'cylinder': return Math.max(o.radius, o.half_length);
+    case 'box': return Math.max(...o.half_extents);
+    default: return 10;
+  }
+}
+
+// A solid, see-through object with a wire mesh and its own axes (so rotation shows).
+function makeObject(o, parent, ghost) {
+  const g = new THREE.Group();
+  const geom = objectGeometry(o);
+  const size = objectSize(o);
+  if (geom) {
+    if (!ghost) g.add(new THREE.Mesh(geom, M.object));
+    // Lines that turn with the object: meridians and parallels every 30° on round
+    // shapes, the edges of the others.
+    let lines;
+    if (o.shape === 'sphere' || o.shape === 'ellipsoid') {
+      const coarse = new THREE.SphereGeometry(1, 12, 6);
+      if (o.shape === 'sphere') coarse.scale(o.radius, o.radius, o.radius); else coarse.scale(o.radii[0], o.radii[1], o.radii[2]);
+      lines = new THREE.WireframeGeometry(coarse);
+    } else {
+      lines = new THREE.EdgesGeometry(geom, 20);
+    }
+    g.add(new THREE.LineSegments(lines, ghost ? M.truth : M.objectWire));
+  } else {
+    g.add(new THREE.Mesh(new THREE.SphereGeometry(4, 12, 8), M.object));
+  }
+  if (!ghost) g.add(new THREE.AxesHelper(size * 1.25));
+  g.visible = false;
+  parent.add(g);
+  return g;
+}
+
+function setPose(obj, p) {
+  obj.position.set(p[0], p[1], p[2]);
+  obj.quaternion.set(p[4], p[5], p[6], p[3]).normalize(); // [w, x, y, z] → three's (x, y, z, w)
+  obj.visible = true;
+}
+
+// ---------------------------------------------------------------- session
+const S = { framed: false, header: null, headerKey: '', frames: [], done: true, frame: 0, playing: false, speed: 1, simT: 0, follow: true, forceScale: 1 };
+
+function rebuildHeader(h) {
+  const key = JSON.stringify({ o: h.object, r: h.robot });
+  el('title').textContent = h.title || 'waldo view';
+  document.title = (h.title ? h.title + ' — ' : '') + 'waldo view';
+  el('sources').replaceChildren(...(h.sources || []).map((s) => { const li = document.createElement('li'); li.textContent = s; return li; }));
+  if (key === S.headerKey) return;
+  S.headerKey = key;
+  for (const m of [objectMesh, truthMesh, robotObjectMesh]) if (m) m.parent.remove(m);
+  objectMesh = makeObject(h.object, layer.object, false);
+  truthMesh = makeObject(h.object, layer.truth, true);
+  const held = h.robot && h.robot.object_radius ? { shape: 'sphere', radius: h.robot.object_radius } : h.object;
+  robotObjectMesh = makeObject(held, robotFrame, false);
+  if (h.robot && h.robot.placement) setPose(robotFrame, h.robot.placement);
+}
+
+function rebuildDerived() {
+  // Line buffer big enough for the frame with most hand segments.
+  let maxSeg = 0, maxF = 0;
+  for (const f of S.frames) {
+    let n = 0;
+    for (const l of f.commanded || []) n += Math.max(0, l.length / 3 - 1);
+    maxSeg = Math.max(maxSeg, n);
+    for (const c of (f.contacts || []).concat(f.robot_contacts || [])) if (c.force) maxF = Math.max(maxF, Math.hypot(...c.force));
+  }
+  if (maxSeg > handCapacity) {
+    handCapacity = maxSeg;
+    handGeom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(maxSeg * 6), 3).setUsage(THREE.DynamicDrawUsage));
+  }
+  // The largest force is drawn 40 mm long.
+  S.forceScale = maxF > 0 ? 40 / maxF : 1;
+  // Robot fingertip paths: every frame's chain ends.
+  for (const p of robotPaths) { robotFrame.remove(p.all); robotFrame.remove(p.done); }
+  robotPaths = [];
+  const nf = Math.max(0, ...S.frames.map((f) => (f.robot || []).length));
+  for (let k = 0; k < nf; k++) {
+    const pts = new Float32Array(S.frames.length * 3);
+    let last = null;
+    S.frames.forEach((f, i) => {
+      const l = (f.robot || [])[k];
+      if (l && l.length >= 3) last = l.slice(l.length - 3);
+      if (last) pts.set(last, i * 3);
+    });
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.BufferAttribute(pts, 3));
+    const all = new THREE.Line(geom, M.pathAll);
+    const done = new THREE.Line(geom, M.pathDone);
+    robotFrame.add(all, done);
+    robotPaths.push({ all, done });
+  }
+  el('slider').max = String(Math.max(0, S.frames.length - 1));
+}
+
+function frameAt(t) {
+  // Last frame with time ≤ t.
+  let lo = 0, hi = S.frames.length - 1;
+  if (hi < 0) return 0;
+  if (t <= S.frames[0].t) return 0;
+  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (S.frames[mid].t <= t) lo = mid; else hi = mid - 1; }
+  return lo;
+}
+
+const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLinks: 0 };
+
+function applyFrame(k) {
+  if (!S.frames.length) return;
+  k = Math.max(0, Math.min(S.frames.length - 1, k | 0));
+  S.frame = k;
+  const f = S.frames[k];
+  const h = S.header || {};
+
+  // Commanded hand.
+  let n = 0;
+  if (handCapacity > 0) {
+    const pos = handGeom.getAttribute('position');
+    const a = pos.array;
+    for (const l of f.commanded || []) {
+      for (let i = 0; i + 5 < l.length; i += 3) {
+        for (let j = 0; j < 6; j++) a[n * 6 + j] = l[i + j];
+        n++;
+      }
+    }
+    pos.needsUpdate = true;
+    handGeom.setDrawRange(0, n * 2);
+  }
+  counts.handSegments = n;
+
+  // Virtual hand.
+  virtualHand.begin();
+  for (const c of f.virtual || []) virtualHand.add(...c);
+  virtualHand.end();
+  counts.virtual = virtualHand.n;
+
+  // Objects.
+  counts.objects = 0;
+  for (const [mesh, pose] of [[objectMesh, f.object], [truthMesh, f.truth], [robotObjectMesh, f.robot_object]]) {
+    if (!mesh) continue;
+    if (pose) { setPose(mesh, pose); counts.objects++; } else mesh.visible = false;
+  }
+
+  // Contacts and forces.
+  const drawContacts = (list, dots, arrows, r) => {
+    dots.begin(); arrows.begin();
+    for (const c of list || []) {
+      dots.add(c.point[0], c.point[1], c.point[2], r);
+      if (!c.force) continue;
+      const v = tmpV.set(c.force[0], c.force[1], c.force[2]);
+      const len = v.length() * S.forceScale;
+      if (len >= 0.5) arrows.add(c.point, v.normalize(), len);
+    }
+    dots.end(); arrows.end();
+    return dots.n;
+  };
+  counts.contacts = drawContacts(f.contacts, contactDots, contactArrows, 2.5) + drawContacts(f.robot_contacts, robotContactDots, robotContactArrows, 3);
+
+  // Robot.
+  robotLinks.begin(); robotTips.begin();
+  const rr = (h.robot && h.robot.link_radius) || 5;
+  (f.robot || []).forEach((l, fi) => {
+    for (let i = 0; i + 5 < l.length; i += 3) robotLinks.add(l[i], l[i + 1], l[i + 2], l[i + 3], l[i + 4], l[i + 5], rr);
+    if (l.length >= 3) {
+      const tr = (h.robot && h.robot.tip_radius && h.robot.tip_radius[fi]) || rr * 1.6;
+      robotTips.add(l[l.length - 3], l[l.length - 2], l[l.length - 1], tr);
+    }
+  });
+  robotLinks.end(); robotTips.end();
+  counts.robotLinks = robotLinks.n;
+  for (const p of robotPaths) p.done.geometry.setDrawRange(0, k + 1);
+
+  const slider = el('slider');
+  if (String(k) !== slider.value) slider.value = String(k);
+  const t0 = S.frames[0].t, tEnd = S.frames[S.frames.length - 1].t;
+  el('time').textContent = `t = ${(f.t - t0).toFixed(2)} / ${(tEnd - t0).toFixed(2)} s   frame ${k + 1} / ${S.frames.length}`;
+}
+
+// ---------------------------------------------------------------- camera framing
+function frameCamera() {
+  const box = new THREE.Box3();
+  const v = new THREE.Vector3();
+  const step = Math.max(1, Math.floor(S.frames.length / 40));
+  for (let i = 0; i < S.frames.length; i += step) {
+    const f = S.frames[i];
+    for (const l of f.commanded || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]));
+    if (f.object) box.expandByPoint(v.set(f.object[0], f.object[1], f.object[2]));
+    for (const l of f.robot || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]).applyMatrix4(robotFrame.matrixWorld));
+  }
+  if (box.isEmpty()) box.set(new THREE.Vector3(-100, -100, -100), new THREE.Vector3(100, 100, 100));
+  const c = box.getCenter(new THREE.Vector3());
+  const size = box.getSize(new THREE.Vector3()).length();
+  // From the palm side, a little from the thumb's side and from the wrist.
+  const dir = new THREE.Vector3(-0.35, 0.85, 0.4).normalize();
+  camera.position.copy(c).addScaledVector(dir, size * 1.08);
+  camera.near = size / 100; camera.far = size * 50;
+  camera.updateProjectionMatrix();
+  controls.target.copy(c);
+  controls.update();
+  S.framed = !box.isEmpty() && S.frames.length > 0;
+}
+
+function resize() {
+  const w = window.innerWidth, h = window.innerHeight;
+  renderer.setSize(w, h, true);
+  camera.aspect = w / Math.max(1, h);
+  camera.updateProjectionMatrix();
+}
+window.addEventListener('resize', resize);
+
+// ---------------------------------------------------------------- state for tests
+let fps = 0;
+function publish() {
+  const f = S.frames[S.frame];
+  let objectPos = null, objectScreen = null;
+  if (f && f.object && objectMesh) {
+    objectPos = f.object.slice(0, 3);
+    const p = new THREE.Vector3(...objectPos).applyMatrix4(world.matrixWorld).project(camera);
+    objectScreen = [Math.round((p.x + 1) / 2 * window.innerWidth), Math.round((1 - p.y) / 2 * window.innerHeight)];
+  }
+  const st = {
+    status: body.dataset.status, frame: S.frame, frames: S.frames.length, done: S.done,
+    handSegments: counts.handSegments, virtualCapsules: counts.virtual, objects: counts.objects,
+    contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
+    renderMs: Math.round(renderMs * 10) / 10, resolution: scale,
+    webgl: renderer ? renderer.getContext().getParameter(renderer.getContext().VERSION) : null,
+  };
+  const d = body.dataset;
+  d.frame = st.frame; d.frames = st.frames; d.handSegments = st.handSegments; d.virtualCapsules = st.virtualCapsules;
+  d.objects = st.objects; d.contacts = st.contacts; d.robotLinks = st.robotLinks; d.fps = fps;
+  d.objectPosition = objectPos ? objectPos.join(',') : '';
+  d.objectScreen = objectScreen ? objectScreen.join(',') : '';
+  el('state').textContent = JSON.stringify(st);
+}
+
+// ---------------------------------------------------------------- controls
+function setPlaying(p) {
+  S.playing = p && S.frames.length > 1;
+  el('play').textContent = S.playing ? '❚❚ pause' : '▶ play';
+  if (S.playing) {
+    if (S.frame >= S.frames.length - 1 && S.done) S.frame = 0;
+    S.simT = S.frames[S.frame].t;
+  }
+}
+el('play').addEventListener('click', () => setPlaying(!S.playing));
+el('slider').addEventListener('input', (e) => { setPlaying(false); S.follow = false; el('follow').checked = false; applyFrame(+e.target.value); });
+el('speed').addEventListener('change', (e) => { S.speed = +e.target.value; });
+el('follow').addEventListener('change', (e) => { S.follow = e.target.checked; });
+for (const cb of document.querySelectorAll('#layers input')) {
+  cb.addEventListener('change', () => { layer[cb.dataset.layer].visible = cb.checked; });
+}
+window.addEventListener('keydown', (e) => {
+  if (e.target.tagName === 'SELECT') return;
+  if (e.key === ' ') { setPlaying(!S.playing); e.preventDefault(); }
+  else if (e.key === 'ArrowRight') { setPlaying(false); applyFrame(S.frame + 1); }
+  else if (e.key === 'ArrowLeft') { setPlaying(false); applyFrame(S.frame - 1); }
+  else if (e.key === 'Home') applyFrame(0);
+  else if (e.key === 'End') applyFrame(S.frames.length - 1);
+});
+
+// ---------------------------------------------------------------- render budget
+// Once a second one frame is rendered to completion (gl.finish) and timed. A renderer
+// too slow for 30 Hz (software WebGL, a weak GPU, a huge window) renders at a lower
+// resolution until a frame fits in ~25 ms; a fast one comes back to full resolution.
+// ?adaptive=0 keeps full resolution.
+const adaptive = params.get('adaptive') !== '0';
+let scale = 1, probeT = 0, renderMs = 0;
+function probe() {
+  const gl = renderer.getContext();
+  const t0 = performance.now();
+  renderer.render(scene, camera);
+  gl.finish();
+  renderMs = performance.now() - t0;
+  if (!adaptive) return;
+  const was = scale;
+  if (renderMs > 25 && scale > 0.35) scale = Math.max(0.35, scale * 0.75);
+  else if (renderMs < 8 && scale < 1) scale = Math.min(1, scale / 0.75);
+  if (scale !== was) { renderer.setPixelRatio((window.devicePixelRatio || 1) * scale); resize(); }
+}
+
+// ---------------------------------------------------------------- loop
+let last = performance.now(), fpsCount = 0, fpsT0 = last;
+function loop(now) {
+  const dt = Math.min(0.25, (now - last) / 1000);
+  last = now;
+  if (S.playing && S.frames.length) {
+    S.simT += dt * S.speed;
+    const k = frameAt(S.simT);
+    if (k !== S.frame) applyFrame(k);
+    if (k >= S.frames.length - 1 && S.done) setPlaying(false);
+  }
+  if (now - probeT >= 1000) {
+    probeT = now;
+    probe();
+  } else {
+    renderer.render(scene, camera);
+  }
+  fpsCount++;
+  if (now - fpsT0 >= 1000) {
+    fps = Math.round(fpsCount * 1000 / (now - fpsT0)); fpsCount = 0; fpsT0 = now;
+    // Shown while playing, when the rate matters.
+    el('fps').textContent = S.playing ? `${fps} fps` + (scale < 1 ? ` · ${Math.round(scale * 100)}% resolution` : '') : '';
+  }
+  if (fpsCount % 15 === 0) publish();
+  requestAnimationFrame(loop);
+}
+
+// ---------------------------------------------------------------- loading
+async function fetchSince(n) {
+  const r = await fetch('/session.json?since=' + n, { cache: 'no-store' });
+  if (!r.ok) throw new Error('/session.json: HTTP ' + r.status);
+  return r.json();
+}
+
+function take(doc) {
+  if (doc.format !== 'waldo-session/1') throw new Error('not a waldo-session/1 document: ' + doc.format);
+  S.header = doc;
+  rebuildHeader(doc);
+  if (doc.first === 0) S.frames = doc.frames; else S.frames.push(...doc.frames);
+  S.done = doc.done !== false;
+  rebuildDerived();
+  el('followbox').hidden = S.done;
+}
+
+async function poll() {
+  try {
+    const doc = await fetchSince(S.frames.length);
+    take(doc);
+    if (S.frames.length && !S.framed) { world.updateMatrixWorld(true); frameCamera(); }
+    if (S.follow && S.frames.length) applyFrame(S.frames.length - 1);
+    if (S.frames.length) body.dataset.status = 'ready';
+  } catch (e) {
+    el('live').textContent = '● connection lost';
+  }
+  if (!S.done) setTimeout(poll, 400);
+  else el('followbox').hidden = true;
+}
+
+async function start() {
+  resize();
+  let doc;
+  try {
+    doc = await fetchSince(0);
+    take(doc);
+  } catch (e) {
+    fail('cannot load the session: ' + e.message);
+    return;
+  }
+  world.updateMatrixWorld(true);
+  frameCamera();
+  S.speed = +(params.get('speed') || 1);
+  el('speed').value = String(S.speed);
+  S.follow = params.get('follow') !== '0' && !S.done;
+  el('follow').checked = S.follow;
+  let k = S.follow ? S.frames.length - 1 : 0;
+  if (params.has('frame')) k = +params.get('frame');
+  else if (params.has('t') && S.frames.length) k = frameAt(S.frames[0].t + +params.get('t'));
+  if (params.has('frame') || params.has('t')) { S.follow = false; el('follow').checked = false; }
+  applyFrame(k);
+  world.updateMatrixWorld(true);
+  renderer.render(scene, camera);
+  body.dataset.status = S.frames.length ? 'ready' : 'empty';
+  publish();
+  if (params.get('play') === '1') setPlaying(true);
+  requestAnimationFrame(loop);
+  if (!S.done) setTimeout(poll, 400);
+}
+
+start();

@@ -1,0 +1,31 @@
+//! Errors of the view crate: one line each, naming the file or address they are about.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// An error assembling a session, reading a layer file or starting the server.
+#[derive(Debug, Error)]
+pub enum ViewError {
+    #[error("{}: {msg}", path.display())]
+    Folder { path: PathBuf, msg: String },
+    #[error(transparent)]
+    Hand(#[from] waldo_hand::HandError),
+    #[error(transparent)]
+    Scene(#[from] waldo_scene::SceneError),
+    #[error(transparent)]
+    Robot(#[from] waldo_robot::RobotError),
+    #[error(transparent)]
+    Program(#[from] waldo_plan::ProgramError),
+    #[error(transparent)]
+    Plot(#[from] waldo_plot::PlotError),
+    /// A `waldo-session/1` file that does not parse or breaks the schema.
+    #[error("{}: {msg}", path.display())]
+    Session { path: PathBuf, msg: String },
+    #[error("cannot listen on {addr}: {source}")]
+    Bind {
+        addr: String,
+        #[source]
+        source: std::io::Error,
+    },
+}

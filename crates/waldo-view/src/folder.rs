@@ -1,0 +1,403 @@
+//! A session assembled from a folder written by `waldo demo` or `waldo simulate`.
+//!
+//! What is looked for, for a demonstration `NAME` (each can be given explicitly in
+//! [`FolderOptions`] instead):
+//!
+//! | layer | file (first that exists) |
+//! |---|---|
+//! | hand profile | `hand.json`, `calibrated_hand.json`, `hand_calibrated.json`, then `truth_hand.json`, else the defaults |
+//! | commanded hand | `demo_NAME.csv` (glove), forward kinematics under that profile |
+//! | object shape | `demo_NAME_scene.json` |
+//! | object pose, contacts | `demo_NAME_tracked.csv`, `demo_NAME_track.csv`, `demo_NAME_traj.csv`, `demo_NAME_trajectory.csv`; else `demo_NAME_truth.csv` |
+//! | true object (ghost) | `demo_NAME_truth.csv`, when a tracked trajectory exists too |
+//! | robot | `demo_NAME_program.json`, `program.json` (`waldo-program/1`), robot model by name or `robot.json` |
+//! | anything else | layer files `demo_NAME_session.json`, then `session.json` (`waldo-session/1`) |
+//!
+//! The calibrated profile comes first because the commanded hand is what the system
+//! believes the hand does (Sec. 6.2: "fit to the calibrated hand model"); the simulated
+//! wearer's true hand is the fallback for a folder that holds no calibration yet.
+//!
+//! Contacts: a finger flagged in contact by the trajectory is drawn at the surface point
+//! nearest its commanded fingertip. When no layer gives forces, the force drawn is the
+//! virtual spring's push (Eq. 6-1) along the inward normal, k · (r − distance) for a
+//! commanded fingertip point closer than the fingertip radius r to the surface, in
+//! units of k · mm; a layer file's contacts replace these.
+//!
+//! Row k of a trajectory or of a layer's frames is frame k (the state after glove record
+//! k); a robot program is sampled at each frame's time since the first frame.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point2, Point3, Vector3};
+use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
+use waldo_plan::{execute, Execution, Pose2, Program};
+use waldo_robot::RobotModel;
+use waldo_scene::{Scene, Surface, Trajectory};
+
+use crate::error::ViewError;
+use crate::session::{Frame, RobotInfo, Session, SESSION_FORMAT};
+
+/// Files to use instead of the ones looked for (see the module docs).
+#[derive(Debug, Clone, Default)]
+pub struct FolderOptions {
+    /// Which demonstration (`NAME` of `demo_NAME.csv`); default: the first by name.
+    pub demo: Option<String>,
+    pub hand: Option<PathBuf>,
+    pub glove: Option<PathBuf>,
+    pub scene: Option<PathBuf>,
+    pub trajectory: Option<PathBuf>,
+    pub truth: Option<PathBuf>,
+    pub program: Option<PathBuf>,
+    pub layer: Option<PathBuf>,
+}
+
+/// A folder's session, and what else the folder offers.
+#[derive(Debug, Clone)]
+pub struct FolderSession {
+    pub session: Session,
+    /// The demonstration shown.
+    pub demo: Option<String>,
+    /// Every demonstration the folder holds.
+    pub demos: Vec<String>,
+    /// Things worth telling the reader (a trajectory shorter than the recording, …).
+    pub notes: Vec<String>,
+}
+
+/// Stems `NAME` of the folder's `demo_NAME.csv` that are demonstrations, not one of
+/// their companions (`demo_NAME_truth.csv` extends `demo_NAME`), sorted.
+pub fn demos_in(dir: &Path) -> Result<Vec<String>, ViewError> {
+    let rd = std::fs::read_dir(dir).map_err(|e| ViewError::Folder { path: dir.to_path_buf(), msg: e.to_string() })?;
+    let mut stems: Vec<String> = rd
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter_map(|n| n.strip_prefix("demo_").and_then(|s| s.strip_suffix(".csv")).map(str::to_string))
+        .filter(|s| !s.is_empty())
+        .collect();
+    stems.sort();
+    let all = stems.clone();
+    stems.retain(|s| !all.iter().any(|o| o != s && s.starts_with(&format!("{o}_"))));
+    Ok(stems)
+}
+
+fn first_existing(dir: &Path, names: &[String]) -> Option<PathBuf> {
+    names.iter().map(|n| dir.join(n)).find(|p| p.is_file())
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string())
+}
+
+/// The profile the folder's commanded hand is computed under, and where it came from.
+pub fn folder_profile(dir: &Path, explicit: Option<&Path>) -> Result<(HandProfile, String), ViewError> {
+    if let Some(p) = explicit {
+        return Ok((HandProfile::read(p)?, file_name(p)));
+    }
+    let names: Vec<String> =
+        ["hand.json", "calibrated_hand.json", "hand_calibrated.json", "truth_hand.json"].iter().map(|s| s.to_string()).collect();
+    match first_existing(dir, &names) {
+        Some(p) => Ok((HandProfile::read(&p)?, file_name(&p))),
+        None => Ok((HandProfile::default(), "the default profile".into())),
+    }
+}
+
+/// The tracked and true trajectory files of a demonstration, when present.
+pub fn trajectory_files(dir: &Path, name: &str) -> (Option<PathBuf>, Option<PathBuf>) {
+    let tracked = first_existing(
+        dir,
+        &["tracked", "track", "traj", "trajectory"].map(|s| format!("demo_{name}_{s}.csv")),
+    );
+    let truth = first_existing(dir, &[format!("demo_{name}_truth.csv")]);
+    (tracked, truth)
+}
+
+/// The robot program of a demonstration: `demo_NAME_program.json`, else `program.json`.
+pub fn program_file(dir: &Path, name: Option<&str>) -> Option<PathBuf> {
+    let mut names: Vec<String> = name.map(|n| vec![format!("demo_{n}_program.json")]).unwrap_or_default();
+    names.push("program.json".into());
+    first_existing(dir, &names)
+}
+
+/// Assemble the session of a folder (see the module docs for what is read).
+pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSession, ViewError> {
+    if !dir.is_dir() {
+        return Err(ViewError::Folder { path: dir.to_path_buf(), msg: "not a folder".into() });
+    }
+    let demos = demos_in(dir)?;
+    let demo = match &opts.demo {
+        Some(d) if !demos.contains(d) && opts.glove.is_none() => {
+            return Err(ViewError::Folder {
+                path: dir.to_path_buf(),
+                msg: format!("no demonstration `{d}` (demo_{d}.csv); the folder has: {}", list_or_none(&demos)),
+            })
+        }
+        Some(d) => Some(d.clone()),
+        None => demos.first().cloned(),
+    };
+    let named = |suffix: &str| demo.as_ref().and_then(|d| first_existing(dir, &[format!("demo_{d}{suffix}")]));
+    let glove_path = opts.glove.clone().or_else(|| named(".csv"));
+    let scene_path = opts.scene.clone().or_else(|| named("_scene.json"));
+    let (found_tracked, found_truth) = demo.as_deref().map(|d| trajectory_files(dir, d)).unwrap_or((None, None));
+    let tracked_path = opts.trajectory.clone().or(found_tracked);
+    let truth_path = opts.truth.clone().or(found_truth);
+    let program_path = opts.program.clone().or_else(|| program_file(dir, demo.as_deref()));
+    let layer_paths: Vec<PathBuf> = match &opts.layer {
+        Some(p) => vec![p.clone()],
+        None => [named("_session.json"), first_existing(dir, &["session.json".into()])].into_iter().flatten().collect(),
+    };
+    if glove_path.is_none() && program_path.is_none() && layer_paths.is_empty() {
+        return Err(ViewError::Folder {
+            path: dir.to_path_buf(),
+            msg: "nothing to show: no demo_NAME.csv, program.json or session.json (a folder written by `waldo demo` or `waldo simulate`)".into(),
+        });
+    }
+
+    let mut notes = Vec::new();
+    let mut session = Session::new(&match &demo {
+        Some(d) => format!("demo {d} — {}", file_name(dir)),
+        None => file_name(dir),
+    });
+    let h = &mut session.header;
+
+    // The commanded hand.
+    let hand = match &glove_path {
+        Some(gp) => {
+            let (profile, from) = folder_profile(dir, opts.hand.as_deref())?;
+            let rec = GloveRecording::read(gp)?;
+            let model = HandModel::new(profile);
+            let mut data = HandData::new();
+            for (k, row) in rec.rows.iter().enumerate() {
+                model.forward_record(&mut data, &row.record);
+                // The trajectory spec's clock when the recording has none: row / 100.
+                let t = row.t.unwrap_or(k as f64 / 100.0);
+                session.frames.push(Frame::new(t).with_commanded(&data));
+            }
+            h.sources.push(format!("commanded hand: {} under {from}", file_name(gp)));
+            Some((model, rec))
+        }
+        None => None,
+    };
+
+    // The object.
+    let scene = match &scene_path {
+        Some(p) => {
+            let s = Scene::read(p)?;
+            h.object = Some((&s.object).into());
+            h.fingertip_radius = Some(s.fingertip_radius);
+            h.sources.push(format!("object: {}", file_name(p)));
+            Some(s)
+        }
+        None => None,
+    };
+    let tracked = tracked_path.as_deref().map(Trajectory::read).transpose()?;
+    let truth = truth_path.as_deref().map(Trajectory::read).transpose()?;
+    let (main, ghost) = match (&tracked, &truth) {
+        (Some(a), b) => (Some(a), b.as_ref()),
+        (None, Some(b)) => (Some(b), None),
+        (None, None) => (None, None),
+    };
+    if let Some(traj) = main {
+        let which = if tracked.is_some() { tracked_path.as_deref() } else { truth_path.as_deref() };
+        h.sources.push(format!("object pose and contacts: {}", which.map(file_name).unwrap_or_default()));
+        if ghost.is_some() {
+            h.sources.push(format!("true object (ghost): {}", truth_path.as_deref().map(file_name).unwrap_or_default()));
+        }
+        if session.frames.is_empty() {
+            session.frames = traj.rows.iter().map(|r| Frame::new(r.t)).collect();
+        } else if traj.rows.len() != session.frames.len() {
+            notes.push(format!(
+                "the trajectory has {} rows for {} glove records; frames without a row show no object",
+                traj.rows.len(),
+                session.frames.len()
+            ));
+        }
+        let mut data = HandData::new();
+        let mut derived_force = false;
+        for (k, frame) in session.frames.iter_mut().enumerate() {
+            let Some(row) = traj.rows.get(k) else { continue };
+            *frame = std::mem::take(frame).with_object(&row.pose);
+            if let Some(g) = ghost.and_then(|g| g.rows.get(k)) {
+                frame.truth = Some(crate::session::pose7(&g.pose));
+            }
+            if let (Some(scene), Some((model, rec))) = (&scene, &hand) {
+                if let Some(grow) = rec.rows.get(k) {
+                    model.forward_record(&mut data, &grow.record);
+                    derived_force |= add_derived_contacts(frame, scene, &row.pose, &row.contacts, &data);
+                }
+            }
+        }
+        if derived_force {
+            h.force_unit = Some("k·mm (virtual spring, derived)".into());
+        }
+    }
+
+    // The robot.
+    if let Some(pp) = &program_path {
+        add_robot(dir, pp, &mut session, &mut notes)?;
+    }
+
+    // Layer files.
+    for lp in &layer_paths {
+        let layer = Session::read(lp)?;
+        session.overlay(&layer);
+        session.header.sources.push(format!("layers: {}", file_name(lp)));
+    }
+    debug_assert_eq!(session.header.format, SESSION_FORMAT);
+    Ok(FolderSession { session, demo, demos, notes })
+}
+
+fn list_or_none(v: &[String]) -> String {
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// Contacts of the fingers a trajectory row flags, at the surface point nearest each
+/// commanded fingertip, with the virtual spring's push when the tip is closer than r.
+/// Returns whether any force was added.
+fn add_derived_contacts(frame: &mut Frame, scene: &Scene, pose: &Isometry3<f64>, flags: &[bool; 5], data: &HandData) -> bool {
+    let mut any = false;
+    for (i, f) in Finger::ALL.iter().enumerate() {
+        if !flags[i] {
+            continue;
+        }
+        let tip = data.tip(*f);
+        let local = pose.inverse_transform_point(&tip);
+        let at = scene.object.closest(&local);
+        let point = pose.transform_point(&at.point);
+        let normal: Vector3<f64> = pose.transform_vector(&at.normal);
+        let depth = scene.fingertip_radius - at.distance;
+        // Eq. 6-1: the spring between the commanded and the virtual fingertip pushes
+        // the object along its inward normal; it never pulls.
+        let force = (depth > 0.0).then(|| -normal * (scene.stiffness * depth));
+        any |= force.is_some();
+        frame.add_contact(f.name(), &point, force.as_ref());
+    }
+    any
+}
+
+/// Joint angles of a program at time `t` (linear between samples, clamped at the ends).
+fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
+    let s = &p.samples;
+    out.clear();
+    let i = s.partition_point(|x| x.t <= t);
+    if i == 0 {
+        out.extend_from_slice(&s[0].q);
+    } else if i >= s.len() {
+        out.extend_from_slice(&s[s.len() - 1].q);
+    } else {
+        let (a, b) = (&s[i - 1], &s[i]);
+        let u = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
+        out.extend(a.q.iter().zip(&b.q).map(|(x, y)| x + (y - x) * u));
+    }
+}
+
+/// The robot program a folder names and the robot model it is for (a shipped model by
+/// name, else the folder's `robot.json`).
+pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
+    let text = std::fs::read_to_string(pp).map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: e.to_string() })?;
+    let name = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("robot").and_then(|r| r.as_str()).map(str::to_string))
+        .ok_or_else(|| ViewError::Folder { path: pp.to_path_buf(), msg: "field `robot`: missing (a waldo-program/1 file names its robot)".into() })?;
+    let robot = match RobotModel::builtin(&name) {
+        Some(r) => r,
+        None => {
+            let rp = dir.join("robot.json");
+            if !rp.is_file() {
+                return Err(ViewError::Folder {
+                    path: pp.to_path_buf(),
+                    msg: format!("robot `{name}` is not a shipped model and the folder has no robot.json"),
+                });
+            }
+            RobotModel::read(&rp)?
+        }
+    };
+    let program = Program::read(pp, &robot)?;
+    Ok((robot, program))
+}
+
+/// The simulated run of a program that names its object (`waldo_plan::execute`, from
+/// the planned start), as `waldo execute` does.
+pub fn simulate(program: &Program, robot: &RobotModel) -> Option<Execution> {
+    let obj = program.object.as_ref()?;
+    let start = obj.planned.first().map(|p| Pose2 { x: p[0], y: p[1], theta: p[2] })?;
+    Some(execute(program, robot, obj.radius, start))
+}
+
+/// Index of the last program sample at or before time `t` (0 before the first).
+fn sample_at(p: &Program, t: f64) -> usize {
+    p.samples.partition_point(|x| x.t <= t).saturating_sub(1)
+}
+
+fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<String>) -> Result<(), ViewError> {
+    let (robot, program) = read_program(dir, pp)?;
+    let run = simulate(&program, &robot);
+    session.header.robot = Some(RobotInfo {
+        name: robot.name.clone(),
+        fingers: robot.fingers.iter().map(|f| f.name.clone()).collect(),
+        tip_radius: robot.fingers.iter().map(|f| f.tip_radius).collect(),
+        link_radius: 5.0,
+        placement: crate::session::default_placement(),
+        object_radius: program.object.as_ref().map(|o| o.radius),
+    });
+    session.header.sources.push(format!("robot: {} ({})", file_name(pp), robot.name));
+    if let Some(run) = &run {
+        session.header.sources.push("robot's object: the program's simulated run (waldo_plan::execute)".into());
+        if let Some(t) = run.dropped_at {
+            notes.push(format!("in the simulated run the robot drops the object at t = {t:.2} s"));
+        }
+    }
+    if session.frames.is_empty() {
+        session.frames = program.samples.iter().map(|s| Frame::new(s.t)).collect();
+    }
+    let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
+    let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
+    if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
+        notes.push(format!("the robot program ends at {t_end:.2} s, before the demonstration; the robot holds its last pose"));
+    }
+    let mut q = Vec::new();
+    let mut pts: Vec<Point2<f64>> = Vec::new();
+    for frame in &mut session.frames {
+        let t = frame.t - t0;
+        program_q(&program, t, &mut q);
+        let mut k = 0;
+        frame.robot.clear();
+        for f in &robot.fingers {
+            f.points(&q[k..k + f.dof()], &mut pts);
+            k += f.dof();
+            frame.add_robot_chain(pts.iter().map(|p| Point3::new(p.x, p.y, 0.0)));
+        }
+        if let Some(p) = run.as_ref().and_then(|r| r.poses.get(sample_at(&program, t))) {
+            // The object turns by θ about the robot plane's normal.
+            let pose = Isometry3::new(Vector3::new(p.x, p.y, 0.0), Vector3::z() * p.theta);
+            frame.robot_object = Some(crate::session::pose7(&pose));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn demos_are_stems_that_extend_no_other() {
+        let dir = tempfile::tempdir().unwrap();
+        for n in ["demo_roll.csv", "demo_roll_truth.csv", "demo_roll_tracked.csv", "demo_pinch_roll.csv", "demo_pinch_roll_truth.csv", "notes.csv"] {
+            std::fs::write(dir.path().join(n), "").unwrap();
+        }
+        // pinch_roll extends neither `pinch` (absent) nor `roll`'s prefix `roll_`.
+        assert_eq!(demos_in(dir.path()).unwrap(), vec!["pinch_roll".to_string(), "roll".to_string()]);
+    }
+
+    #[test]
+    fn empty_folder_says_what_it_wants() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = session_from_folder(dir.path(), &FolderOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("nothing to show") && e.contains("waldo demo"), "{e}");
+        let e = session_from_folder(&dir.path().join("nope"), &FolderOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("not a folder"), "{e}");
+    }
+}

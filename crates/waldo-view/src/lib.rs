@@ -1,0 +1,100 @@
+//! # waldo-view
+//!
+//! The live 3D view of waldo (thesis Sec. 6.2, Figure 6-1): in a web browser, served on
+//! this machine, the **commanded hand** (what the glove measures, fitted to the
+//! calibrated model: black lines), the **virtual hand** (the model hand that touches the
+//! object: cylispheres), the **object** (and its true pose, when known, as a grey ghost),
+//! **contacts** with their **forces**, and the **robot hand** with its **fingertip
+//! paths**; a timeline scrubs a recorded session and plays it at any speed, and a live
+//! session grows while the command that makes it runs.
+//!
+//! - [`Session`], [`Frame`], [`Header`]: the `waldo-session/1` document (below).
+//! - [`session_from_folder`]: a session assembled from a folder that `waldo demo` or
+//!   `waldo simulate` wrote ([`folder`] says which files it reads).
+//! - [`LiveSession`] + [`serve`]: a shared, appendable session and the HTTP server that
+//!   shows it; [`ViewServer`] stops when dropped.
+//! - [`write_folder_plots`]: the static SVG plots of a folder ([`plots`]).
+//!
+//! ## Feeding the view from a running command (`--view`)
+//!
+//! ```no_run
+//! use waldo_view::{serve, Frame, Header, LiveSession, ObjectShape, ServeOptions};
+//! # fn run(model: &waldo_hand::HandModel, rec: &waldo_hand::GloveRecording) -> Result<(), waldo_view::ViewError> {
+//! let live = LiveSession::new(Header {
+//!     title: "waldo track".into(),
+//!     object: Some(ObjectShape::Sphere { radius: 25.0 }),
+//!     ..Header::default()
+//! });
+//! let server = serve(live.clone(), &ServeOptions { port: 0, ..ServeOptions::default() })?;
+//! eprintln!("view: {}", server.url());
+//! let mut data = waldo_hand::HandData::new();
+//! for (k, row) in rec.rows.iter().enumerate() {
+//!     model.forward_record(&mut data, &row.record);
+//!     let pose = nalgebra::Isometry3::identity(); // the tracker's object pose
+//!     live.push(Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&pose));
+//! }
+//! live.finish(); // the page stops polling; keep `server` alive while someone watches
+//! # Ok(()) }
+//! ```
+//!
+//! The page polls `/session.json?since=N` every 0.4 s while the session is not finished
+//! and follows the newest frame (unless the reader scrubs).
+//!
+//! ## The `waldo-session/1` document
+//!
+//! Units mm and s. A pose is `[x, y, z, qw, qx, qy, qz]`; a polyline is a flat list
+//! `[x0, y0, z0, x1, y1, z1, …]`.
+//!
+//! ```json
+//! {
+//!   "format": "waldo-session/1",
+//!   "title": "demo roll",
+//!   "sources": ["commanded hand: demo_roll.csv under hand.json"],
+//!   "object": {"shape": "sphere", "radius": 25.0},
+//!   "fingertip_radius": 8.0,
+//!   "force_unit": "N",
+//!   "robot": {"name": "dexter", "fingers": ["left", "right"], "tip_radius": [10, 10],
+//!             "link_radius": 5, "placement": [-40, 0, -200, 0.5, -0.5, -0.5, -0.5]},
+//!   "frames": [
+//!     {"t": 0.0,
+//!      "commanded": [[0,0,0, 10,0,0, 50,5,20], ...],
+//!      "virtual": [[ax,ay,az, bx,by,bz, r], ...],
+//!      "object": [60,45,-10, 1,0,0,0],
+//!      "truth": [60,45,-10, 1,0,0,0],
+//!      "contacts": [{"finger": "index", "point": [x,y,z], "force": [fx,fy,fz]}],
+//!      "robot": [[-30,0,0, -30,100,0, -30,200,0], [30,0,0, ...]],
+//!      "robot_object": [0,180,0, 1,0,0,0],
+//!      "robot_contacts": [{"finger": "left", "point": [x,y,0], "force": [fx,fy,0]}]}
+//!   ]
+//! }
+//! ```
+//!
+//! Every field of a frame but `t` is optional, and so is every header field but
+//! `format`. `commanded`, `virtual`, `object`, `truth` and `contacts` are in the hand's
+//! base frame; `robot`, `robot_object` and `robot_contacts` in the robot's frame, which
+//! `robot.placement` puts into the view (default: [`default_placement`], beside the
+//! hand). The server adds `first`, `total` and `done` to what it sends.
+//!
+//! **Layer files.** A command that knows more than the folder's standard files (the
+//! tracker's virtual hand and contact forces, issue 5; the robot's execution, issue 6)
+//! writes a `waldo-session/1` file `demo_NAME_session.json` (or `session.json`) beside
+//! them: frame k of the layer is laid over frame k of the assembled session, each
+//! non-empty field replacing the assembled one ([`Session::overlay`]).
+
+pub mod assets;
+pub mod error;
+pub mod folder;
+pub mod live;
+pub mod plots;
+pub mod server;
+pub mod session;
+
+pub use error::ViewError;
+pub use folder::{demos_in, session_from_folder, FolderOptions, FolderSession};
+pub use live::LiveSession;
+pub use plots::write_folder_plots;
+pub use server::{serve, ServeOptions, ViewServer, DEFAULT_PORT};
+pub use session::{
+    commanded_polylines, default_placement, pose7, segment_count, Contact, Frame, Header, ObjectShape, RobotInfo, Session,
+    SESSION_FORMAT,
+};

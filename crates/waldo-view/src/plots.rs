@@ -1,0 +1,209 @@
+//! The static plots of a folder, from the files `waldo demo` / `waldo simulate` write
+//! (names as in [`crate::folder`]), drawn with [`waldo_plot`]:
+//!
+//! | file written | from | figure |
+//! |---|---|---|
+//! | `plot_calibration.svg` | `calibration.csv` under the folder's profile | closure per pose; parameter deviations in ρ: calibrated − defaults (how far the fit moved) and calibrated − truth (its error), for the paired digits |
+//! | `plot_separation.svg` | `separation.csv` | Figure 4-2, one series per profile present (calibrated, true hand; the defaults when neither) |
+//! | `plot_trajectory_NAME.svg` | `demo_NAME_{tracked…}.csv`, `demo_NAME_truth.csv` | Figure 6-7 |
+//! | `plot_robot_NAME.svg` | `demo_NAME_program.json` or `program.json` | the programmed fingertip paths; the object's x, y, rotation in the robot's plane: demonstrated, planned, and the program's simulated run (when the program names its object) |
+//!
+//! The commands that produce each input may call the same [`waldo_plot`] functions
+//! directly; this module is what `waldo view DIR --plots` runs on a finished folder.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile, ParamId};
+use waldo_plot::{
+    calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath,
+    PoseSample, RodPoint, SeparationSeries,
+};
+use waldo_plan::Program;
+use waldo_robot::RobotModel;
+use waldo_scene::{Trajectory, TrajectoryRow};
+
+use crate::error::ViewError;
+use crate::folder::{demos_in, folder_profile, program_file, read_program, simulate, trajectory_files, FolderOptions};
+
+fn samples(t: &Trajectory) -> Vec<PoseSample> {
+    t.rows
+        .iter()
+        .map(|r: &TrajectoryRow| {
+            let p = r.pose.translation.vector;
+            let q = r.pose.rotation;
+            PoseSample { t: r.t, position: [p.x, p.y, p.z], quaternion: [q.w, q.i, q.j, q.k] }
+        })
+        .collect()
+}
+
+/// Distance between the thumb tip and the `pair` tip (default index) of every row.
+fn pair_distances(rec: &GloveRecording, profile: &HandProfile) -> Vec<(Finger, f64)> {
+    let model = HandModel::new(*profile);
+    let mut data = HandData::new();
+    rec.rows
+        .iter()
+        .map(|r| {
+            model.forward_record(&mut data, &r.record);
+            let f = r.pair.unwrap_or(Finger::Index);
+            (f, (data.tip(Finger::Thumb) - data.tip(f)).norm())
+        })
+        .collect()
+}
+
+/// The separation test's rods (mean and sample standard deviation per known length)
+/// and the slope of calculated = k · actual through the origin.
+pub fn separation_series(rec: &GloveRecording, profile: &HandProfile, label: &str) -> SeparationSeries {
+    let d = pair_distances(rec, profile);
+    let mut by: BTreeMap<u64, (f64, Vec<f64>)> = BTreeMap::new();
+    let (mut kc, mut kk) = (0.0, 0.0);
+    for (row, (_, c)) in rec.rows.iter().zip(&d) {
+        let Some(known) = row.separation_mm else { continue };
+        by.entry(known.to_bits()).or_insert((known, vec![])).1.push(*c);
+        kc += known * c;
+        kk += known * known;
+    }
+    let mut rods: Vec<RodPoint> = by
+        .into_values()
+        .map(|(known, v)| {
+            let n = v.len() as f64;
+            let mean = v.iter().sum::<f64>() / n;
+            let sd = if v.len() > 1 { (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
+            RodPoint { known_mm: known, mean_mm: mean, sd_mm: sd }
+        })
+        .collect();
+    rods.sort_by(|a, b| a.known_mm.total_cmp(&b.known_mm));
+    SeparationSeries { label: label.into(), rods, slope: (kk > 0.0).then(|| kc / kk) }
+}
+
+/// Write every plot the folder has data for into `out` (created if missing); returns the
+/// files written.
+pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Result<Vec<PathBuf>, ViewError> {
+    std::fs::create_dir_all(out).map_err(|e| ViewError::Folder { path: out.to_path_buf(), msg: e.to_string() })?;
+    let mut written = Vec::new();
+    let (profile, profile_from) = folder_profile(dir, opts.hand.as_deref())?;
+    let truth_path = dir.join("truth_hand.json");
+    let truth = if truth_path.is_file() { Some(HandProfile::read(&truth_path)?) } else { None };
+    let calibrated = profile_from != "truth_hand.json" && profile_from != "the default profile";
+
+    // Calibration: closure per pose, parameter deviations in ρ.
+    let cal = dir.join("calibration.csv");
+    if cal.is_file() {
+        let rec = GloveRecording::read(&cal)?;
+        let rows: Vec<ClosureRow> = pair_distances(&rec, &profile)
+            .into_iter()
+            .zip(&rec.rows)
+            .filter(|(_, r)| r.pair.is_some())
+            .map(|((f, d), _)| ClosureRow { pair: f.name().into(), closure_mm: d })
+            .collect();
+        let mut digits = vec![Finger::Thumb];
+        for r in &rec.rows {
+            if let Some(f) = r.pair {
+                if !digits.contains(&f) {
+                    digits.push(f);
+                }
+            }
+        }
+        let ids: Vec<ParamId> = digits.iter().flat_map(|f| ParamId::of(*f)).filter(|p| !p.is_definitional()).collect();
+        let dev = |a: &HandProfile, b: &HandProfile| ids.iter().map(|id| (a.param(*id) - b.param(*id)) / id.rho()).collect::<Vec<_>>();
+        let defaults = HandProfile::default();
+        let mut devs = Vec::new();
+        if calibrated {
+            devs.push(Deviations { label: format!("{profile_from} − defaults"), values_rho: dev(&profile, &defaults) });
+            if let Some(t) = &truth {
+                devs.push(Deviations { label: format!("{profile_from} − truth"), values_rho: dev(&profile, t) });
+            }
+        } else if let Some(t) = &truth {
+            devs.push(Deviations { label: "truth − defaults".into(), values_rho: dev(t, &defaults) });
+        }
+        let names: Vec<String> = ids.iter().map(|id| id.field()).collect();
+        let path = out.join("plot_calibration.svg");
+        calibration_plot(&format!("calibration closure under {profile_from}"), &rows, &names, &devs).write(&path)?;
+        written.push(path);
+    }
+
+    // The separation test (Figure 4-2).
+    let sep = dir.join("separation.csv");
+    if sep.is_file() {
+        let rec = GloveRecording::read(&sep)?;
+        let mut series = Vec::new();
+        if calibrated {
+            series.push(separation_series(&rec, &profile, &format!("calibrated ({profile_from})")));
+        }
+        if let Some(t) = &truth {
+            series.push(separation_series(&rec, t, "true hand (truth_hand.json)"));
+        }
+        if series.is_empty() {
+            series.push(separation_series(&rec, &HandProfile::default(), "default profile"));
+        }
+        let path = out.join("plot_separation.svg");
+        separation_plot("separation test (Fig. 4-2)", &series).write(&path)?;
+        written.push(path);
+    }
+
+    // Trajectories (Figure 6-7) and the robot, per demonstration.
+    let demos = match &opts.demo {
+        Some(d) => vec![d.clone()],
+        None => demos_in(dir)?,
+    };
+    for name in &demos {
+        let (tracked, truth_traj) = trajectory_files(dir, name);
+        let tracked = match opts.trajectory.as_deref().or(tracked.as_deref()) {
+            Some(p) => samples(&Trajectory::read(p)?),
+            None => vec![],
+        };
+        let truth_s = match opts.truth.as_deref().or(truth_traj.as_deref()) {
+            Some(p) => samples(&Trajectory::read(p)?),
+            None => vec![],
+        };
+        if !tracked.is_empty() || !truth_s.is_empty() {
+            let path = out.join(format!("plot_trajectory_{name}.svg"));
+            trajectory_plot(&format!("object trajectory, demo {name}"), &tracked, &truth_s).write(&path)?;
+            written.push(path);
+        }
+        if let Some(pp) = opts.program.clone().or_else(|| program_file(dir, Some(name))) {
+            let (robot, program) = read_program(dir, &pp)?;
+            let path = out.join(format!("plot_robot_{name}.svg"));
+            robot_plot(&robot, &program, name).write(&path)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// The robot's reproduction of a demonstration: the programmed fingertip paths, and the
+/// object's x, y and rotation in the robot's plane as demonstrated, as planned and as the
+/// simulated run moves it (when the program names its object).
+fn robot_plot(robot: &RobotModel, program: &Program, name: &str) -> waldo_plot::Svg {
+    let paths: Vec<FingerPath> = {
+        let mut k = 0;
+        robot
+            .fingers
+            .iter()
+            .map(|f| {
+                let planned = program.samples.iter().map(|s| f.tip(&s.q[k..k + f.dof()]).0).map(|p| (p.x, p.y)).collect();
+                k += f.dof();
+                FingerPath { finger: f.name.clone(), planned, executed: vec![] }
+            })
+            .collect()
+    };
+    let mut channels = Vec::new();
+    if let Some(obj) = &program.object {
+        let run = simulate(program, robot);
+        let t: Vec<f64> = program.samples.iter().map(|s| s.t).collect();
+        for (a, (axis, unit)) in [("x", "mm"), ("y", "mm"), ("rotation", "rad")].iter().enumerate() {
+            let series = |v: &[[f64; 3]]| t.iter().zip(v).map(|(t, p)| (*t, p[a])).collect::<Vec<_>>();
+            channels.push(Channel {
+                name: format!("object {axis}"),
+                unit: unit.to_string(),
+                demonstrated: series(&obj.demonstrated),
+                planned: series(&obj.planned),
+                executed: run
+                    .as_ref()
+                    .map(|r| t.iter().zip(&r.poses).map(|(t, p)| (*t, [p.x, p.y, p.theta][a])).collect())
+                    .unwrap_or_default(),
+            });
+        }
+    }
+    robot_reproduction_plot(&format!("robot {} reproducing demo {name}", robot.name), &paths, &channels)
+}

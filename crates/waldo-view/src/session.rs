@@ -1,0 +1,507 @@
+//! The session: everything the view draws, frame by frame — the `waldo-session/1` JSON
+//! that the server sends to the page, and that other commands may write as a *layer
+//! file* beside their outputs (see the crate docs for the schema).
+//!
+//! Units mm and s; poses are `[x, y, z, qw, qx, qy, qz]` (object → hand base frame, or
+//! for the robot's pieces robot frame → robot frame); all points are in the hand's base
+//! frame except the robot's, which are in the robot's own frame and placed in the view by
+//! [`RobotInfo::placement`].
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use waldo_hand::kinematics::finger_frame;
+use waldo_hand::HandData;
+
+use crate::error::ViewError;
+
+/// The `format` string of a session document.
+pub const SESSION_FORMAT: &str = "waldo-session/1";
+
+/// The virtual object's shape, as in a `waldo-scene/1` file's `object`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase")]
+pub enum ObjectShape {
+    Sphere { radius: f64 },
+    Ellipsoid { radii: [f64; 3] },
+    /// About the object's z axis, flat caps.
+    Cylinder { radius: f64, half_length: f64 },
+    /// Outer half sizes, edges rounded with `corner_radius`.
+    Box {
+        half_extents: [f64; 3],
+        #[serde(default)]
+        corner_radius: f64,
+    },
+}
+
+impl From<&waldo_scene::Shape> for ObjectShape {
+    fn from(s: &waldo_scene::Shape) -> Self {
+        use waldo_scene::Shape;
+        match s {
+            Shape::Sphere(s) => ObjectShape::Sphere { radius: s.radius },
+            Shape::Ellipsoid(e) => ObjectShape::Ellipsoid { radii: e.radii },
+            Shape::Cylinder(c) => ObjectShape::Cylinder { radius: c.radius, half_length: c.half_length },
+            Shape::Box(b) => ObjectShape::Box { half_extents: b.half_extents, corner_radius: b.corner_radius },
+        }
+    }
+}
+
+impl ObjectShape {
+    fn numbers(&self) -> Vec<f64> {
+        match self {
+            ObjectShape::Sphere { radius } => vec![*radius],
+            ObjectShape::Ellipsoid { radii } => radii.to_vec(),
+            ObjectShape::Cylinder { radius, half_length } => vec![*radius, *half_length],
+            ObjectShape::Box { half_extents, corner_radius } => {
+                let mut v = half_extents.to_vec();
+                v.push(*corner_radius);
+                v
+            }
+        }
+    }
+}
+
+/// The robot hand shown beside the human hand (Ch. 7's reproduction).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotInfo {
+    /// The robot model's name (`dexter`).
+    pub name: String,
+    /// Finger names, in the order of each frame's `robot` polylines.
+    #[serde(default)]
+    pub fingers: Vec<String>,
+    /// Fingertip radius per finger (mm), drawn as a ball on each chain's last point.
+    #[serde(default)]
+    pub tip_radius: Vec<f64>,
+    /// Radius of the drawn links (mm).
+    #[serde(default = "default_link_radius")]
+    pub link_radius: f64,
+    /// Robot frame → view (hand base) frame, `[x, y, z, qw, qx, qy, qz]`. A planar robot
+    /// works in its x–y plane.
+    #[serde(default = "default_placement")]
+    pub placement: [f64; 7],
+    /// Radius of the round object the robot holds (a ball in the view); without it the
+    /// robot's object takes the header's `object` shape.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object_radius: Option<f64>,
+}
+
+fn default_link_radius() -> f64 {
+    5.0
+}
+
+/// Where a planar robot stands unless a session says otherwise: beside the hand, 200 mm
+/// beyond the little finger (−z) and 40 mm back along x, its working plane (robot x–y)
+/// turned to face the viewer as the palm does — robot y (up its fingers) along the
+/// hand's x (up the fingers), robot x along the hand's z.
+pub fn default_placement() -> [f64; 7] {
+    // −120° about (1, 1, 1): x → z, y → x, z → y.
+    [-40.0, 0.0, -200.0, 0.5, -0.5, -0.5, -0.5]
+}
+
+/// The parts of a session that do not change from frame to frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub format: String,
+    #[serde(default)]
+    pub title: String,
+    /// What each layer was made from, for the reader (shown on the page).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<ObjectShape>,
+    /// Radius of the virtual fingertips' caps (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fingertip_radius: Option<f64>,
+    /// Unit of the contact forces (`N`, or `mm` for the virtual spring's k·depth with
+    /// k = 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_unit: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotInfo>,
+}
+
+impl Default for Header {
+    fn default() -> Self {
+        Header {
+            format: SESSION_FORMAT.into(),
+            title: String::new(),
+            sources: vec![],
+            object: None,
+            fingertip_radius: None,
+            force_unit: None,
+            robot: None,
+        }
+    }
+}
+
+/// A contact of one finger (human or robot) with an object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// `thumb`, `index`, … or a robot finger's name.
+    pub finger: String,
+    /// The contact point (mm; hand base frame, or robot frame for a robot's contact).
+    pub point: [f64; 3],
+    /// The force the finger applies to the object at that point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<[f64; 3]>,
+}
+
+/// One instant of a session. Every field but `t` may be absent (the page then hides that
+/// layer for the frame).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Frame {
+    /// Time (s).
+    pub t: f64,
+    /// The commanded hand (Sec. 6.2's solid black lines): polylines of joint positions,
+    /// each a flat `[x0, y0, z0, x1, …]` (thumb, index, middle, ring, little, then the
+    /// palm's knuckle line).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub commanded: Vec<Vec<f64>>,
+    /// The virtual hand: cylispheres `[ax, ay, az, bx, by, bz, r]` (a cylinder of radius
+    /// r from a to b with a ball of radius r on each end).
+    #[serde(rename = "virtual", default, skip_serializing_if = "Vec::is_empty")]
+    pub virtual_hand: Vec<[f64; 7]>,
+    /// The object's pose (tracked when a tracked trajectory exists).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<[f64; 7]>,
+    /// The object's true pose (simulated wearer's ground truth), drawn as a ghost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth: Option<[f64; 7]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<Contact>,
+    /// The robot: one polyline per finger (base, joints, tip), robot frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robot: Vec<Vec<f64>>,
+    /// The object the robot holds, robot frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_object: Option<[f64; 7]>,
+    /// The robot fingers' contacts with its object, robot frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robot_contacts: Vec<Contact>,
+}
+
+/// A whole session: header and frames.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Session {
+    #[serde(flatten)]
+    pub header: Header,
+    #[serde(default)]
+    pub frames: Vec<Frame>,
+}
+
+/// Round to 0.01 (mm): the view needs no more, and the JSON stays small.
+#[inline]
+pub fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+#[inline]
+fn round5(v: f64) -> f64 {
+    (v * 1e5).round() / 1e5
+}
+
+/// A pose as `[x, y, z, qw, qx, qy, qz]`.
+pub fn pose7(pose: &Isometry3<f64>) -> [f64; 7] {
+    let t = pose.translation.vector;
+    let q = pose.rotation;
+    [round2(t.x), round2(t.y), round2(t.z), round5(q.w), round5(q.i), round5(q.j), round5(q.k)]
+}
+
+/// A point as `[x, y, z]`, rounded.
+pub fn point3(p: &Point3<f64>) -> [f64; 3] {
+    [round2(p.x), round2(p.y), round2(p.z)]
+}
+
+/// A vector as `[x, y, z]`, rounded.
+pub fn vector3(v: &Vector3<f64>) -> [f64; 3] {
+    [round2(v.x), round2(v.y), round2(v.z)]
+}
+
+fn push_point(line: &mut Vec<f64>, p: &Point3<f64>) {
+    let q = point3(p);
+    let n = line.len();
+    if n >= 3 && line[n - 3..] == q {
+        return;
+    }
+    line.extend_from_slice(&q);
+}
+
+/// The commanded hand of one pose as polylines (see [`Frame::commanded`]): every digit
+/// from the base origin through each joint frame's origin to its tip, and the knuckle
+/// line index → little.
+pub fn commanded_polylines(data: &HandData) -> Vec<Vec<f64>> {
+    let origin = Point3::origin();
+    let mut out = Vec::with_capacity(6);
+    let mut thumb = Vec::with_capacity(18);
+    push_point(&mut thumb, &origin);
+    for f in &data.thumb {
+        push_point(&mut thumb, &Point3::from(f.translation.vector));
+    }
+    out.push(thumb);
+    for chain in &data.fingers {
+        let mut line = Vec::with_capacity(18);
+        push_point(&mut line, &origin);
+        for f in chain {
+            push_point(&mut line, &Point3::from(f.translation.vector));
+        }
+        out.push(line);
+    }
+    let mut palm = Vec::with_capacity(12);
+    for chain in &data.fingers {
+        push_point(&mut palm, &Point3::from(chain[finger_frame::ABD].translation.vector));
+    }
+    out.push(palm);
+    out
+}
+
+/// Number of line segments in a set of polylines.
+pub fn segment_count(lines: &[Vec<f64>]) -> usize {
+    lines.iter().map(|l| (l.len() / 3).saturating_sub(1)).sum()
+}
+
+impl Frame {
+    /// An empty frame at time `t`.
+    pub fn new(t: f64) -> Frame {
+        Frame { t, ..Frame::default() }
+    }
+
+    /// Set the commanded hand from a pose's frames.
+    pub fn with_commanded(mut self, data: &HandData) -> Frame {
+        self.commanded = commanded_polylines(data);
+        self
+    }
+
+    /// Set the object's pose.
+    pub fn with_object(mut self, pose: &Isometry3<f64>) -> Frame {
+        self.object = Some(pose7(pose));
+        self
+    }
+
+    /// Set the object's true pose.
+    pub fn with_truth(mut self, pose: &Isometry3<f64>) -> Frame {
+        self.truth = Some(pose7(pose));
+        self
+    }
+
+    /// Add a cylisphere of the virtual hand from `a` to `b` with radius `r`.
+    pub fn add_cylisphere(&mut self, a: &Point3<f64>, b: &Point3<f64>, r: f64) {
+        let (a, b) = (point3(a), point3(b));
+        self.virtual_hand.push([a[0], a[1], a[2], b[0], b[1], b[2], round2(r)]);
+    }
+
+    /// Add a contact (human hand, base frame) with an optional force on the object.
+    pub fn add_contact(&mut self, finger: &str, point: &Point3<f64>, force: Option<&Vector3<f64>>) {
+        self.contacts.push(Contact { finger: finger.into(), point: point3(point), force: force.map(vector3) });
+    }
+
+    /// Add one robot finger's chain (base, joints, tip) in the robot's frame.
+    pub fn add_robot_chain(&mut self, points: impl IntoIterator<Item = Point3<f64>>) {
+        let mut line = Vec::new();
+        for p in points {
+            line.extend_from_slice(&point3(&p));
+        }
+        self.robot.push(line);
+    }
+
+    /// Replace every layer that `layer` has (a non-empty list or a present value); `t`
+    /// stays.
+    pub fn overlay(&mut self, layer: &Frame) {
+        if !layer.commanded.is_empty() {
+            self.commanded = layer.commanded.clone();
+        }
+        if !layer.virtual_hand.is_empty() {
+            self.virtual_hand = layer.virtual_hand.clone();
+        }
+        if layer.object.is_some() {
+            self.object = layer.object;
+        }
+        if layer.truth.is_some() {
+            self.truth = layer.truth;
+        }
+        if !layer.contacts.is_empty() {
+            self.contacts = layer.contacts.clone();
+        }
+        if !layer.robot.is_empty() {
+            self.robot = layer.robot.clone();
+        }
+        if layer.robot_object.is_some() {
+            self.robot_object = layer.robot_object;
+        }
+        if !layer.robot_contacts.is_empty() {
+            self.robot_contacts = layer.robot_contacts.clone();
+        }
+    }
+
+    fn check(&self, k: usize) -> Result<(), String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !self.t.is_finite() {
+            return Err(format!("frames[{k}].t: not a finite number"));
+        }
+        for (name, lines) in [("commanded", &self.commanded), ("robot", &self.robot)] {
+            for (i, l) in lines.iter().enumerate() {
+                if l.len() % 3 != 0 || !finite(l) {
+                    return Err(format!("frames[{k}].{name}[{i}]: a polyline is a flat list of finite x, y, z triples"));
+                }
+            }
+        }
+        for (i, c) in self.virtual_hand.iter().enumerate() {
+            if !finite(c) || c[6] < 0.0 {
+                return Err(format!("frames[{k}].virtual[{i}]: a cylisphere is [ax, ay, az, bx, by, bz, r] with r ≥ 0"));
+            }
+        }
+        for (name, p) in [("object", &self.object), ("truth", &self.truth), ("robot_object", &self.robot_object)] {
+            if let Some(p) = p {
+                let n = p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6];
+                if !finite(p) || n < 1e-12 {
+                    return Err(format!("frames[{k}].{name}: a pose is [x, y, z, qw, qx, qy, qz] with a non-zero quaternion"));
+                }
+            }
+        }
+        for (name, list) in [("contacts", &self.contacts), ("robot_contacts", &self.robot_contacts)] {
+            for (i, c) in list.iter().enumerate() {
+                if !finite(&c.point) || !c.force.map(|f| finite(&f)).unwrap_or(true) {
+                    return Err(format!("frames[{k}].{name}[{i}]: point and force must be finite"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Session {
+    /// An empty session with a title.
+    pub fn new(title: &str) -> Session {
+        Session { header: Header { title: title.into(), ..Header::default() }, frames: vec![] }
+    }
+
+    /// Check the format and every frame (finite numbers, whole triples, unit-able
+    /// quaternions); the message names the offending entry.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.header.format != SESSION_FORMAT {
+            return Err(format!("field `format`: unknown format `{}` (expected `{SESSION_FORMAT}`)", self.header.format));
+        }
+        if let Some(o) = &self.header.object {
+            if o.numbers().iter().any(|v| !v.is_finite() || *v < 0.0) {
+                return Err("field `object`: sizes must be finite and non-negative".into());
+            }
+        }
+        if let Some(r) = &self.header.robot {
+            let p = &r.placement;
+            if !p.iter().all(|v| v.is_finite()) || p[3..].iter().map(|v| v * v).sum::<f64>() < 1e-12 {
+                return Err("field `robot.placement`: a pose [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into());
+            }
+        }
+        for (k, f) in self.frames.iter().enumerate() {
+            f.check(k)?;
+        }
+        Ok(())
+    }
+
+    /// Read and validate a session (or layer) file.
+    pub fn read(path: &Path) -> Result<Session, ViewError> {
+        let err = |msg: String| ViewError::Session { path: path.to_path_buf(), msg };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let s: Session = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
+        s.validate().map_err(err)?;
+        Ok(s)
+    }
+
+    /// Write atomically, compact JSON.
+    pub fn write(&self, path: &Path) -> Result<(), ViewError> {
+        let text = serde_json::to_string(self).map_err(|e| ViewError::Session { path: path.to_path_buf(), msg: e.to_string() })?;
+        waldo_hand::profile::write_atomic(path, text.as_bytes()).map_err(ViewError::Hand)
+    }
+
+    /// Lay a layer session over this one: frame k of the layer overlays frame k here
+    /// ([`Frame::overlay`]); frames beyond this session's end are appended; the layer's
+    /// object, fingertip radius, force unit and robot replace this session's when given,
+    /// and its sources are added.
+    pub fn overlay(&mut self, layer: &Session) {
+        let h = &layer.header;
+        if h.object.is_some() {
+            self.header.object = h.object.clone();
+        }
+        if h.fingertip_radius.is_some() {
+            self.header.fingertip_radius = h.fingertip_radius;
+        }
+        if h.force_unit.is_some() {
+            self.header.force_unit = h.force_unit.clone();
+        }
+        if h.robot.is_some() {
+            self.header.robot = h.robot.clone();
+        }
+        self.header.sources.extend(h.sources.iter().cloned());
+        for (k, f) in layer.frames.iter().enumerate() {
+            match self.frames.get_mut(k) {
+                Some(mine) => mine.overlay(f),
+                None => self.frames.push(f.clone()),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use waldo_hand::{HandModel, HandProfile};
+
+    #[test]
+    fn commanded_hand_has_every_bone() {
+        let model = HandModel::new(HandProfile::default());
+        let mut data = HandData::new();
+        model.forward(&mut data, &Default::default());
+        let lines = commanded_polylines(&data);
+        assert_eq!(lines.len(), 6);
+        // Thumb: origin (= TR), ABD, MPJ, IJ, tip; each finger: origin, knuckle (ABD =
+        // MPJ), PIJ, DIJ, tip; the palm line: four knuckles.
+        assert_eq!(segment_count(&lines), 4 + 4 * 4 + 3);
+        let idx = &lines[1];
+        let tip = &idx[idx.len() - 3..];
+        assert!((tip[0] - (88.0 + 43.5 + 24.7 + 19.7)).abs() < 0.01);
+    }
+
+    #[test]
+    fn json_round_trip_and_schema_names() {
+        let mut f = Frame::new(0.5).with_object(&Isometry3::translation(1.0, 2.0, 3.0));
+        f.add_cylisphere(&Point3::origin(), &Point3::new(10.0, 0.0, 0.0), 8.0);
+        f.add_contact("index", &Point3::new(1.0, 2.0, 3.0), Some(&Vector3::new(0.0, -1.0, 0.0)));
+        let mut s = Session::new("t");
+        s.header.object = Some(ObjectShape::Sphere { radius: 25.0 });
+        s.frames.push(f);
+        let text = serde_json::to_string(&s).unwrap();
+        assert!(text.contains(r#""format":"waldo-session/1""#) && text.contains(r#""virtual":[[0.0,0.0,0.0,10.0,0.0,0.0,8.0]]"#), "{text}");
+        assert!(text.contains(r#""object":{"shape":"sphere","radius":25.0}"#), "{text}");
+        let back: Session = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, s);
+        back.validate().unwrap();
+    }
+
+    #[test]
+    fn validation_names_the_entry() {
+        let mut s = Session::new("t");
+        s.frames.push(Frame::new(0.0));
+        s.frames.push(Frame { commanded: vec![vec![1.0, 2.0]], ..Frame::new(0.1) });
+        assert!(s.validate().unwrap_err().contains("frames[1].commanded[0]"));
+        s.frames[1].commanded.clear();
+        s.frames[1].object = Some([0.0; 7]);
+        assert!(s.validate().unwrap_err().contains("frames[1].object"));
+        s.header.format = "waldo-session/9".into();
+        assert!(s.validate().unwrap_err().contains("format"));
+    }
+
+    #[test]
+    fn overlay_replaces_present_layers_and_appends() {
+        let mut base = Session::new("base");
+        base.frames.push(Frame::new(0.0).with_object(&Isometry3::identity()));
+        let mut layer = Session::new("layer");
+        let mut f = Frame::new(0.0);
+        f.add_robot_chain([Point3::origin(), Point3::new(0.0, 100.0, 0.0)]);
+        layer.frames.push(f);
+        layer.frames.push(Frame::new(0.01).with_object(&Isometry3::translation(1.0, 0.0, 0.0)));
+        base.overlay(&layer);
+        assert_eq!(base.frames.len(), 2);
+        assert!(base.frames[0].object.is_some() && base.frames[0].robot.len() == 1);
+        assert_eq!(base.frames[1].object.unwrap()[0], 1.0);
+    }
+}
