@@ -3,3 +3,4 @@
 pub mod calibrate;
 pub mod demo;
 pub mod hand;
+pub mod view;

@@ -1,0 +1,440 @@
+//! The live view in a real browser (Debian's headless Chromium, WebGL by SwiftShader).
+//!
+//! The test writes a small demo folder (a pinch of a ball between thumb and index made
+//! with the hand model's own inverse kinematics, the ball's true and "tracked"
+//! trajectories, a Dexter program, and a layer file with the virtual hand and contact
+//! forces), starts `waldo view DIR --port 0 --no-open`, and has Chromium load the page at
+//! two frames. It checks that the page is ready (not an error page), that the
+//! commanded hand, virtual hand, object, contacts and robot are drawn, that scrubbing the
+//! timeline moves the object (in the scene and on screen), and that the screenshot is
+//! not blank and shows the object's colour where the page says the object is.
+//!
+//! Without Chromium the test fails under `CI=true` (`.ci/run` installs it) and is
+//! skipped, loudly, elsewhere. `WALDO_WRITE_DOCS=1` also writes the screenshots and the
+//! folder's plots into `docs/`; `WALDO_VIEW_DIR=DIR` shows that folder instead of the
+//! made-up one (for screenshots of a real `waldo demo` run).
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use waldo_hand::{
+    sensors_from_joints, Finger, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions,
+    ThumbJoints,
+};
+
+const FRAMES: usize = 240;
+const FINGERTIP_R: f64 = 8.0;
+
+// ------------------------------------------------------------------ the demo folder
+
+fn truth_profile() -> HandProfile {
+    let mut p = HandProfile::default();
+    p.thumb.lengths[1] += 2.0;
+    p.thumb.offset.mpj += 0.05;
+    p.index.lengths[1] -= 1.5;
+    p.index.offset.pij += 0.04;
+    p.middle.lengths[2] += 1.0;
+    p
+}
+
+/// Flexed index joints at phase s ∈ [0, 1]; the other fingers curled out of the way.
+fn finger_joints(s: f64, which: usize) -> HandJoints {
+    let mut j = HandJoints::default();
+    for (k, f) in j.fingers.iter_mut().enumerate() {
+        let (mpj, pij) = if k == which { (0.85 + 0.15 * (s * 6.28).sin(), 1.0 + 0.12 * (s * 4.1).cos()) } else { (1.2, 1.4) };
+        f.mpj = mpj;
+        f.pij = pij;
+        f.dij = pij * 2.0 / 3.0;
+    }
+    j.thumb = ThumbJoints { tr: 0.9, abd: 0.6, mctwist: 0.52, mpj: 0.3, ij: 0.13 };
+    j
+}
+
+/// Put the thumb tip `sep` mm from finger `f`'s tip along roughly (−0.5, 0, 1).
+fn pinch(model: &HandModel, data: &mut HandData, j: &mut HandJoints, f: Finger, sep: f64, wobble: f64) -> bool {
+    model.forward(data, j);
+    let u = Vector3::new(-0.5 + 0.15 * wobble, 0.1 * wobble, 1.0).normalize();
+    let target = data.tip(f) + u * sep;
+    match model.thumb_ik(&target, &j.thumb, &ThumbIkOptions::default(), data) {
+        Ok(ik) if ik.residual_mm < 1e-6 => {
+            j.thumb = ik.joints;
+            model.forward(data, j);
+            true
+        }
+        _ => false,
+    }
+}
+
+fn glove_row(p: &HandProfile, j: &HandJoints, t: Option<f64>, noise: f64) -> GloveRow {
+    let mut record = sensors_from_joints(p, j, [0.0; 3]).expect("invertible profile");
+    // Deterministic "sensor noise".
+    for (k, v) in record.0.iter_mut().enumerate() {
+        *v += noise * ((k as f64 * 12.9898 + t.unwrap_or(0.0) * 78.233 + *v * 3.7).sin() * 43758.5453).fract();
+    }
+    GloveRow { t, record, ..GloveRow::default() }
+}
+
+fn pose_row(t: f64, c: &Point3<f64>, q: &UnitQuaternion<f64>, contacts: &str) -> String {
+    format!("{t},{},{},{},{},{},{},{},{contacts}\n", c.x, c.y, c.z, q.w, q.i, q.j, q.k)
+}
+
+/// Two-link planar IK (l1 = l2 = 100 mm) of a Dexter finger: joint angles relative to
+/// its 90° base direction; `elbow` picks the bend's sign.
+fn dexter_ik(base_x: f64, tx: f64, ty: f64, elbow: f64) -> (f64, f64) {
+    let (dx, dy) = (tx - base_x, ty);
+    let d2 = dx * dx + dy * dy;
+    let q2 = elbow * ((d2 - 2.0e4) / 2.0e4).clamp(-1.0, 1.0).acos();
+    let q1 = dy.atan2(dx) - (100.0 * q2.sin()).atan2(100.0 + 100.0 * q2.cos()) - std::f64::consts::FRAC_PI_2;
+    (q1, q2)
+}
+
+/// A folder as `waldo demo` would leave it, from known motion.
+fn write_demo_folder(dir: &Path) -> f64 {
+    let truth = truth_profile();
+    truth.write(&dir.join("truth_hand.json")).unwrap();
+    // The "calibrated" profile: the truth a little off, as a calibration leaves it.
+    let mut cal = truth;
+    cal.thumb.lengths[2] += 1.2;
+    cal.thumb.offset.ij -= 0.08;
+    cal.index.gain.pij += 0.03;
+    cal.write(&dir.join("hand.json")).unwrap();
+    let model = HandModel::new(truth);
+    let mut data = HandData::new();
+
+    // The demonstration: a ball pinched between thumb and index, rolled and moved.
+    let mut glove = GloveRecording::default();
+    let (mut truth_csv, mut tracked_csv) = (String::new(), String::new());
+    let header = "t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky\n";
+    truth_csv.push_str(header);
+    tracked_csv.push_str(header);
+    let mut j = finger_joints(0.0, 0);
+    let mut radius = 0.0;
+    let mut virtual_frames = Vec::new();
+    for k in 0..FRAMES {
+        let t = k as f64 / 100.0;
+        let s = k as f64 / FRAMES as f64;
+        let thumb = j.thumb;
+        j = finger_joints(s, 0);
+        j.thumb = thumb;
+        let sep = 44.0 + 2.0 * (s * 9.0).sin();
+        pinch(&model, &mut data, &mut j, Finger::Index, sep, (s * 6.28).sin());
+        let (a, b) = (data.tip(Finger::Thumb), data.tip(Finger::Index));
+        if k == 0 {
+            radius = ((a - b).norm() / 2.0 - FINGERTIP_R + 1.0).max(8.0);
+        }
+        let centre = Point3::from((a.coords + b.coords) / 2.0);
+        let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.6 * (s * 6.28).sin());
+        truth_csv.push_str(&pose_row(t, &centre, &q, "1,1,0,0,0"));
+        let err = Vector3::new(1.5 * (s * 5.0).sin(), 0.5, -1.0 * (s * 3.0).cos());
+        let qe = q * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05);
+        tracked_csv.push_str(&pose_row(t, &(centre + err), &qe, "1,1,0,0,0"));
+        glove.rows.push(glove_row(&truth, &j, Some(t), 0.0));
+        // The virtual hand (layer file): the commanded bones as cylispheres, the two
+        // pinching tips held on the ball's surface.
+        let mut caps = Vec::new();
+        let chains: Vec<Vec<Point3<f64>>> = std::iter::once(data.thumb.iter().map(|f| Point3::from(f.translation.vector)).collect())
+            .chain(data.fingers.iter().map(|c| c.iter().skip(1).map(|f| Point3::from(f.translation.vector)).collect()))
+            .collect();
+        for (d, chain) in chains.iter().enumerate() {
+            for w in chain.windows(2) {
+                let mut b = w[1];
+                if (d == 0 || d == 1) && std::ptr::eq(&w[1], chain.last().unwrap()) {
+                    let n = (b - (centre + err)).normalize();
+                    b = centre + err + n * (radius + FINGERTIP_R);
+                }
+                if (w[0] - b).norm() > 1e-6 {
+                    caps.push(format!("[{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{}]", w[0].x, w[0].y, w[0].z, b.x, b.y, b.z, if d == 0 { 9.0 } else { 7.5 }));
+                }
+            }
+        }
+        virtual_frames.push(caps);
+    }
+    glove.write(&dir.join("demo_pinch.csv")).unwrap();
+    std::fs::write(dir.join("demo_pinch_truth.csv"), truth_csv).unwrap();
+    std::fs::write(dir.join("demo_pinch_tracked.csv"), tracked_csv).unwrap();
+    let scene = format!(
+        r#"{{"format": "waldo-scene/1", "object": {{"shape": "sphere", "radius": {radius}}},
+            "pose": {{"position": [0, 0, 0], "quaternion": [1, 0, 0, 0]}},
+            "fingertip_radius": {FINGERTIP_R}, "friction": 1.0, "stiffness": 1.0}}"#
+    );
+    std::fs::write(dir.join("demo_pinch_scene.json"), scene).unwrap();
+
+    // The robot: Dexter holding a ball of the same size between its tips and moving it
+    // (the program names the ball, so the view shows its simulated run).
+    let (mut samples, mut planned, mut demonstrated) = (Vec::new(), Vec::new(), Vec::new());
+    let mut layer_frames = Vec::new();
+    for (k, caps) in virtual_frames.iter().enumerate() {
+        let t = k as f64 / 100.0;
+        let s = k as f64 / FRAMES as f64;
+        let (cx, cy) = (12.0 * (s * 6.28).sin(), 150.0 + 10.0 * (s * 3.14).sin());
+        let half = radius + 10.0 - 0.5;
+        let (l1, l2) = dexter_ik(-30.0, cx - half, cy, -1.0);
+        let (r1, r2) = dexter_ik(30.0, cx + half, cy, 1.0);
+        samples.push(format!(r#"{{"t": {t}, "q": [{l1}, {l2}, {r1}, {r2}]}}"#));
+        let theta = 0.6 * (s * 6.28).sin();
+        planned.push(format!("[{cx}, {cy}, {theta}]"));
+        demonstrated.push(format!("[{}, {cy}, {theta}]", cx * 1.1));
+        // Each robot tip presses on the ball toward its centre.
+        let contact = |finger: &str, x: f64, dir: f64| {
+            format!(r#"{{"finger": "{finger}", "point": [{:.2}, {cy:.2}, 0], "force": [{:.1}, 0, 0]}}"#, x, dir * 2.0)
+        };
+        layer_frames.push(format!(
+            r#"{{"t": {t}, "virtual": [{}], "robot_contacts": [{}, {}]}}"#,
+            caps.join(","),
+            contact("left", cx - radius, 1.0),
+            contact("right", cx + radius, -1.0)
+        ));
+    }
+    let program = format!(
+        r#"{{"format": "waldo-program/1", "robot": "dexter",
+            "joints": ["left_proximal", "left_distal", "right_proximal", "right_distal"],
+            "samples": [{}], "events": [], "squeeze_mm": 1.0,
+            "object": {{"radius": {radius}, "planned": [{}], "demonstrated": [{}]}}}}"#,
+        samples.join(","),
+        planned.join(","),
+        demonstrated.join(",")
+    );
+    std::fs::write(dir.join("demo_pinch_program.json"), program).unwrap();
+    let layer = format!(
+        r#"{{"format": "waldo-session/1", "sources": ["virtual hand, robot contacts: made up by the browser test"], "frames": [{}]}}"#,
+        layer_frames.join(",")
+    );
+    std::fs::write(dir.join("demo_pinch_session.json"), layer).unwrap();
+
+    // Calibration poses (thumb tip on a finger tip) and the rod test, under the truth.
+    let mut calib = GloveRecording::default();
+    for (pi, f) in [Finger::Index, Finger::Middle, Finger::Ring].iter().enumerate() {
+        let mut jj = finger_joints(0.0, pi);
+        for k in 0..60 {
+            let thumb = jj.thumb;
+            jj = finger_joints(k as f64 / 60.0 + pi as f64 * 0.3, pi);
+            jj.thumb = thumb;
+            if pinch(&model, &mut data, &mut jj, *f, 0.0, (k as f64 * 0.7).sin()) {
+                let mut row = glove_row(&truth, &jj, None, 0.01);
+                row.pair = Some(*f);
+                calib.rows.push(row);
+            }
+        }
+    }
+    calib.write(&dir.join("calibration.csv")).unwrap();
+    let mut sep = GloveRecording::default();
+    for rod in [12.5, 25.5, 40.5, 50.0, 64.0] {
+        let mut jj = finger_joints(0.0, 0);
+        for k in 0..30 {
+            let thumb = jj.thumb;
+            jj = finger_joints(k as f64 / 30.0, 0);
+            jj.thumb = thumb;
+            if pinch(&model, &mut data, &mut jj, Finger::Index, rod, (k as f64 * 0.9).sin()) {
+                let mut row = glove_row(&truth, &jj, None, 0.015);
+                row.pair = Some(Finger::Index);
+                row.separation_mm = Some(rod);
+                sep.rows.push(row);
+            }
+        }
+    }
+    sep.write(&dir.join("separation.csv")).unwrap();
+    radius
+}
+
+// ------------------------------------------------------------------ processes
+
+/// A child process killed when dropped (by its own handle, never by name).
+struct Reaped(Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn chromium() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    for c in ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"] {
+        if Path::new(c).is_file() {
+            return Some(PathBuf::from(c));
+        }
+    }
+    None
+}
+
+/// Run headless Chromium on `url` with extra arguments; returns stdout. Each run gets a
+/// fresh profile folder, and is killed if it takes longer than 60 s.
+fn run_chromium(bin: &Path, extra: &[String], url: &str) -> String {
+    let profile = tempfile::tempdir().unwrap();
+    let mut cmd = Command::new(bin);
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-unsafe-swiftshader",
+        "--use-angle=swiftshader",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--hide-scrollbars",
+        "--window-size=1280,800",
+        "--virtual-time-budget=6000",
+    ])
+    .arg(format!("--user-data-dir={}", profile.path().display()))
+    .args(extra)
+    .arg(url)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::null());
+    let mut child = Reaped(cmd.spawn().expect("start chromium"));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut out = String::new();
+    let stdout = child.0.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut BufReader::new(stdout), &mut s);
+        s
+    });
+    loop {
+        if let Some(_status) = child.0.try_wait().unwrap() {
+            break;
+        }
+        assert!(Instant::now() < deadline, "chromium took longer than 60 s on {url}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    out.push_str(&reader.join().unwrap());
+    out
+}
+
+/// The page's own report (`<pre id="state">`), from a dumped DOM.
+fn page_state(dom: &str) -> serde_json::Value {
+    let start = dom.find("id=\"state\"").unwrap_or_else(|| panic!("no #state in the page:\n{}", &dom[..dom.len().min(2000)]));
+    let open = start + dom[start..].find('>').unwrap() + 1;
+    let close = open + dom[open..].find("</pre>").unwrap();
+    let text = dom[open..close].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&");
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("#state is not JSON ({e}): {text}"))
+}
+
+fn decode_png(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let ch = match info.color_type {
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        other => panic!("unexpected PNG colour type {other:?}"),
+    };
+    let px = buf[..info.buffer_size()].chunks(ch).map(|c| [c[0], c[1], c[2]]).collect();
+    (info.width as usize, info.height as usize, px)
+}
+
+fn is_orange(p: [u8; 3]) -> bool {
+    let [r, g, b] = p.map(|v| v as i32);
+    r > 150 && r - b > 50 && r > g && g > b
+}
+
+fn is_blue(p: [u8; 3]) -> bool {
+    let [r, g, b] = p.map(|v| v as i32);
+    b > 90 && b - r > 50 && b > g
+}
+
+fn is_dark(p: [u8; 3]) -> bool {
+    p.iter().all(|v| *v < 60)
+}
+
+// ------------------------------------------------------------------ the test
+
+#[test]
+fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
+    let Some(bin) = chromium() else {
+        if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
+            panic!("chromium is not installed (apt-get install chromium); the viewer's browser test cannot run");
+        }
+        eprintln!("SKIPPED: chromium is not installed (apt-get install chromium); the viewer's browser test did not run");
+        return;
+    };
+    let made = tempfile::tempdir().unwrap();
+    let dir = match std::env::var("WALDO_VIEW_DIR") {
+        Ok(d) => PathBuf::from(d),
+        Err(_) => {
+            write_demo_folder(made.path());
+            if let Ok(keep) = std::env::var("WALDO_VIEW_KEEP") {
+                std::fs::create_dir_all(&keep).unwrap();
+                write_demo_folder(Path::new(&keep));
+            }
+            made.path().to_path_buf()
+        }
+    };
+
+    let mut server = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["view", dir.to_str().unwrap(), "--port", "0", "--no-open"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let mut first = String::new();
+    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    let url = first.split_whitespace().find(|w| w.starts_with("http://127.0.0.1:")).unwrap_or_else(|| panic!("no URL in: {first:?}")).to_string();
+
+    // Frame 0 and a later frame.
+    let k = 150;
+    let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
+    let sk = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={k}")));
+    eprintln!("frame 0: {s0}\nframe {k}: {sk}");
+    for s in [&s0, &sk] {
+        assert_eq!(s["status"], "ready", "the page is not ready: {s}");
+        assert!(s["handSegments"].as_u64().unwrap() >= 20, "commanded hand: {s}");
+        assert!(s["objects"].as_u64().unwrap() >= 1, "object: {s}");
+        assert!(s["robotLinks"].as_u64().unwrap() >= 4, "robot: {s}");
+        if std::env::var("WALDO_VIEW_DIR").is_err() {
+            assert!(s["virtualCapsules"].as_u64().unwrap() >= 15, "virtual hand: {s}");
+            assert!(s["contacts"].as_u64().unwrap() >= 2, "contacts: {s}");
+        }
+    }
+    assert_eq!(s0["frame"], 0);
+    assert_eq!(sk["frame"], k);
+    let pos = |s: &serde_json::Value| -> Vec<f64> { s["objectPosition"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+    let scr = |s: &serde_json::Value| -> Vec<i64> { s["objectScreen"].as_array().unwrap().iter().map(|v| v.as_i64().unwrap()).collect() };
+    let moved: f64 = pos(&s0).iter().zip(pos(&sk)).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    assert!(moved > 2.0, "scrubbing to frame {k} moved the object only {moved} mm");
+    let (p0, pk) = (scr(&s0), scr(&sk));
+    assert!(p0 != pk, "the object stays at the same place on screen: {p0:?}");
+
+    // The screenshot is a drawn scene, and the object is where the page says.
+    let shots = tempfile::tempdir().unwrap();
+    let shot = shots.path().join("view.png");
+    run_chromium(&bin, &[format!("--screenshot={}", shot.display())], &format!("{url}?frame={k}"));
+    let (w, h, px) = decode_png(&shot);
+    assert_eq!((w, h), (1280, 800));
+    let mean: f64 = px.iter().map(|p| p.iter().map(|v| *v as f64).sum::<f64>() / 3.0).sum::<f64>() / px.len() as f64;
+    let var: f64 = px.iter().map(|p| (p.iter().map(|v| *v as f64).sum::<f64>() / 3.0 - mean).powi(2)).sum::<f64>() / px.len() as f64;
+    assert!(var.sqrt() > 8.0, "the screenshot is (nearly) blank: sd {:.1}", var.sqrt());
+    let (ox, oy) = (pk[0] as usize, pk[1] as usize);
+    assert!(ox < w && oy < h, "the object is off screen at {pk:?}");
+    let near = |r: usize, f: fn([u8; 3]) -> bool| {
+        (oy.saturating_sub(r)..(oy + r).min(h)).flat_map(|y| (ox.saturating_sub(r)..(ox + r).min(w)).map(move |x| (x, y))).filter(|&(x, y)| f(px[y * w + x])).count()
+    };
+    assert!(near(12, is_orange) > 20, "no object colour around its screen position {pk:?}");
+    assert!(px.iter().filter(|p| is_blue(**p)).count() > 200, "no robot colour in the screenshot");
+    assert!(px.iter().filter(|p| is_dark(**p)).count() > 100, "no commanded-hand lines in the screenshot");
+
+    if std::env::var("WALDO_WRITE_DOCS").map(|v| v == "1").unwrap_or(false) {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+        std::fs::create_dir_all(&docs).unwrap();
+        std::fs::copy(&shot, docs.join("view.png")).unwrap();
+        run_chromium(&bin, &[format!("--screenshot={}", docs.join("view-frame0.png").display())], &format!("{url}?frame=0"));
+        let out = Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["view", dir.to_str().unwrap(), "--plots", docs.join("plots").to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        eprintln!("wrote docs/view.png, docs/view-frame0.png and:\n{}", String::from_utf8_lossy(&out.stdout));
+    }
+    drop(server);
+}
