@@ -33,6 +33,8 @@ enum Command {
     Calibrate(cmd::calibrate::CalibrateArgs),
     /// Calculated vs known thumb-finger separation of a rod recording (Figure 4-2).
     Separation(cmd::calibrate::SeparationArgs),
+    /// The object motion a glove recording intends, on a virtual object (Ch. 6).
+    Track(cmd::track::TrackArgs),
     /// The live 3D view of a demo folder, and its static plots.
     View(cmd::view::ViewArgs),
     // New subcommands go here.
@@ -65,6 +67,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Calibrate(a) => cmd::calibrate::calibrate(a),
         Command::Separation(a) => cmd::calibrate::separation(a),
+        Command::Track(a) => cmd::track::run(a),
         Command::View(a) => cmd::view::run(a),
         // New subcommand dispatch goes here.
     };

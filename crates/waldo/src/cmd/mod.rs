@@ -3,4 +3,5 @@
 pub mod calibrate;
 pub mod demo;
 pub mod hand;
+pub mod track;
 pub mod view;

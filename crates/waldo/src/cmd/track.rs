@@ -1,0 +1,143 @@
+//! `waldo track` (spec `scene-and-trajectory.md`): the object motion a glove recording
+//! intends, by the integrated algorithm of Sec. 6.3.5. The maths is in `waldo-track`.
+//!
+//! With `--json` stdout carries one document:
+//! `{"rows": N, "rms_mm": {"x", "y", "z", "all"}, "rms_rad": .., "us_per_step": ..,
+//! "motion_rms_mm": {..}, "motion_rms_rad": .., "contacts": {"acquisitions", "releases",
+//! "slides"}}`; without `--truth` the error fields are `null`.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use serde_json::{json, Value};
+use waldo_hand::GloveRecording;
+use waldo_scene::{Scene, Trajectory};
+use waldo_track::metrics::{compare, TrackingErrors};
+use waldo_track::run::track_rows;
+use waldo_track::{TipFilter, TrackModel, TrackOptions};
+
+use crate::cmd::hand::load_profile;
+use crate::output::print_json;
+
+/// The commanded-hand filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FilterArg {
+    /// Raw glove records (the thesis).
+    None,
+    /// Critically damped second-order low-pass (default).
+    Critical,
+}
+
+#[derive(Args)]
+pub struct TrackArgs {
+    /// Glove recording (CSV, spec hand-model.md §4).
+    pub recording: PathBuf,
+    /// The virtual object (waldo-scene/1 JSON).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Hand profile (default: the defaults).
+    #[arg(long)]
+    pub hand: Option<PathBuf>,
+    /// Where to write the object trajectory (CSV).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A true trajectory to report the tracking error against.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    /// The commanded-hand filter.
+    #[arg(long, value_enum, default_value_t = FilterArg::Critical)]
+    pub filter: FilterArg,
+    /// The critical filter's time constant (ms).
+    #[arg(long, default_value_t = 10.0)]
+    pub filter_ms: f64,
+    /// Pose-solve/rolling passes per record (1 = the thesis).
+    #[arg(long, default_value_t = TrackOptions::default().roll_passes)]
+    pub roll_passes: usize,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn axes(e: &TrackingErrors, motion: bool) -> Value {
+    let (v, all) = if motion { (e.motion_rms_mm, e.motion_rms_all_mm) } else { (e.rms_mm, e.rms_all_mm) };
+    json!({"x": v[0], "y": v[1], "z": v[2], "all": all})
+}
+
+pub fn run(a: TrackArgs) -> Result<()> {
+    if !(a.filter_ms.is_finite() && a.filter_ms > 0.0) {
+        bail!("--filter-ms must be a positive number of milliseconds, got {}", a.filter_ms);
+    }
+    if a.roll_passes == 0 {
+        bail!("--roll-passes must be at least 1");
+    }
+    let profile = load_profile(a.hand.as_deref())?;
+    let scene = Scene::read(&a.scene)?;
+    let recording = GloveRecording::read(&a.recording)?;
+    let truth = match &a.truth {
+        Some(p) => {
+            let t = Trajectory::read(p)?;
+            if t.rows.len() != recording.rows.len() {
+                bail!(
+                    "{}: the truth has {} rows, the recording {} has {}",
+                    p.display(),
+                    t.rows.len(),
+                    a.recording.display(),
+                    recording.rows.len()
+                );
+            }
+            Some(t)
+        }
+        None => None,
+    };
+    let filter = match a.filter {
+        FilterArg::None => TipFilter::None,
+        FilterArg::Critical => TipFilter::Critical { tau_s: a.filter_ms / 1000.0 },
+    };
+    let options = TrackOptions { filter, roll_passes: a.roll_passes, ..TrackOptions::default() };
+    let model = TrackModel::new(scene, profile, options);
+    let result = track_rows(&model, &recording.rows).with_context(|| format!("{}", a.recording.display()))?;
+    result.trajectory.write(&a.out)?;
+    let errors = truth.as_ref().map(|t| {
+        let est: Vec<_> = result.trajectory.rows.iter().map(|r| r.pose).collect();
+        let tru: Vec<_> = t.rows.iter().map(|r| r.pose).collect();
+        compare(&est, &tru)
+    });
+    let s = &result.stats;
+    if a.json {
+        let (rms_mm, rms_rad, motion_mm, motion_rad) = match &errors {
+            Some(e) => (axes(e, false), json!(e.rms_rad), axes(e, true), json!(e.motion_rms_rad)),
+            None => (Value::Null, Value::Null, Value::Null, Value::Null),
+        };
+        print_json(&json!({
+            "rows": result.trajectory.rows.len(),
+            "rms_mm": rms_mm,
+            "rms_rad": rms_rad,
+            "us_per_step": result.us_per_step,
+            "motion_rms_mm": motion_mm,
+            "motion_rms_rad": motion_rad,
+            "contacts": {"acquisitions": s.acquisitions, "releases": s.releases, "slides": s.slides},
+        }))
+    } else {
+        println!(
+            "tracked {} records ({:.1} µs per step): {} acquisitions, {} releases, {} slides; wrote {}",
+            result.trajectory.rows.len(),
+            result.us_per_step,
+            s.acquisitions,
+            s.releases,
+            s.slides,
+            a.out.display()
+        );
+        if let Some(e) = errors {
+            println!(
+                "error against the truth: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
+                e.rms_all_mm, e.rms_mm[0], e.rms_mm[1], e.rms_mm[2], e.rms_rad
+            );
+            println!(
+                "motion from the start: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
+                e.motion_rms_all_mm, e.motion_rms_mm[0], e.motion_rms_mm[1], e.motion_rms_mm[2], e.motion_rms_rad
+            );
+        }
+        Ok(())
+    }
+}
