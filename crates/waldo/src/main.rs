@@ -37,6 +37,8 @@ enum Command {
     Track(cmd::track::TrackArgs),
     /// The live 3D view of a demo folder, and its static plots.
     View(cmd::view::ViewArgs),
+    /// A complete simulated data set: true hand, recordings, demonstrations with truth.
+    Simulate(cmd::simulate::SimulateArgs),
     // New subcommands go here.
 }
 
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::Separation(a) => cmd::calibrate::separation(a),
         Command::Track(a) => cmd::track::run(a),
         Command::View(a) => cmd::view::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
         // New subcommand dispatch goes here.
     };
     match result {

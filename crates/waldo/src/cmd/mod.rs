@@ -3,5 +3,6 @@
 pub mod calibrate;
 pub mod demo;
 pub mod hand;
+pub mod simulate;
 pub mod track;
 pub mod view;

@@ -1,0 +1,708 @@
+//! Manipulation demonstrations: a real object held by the fingertips, its true
+//! trajectory, and the glove's view of the hand that holds it.
+//!
+//! Each demonstration is a script: the object's motion (a smooth pose function), which
+//! fingers touch it where, when a finger slides or lifts off and lands elsewhere, and how
+//! hard the person squeezes. [`run`] makes it physical:
+//!
+//! 1. the true fingertips roll on the object without slipping (the fine-step
+//!    integration of [`crate::rolling`]), or follow their scripted path while sliding or
+//!    in the air;
+//! 2. the measured (commanded) fingertips are the true ones pushed into the object by a
+//!    grip squeeze whose forces and moments balance ([`crate::grip`]), so the true pose
+//!    is the equilibrium of the tracker's virtual springs (Eq. 6-1, 6-2);
+//! 3. the commanded joints come from the inverse kinematics of the commanded tips
+//!    (Sec. 4.3; the thumb nearest its true posture), and the glove records from the
+//!    wearer's sensor model.
+//!
+//! The truth is a trajectory CSV (spec `scene-and-trajectory.md`) with the true
+//! fingertip points as further columns; `contact_*` follows the spec's hysteresis
+//! (Sec. 6.3.2) applied to the commanded tips and the true object, i.e. what a perfect
+//! tracker reports.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector4};
+use waldo_hand::{Finger, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
+
+use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
+use crate::error::GloveError;
+use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
+use crate::plan::Grasp;
+use crate::rolling::Rolling;
+use waldo_scene::{Scene, Shape, Trajectory, TrajectoryRow};
+use crate::simulated::{Motion, Posture};
+use crate::surface::{Placed, Surface};
+
+/// Options of a demonstration run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemoOptions {
+    /// Glove record rate (Hz).
+    pub rate_hz: f64,
+    /// Integration substeps per record (10 at 100 Hz: a 1 ms step).
+    pub substeps: usize,
+    /// Fingertip radius r (mm).
+    pub fingertip_radius: f64,
+}
+
+impl Default for DemoOptions {
+    fn default() -> Self {
+        DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0 }
+    }
+}
+
+/// The thumb's biological joint ranges as the scripts use them (rad): TR, ABD, MPJ, IJ.
+/// The seed gives none; these bound the thumb postures of every script.
+pub const THUMB_RANGES: [(f64, f64); 4] = [(-0.35, 1.75), (-0.65, 1.3), (-0.4, 1.3), (-0.4, 1.5)];
+
+/// Whether thumb joints lie in [`THUMB_RANGES`].
+pub fn thumb_in_range(j: &ThumbJoints) -> bool {
+    let v = [j.tr, j.abd, j.mpj, j.ij];
+    v.iter().zip(THUMB_RANGES.iter()).all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
+}
+
+/// A smooth step from 0 at τ ≤ 0 to 1 at τ ≥ 1 with zero first and second derivatives
+/// at both ends.
+pub(crate) fn ramp(tau: f64) -> f64 {
+    let x = tau.clamp(0.0, 1.0);
+    x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+}
+
+/// One term of an object motion: a sinusoid of a translation or a rotation, faded in
+/// and out.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Wave {
+    /// Translation direction or rotation axis (base frame).
+    pub axis: Vector3<f64>,
+    pub rotation: bool,
+    /// mm or rad.
+    pub amplitude: f64,
+    pub period: f64,
+    pub phase: f64,
+    /// Active from `on` to `off` with `fade` seconds of fade at each end.
+    pub on: f64,
+    pub off: f64,
+    pub fade: f64,
+}
+
+impl Wave {
+    fn value(&self, t: f64) -> f64 {
+        if t <= self.on || t >= self.off {
+            return 0.0;
+        }
+        let env = ramp((t - self.on) / self.fade) * ramp((self.off - t) / self.fade);
+        self.amplitude * env * (std::f64::consts::TAU * (t - self.on) / self.period + self.phase).sin()
+    }
+}
+
+/// The object's pose at t: the initial pose displaced by the waves (rotations about the
+/// object's centre, base-frame axes).
+pub(crate) fn wave_pose(initial: &Isometry3<f64>, waves: &[Wave], t: f64) -> Isometry3<f64> {
+    let mut dx = Vector3::zeros();
+    let mut rv = Vector3::zeros();
+    for w in waves {
+        if w.rotation {
+            rv += w.axis * w.value(t);
+        } else {
+            dx += w.axis * w.value(t);
+        }
+    }
+    Isometry3::from_parts(
+        Translation3::from(initial.translation.vector + dx),
+        UnitQuaternion::from_scaled_axis(rv) * initial.rotation,
+    )
+}
+
+/// What a contact digit does between t0 and t1. Both move the contact along the great
+/// circle through it and another finger's contact, by `angle` away from that finger
+/// (negative: toward it), starting from where the contact is at t0.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum PhaseKind {
+    /// The contact slides over the surface (Sec. 6.3.3).
+    Slide { away_from: Finger, angle: f64 },
+    /// The finger lifts off, rises `lift` mm above its contact distance, travels and
+    /// lands again (a regrasp, Sec. 6.3.2).
+    Regrasp { away_from: Finger, angle: f64, lift: f64 },
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Phase {
+    pub t0: f64,
+    pub t1: f64,
+    pub kind: PhaseKind,
+}
+
+/// A digit that touches the object.
+#[derive(Debug, Clone)]
+pub(crate) struct ContactScript {
+    pub finger: Finger,
+    /// Outward normal at the initial contact (base frame, at the initial pose).
+    pub normal: Vector3<f64>,
+    /// Cylinders: the contact's object-frame z.
+    pub axial: f64,
+    /// Where on the fingertip the contact should be: a direction in the tip frame (the
+    /// pad is toward +y, the side toward which the digit flexes; the index's radial side
+    /// toward +z).
+    pub site: Vector3<f64>,
+    pub phases: Vec<Phase>,
+}
+
+/// A chord squeeze with the intervals in which it is let go (0.3 s fades outside them).
+#[derive(Debug, Clone)]
+pub(crate) struct ChordScript {
+    pub a: Finger,
+    pub b: Finger,
+    pub mm: f64,
+    pub released: Vec<(f64, f64)>,
+}
+
+/// Fade time of a squeeze being let go or taken up (s).
+const GRIP_FADE: f64 = 0.3;
+
+impl ChordScript {
+    fn value(&self, t: f64) -> f64 {
+        let mut g = 1.0;
+        for &(off, on) in &self.released {
+            if t >= off && t <= on {
+                return 0.0;
+            }
+            g *= 1.0 - ramp((t - (off - GRIP_FADE)) / GRIP_FADE) * (1.0 - ramp((t - on) / GRIP_FADE));
+        }
+        self.mm * g
+    }
+}
+
+/// A scripted demonstration (internal).
+pub(crate) struct Script {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub shape: Shape,
+    pub friction: f64,
+    pub duration: f64,
+    /// Initial object pose for the default hand; its position scales with the true hand.
+    pub initial: Isometry3<f64>,
+    pub waves: Vec<Wave>,
+    pub contacts: Vec<ContactScript>,
+    pub chords: Vec<ChordScript>,
+    pub push: Option<NormalPush>,
+    /// Posture of the fingers not touching the object, and the thumb IK reference.
+    pub rest: HandJoints,
+    pub thumb_reference: ThumbJoints,
+    /// Planning hints: the thumb's least MPJ + IJ flexion, and the reach each digit must
+    /// have to spare beyond its contact (mm), for the motion and the squeeze.
+    pub thumb_min_flex: f64,
+    pub reserve_mm: f64,
+}
+
+/// The length of one contact's path on each surface while it rolled (Eq. 6-11: equal
+/// for pure rolling).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollingPath {
+    pub finger: Finger,
+    /// Distance the contact travelled on the object (object frame, mm).
+    pub on_object_mm: f64,
+    /// Distance it travelled on the fingertip (tip frame, mm).
+    pub on_tip_mm: f64,
+}
+
+impl RollingPath {
+    /// |object − tip| / max(object, tip); 0 for a contact that did not move.
+    pub fn mismatch(&self) -> f64 {
+        let m = self.on_object_mm.max(self.on_tip_mm);
+        if m == 0.0 {
+            0.0
+        } else {
+            (self.on_object_mm - self.on_tip_mm).abs() / m
+        }
+    }
+}
+
+/// Figures of a demonstration run, for tests and the README.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DemoReport {
+    /// Largest |distance of a touching true fingertip point from the surface − r| (mm).
+    pub max_gap_mm: f64,
+    /// Rolling path lengths per contact (sliding and airborne stretches excluded).
+    pub rolling: Vec<RollingPath>,
+    /// Largest tan ψ of a squeezing, non-sliding contact (to compare with μ).
+    pub max_tan_psi: f64,
+    /// Smallest and largest squeeze into the object of a gripping finger (mm).
+    pub squeeze_range_mm: (f64, f64),
+    /// Smallest distance between two fingertip points touching the object (mm; ≥ 2r
+    /// means the fingertip caps do not overlap).
+    pub min_tip_separation_mm: f64,
+    /// Smallest distance of a non-touching fingertip point from the object surface (mm).
+    pub min_free_clearance_mm: f64,
+    /// Largest distance between a commanded tip and the tip its IK posture reaches (mm).
+    pub max_ik_residual_mm: f64,
+}
+
+/// One demonstration: the scene, the measured hand per record, and the truth.
+#[derive(Debug, Clone)]
+pub struct Demo {
+    /// Short name (`sphere`, `pencil`, `regrasp`, `slide`).
+    pub name: String,
+    /// One line on what the person does.
+    pub description: String,
+    /// The scene, with the object's true initial pose.
+    pub scene: Scene,
+    /// The measured (commanded) hand per glove record.
+    pub motion: Motion,
+    /// The object's true trajectory, one row per glove record.
+    pub truth: Trajectory,
+    /// The true fingertip points per record (thumb first): where the tracker's virtual
+    /// fingertips should be.
+    pub true_tips: Vec<[Point3<f64>; 5]>,
+    /// The true hand's joints per record.
+    pub true_joints: Vec<HandJoints>,
+    pub report: DemoReport,
+}
+
+impl Demo {
+    /// The truth file: the spec's trajectory columns, then the true fingertip points
+    /// ([`tip_columns`]). Numbers in shortest round-trip form.
+    pub fn truth_csv_string(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(256 + self.truth.rows.len() * 520);
+        s.push_str(&waldo_scene::TRAJECTORY_COLUMNS.join(","));
+        for c in tip_columns() {
+            s.push(',');
+            s.push_str(&c);
+        }
+        s.push('\n');
+        for (row, tips) in self.truth.rows.iter().zip(&self.true_tips) {
+            waldo_scene::trajectory::write_row(&mut s, row);
+            for p in tips {
+                let _ = write!(s, ",{},{},{}", p.x, p.y, p.z);
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Write the truth file atomically.
+    pub fn write_truth(&self, path: &std::path::Path) -> Result<(), GloveError> {
+        waldo_hand::profile::write_atomic(path, self.truth_csv_string().as_bytes())?;
+        Ok(())
+    }
+}
+
+/// Read the true fingertip points of a truth file (its `tip_<finger>_x..z` columns); the
+/// trajectory itself reads with `waldo_scene::Trajectory::read`.
+pub fn read_true_tips(path: &std::path::Path) -> Result<Vec<[Point3<f64>; 5]>, GloveError> {
+    let bad = |line: u64, msg: String| GloveError::Simulation(format!("{}: line {line}: {msg}", path.display()));
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_path(path)
+        .map_err(|e| GloveError::Io { path: path.to_path_buf(), err: std::io::Error::other(e.to_string()) })?;
+    let headers = rdr.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+    let cols: Vec<usize> = tip_columns()
+        .iter()
+        .map(|c| headers.iter().position(|h| h == c).ok_or_else(|| bad(1, format!("no column `{c}`"))))
+        .collect::<Result<_, _>>()?;
+    let mut out = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| bad(0, e.to_string()))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let mut v = [0.0; 15];
+        for (k, &c) in cols.iter().enumerate() {
+            v[k] = rec.get(c).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite()).ok_or_else(|| bad(line, format!("`{}` is not a number", tip_columns()[k])))?;
+        }
+        out.push([0, 1, 2, 3, 4].map(|i| Point3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])));
+    }
+    Ok(out)
+}
+
+/// The names of the true-tip columns of a demonstration's truth trajectory.
+pub fn tip_columns() -> Vec<String> {
+    let mut v = Vec::new();
+    for f in Finger::ALL {
+        for a in ["x", "y", "z"] {
+            v.push(format!("tip_{}_{a}", f.name()));
+        }
+    }
+    v
+}
+
+/// The common length factor of a profile relative to the defaults (geometric mean of the
+/// bone length ratios).
+pub fn hand_scale(profile: &waldo_hand::HandProfile) -> f64 {
+    let d = waldo_hand::HandProfile::default();
+    let mut s = 0.0;
+    let mut n = 0.0;
+    for id in waldo_hand::ParamId::all() {
+        if id.kind() == waldo_hand::ParamKind::Length {
+            s += (profile.param(id) / d.param(id)).ln();
+            n += 1.0;
+        }
+    }
+    (s / n).exp()
+}
+
+enum Mode {
+    Roll,
+    Slide { n0: Vector3<f64>, axis: Vector3<f64>, angle: f64, t0: f64, t1: f64 },
+    Air { n0: Vector3<f64>, axis: Vector3<f64>, angle: f64, lift: f64, t0: f64, t1: f64 },
+}
+
+struct DigitState {
+    finger: Finger,
+    q: Vector4<f64>,
+    axial: f64,
+    mode: Mode,
+    /// The last rolling contact (object frame, tip frame), for path lengths.
+    last: Option<(Point3<f64>, Vector3<f64>)>,
+    path: RollingPath,
+}
+
+/// Play a script on a wearer's true hand: the grasp candidates of [`crate::plan`] in
+/// order, the first that plays through (every pose reachable, joints in range).
+pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    let grasps = crate::plan::candidates(script, model, opts.fingertip_radius);
+    let mut last = GloveError::Simulation(format!("{}: no grasp of the object suits this hand", script.name));
+    for g in grasps.iter().take(MAX_GRASP_TRIES) {
+        match run(script, g, model, opts) {
+            Ok(d) => return Ok(d),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+/// How many grasp candidates [`play`] tries.
+const MAX_GRASP_TRIES: usize = 16;
+
+/// Run a script from a grasp on a wearer's true hand.
+pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    let sim = |m: String| GloveError::Simulation(format!("{}: {m}", script.name));
+    let r = opts.fingertip_radius;
+    let surface = Surface::of(&script.shape).ok_or_else(|| sim("only spheres and cylinders can be scripted".into()))?;
+    let initial = grasp.initial;
+    let pose = |t: f64| wave_pose(&initial, &script.waves, t);
+    let limits = FingerLimits::default();
+    let mut data = HandData::new();
+    let thumb_opts = ThumbIkOptions::default();
+
+    // Initial contacts: the grasp's postures (the tips at distance r from the surface).
+    let mut digits: Vec<DigitState> = Vec::new();
+    let mut thumb_ref = thumb_q(&script.thumb_reference);
+    for (c, q) in script.contacts.iter().zip(&grasp.q) {
+        if c.finger == Finger::Thumb {
+            thumb_ref = *q;
+        }
+        digits.push(DigitState {
+            finger: c.finger,
+            q: *q,
+            axial: c.axial,
+            mode: Mode::Roll,
+            last: None,
+            path: RollingPath { finger: c.finger, on_object_mm: 0.0, on_tip_mm: 0.0 },
+        });
+    }
+    let roll = Rolling { model, surface, r, thumb_ref, thumb_pull: 0.5, stab: 20.0 };
+
+    let n_rec = (script.duration * opts.rate_hz).round() as usize + 1;
+    let steps_per_s = opts.rate_hz * opts.substeps as f64;
+    let h = 1.0 / steps_per_s;
+    let time_of = |step: usize| step as f64 / steps_per_s;
+    let step_of = |t: f64| (t * steps_per_s).round() as usize;
+
+    let mut report = DemoReport {
+        max_gap_mm: 0.0,
+        rolling: Vec::new(),
+        max_tan_psi: 0.0,
+        squeeze_range_mm: (f64::INFINITY, 0.0),
+        min_tip_separation_mm: f64::INFINITY,
+        min_free_clearance_mm: f64::INFINITY,
+        max_ik_residual_mm: 0.0,
+    };
+    let mut motion = Motion::default();
+    let mut truth = Trajectory { rows: Vec::with_capacity(n_rec) };
+    let mut true_tips = Vec::with_capacity(n_rec);
+    let mut true_joints = Vec::with_capacity(n_rec);
+    let mut contact_flag = [false; 5];
+    for d in &digits {
+        contact_flag[d.finger.index()] = true;
+    }
+
+    for k in 0..n_rec {
+        if k > 0 {
+            for j in 0..opts.substeps {
+                let step = (k - 1) * opts.substeps + j;
+                let t = time_of(step);
+                // Enter and leave phases on the step grid.
+                let p0 = pose(t);
+                let radials: Vec<Vector3<f64>> = digits
+                    .iter()
+                    .map(|d| roll.contact(d.finger, &d.q, &p0).map(|cp| radial(&surface, &cp.on_object)))
+                    .collect::<Result<_, _>>()
+                    .map_err(sim)?;
+                for (i, c) in script.contacts.iter().enumerate() {
+                    for ph in &c.phases {
+                        if step == step_of(ph.t0) {
+                            let (away_from, angle) = match ph.kind {
+                                PhaseKind::Slide { away_from, angle } | PhaseKind::Regrasp { away_from, angle, .. } => (away_from, angle),
+                            };
+                            let other = script
+                                .contacts
+                                .iter()
+                                .position(|c| c.finger == away_from)
+                                .ok_or_else(|| sim(format!("the {away_from} does not touch the object")))?;
+                            let n0 = radials[i];
+                            let axis = radials[other].cross(&n0).normalize();
+                            digits[i].mode = match ph.kind {
+                                PhaseKind::Slide { .. } => Mode::Slide { n0, axis, angle, t0: ph.t0, t1: ph.t1 },
+                                PhaseKind::Regrasp { lift, .. } => Mode::Air { n0, axis, angle, lift, t0: ph.t0, t1: ph.t1 },
+                            };
+                            digits[i].last = None;
+                        }
+                        if step == step_of(ph.t1) {
+                            digits[i].mode = Mode::Roll;
+                            digits[i].last = None;
+                        }
+                    }
+                }
+                // Roll the rolling digits, place the others.
+                let rolling: Vec<usize> = (0..digits.len()).filter(|&i| matches!(digits[i].mode, Mode::Roll)).collect();
+                let fingers: Vec<Finger> = rolling.iter().map(|&i| digits[i].finger).collect();
+                let mut qs: Vec<Vector4<f64>> = rolling.iter().map(|&i| digits[i].q).collect();
+                roll.rk4_step(&pose, t, h, &fingers, &mut qs).map_err(sim)?;
+                for (slot, &i) in rolling.iter().enumerate() {
+                    digits[i].q = qs[slot];
+                }
+                let t1 = time_of(step + 1);
+                let p1 = pose(t1);
+                for d in digits.iter_mut() {
+                    let target = match d.mode {
+                        Mode::Roll => None,
+                        Mode::Slide { n0, axis, angle, t0, t1: te } => {
+                            let n = UnitQuaternion::from_scaled_axis(axis * (angle * ramp((t1 - t0) / (te - t0)))) * n0;
+                            Some(p1 * surface.offset_point(&n, d.axial, r))
+                        }
+                        Mode::Air { n0, axis, angle, lift, t0, t1: te } => {
+                            let tau = (t1 - t0) / (te - t0);
+                            let n = UnitQuaternion::from_scaled_axis(axis * (angle * ramp(tau))) * n0;
+                            let up = lift * (std::f64::consts::PI * tau.clamp(0.0, 1.0)).sin().powi(2);
+                            Some(p1 * surface.offset_point(&n, d.axial, r + up))
+                        }
+                    };
+                    if let Some(tip) = target {
+                        d.q = match d.finger.parallel_index() {
+                            None => {
+                                let (reference, _, _) = thumb_joints(model, &d.q);
+                                thumb_q(&model.thumb_ik(&tip, &reference, &thumb_opts, &mut data).map_err(|e| sim(e.to_string()))?.joints)
+                            }
+                            Some(_) => finger_q(&model.finger_ik(d.finger, &tip, d.q[0]).map_err(|e| sim(e.to_string()))?.joints),
+                        };
+                    }
+                }
+                // Path lengths and gaps of the rolling contacts.
+                for d in digits.iter_mut() {
+                    if let Mode::Roll = d.mode {
+                        let cp = roll.contact(d.finger, &d.q, &p1).map_err(sim)?;
+                        report.max_gap_mm = report.max_gap_mm.max(cp.gap.abs());
+                        if let Some((o, tp)) = d.last {
+                            d.path.on_object_mm += (cp.on_object - o).norm();
+                            d.path.on_tip_mm += (cp.on_tip - tp).norm();
+                        }
+                        d.last = Some((cp.on_object, cp.on_tip));
+                    }
+                }
+            }
+        }
+        let t = k as f64 / opts.rate_hz;
+        let p = pose(t);
+        let placed = Placed { surface: &surface, pose: &p };
+        // The true hand.
+        let mut joints = script.rest;
+        for d in &digits {
+            match d.finger.parallel_index() {
+                None => joints.thumb = thumb_joints(model, &d.q).0,
+                Some(i) => joints.fingers[i] = finger_joints(&d.q),
+            }
+            let ok = match d.finger.parallel_index() {
+                None => thumb_in_range(&joints.thumb),
+                Some(i) => limits.violations(&joints.fingers[i]).is_empty(),
+            };
+            if !ok {
+                let q = d.q;
+                return Err(sim(format!(
+                    "the true {} leaves its joint ranges at t = {t:.2} s (q = {:.3}, {:.3}, {:.3}, {:.3})",
+                    d.finger, q[0], q[1], q[2], q[3]
+                )));
+            }
+        }
+        // The unsensed joints (the pinky's abduction, the thumb's MCtwist) as the sensor
+        // model of the true profile makes them, so noise-free records decode to this hand.
+        let joints = canonical(model, &joints).map_err(sim)?;
+        model.forward(&mut data, &joints);
+        let tips = data.tips();
+        let mut normals = [Vector3::zeros(); 5];
+        let mut touching = [false; 5];
+        for d in &digits {
+            let (n, gap) = placed.normal_and_distance(&tips[d.finger.index()]).ok_or_else(|| sim("a tip at the centre".into()))?;
+            normals[d.finger.index()] = n;
+            touching[d.finger.index()] = (gap - r).abs() < 1e-6;
+            if touching[d.finger.index()] {
+                if !surface.in_contact_band(&p.inverse_transform_point(&(tips[d.finger.index()] - n * r))) {
+                    return Err(sim(format!("the {} contact left the object's surface at t = {t:.2} s", d.finger)));
+                }
+            }
+        }
+        for f in Finger::ALL {
+            if !touching[f.index()] {
+                if let Some((_, gap)) = placed.normal_and_distance(&tips[f.index()]) {
+                    report.min_free_clearance_mm = report.min_free_clearance_mm.min(gap);
+                    let scripted = script.contacts.iter().any(|c| c.finger == f);
+                    if !scripted && gap <= 2.0 * r {
+                        return Err(sim(format!("the resting {f} comes within {gap:.1} mm of the object at t = {t:.2} s")));
+                    }
+                }
+            }
+            for g in Finger::ALL {
+                if g > f && touching[f.index()] && touching[g.index()] {
+                    report.min_tip_separation_mm = report.min_tip_separation_mm.min((tips[f.index()] - tips[g.index()]).norm());
+                }
+            }
+        }
+        // The grip squeeze (only touching fingers can carry it).
+        let chords: Vec<Chord> = script
+            .chords
+            .iter()
+            .map(|c| Chord { a: c.a, b: c.b, mm: c.value(t) })
+            .filter(|c| c.mm > 0.0)
+            .collect();
+        for c in &chords {
+            if !(touching[c.a.index()] && touching[c.b.index()]) {
+                return Err(sim(format!(
+                    "a squeeze between the {} and the {} while one is off the object at t = {t:.2} s (touching {touching:?})",
+                    c.a, c.b
+                )));
+            }
+        }
+        let w = squeeze(&tips, &normals, &chords, script.push).map_err(|m| sim(format!("{m} at t = {t:.2} s")))?;
+        for f in Finger::ALL {
+            let wi = w[f.index()];
+            if wi.norm() > 0.0 {
+                let push = -wi.dot(&normals[f.index()]);
+                report.squeeze_range_mm.0 = report.squeeze_range_mm.0.min(push);
+                report.squeeze_range_mm.1 = report.squeeze_range_mm.1.max(push);
+                if script.push.map(|p| p.finger) != Some(f) {
+                    report.max_tan_psi = report.max_tan_psi.max(tan_psi(&wi, &normals[f.index()]));
+                }
+            }
+        }
+        // The commanded hand: IK of the commanded tips, the thumb nearest its true posture.
+        let mut commanded = joints;
+        for d in &digits {
+            let f = d.finger;
+            let wi = w[f.index()];
+            if wi.norm() == 0.0 {
+                continue;
+            }
+            let tip = tips[f.index()] + wi;
+            match f.parallel_index() {
+                None => {
+                    let ik = model
+                        .thumb_ik(&tip, &joints.thumb, &thumb_opts, &mut data)
+                        .map_err(|e| sim(format!("commanded hand at t = {t:.2} s: {e}")))?;
+                    commanded.thumb = ik.joints;
+                }
+                Some(i) => {
+                    commanded.fingers[i] = model
+                        .finger_ik(f, &tip, joints.fingers[i].abd)
+                        .map_err(|e| sim(format!("commanded hand at t = {t:.2} s: {e}")))?
+                        .joints;
+                }
+            }
+        }
+        let commanded = canonical(model, &commanded).map_err(sim)?;
+        model.forward(&mut data, &commanded);
+        let cmd_tips = data.tips();
+        for f in Finger::ALL {
+            let want = tips[f.index()] + w[f.index()];
+            report.max_ik_residual_mm = report.max_ik_residual_mm.max((cmd_tips[f.index()] - want).norm());
+        }
+        // Contact flags: the spec's hysteresis on the commanded tips (Sec. 6.3.2).
+        for f in Finger::ALL {
+            if let Some((_, gap)) = placed.normal_and_distance(&cmd_tips[f.index()]) {
+                let i = f.index();
+                if !contact_flag[i] && gap <= r {
+                    contact_flag[i] = true;
+                } else if contact_flag[i] && gap > 2.0 * r {
+                    contact_flag[i] = false;
+                }
+            }
+        }
+        let finite = |p: &Point3<f64>| p.iter().all(|v| v.is_finite());
+        if !joints.is_finite() || !commanded.is_finite() || !tips.iter().all(finite) {
+            return Err(sim(format!("a non-finite value at t = {t:.2} s")));
+        }
+        truth.rows.push(TrajectoryRow { t, pose: p, contacts: contact_flag });
+        true_tips.push(tips);
+        motion.postures.push(Posture { t, joints: commanded, pair: None, separation_mm: None });
+        true_joints.push(joints);
+    }
+    report.rolling = digits.iter().map(|d| d.path).collect();
+    let mut start = [false; 5];
+    for c in &script.contacts {
+        start[c.finger.index()] = true;
+    }
+    let scene = Scene {
+        object: script.shape,
+        pose: initial,
+        fingertip_radius: r,
+        friction: script.friction,
+        stiffness: 1.0,
+        contacts: Some(start),
+    };
+    Ok(Demo { name: script.name.into(), description: script.description.into(), scene, motion, truth, true_tips, true_joints, report })
+}
+
+/// A posture as the sensor model of the profile reproduces it: the sensed joints as
+/// they are, the unsensed ones (MCtwist, the pinky's abduction) from the sensors.
+pub(crate) fn canonical(model: &HandModel, joints: &HandJoints) -> Result<HandJoints, String> {
+    let p = model.profile();
+    let s = waldo_hand::sensors_from_joints(p, joints, [0.0; 3]).map_err(|e| e.to_string())?;
+    Ok(waldo_hand::joints_from_sensors(p, &s))
+}
+
+/// The object-frame outward direction of a surface point (sphere: from the centre;
+/// cylinder: from the axis).
+fn radial(surface: &Surface, p: &Point3<f64>) -> Vector3<f64> {
+    match surface {
+        Surface::Sphere { .. } => p.coords.normalize(),
+        Surface::Cylinder { .. } => Vector3::new(p.x, p.y, 0.0).normalize(),
+    }
+}
+
+
+/// The names of the scripted demonstrations, in file order.
+pub const DEMO_NAMES: [&str; 4] = ["sphere", "pencil", "regrasp", "slide"];
+
+/// (a) Sec. 6.4.2: a 50 mm sphere held by thumb, index and middle, rotated about y both
+/// ways and translated in x and z, for 30 s.
+pub fn sphere(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    play(&crate::scripts::sphere(), model, opts)
+}
+
+/// (b) A pencil (7 mm cylinder) pinched between the thumb's pad and the index's side and
+/// rolled about its axis both ways while it moves across the fingertips.
+pub fn pencil(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    play(&crate::scripts::pencil(), model, opts)
+}
+
+/// (c) A regrasp: the sphere in thumb, index and middle; the middle lifts off, moves and
+/// lands on a new contact while thumb and index hold.
+pub fn regrasp(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    play(&crate::scripts::regrasp(), model, opts)
+}
+
+/// (d) A slide: the sphere held still by thumb and index; the middle slides along its
+/// surface and back, pushing along its normal.
+pub fn slide(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    play(&crate::scripts::slide(), model, opts)
+}
+
+/// Every demonstration, in [`DEMO_NAMES`] order.
+pub fn all(model: &HandModel, opts: &DemoOptions) -> Result<Vec<Demo>, GloveError> {
+    crate::scripts::all().iter().map(|s| play(s, model, opts)).collect()
+}

@@ -1,0 +1,62 @@
+//! # waldo-glove
+//!
+//! Sources of glove records behind one trait, and the simulated glove wearer that stands
+//! in for a person until a real CyberGlove is attached (thesis Sec. 5.1.1, 6.1; the file
+//! formats are spec `hand-model.md` §4, §5 and `scene-and-trajectory.md`).
+//!
+//! - [`GloveSource`]: a stream of timestamped 22-sensor [`TimedRecord`]s, blocking like a
+//!   serial read, with recoverable errors for dropped and corrupt records
+//!   ([`SourceError`]). [`ReplaySource`] replays a glove CSV file at its recorded timing
+//!   or as fast as possible; [`SimulatedSource`] streams the simulated wearer;
+//!   [`record_to_csv`] records any source, byte-exact on replay.
+//! - [`wearer`]: the simulated person: a true [`waldo_hand::HandProfile`] drawn within
+//!   the thesis's biological ranges, and the glove's sensor model (noise, quantisation at
+//!   0.2°–0.85°, the thumb's cross-coupled sensors, a saturating TR sensor, soft
+//!   fingertips) — [`Wearer`], [`Imperfections`].
+//! - [`pinch`]: calibration pinches (thumb against index, middle, ring, 80 poses each) and
+//!   separation tests (rods of 12.5–64 mm), with their truth.
+//! - [`demo`]: manipulation demonstrations of a real object held by the fingertips: the
+//!   thesis's 50 mm sphere (Sec. 6.4.2), a pencil rolled between thumb and index, a
+//!   regrasp and a slide. The true fingertips roll on the object without slipping,
+//!   integrated with fine steps; the measured fingertips press into it by a balanced grip
+//!   squeeze; the object's true trajectory is written in the spec's trajectory format
+//!   (the shared `waldo-scene` types, with the true fingertip points as further columns).
+//! - [`set`]: a complete data set in a folder (`waldo simulate`).
+//!
+//! ```no_run
+//! use waldo_glove::set::{write_set, SetOptions};
+//! let summary = write_set(std::path::Path::new("sim"), &SetOptions::new(7, false)).unwrap();
+//! println!("truth closes the pinches to {:.2} mm RMS", summary.calibration_truth_rms_mm);
+//! ```
+//!
+//! Units: mm and rad; poses in the hand's base frame (x along the index metacarpal, y out
+//! of the palm, z toward the thumb).
+
+pub mod demo;
+pub mod error;
+pub mod pinch;
+pub mod set;
+pub mod simulated;
+pub mod source;
+pub mod wearer;
+
+pub(crate) mod digit;
+pub(crate) mod grip;
+pub(crate) mod plan;
+pub(crate) mod rolling;
+pub(crate) mod scripts;
+pub(crate) mod surface;
+
+pub use demo::{Demo, DemoOptions, DemoReport, RollingPath};
+pub use error::GloveError;
+pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
+pub use simulated::{Motion, Posture, SimulatedSource};
+pub use source::{record, record_to_csv, GloveSource, Pacing, RecordSummary, ReplaySource, SourceError, TimedRecord};
+pub use wearer::{draw_true_profile, Imperfections, ProfileDraw, SensorModel, Wearer};
+
+#[doc(hidden)]
+pub fn dev_run(name: &str, profile: waldo_hand::HandProfile, substeps: usize) -> Result<demo::Demo, GloveError> {
+    let s = scripts::all().into_iter().find(|s| s.name == name).expect("a script");
+    let model = waldo_hand::HandModel::new(profile);
+    demo::play(&s, &model, &demo::DemoOptions { substeps, ..Default::default() })
+}

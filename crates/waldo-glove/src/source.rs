@@ -1,0 +1,451 @@
+//! Sources of glove records behind one trait, and recording any source to CSV.
+//!
+//! A [`GloveSource`] is a stream of [`TimedRecord`]s: 22 raw sensor values with a time
+//! stamp. `next_record` blocks until the next record is there, the way a serial device
+//! read does, and reports trouble as a [`SourceError`] that says whether the stream can
+//! go on: a dropped record or a corrupt one is recoverable (call again for the next),
+//! a failed source is not. `Ok(None)` is the end of the stream.
+//!
+//! Implementations here: [`ReplaySource`] (a glove CSV file, at its recorded timing or as
+//! fast as possible) and [`crate::SimulatedSource`] (the simulated wearer). A real device
+//! driver fits the same shape: a blocking read of one frame, a checksum or framing error
+//! as `Corrupt`, a sequence-number gap as `Dropped`, an unplugged port as `Failed`.
+
+use std::fs::File;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use thiserror::Error;
+use waldo_hand::{Finger, GloveRecord, GloveRecording, GloveRow, SENSOR_COUNT, SENSOR_NAMES};
+
+/// One glove record as a source delivers it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedRecord {
+    /// Time stamp (s). Devices and the simulator always stamp; a replayed file without a
+    /// `t` column gives `None` (its rows are taken to be 1/100 s apart).
+    pub t: Option<f64>,
+    /// The 22 raw sensor values.
+    pub record: GloveRecord,
+    /// Calibration recordings: the finger touching the thumb (spec §4 `pair`).
+    pub pair: Option<Finger>,
+    /// Separation tests: the known tip distance (spec §4 `separation_mm`).
+    pub separation_mm: Option<f64>,
+}
+
+impl TimedRecord {
+    /// A plain record with a time stamp.
+    pub fn new(t: f64, record: GloveRecord) -> Self {
+        TimedRecord { t: Some(t), record, pair: None, separation_mm: None }
+    }
+
+    fn to_row(self) -> GloveRow {
+        GloveRow { t: self.t, pair: self.pair, separation_mm: self.separation_mm, record: self.record, line: 0 }
+    }
+
+    fn from_row(r: &GloveRow) -> Self {
+        TimedRecord { t: r.t, record: r.record, pair: r.pair, separation_mm: r.separation_mm }
+    }
+}
+
+/// What went wrong reading a source.
+#[derive(Debug, Error)]
+pub enum SourceError {
+    /// Records were lost (a missed frame, a read timeout); the stream goes on.
+    #[error("{source_name}: {count} record(s) dropped{}", after.map(|t| format!(" after t = {t} s")).unwrap_or_default())]
+    Dropped { source_name: String, count: u64, after: Option<f64> },
+    /// A record arrived but cannot be used; the stream goes on with the next one.
+    /// `line` is the 1-based line of a file (header = 1), when there is one.
+    #[error("{source_name}: {}column `{column}`: {msg}", line.map(|l| format!("line {l}, ")).unwrap_or_default())]
+    Corrupt { source_name: String, line: Option<u64>, column: String, msg: String },
+    /// The source cannot go on (unreadable file, device gone).
+    #[error("{source_name}: {msg}")]
+    Failed { source_name: String, msg: String },
+}
+
+impl SourceError {
+    /// Whether calling `next_record` again can give more records.
+    pub fn is_recoverable(&self) -> bool {
+        !matches!(self, SourceError::Failed { .. })
+    }
+}
+
+/// A stream of timestamped glove records.
+pub trait GloveSource {
+    /// The next record, blocking until it is due; `Ok(None)` at the end of the stream.
+    fn next_record(&mut self) -> Result<Option<TimedRecord>, SourceError>;
+    /// A name for messages: a file path, a device, `simulated wearer`.
+    fn name(&self) -> &str;
+}
+
+/// When a replayed or simulated source delivers its records.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    /// Every record as soon as it is asked for.
+    AsFastAsPossible,
+    /// At the recorded time stamps, scaled by `speed` (1 = real time), measured from the
+    /// first record (a `std::thread::sleep` until each record is due).
+    Recorded { speed: f64 },
+}
+
+/// Sleeps until records are due under a [`Pacing`].
+#[derive(Debug, Clone)]
+pub(crate) struct Pacer {
+    pacing: Pacing,
+    start: Option<(Instant, f64)>,
+}
+
+impl Pacer {
+    pub(crate) fn new(pacing: Pacing) -> Self {
+        Pacer { pacing, start: None }
+    }
+
+    /// Wait until a record stamped `t` is due.
+    pub(crate) fn wait(&mut self, t: f64) {
+        let Pacing::Recorded { speed } = self.pacing else { return };
+        if !(speed.is_finite() && speed > 0.0) {
+            return;
+        }
+        let (t0_instant, t0) = *self.start.get_or_insert((Instant::now(), t));
+        let due = (t - t0) / speed;
+        if due.is_finite() && due > 0.0 {
+            let target = t0_instant + Duration::from_secs_f64(due);
+            let now = Instant::now();
+            if target > now {
+                std::thread::sleep(target - now);
+            }
+        }
+    }
+}
+
+/// The nominal record period of a recording without time stamps (spec: row / 100).
+pub const NOMINAL_PERIOD_S: f64 = 0.01;
+
+enum Rows {
+    Memory { rows: Vec<GloveRow>, next: usize },
+    File(Box<FileRows>),
+}
+
+struct FileRows {
+    reader: csv::Reader<File>,
+    sensor_col: [usize; SENSOR_COUNT],
+    t_col: Option<usize>,
+    pair_col: Option<usize>,
+    sep_col: Option<usize>,
+    n_cols: usize,
+    headers: csv::StringRecord,
+    record: csv::StringRecord,
+    failed: bool,
+}
+
+/// Replays a glove recording: rows in file order, at their recorded timing or as fast as
+/// possible.
+pub struct ReplaySource {
+    name: String,
+    rows: Rows,
+    pacer: Pacer,
+    index: u64,
+}
+
+impl ReplaySource {
+    /// Replay rows already read (e.g. by `GloveRecording::read`, which refuses a whole
+    /// file with a bad row).
+    pub fn from_recording(recording: GloveRecording, name: &str, pacing: Pacing) -> Self {
+        ReplaySource { name: name.to_string(), rows: Rows::Memory { rows: recording.rows, next: 0 }, pacer: Pacer::new(pacing), index: 0 }
+    }
+
+    /// Stream a glove CSV file row by row. The header is checked now (a missing sensor
+    /// column fails here); a bad row later is a recoverable [`SourceError::Corrupt`]
+    /// naming its line and column, and the stream goes on with the next row, as a device
+    /// driver skips a corrupt frame. The checks are those of spec §4.
+    pub fn open(path: &Path, pacing: Pacing) -> Result<Self, SourceError> {
+        let name = path.display().to_string();
+        let failed = |msg: String| SourceError::Failed { source_name: name.clone(), msg };
+        let file = File::open(path).map_err(|e| failed(e.to_string()))?;
+        let mut reader = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(file);
+        let headers = reader
+            .headers()
+            .map_err(|e| SourceError::Corrupt { source_name: name.clone(), line: Some(1), column: "(header)".into(), msg: format!("cannot read the header: {e}") })?
+            .clone();
+        let header_err = |column: &str, msg: &str| SourceError::Failed {
+            source_name: name.clone(),
+            msg: format!("line 1, column `{column}`: {msg}"),
+        };
+        let mut sensor_col = [usize::MAX; SENSOR_COUNT];
+        let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
+        for (i, h) in headers.iter().enumerate() {
+            let h = h.trim_start_matches('\u{feff}');
+            if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == h) {
+                if sensor_col[k] != usize::MAX {
+                    return Err(header_err(h, "the column appears twice in the header"));
+                }
+                sensor_col[k] = i;
+            } else {
+                let slot = match h {
+                    "t" => &mut t_col,
+                    "pair" => &mut pair_col,
+                    "separation_mm" => &mut sep_col,
+                    _ => continue,
+                };
+                if slot.is_some() {
+                    return Err(header_err(h, "the column appears twice in the header"));
+                }
+                *slot = Some(i);
+            }
+        }
+        if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
+            return Err(header_err(SENSOR_NAMES[k], "the sensor column is missing from the header"));
+        }
+        let n_cols = headers.len();
+        Ok(ReplaySource {
+            name,
+            rows: Rows::File(Box::new(FileRows {
+                reader,
+                sensor_col,
+                t_col,
+                pair_col,
+                sep_col,
+                n_cols,
+                headers,
+                record: csv::StringRecord::new(),
+                failed: false,
+            })),
+            pacer: Pacer::new(pacing),
+            index: 0,
+        })
+    }
+}
+
+impl FileRows {
+    fn next(&mut self, name: &str) -> Result<Option<TimedRecord>, SourceError> {
+        if self.failed {
+            return Ok(None);
+        }
+        match self.reader.read_record(&mut self.record) {
+            Ok(false) => return Ok(None),
+            Ok(true) => {}
+            Err(e) => {
+                let line = e.position().map(|p| p.line());
+                if e.is_io_error() {
+                    self.failed = true;
+                    return Err(SourceError::Failed { source_name: name.into(), msg: e.to_string() });
+                }
+                return Err(SourceError::Corrupt { source_name: name.into(), line, column: "(row)".into(), msg: format!("malformed CSV: {e}") });
+            }
+        }
+        let rec = &self.record;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let corrupt = |column: &str, msg: String| SourceError::Corrupt { source_name: name.into(), line: Some(line), column: column.into(), msg };
+        if rec.len() < self.n_cols {
+            let missing = self.headers.get(rec.len()).unwrap_or("?");
+            return Err(corrupt(missing, format!("the row has {} fields, the header {}", rec.len(), self.n_cols)));
+        }
+        if rec.len() > self.n_cols {
+            return Err(corrupt("(row)", format!("the row has {} fields, more than the header's {}", rec.len(), self.n_cols)));
+        }
+        let number = |col: usize, column: &str| -> Result<f64, SourceError> {
+            let s = &rec[col];
+            match s.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) => Err(corrupt(column, format!("`{s}` is not a finite number ({v})"))),
+                Err(_) if s.is_empty() => Err(corrupt(column, "the value is empty".into())),
+                Err(_) => Err(corrupt(column, format!("`{s}` is not a number"))),
+            }
+        };
+        let mut out = TimedRecord { t: None, record: GloveRecord::default(), pair: None, separation_mm: None };
+        for k in 0..SENSOR_COUNT {
+            out.record.0[k] = number(self.sensor_col[k], SENSOR_NAMES[k])?;
+        }
+        if let Some(c) = self.t_col {
+            out.t = Some(number(c, "t")?);
+        }
+        if let Some(c) = self.sep_col {
+            if !rec[c].is_empty() {
+                let v = number(c, "separation_mm")?;
+                if v < 0.0 {
+                    return Err(corrupt("separation_mm", format!("a separation cannot be negative, got {v}")));
+                }
+                out.separation_mm = Some(v);
+            }
+        }
+        if let Some(c) = self.pair_col {
+            let s = &rec[c];
+            if !s.is_empty() {
+                match s.parse::<Finger>() {
+                    Ok(Finger::Thumb) | Err(_) => {
+                        return Err(corrupt(
+                            "pair",
+                            format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
+                        ))
+                    }
+                    Ok(f) => out.pair = Some(f),
+                }
+            }
+        }
+        Ok(Some(out))
+    }
+}
+
+impl GloveSource for ReplaySource {
+    fn next_record(&mut self) -> Result<Option<TimedRecord>, SourceError> {
+        let out = match &mut self.rows {
+            Rows::Memory { rows, next } => {
+                let r = rows.get(*next).map(TimedRecord::from_row);
+                *next += 1;
+                r
+            }
+            Rows::File(f) => {
+                let r = f.next(&self.name);
+                if r.is_err() {
+                    self.index += 1;
+                }
+                r?
+            }
+        };
+        if let Some(r) = &out {
+            let t = r.t.unwrap_or(self.index as f64 * NOMINAL_PERIOD_S);
+            self.pacer.wait(t);
+            self.index += 1;
+        }
+        Ok(out)
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// What recording a source met on the way.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RecordSummary {
+    /// Records written.
+    pub records: usize,
+    /// Records reported dropped by the source.
+    pub dropped: u64,
+    /// Corrupt records skipped.
+    pub corrupt: usize,
+    /// The first recoverable problem, as a message.
+    pub first_problem: Option<String>,
+}
+
+/// Read a source to its end (or `limit` records), skipping dropped and corrupt records
+/// and counting them; a failed source is an error.
+pub fn record(source: &mut dyn GloveSource, limit: Option<usize>) -> Result<(GloveRecording, RecordSummary), SourceError> {
+    let mut rec = GloveRecording::default();
+    let mut sum = RecordSummary::default();
+    while limit.map_or(true, |l| rec.rows.len() < l) {
+        match source.next_record() {
+            Ok(Some(r)) => rec.rows.push(r.to_row()),
+            Ok(None) => break,
+            Err(e) => {
+                match &e {
+                    SourceError::Dropped { count, .. } => sum.dropped += count,
+                    SourceError::Corrupt { .. } => sum.corrupt += 1,
+                    SourceError::Failed { .. } => return Err(e),
+                }
+                sum.first_problem.get_or_insert_with(|| e.to_string());
+            }
+        }
+    }
+    sum.records = rec.rows.len();
+    Ok((rec, sum))
+}
+
+/// Record a source to a glove CSV file (spec §4), written atomically: `t` when the
+/// records have times, the 22 sensors, `pair` and `separation_mm` when present, every
+/// number in shortest round-trip form. Replaying the file reproduces it byte for byte.
+pub fn record_to_csv(source: &mut dyn GloveSource, path: &Path, limit: Option<usize>) -> Result<RecordSummary, crate::GloveError> {
+    let (rec, sum) = record(source, limit)?;
+    rec.write(path)?;
+    Ok(sum)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> GloveRecording {
+        let mut rec = GloveRecording::default();
+        for i in 0..30 {
+            let mut r = GloveRow { t: Some(i as f64 / 100.0), ..Default::default() };
+            for k in 0..SENSOR_COUNT {
+                r.record.0[k] = ((i * 7 + k * 3) as f64).sin() / 3.0;
+            }
+            r.pair = if i % 3 == 0 { Some(Finger::Middle) } else { None };
+            r.separation_mm = if i % 5 == 0 { Some(25.5) } else { None };
+            rec.rows.push(r);
+        }
+        rec
+    }
+
+    #[test]
+    fn replaying_a_file_reproduces_it_byte_for_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let b = dir.path().join("b.csv");
+        sample().write(&a).unwrap();
+        let mut src = ReplaySource::open(&a, Pacing::AsFastAsPossible).unwrap();
+        let sum = record_to_csv(&mut src, &b, None).unwrap();
+        assert_eq!(sum.records, 30);
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+        // Also from memory, and without a `t` column.
+        let mut no_t = sample();
+        for r in &mut no_t.rows {
+            r.t = None;
+        }
+        no_t.write(&a).unwrap();
+        let mut src = ReplaySource::from_recording(GloveRecording::read(&a).unwrap(), "a", Pacing::AsFastAsPossible);
+        record_to_csv(&mut src, &b, None).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    }
+
+    #[test]
+    fn corrupt_rows_name_their_line_and_the_stream_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let text = sample().to_csv_string();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        lines[4] = lines[4].replacen(',', ",oops", 2); // line 5: a bad number
+        lines[9] = lines[9].split(',').take(5).collect::<Vec<_>>().join(","); // line 10: too short
+        std::fs::write(&a, lines.join("\n") + "\n").unwrap();
+        let mut src = ReplaySource::open(&a, Pacing::AsFastAsPossible).unwrap();
+        let mut errs = Vec::new();
+        let mut n = 0;
+        loop {
+            match src.next_record() {
+                Ok(Some(_)) => n += 1,
+                Ok(None) => break,
+                Err(e) => {
+                    assert!(e.is_recoverable());
+                    errs.push(e.to_string());
+                }
+            }
+        }
+        assert_eq!(n, 28);
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].contains("a.csv") && errs[0].contains("line 5") && errs[0].contains("oops"), "{}", errs[0]);
+        assert!(errs[1].contains("line 10") && errs[1].contains("fields"), "{}", errs[1]);
+        let mut src = ReplaySource::open(&a, Pacing::AsFastAsPossible).unwrap();
+        let (_, sum) = record(&mut src, None).unwrap();
+        assert_eq!((sum.records, sum.corrupt), (28, 2));
+        assert!(sum.first_problem.unwrap().contains("line 5"));
+        // A missing sensor column fails at once.
+        std::fs::write(&a, "t,thumb_rotation\n0,1\n").unwrap();
+        let e = ReplaySource::open(&a, Pacing::AsFastAsPossible).err().unwrap();
+        assert!(!e.is_recoverable() && e.to_string().contains("thumb_mpj"), "{e}");
+    }
+
+    #[test]
+    fn recorded_pacing_waits_for_the_time_stamps() {
+        let mut rec = sample();
+        rec.rows.truncate(6); // 0 .. 0.05 s
+        let mut src = ReplaySource::from_recording(rec, "mem", Pacing::Recorded { speed: 1.0 });
+        let start = Instant::now();
+        while src.next_record().unwrap().is_some() {}
+        let took = start.elapsed().as_secs_f64();
+        assert!(took >= 0.049, "{took}");
+        let mut src = ReplaySource::from_recording(sample(), "mem", Pacing::AsFastAsPossible);
+        let start = Instant::now();
+        while src.next_record().unwrap().is_some() {}
+        assert!(start.elapsed().as_secs_f64() < 0.05);
+    }
+}

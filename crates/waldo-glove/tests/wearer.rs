@@ -1,0 +1,99 @@
+//! The simulated wearer's pinch recordings against their truth.
+
+use waldo_glove::set::{calibration_set, glove_recording, pinch_distances, separation_set, wearer, SetOptions};
+use waldo_glove::Imperfections;
+use waldo_hand::Finger;
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+fn options(seed: u64, imperfections: Imperfections) -> SetOptions {
+    let mut o = SetOptions::new(seed, false);
+    o.imperfections = imperfections;
+    o
+}
+
+#[test]
+fn truth_closes_the_pinches_exactly_without_deformation_and_to_the_floor_with_it() {
+    for seed in [1, 2] {
+        // Noise-free: the true profile closes every pinch to rounding.
+        let o = options(seed, Imperfections::none());
+        let w = wearer(&o);
+        let cal = calibration_set(&w, &o).unwrap();
+        let rec = glove_recording(&w, &cal.motion, 1).unwrap();
+        assert_eq!(rec.rows.len(), 240);
+        let d = pinch_distances(&w.profile, &rec);
+        for pair in [Finger::Index, Finger::Middle, Finger::Ring] {
+            assert_eq!(d.iter().filter(|x| x.0 == pair).count(), 80);
+        }
+        let worst = d.iter().map(|x| x.1).fold(0.0, f64::max);
+        assert!(worst < 1e-6, "seed {seed}: noise-free pinch closes to {worst} mm");
+
+        // Soft fingertips only: the floor of Sec. 4.2.1.4, ≈ 2 mm RMS, ≈ 3 mm peak.
+        let o = options(seed, Imperfections { deformation: true, ..Imperfections::none() });
+        let w = wearer(&o);
+        let cal = calibration_set(&w, &o).unwrap();
+        let rec = glove_recording(&w, &cal.motion, 1).unwrap();
+        let d: Vec<f64> = pinch_distances(&w.profile, &rec).iter().map(|x| x.1).collect();
+        let (r, peak) = (rms(&d), d.iter().cloned().fold(0.0, f64::max));
+        eprintln!("seed {seed}: deformation only: RMS {r:.3} mm, peak {peak:.3} mm");
+        assert!((1.6..=2.4).contains(&r) && peak <= 3.5, "RMS {r}, peak {peak}");
+
+        // Everything on: noise, quantisation and the TR saturation on top.
+        let o = options(seed, Imperfections::all());
+        let w = wearer(&o);
+        let cal = calibration_set(&w, &o).unwrap();
+        let rec = glove_recording(&w, &cal.motion, 1).unwrap();
+        let d: Vec<f64> = pinch_distances(&w.profile, &rec).iter().map(|x| x.1).collect();
+        eprintln!("seed {seed}: all imperfections: RMS {:.3} mm", rms(&d));
+        assert!(rms(&d) < 4.0);
+    }
+}
+
+#[test]
+fn separation_rows_have_their_rod_lengths_under_the_truth() {
+    let o = options(3, Imperfections::none());
+    let w = wearer(&o);
+    let sep = separation_set(&w, &o).unwrap();
+    let rec = glove_recording(&w, &sep.motion, 2).unwrap();
+    assert_eq!(rec.rows.len(), 300);
+    let d = pinch_distances(&w.profile, &rec);
+    for (pair, dist, rod) in &d {
+        assert_eq!(*pair, Finger::Index);
+        assert!((dist - rod.unwrap()).abs() < 1e-6, "{dist} vs {rod:?}");
+    }
+    for rod in waldo_glove::pinch::RODS_MM {
+        assert_eq!(d.iter().filter(|x| x.2 == Some(rod)).count(), 60);
+    }
+    // With soft fingertips the pads compress: the tips come closer by a millimetre or two.
+    let o = options(3, Imperfections { deformation: true, ..Imperfections::none() });
+    let w = wearer(&o);
+    let rec = glove_recording(&w, &separation_set(&w, &o).unwrap().motion, 2).unwrap();
+    let err: Vec<f64> = pinch_distances(&w.profile, &rec).iter().map(|x| x.1 - x.2.unwrap()).collect();
+    eprintln!("separation with deformation: RMS error {:.3} mm", rms(&err));
+    assert!(rms(&err) < 3.0 && rms(&err) > 0.5);
+}
+
+#[test]
+fn pinch_poses_are_diverse() {
+    let o = options(4, Imperfections::none());
+    let w = wearer(&o);
+    let cal = calibration_set(&w, &o).unwrap();
+    // The thumb's joints spread over a good part of their ranges within each pair.
+    for pair in [Finger::Index, Finger::Middle, Finger::Ring] {
+        let rows: Vec<_> = cal.motion.postures.iter().filter(|p| p.pair == Some(pair)).collect();
+        let spread = |f: &dyn Fn(&waldo_glove::Posture) -> f64| {
+            let v: Vec<f64> = rows.iter().map(|p| f(p)).collect();
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        let tr = spread(&|p| p.joints.thumb.tr);
+        let mpj = spread(&|p| p.joints.thumb.mpj);
+        let k = pair.parallel_index().unwrap();
+        let fm = spread(&|p| p.joints.fingers[k].mpj);
+        eprintln!("{pair}: spreads thumb tr {tr:.2}, thumb mpj {mpj:.2}, finger mpj {fm:.2} rad");
+        // The thumb meets the ring only across the palm: a smaller region (Sec. 4.2.2.3).
+        let least = if pair == Finger::Ring { 0.2 } else { 0.4 };
+        assert!(tr > least && mpj > least && fm > least, "{pair}: {tr} {mpj} {fm}");
+    }
+}

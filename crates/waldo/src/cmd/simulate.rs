@@ -1,0 +1,64 @@
+//! `waldo simulate`: a complete simulated data set in a folder (the simulated glove
+//! wearer of `waldo-glove`): the true hand, calibration and separation recordings,
+//! demonstrations with scenes and true trajectories, and a README line per file.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use serde_json::json;
+use waldo_glove::set::{write_set, SetOptions};
+
+use crate::output::print_json;
+
+#[derive(Args)]
+pub struct SimulateArgs {
+    /// Folder for the files (created if missing; files of the same names are replaced).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed of the simulated wearer: the same seed gives the same bytes.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Noise-free records: no sensor noise, quantisation, TR saturation or soft fingertips.
+    #[arg(long)]
+    pub noise_free: bool,
+    /// Print one JSON document (the files and the truth's figures) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: SimulateArgs) -> Result<()> {
+    let opts = SetOptions::new(a.seed, a.noise_free);
+    let s = write_set(&a.out, &opts).with_context(|| format!("simulating into {}", a.out.display()))?;
+    if a.json {
+        let demos: Vec<_> = s
+            .demos
+            .iter()
+            .map(|d| {
+                json!({
+                    "name": d.name,
+                    "records": d.truth.rows.len(),
+                    "max_gap_mm": d.report.max_gap_mm,
+                    "max_tan_psi": d.report.max_tan_psi,
+                    "rolling": d.report.rolling.iter().map(|p| json!({
+                        "finger": p.finger.name(), "on_object_mm": p.on_object_mm, "on_tip_mm": p.on_tip_mm,
+                    })).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        return print_json(&json!({
+            "out": a.out.display().to_string(),
+            "seed": a.seed,
+            "noise_free": a.noise_free,
+            "files": s.files.iter().map(|f| f.name.clone()).collect::<Vec<_>>(),
+            "calibration_truth_rms_mm": s.calibration_truth_rms_mm,
+            "separation_truth_rms_mm": s.separation_truth_rms_mm,
+            "demos": demos,
+        }));
+    }
+    println!("waldo simulate: seed {}{} into {}", a.seed, if a.noise_free { ", noise-free" } else { "" }, a.out.display());
+    for f in &s.files {
+        println!("  {:<26} {}", f.name, f.about);
+    }
+    Ok(())
+}
