@@ -71,3 +71,20 @@ fn bad_parameters_and_profiles() {
     let e = fit(&index_rows(40), &CalibOptions { well: Some(bad), ..Default::default() });
     assert!(e.to_string().contains("well"), "{e}");
 }
+
+#[test]
+fn the_iteration_limit_is_not_an_error() {
+    // A fit cut short still lowered the closure: it returns its profile, not converged.
+    let mut start = HandProfile::default();
+    start.index.offset.mpj += 0.1;
+    start.thumb.lengths[2] += 2.0;
+    let opts = CalibOptions { max_iterations: 2, ..Default::default() };
+    let fit = calibrate(&index_rows(80), &start, &opts).unwrap();
+    assert!(!fit.report.converged);
+    assert_eq!(fit.report.stop, waldo_calib::Stop::IterationLimit);
+    assert_eq!(fit.report.iterations, 2);
+    assert!(fit.report.rms_mm < fit.report.initial_rms_mm);
+    // Given room, the same fit converges.
+    let fit = calibrate(&index_rows(80), &start, &CalibOptions::default()).unwrap();
+    assert!(fit.report.converged && fit.report.rms_mm < 1e-3, "{:?} {}", fit.report.stop, fit.report.rms_mm);
+}

@@ -65,6 +65,24 @@ fn calibrate_prints_the_report_and_writes_the_profile() {
 }
 
 #[test]
+fn a_fit_cut_short_is_written_but_not_converged() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = recording(dir.path(), "rec.csv", &[Finger::Index], 80);
+    let mut start = HandProfile::default();
+    start.index.offset.mpj += 0.1;
+    let initial = dir.path().join("start.json");
+    start.write(&initial).unwrap();
+    let out = dir.path().join("hand.json");
+    let o = waldo(&["calibrate", &rec, "--out", out.to_str().unwrap(), "--initial", initial.to_str().unwrap(), "--max-iterations", "1", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["converged"], Value::Bool(false));
+    assert_eq!(v["iterations"], 1);
+    assert!(last_stderr_line(&o).starts_with("warning:"), "{}", last_stderr_line(&o));
+    assert!(HandProfile::read(&out).is_ok());
+}
+
+#[test]
 fn failed_calibrations_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("hand.json");
