@@ -98,6 +98,40 @@ struct Eval {
     s_tip: f64,
 }
 
+/// The fingertip point moved from `tip` (on the offset surface, normal `n`) by the arc
+/// `b` (in the tangent basis e1, e2) along the normal section of the offset surface
+/// (the thesis's "direct path"), with `kr` the offset surface's shape operator there,
+/// then projected back onto the offset surface. Returns the new fingertip point and
+/// the object's surface point under it.
+#[allow(clippy::too_many_arguments)]
+pub fn walk<S: Surface + ?Sized>(
+    shape: &S,
+    r: f64,
+    tip: &Point3<f64>,
+    n: &Vector3<f64>,
+    e1: &Vector3<f64>,
+    e2: &Vector3<f64>,
+    kr: &Matrix2<f64>,
+    b: &Vector2<f64>,
+) -> (Point3<f64>, SurfacePoint) {
+    let beta = b.norm();
+    let (dir, kappa) = if beta > 0.0 {
+        let u = b / beta;
+        (e1 * u.x + e2 * u.y, (u.transpose() * kr * u)[(0, 0)])
+    } else {
+        (*e1, 0.0)
+    };
+    let kb = kappa * beta;
+    let (s, c) = if kb.abs() < 1e-4 {
+        (beta * (1.0 - kb * kb / 6.0), beta * kb * (0.5 - kb * kb / 24.0))
+    } else {
+        (kb.sin() / kappa, (1.0 - kb.cos()) / kappa)
+    };
+    let q = tip + dir * s - n * c;
+    let sp = shape.closest(&q);
+    (sp.point + sp.normal * r, sp)
+}
+
 /// Roll one fingertip sphere of radius `r` on `shape` (Sec. 6.3.4). `orient` gives the
 /// fingertip frame's orientation (object frame) for a fingertip point (object frame)
 /// by the finger's inverse kinematics after the object moved, or `None` when that
@@ -125,24 +159,7 @@ where
     let d = Matrix2::identity() - kr * r;
     let v0 = -n0;
     let mut eval = |b: &Vector2<f64>| -> Option<Eval> {
-        let beta = b.norm();
-        let (dir, kappa) = if beta > 0.0 {
-            let u = b / beta;
-            (e1 * u.x + e2 * u.y, (u.transpose() * kr * u)[(0, 0)])
-        } else {
-            (e1, 0.0)
-        };
-        // Walk the normal section of the offset surface by the arc β (the direct path),
-        // then project back onto the offset surface.
-        let kb = kappa * beta;
-        let (s, c) = if kb.abs() < 1e-4 {
-            (beta * (1.0 - kb * kb / 6.0), beta * kb * (0.5 - kb * kb / 24.0))
-        } else {
-            (kb.sin() / kappa, (1.0 - kb.cos()) / kappa)
-        };
-        let q = reference.tip + dir * s - n0 * c;
-        let sp = shape.closest(&q);
-        let tip = sp.point + sp.normal * r;
+        let (tip, sp) = walk(shape, r, &reference.tip, &n0, &e1, &e2, &kr, b);
         let tip_rot = orient(&tip)?;
         // Eq. 6-7, 6-8: the new contact in the fingertip frame, carried into the object
         // frame by the fingertip's orientation before the move.

@@ -64,6 +64,19 @@ pub fn sphere_grasp(with_ring: bool) -> SynthGrasp {
     }
 }
 
+/// A pencil (a cylinder of radius 4 mm, 140 mm long, its axis along the base y) held
+/// between the thumb and the index pads, to be rolled between them.
+pub fn pencil_grasp() -> SynthGrasp {
+    let mut g = sphere_grasp(false);
+    g.holding = [true, true, false, false, false];
+    g.directions[0] = Vector3::new(-1.0, 0.0, 0.0);
+    g.directions[1] = Vector3::new(1.0, 0.0, 0.0);
+    g.scene.object = Shape::Cylinder(waldo_scene::Cylinder { radius: 4.0, half_length: 70.0 });
+    let axis_up = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -std::f64::consts::FRAC_PI_2);
+    g.scene.pose = Isometry3::from_parts(Translation3::new(95.0, 55.0, 0.0), axis_up);
+    g
+}
+
 /// How to make a demonstration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SynthOptions {

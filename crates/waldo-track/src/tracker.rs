@@ -43,6 +43,7 @@ pub struct TrackOptions {
     /// How many times the pair (A, E) runs: 1 is the thesis, more solve the step's pose
     /// and rolling together.
     pub roll_passes: usize,
+
     /// The rolling search.
     pub roll: RollOptions,
     /// The thumb's IK.
@@ -670,7 +671,15 @@ pub fn roll(m: &TrackModel, d: &mut TrackState) {
                     d.stats.roll_unconverged += 1;
                 }
             }
-            None => d.stats.roll_failures += 1,
+            None => {
+                // Cannot roll: the contact stays where it was on the object.
+                let st = &mut d.fingers[i];
+                st.tip_obj = s0.tip_obj;
+                st.contact_obj = s0.contact_obj;
+                st.normal_obj = s0.normal_obj;
+                st.roll_b = Vector2::zeros();
+                d.stats.roll_failures += 1;
+            }
         }
     }
 }

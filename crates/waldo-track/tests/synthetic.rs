@@ -2,7 +2,7 @@
 //! thumb, index and middle, Sec. 6.4.2) tracked from their glove records.
 
 use waldo_track::metrics::compare;
-use waldo_track::synth::{make_demo, sphere_grasp, SynthOptions};
+use waldo_track::synth::{make_demo, pencil_grasp, sphere_grasp, SynthOptions};
 use waldo_track::{step, TipFilter, TrackModel, TrackOptions, TrackState};
 
 fn track(demo: &waldo_track::synth::SynthDemo, profile: waldo_hand::HandProfile, options: TrackOptions) -> (Vec<nalgebra::Isometry3<f64>>, TrackState) {
@@ -21,10 +21,10 @@ fn noise_free_tracking_follows_the_truth() {
     let grasp = sphere_grasp(false);
     let demo = make_demo(&grasp, &SynthOptions::default()).unwrap();
     for (name, filter, passes, mm, rad) in [
-        ("raw", TipFilter::None, 2, 0.5, 0.01),
-        ("raw, 3 passes", TipFilter::None, 3, 0.5, 0.01),
-        ("raw, thesis (1 pass)", TipFilter::None, 1, 0.5, 0.01),
-        ("filtered", TipFilter::default(), 2, 0.5, 0.01),
+        ("raw (2 passes, the default)", TipFilter::None, 2, 0.05, 0.002),
+        ("raw, 3 passes", TipFilter::None, 3, 0.05, 0.002),
+        ("raw, the thesis's order (1 pass)", TipFilter::None, 1, 0.05, 0.002),
+        ("filtered (default)", TipFilter::default(), 2, 0.5, 0.01),
     ] {
         let opts = TrackOptions { filter, roll_passes: passes, ..TrackOptions::default() };
         let (poses, state) = track(&demo, grasp.profile.clone(), opts);
@@ -61,4 +61,20 @@ fn glove_noise_neither_drops_the_grasp_nor_slides_a_finger() {
     // The filter helps: less error, and no noise-driven slides.
     assert!(figures[1].0.rms_all_mm < figures[0].0.rms_all_mm);
     assert_eq!(figures[1].1, 0);
+}
+
+#[test]
+fn a_pencil_rolled_between_thumb_and_index() {
+    // Radius 4 mm under fingertips of 8 mm: the pencil turns ±0.8 rad about its axis.
+    let grasp = pencil_grasp();
+    let opts = SynthOptions { amplitude_rad: 0.8, amplitude_mm: [1.0, 1.0], ..SynthOptions::default() };
+    let demo = make_demo(&grasp, &opts).unwrap();
+    for (passes, mm, rad) in [(1, 0.5, 0.05), (2, 0.5, 0.03), (3, 0.5, 0.02)] {
+        let o = TrackOptions { filter: TipFilter::None, roll_passes: passes, ..TrackOptions::default() };
+        let (poses, state) = track(&demo, grasp.profile.clone(), o);
+        let e = compare(&poses, &demo.truth);
+        println!("pencil, {passes} pass(es): rms {:.4} mm, {:.4} rad; max {:.4} rad; {:?}", e.rms_all_mm, e.rms_rad, e.max_rad, state.stats);
+        assert_eq!(state.fingers.map(|f| f.contact), [true, true, false, false, false]);
+        assert!(e.rms_all_mm <= mm && e.rms_rad <= rad, "{passes}: {e:?}");
+    }
 }
