@@ -29,14 +29,18 @@ enum Command {
     Hand(cmd::hand::HandCommand),
     /// The whole path on the simulated glove wearer.
     Demo(cmd::demo::DemoArgs),
+    /// The live 3D view of a demo folder, and its static plots.
+    View(cmd::view::ViewArgs),
+    /// Turn a demonstrated object motion into a robot program (Ch. 7).
+    Plan(cmd::plan::PlanArgs),
+    /// Run a robot program in simulation and compare the object motion.
+    Execute(cmd::plan::ExecuteArgs),
     /// Fit a hand profile to a calibration recording (Sec. 4.2).
     Calibrate(cmd::calibrate::CalibrateArgs),
     /// Calculated vs known thumb-finger separation of a rod recording (Figure 4-2).
     Separation(cmd::calibrate::SeparationArgs),
     /// The object motion a glove recording intends, on a virtual object (Ch. 6).
     Track(cmd::track::TrackArgs),
-    /// The live 3D view of a demo folder, and its static plots.
-    View(cmd::view::ViewArgs),
     /// A complete simulated data set: true hand, recordings, demonstrations with truth.
     Simulate(cmd::simulate::SimulateArgs),
     // New subcommands go here.
@@ -67,10 +71,12 @@ fn main() -> ExitCode {
         Command::Ik(a) => cmd::hand::ik(a),
         Command::Hand(c) => cmd::hand::hand(c),
         Command::Demo(a) => cmd::demo::run(a),
+        Command::View(a) => cmd::view::run(a),
+        Command::Plan(a) => cmd::plan::run_plan(a),
+        Command::Execute(a) => cmd::plan::run_execute(a),
         Command::Calibrate(a) => cmd::calibrate::calibrate(a),
         Command::Separation(a) => cmd::calibrate::separation(a),
         Command::Track(a) => cmd::track::run(a),
-        Command::View(a) => cmd::view::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         // New subcommand dispatch goes here.
     };

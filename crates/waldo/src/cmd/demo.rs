@@ -1,21 +1,231 @@
-//! `waldo demo`: the whole path on the simulated glove wearer.
+//! `waldo demo`: the whole path on the simulated glove wearer, as a new user runs it.
+//!
+//! A simulated person (a hidden true hand) calibrates the glove with thumb–finger
+//! pinches, demonstrates the Sec. 6.4.2 manipulation of a 50 mm sphere, the tracker
+//! infers the object motion, the planner turns it into a program for Dexter, and the
+//! program runs in simulation. Every intermediate file lands in the output folder; the
+//! report gives the figures the tests check.
 
-use anyhow::Result;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
 use clap::Args;
+use serde_json::json;
+use waldo_calib::{calibrate, separation_test, CalibOptions};
+use waldo_glove::set::{write_set, SetOptions};
+use waldo_hand::{GloveRecording, HandProfile};
+use waldo_plan::PlanOptions;
+use waldo_robot::RobotModel;
+use waldo_scene::{Scene, Trajectory};
+use waldo_track::metrics::compare;
+use waldo_track::run::track_rows;
+use waldo_track::{TrackModel, TrackOptions};
+
+use crate::cmd::plan::{execute_program, plan_files};
+use crate::output::print_json;
 
 #[derive(Args)]
 pub struct DemoArgs {
     /// Folder for every intermediate file.
-    #[arg(long)]
-    pub out: Option<std::path::PathBuf>,
+    #[arg(long, default_value = "waldo-demo")]
+    pub out: PathBuf,
     /// Seed of the simulated wearer.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Which demonstration to plan for the robot.
+    #[arg(long, default_value = "sphere")]
+    pub demonstration: String,
+    /// Print one JSON document (the report) on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
-pub fn run(_a: DemoArgs) -> Result<()> {
-    println!("waldo demo: what exists so far");
-    println!("  hand model    waldo tips, waldo ik, waldo hand show   (Ch. 4.1, 4.3, App. A)");
-    println!("coming: calibration (Ch. 4.2), the simulated wearer, tracking (Ch. 6), robot programs (Ch. 7)");
+/// The figures of one run of the demo.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DemoReport {
+    pub out: String,
+    pub seed: u64,
+    /// The true hand's own closure of the pinches (the data's noise floor), mm RMS.
+    pub calibration_truth_rms_mm: f64,
+    /// The calibrated profile's closure of the pinches, mm RMS, overall and per pair.
+    pub calibration_rms_mm: f64,
+    pub calibration_pairs: Vec<(String, f64)>,
+    pub calibration_iterations: usize,
+    pub calibration_converged: bool,
+    /// Rod test under the calibrated profile: slope through the origin.
+    pub separation_slope: Option<f64>,
+    /// Tracking against the true object motion.
+    pub tracking_rms_mm: f64,
+    pub tracking_rms_rad: f64,
+    pub tracking_motion_rms_mm: f64,
+    pub tracking_motion_rms_rad: f64,
+    pub us_per_step: f64,
+    /// Planner: frames where the demonstration could not be followed, and the plane's drops.
+    pub plan_frames_deviating: usize,
+    pub plan_out_of_plane_rms_mm: f64,
+    /// The robot's object motion against the demonstration brought into its plane.
+    pub robot_rms_mm: f64,
+    pub robot_rms_rad: f64,
+    pub robot_dropped_at: Option<f64>,
+    /// Wall time per stage (s).
+    pub seconds: Vec<(String, f64)>,
+    /// The plots written (SVG).
+    pub plots: Vec<String>,
+}
+
+struct Stages {
+    bar: Option<indicatif::ProgressBar>,
+    times: Vec<(String, f64)>,
+    start: Instant,
+}
+
+impl Stages {
+    fn new(n: u64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(n);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg}")
+                    .expect("a valid template"),
+            );
+            b.enable_steady_tick(std::time::Duration::from_millis(100));
+            b
+        });
+        Stages { bar, times: Vec::new(), start: Instant::now() }
+    }
+    fn begin(&mut self, what: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(what.to_string());
+        }
+        self.start = Instant::now();
+    }
+    fn end(&mut self, what: &str) {
+        self.times.push((what.to_string(), self.start.elapsed().as_secs_f64()));
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Run the whole path into `out`.
+pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut st = Stages::new(6);
+
+    st.begin("simulating the glove wearer");
+    let set = write_set(out, &SetOptions::new(seed, false)).context("simulating the wearer")?;
+    st.end("simulate");
+
+    st.begin("calibrating the hand from the pinches (Sec. 4.2.2.4)");
+    let cal_rec = GloveRecording::read(&out.join("calibration.csv"))?;
+    let fit = calibrate(&cal_rec.rows, &HandProfile::default(), &CalibOptions::default()).context("calibrating")?;
+    let hand_path = out.join("hand.json");
+    fit.profile.write(&hand_path)?;
+    waldo_hand::profile::write_atomic(
+        &out.join("calibration_report.json"),
+        format!("{}\n", serde_json::to_string_pretty(&fit.report.to_json())?).as_bytes(),
+    )?;
+    let sep = GloveRecording::read(&out.join("separation.csv"))?;
+    let separation = separation_test(&sep.rows, &fit.profile).ok();
+    st.end("calibrate");
+
+    st.begin("tracking the demonstration (Ch. 6)");
+    let demo_csv = out.join(format!("demo_{demonstration}.csv"));
+    let scene_path = out.join(format!("demo_{demonstration}_scene.json"));
+    let truth_path = out.join(format!("demo_{demonstration}_truth.csv"));
+    let scene = Scene::read(&scene_path)?;
+    let rec = GloveRecording::read(&demo_csv)?;
+    let model = TrackModel::new(scene, fit.profile, TrackOptions::default());
+    let run = track_rows(&model, &rec.rows).with_context(|| demo_csv.display().to_string())?;
+    let tracked_path = out.join(format!("demo_{demonstration}_tracked.csv"));
+    run.trajectory.write(&tracked_path)?;
+    let truth = Trajectory::read(&truth_path)?;
+    let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
+    let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
+    let errors = compare(&est, &tru);
+    st.end("track");
+
+    st.begin("planning for Dexter (Ch. 7)");
+    let robot = RobotModel::dexter();
+    let plan = plan_files(&tracked_path, &scene_path, &demo_csv, Some(&hand_path), &robot, &PlanOptions::default())?;
+    let program_path = out.join(format!("demo_{demonstration}_program.json"));
+    plan.program.write(&program_path, &robot)?;
+    st.end("plan");
+
+    st.begin("running the program in simulation");
+    let (exec, _vs_plan, vs_demo) = execute_program(&plan.program, &robot)?;
+    st.end("execute");
+
+    st.begin("drawing the plots");
+    let opts = waldo_view::FolderOptions { demo: Some(demonstration.to_string()), ..Default::default() };
+    let plots = waldo_view::plots::write_folder_plots(out, &opts, &out.join("plots")).context("plots")?;
+    st.end("plots");
+    st.finish();
+
+    let r = &fit.report;
+    Ok(DemoReport {
+        out: out.display().to_string(),
+        seed,
+        calibration_truth_rms_mm: set.calibration_truth_rms_mm,
+        calibration_rms_mm: r.rms_mm,
+        calibration_pairs: r.pairs.iter().map(|(name, p)| (name.clone(), p.rms_mm)).collect(),
+        calibration_iterations: r.iterations,
+        calibration_converged: r.converged,
+        separation_slope: separation.and_then(|s| s.slope),
+        tracking_rms_mm: errors.rms_all_mm,
+        tracking_rms_rad: errors.rms_rad,
+        tracking_motion_rms_mm: errors.motion_rms_all_mm,
+        tracking_motion_rms_rad: errors.motion_rms_rad,
+        us_per_step: run.us_per_step,
+        plan_frames_deviating: plan.deviation.frames_deviating,
+        plan_out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
+        robot_rms_mm: vs_demo.rms_mm,
+        robot_rms_rad: vs_demo.rms_rad,
+        robot_dropped_at: exec.dropped_at,
+        seconds: st.times.clone(),
+        plots: plots.iter().map(|p| p.display().to_string()).collect(),
+    })
+}
+
+pub fn run(a: DemoArgs) -> Result<()> {
+    let r = run_demo(&a.out, a.seed, &a.demonstration)?;
+    if a.json {
+        return print_json(&json!(r));
+    }
+    println!("waldo demo (seed {}): every file is in {}", r.seed, r.out);
+    println!();
+    println!("1. calibration (thumb against index, middle, ring; Sec. 4.2.2.4)");
+    let pairs: Vec<String> = r.calibration_pairs.iter().map(|(p, v)| format!("{p} {v:.2}")).collect();
+    println!(
+        "   RMS tip closure {:.2} mm ({}), {} iterations{}; the true hand's own: {:.2} mm",
+        r.calibration_rms_mm,
+        pairs.join(", "),
+        r.calibration_iterations,
+        if r.calibration_converged { "" } else { ", NOT converged" },
+        r.calibration_truth_rms_mm
+    );
+    if let Some(s) = r.separation_slope {
+        println!("   rod test: computed/known separation slope {s:.3} (Figure 4-2)");
+    }
+    println!("2. tracking the {} demonstration (Ch. 6), {:.1} µs per step", a.demonstration, r.us_per_step);
+    println!(
+        "   against the true object: {:.2} mm, {:.3} rad RMS; motion from the start: {:.2} mm, {:.3} rad RMS",
+        r.tracking_rms_mm, r.tracking_rms_rad, r.tracking_motion_rms_mm, r.tracking_motion_rms_rad
+    );
+    println!("3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped", r.plan_frames_deviating, r.plan_out_of_plane_rms_mm);
+    match r.robot_dropped_at {
+        Some(t) => println!("4. the robot DROPPED the object at t = {t:.2} s"),
+        None => println!("4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS", r.robot_rms_mm, r.robot_rms_rad),
+    }
+    let times: Vec<String> = r.seconds.iter().map(|(s, t)| format!("{s} {t:.2} s")).collect();
+    println!("time: {}", times.join(", "));
+    println!("plots: {}", r.plots.join(", "));
+    println!("see it: waldo view {}", r.out);
     Ok(())
 }

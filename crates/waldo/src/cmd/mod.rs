@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod demo;
 pub mod hand;
+pub mod plan;
 pub mod simulate;
 pub mod track;
 pub mod view;
