@@ -356,6 +356,7 @@ struct DigitState {
 /// Play a script on a wearer's true hand: the grasp candidates of [`crate::plan`] in
 /// order, the first that plays through (every pose reachable, joints in range).
 pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    check_inputs(model, opts)?;
     let grasps = crate::plan::candidates(script, model, opts.fingertip_radius);
     let mut last = GloveError::Simulation(format!("{}: no grasp of the object suits this hand", script.name));
     for g in grasps.iter().take(MAX_GRASP_TRIES) {
@@ -365,6 +366,18 @@ pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Re
         }
     }
     Err(last)
+}
+
+/// Refuse a hand or options the scripts cannot use (instead of failing deep inside).
+fn check_inputs(model: &HandModel, opts: &DemoOptions) -> Result<(), GloveError> {
+    model.profile().validate()?;
+    if model.thumb_mctwist_of(0.0, 0.0).is_none() {
+        return Err(GloveError::Simulation("the hand's thumb TR/ABD gain matrix is singular".into()));
+    }
+    if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0 && opts.substeps > 0 && opts.fingertip_radius.is_finite() && opts.fingertip_radius > 0.0) {
+        return Err(GloveError::Simulation(format!("bad demonstration options {opts:?}")));
+    }
+    Ok(())
 }
 
 /// How many grasp candidates [`play`] tries.
@@ -541,10 +554,8 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
             let (n, gap) = placed.normal_and_distance(&tips[d.finger.index()]).ok_or_else(|| sim("a tip at the centre".into()))?;
             normals[d.finger.index()] = n;
             touching[d.finger.index()] = (gap - r).abs() < 1e-6;
-            if touching[d.finger.index()] {
-                if !surface.in_contact_band(&p.inverse_transform_point(&(tips[d.finger.index()] - n * r))) {
-                    return Err(sim(format!("the {} contact left the object's surface at t = {t:.2} s", d.finger)));
-                }
+            if touching[d.finger.index()] && !surface.in_contact_band(&p.inverse_transform_point(&(tips[d.finger.index()] - n * r))) {
+                return Err(sim(format!("the {} contact left the object's surface at t = {t:.2} s", d.finger)));
             }
         }
         for f in Finger::ALL {

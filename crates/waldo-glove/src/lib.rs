@@ -53,10 +53,3 @@ pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
 pub use simulated::{Motion, Posture, SimulatedSource};
 pub use source::{record, record_to_csv, GloveSource, Pacing, RecordSummary, ReplaySource, SourceError, TimedRecord};
 pub use wearer::{draw_true_profile, Imperfections, ProfileDraw, SensorModel, Wearer};
-
-#[doc(hidden)]
-pub fn dev_run(name: &str, profile: waldo_hand::HandProfile, substeps: usize) -> Result<demo::Demo, GloveError> {
-    let s = scripts::all().into_iter().find(|s| s.name == name).expect("a script");
-    let model = waldo_hand::HandModel::new(profile);
-    demo::play(&s, &model, &demo::DemoOptions { substeps, ..Default::default() })
-}

@@ -249,6 +249,7 @@ fn diverse(cands: Vec<Candidate>, n: usize) -> Vec<Candidate> {
 
 /// The calibration recording's motion: each pair in turn, `poses_per_pair` poses each.
 pub fn calibration(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) -> Result<PinchSet, GloveError> {
+    wearer.profile.validate()?;
     let model = HandModel::new(wearer.profile);
     let mut set = PinchSet { motion: Motion::default(), truth: Vec::new() };
     for &pair in &opts.pairs {
@@ -275,6 +276,7 @@ pub fn calibration(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) -
 /// The separation test's motion: every rod of [`RODS_MM`] between the thumb and the
 /// index, `poses_per_rod` poses each, 100 Hz apart.
 pub fn separation(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) -> Result<PinchSet, GloveError> {
+    wearer.profile.validate()?;
     let model = HandModel::new(wearer.profile);
     let mut set = PinchSet { motion: Motion::default(), truth: Vec::new() };
     for rod in RODS_MM {
