@@ -45,7 +45,7 @@ pub struct CalibOptions {
     pub free: Vec<ParamId>,
     /// Centre p0 of the potential well; `None` = the starting profile.
     pub well: Option<HandProfile>,
-    /// Iteration limit (Jacobian evaluations).
+    /// Iteration limit (outer iterations, see [`Report::iterations`]).
     pub max_iterations: usize,
     /// Largest change of any parameter in one step, in units of its ρ.
     pub max_step_rho: f64,

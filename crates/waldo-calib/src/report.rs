@@ -102,7 +102,8 @@ pub struct Report {
     pub initial_rms_mm: f64,
     /// Per pair, keyed by finger name.
     pub pairs: BTreeMap<String, PairReport>,
-    /// Number of Jacobian evaluations (Gauss–Newton / Levenberg–Marquardt iterations).
+    /// Outer iterations: each one Jacobian and one accepted (or finally refused) damped
+    /// Gauss–Newton step, however many λ it tried.
     pub iterations: usize,
     pub converged: bool,
     pub stop: Stop,
