@@ -3,13 +3,13 @@
 //!
 //! Each demonstration is a script: the object's motion (a smooth pose function), which
 //! fingers touch it where, when a finger slides or lifts off and lands elsewhere, and how
-//! hard the person squeezes. [`run`] makes it physical:
+//! hard the person squeezes. Playing a script makes it physical:
 //!
 //! 1. the true fingertips roll on the object without slipping (the fine-step
-//!    integration of [`crate::rolling`]), or follow their scripted path while sliding or
+//!    integration of the private `rolling` module), or follow their scripted path while sliding or
 //!    in the air;
 //! 2. the measured (commanded) fingertips are the true ones pushed into the object by a
-//!    grip squeeze whose forces and moments balance ([`crate::grip`]), so the true pose
+//!    grip squeeze whose forces and moments balance (the private `grip` module), so the true pose
 //!    is the equilibrium of the tracker's virtual springs (Eq. 6-1, 6-2);
 //! 3. the commanded joints come from the inverse kinematics of the commanded tips
 //!    (Sec. 4.3; the thumb nearest its true posture), and the glove records from the
