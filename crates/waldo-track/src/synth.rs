@@ -18,7 +18,7 @@ use waldo_hand::{
 };
 use waldo_scene::{Scene, Shape, Sphere, Surface};
 
-use crate::hand::place_tip;
+use crate::hand::{place_tip, FingerSolver};
 use crate::roll::{roll_contact, RollOptions, RollReference};
 
 /// A grasp: the scene and, per digit, whether it holds the object and the direction
@@ -173,6 +173,7 @@ struct TrueFinger {
 /// could not follow (out of reach).
 pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, String> {
     let model = HandModel::new(grasp.profile.clone());
+    let solver = FingerSolver::new(&model);
     let r = grasp.scene.fingertip_radius;
     let shape = grasp.scene.object;
     let thumb_opts = ThumbIkOptions { tolerance_mm: 1e-10, max_iterations: 400 };
@@ -189,7 +190,7 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
         }
         let sp = shape.closest(&Point3::from(grasp.directions[i] * 100.0));
         let tip = sp.point + sp.normal * r;
-        let (rot_w, posture) = place_tip(&model, f, &(pose0 * tip), &joints, &thumb_opts, &mut scratch)
+        let (rot_w, posture) = place_tip(&model, &solver, f, &(pose0 * tip), &joints, &thumb_opts, &mut scratch)
             .ok_or_else(|| format!("the {f} cannot reach its initial contact"))?;
         posture.store(f, &mut joints);
         fingers[i] = Some(TrueFinger {
@@ -223,12 +224,12 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
                 let Some(tf) = fingers[i].as_mut() else { continue };
                 let refj = joints;
                 let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
-                    let (rw, _) = place_tip(&model, f, &(pose * a), &refj, &thumb_opts, &mut scratch)?;
+                    let (rw, _) = place_tip(&model, &solver, f, &(pose * a), &refj, &thumb_opts, &mut scratch)?;
                     Some(rot_t.transpose() * rw)
                 };
                 let out = roll_contact(&shape, r, &tf.reference, Vector2::zeros(), &mut -Matrix2::identity(), &roll_opts, orient)
                     .ok_or_else(|| format!("the true {f} cannot follow the object at t = {ts:.3} s"))?;
-                let (rw, posture) = place_tip(&model, f, &(pose * out.tip), &refj, &thumb_opts, &mut scratch)
+                let (rw, posture) = place_tip(&model, &solver, f, &(pose * out.tip), &refj, &thumb_opts, &mut scratch)
                     .ok_or_else(|| format!("the true {f} cannot reach its contact at t = {ts:.3} s"))?;
                 posture.store(f, &mut joints);
                 tf.reference = RollReference { tip: out.tip, contact: out.contact, normal: out.normal, tip_rot: rot_t.transpose() * rw };
@@ -263,7 +264,7 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
                 }
                 let c = tips[i] + (centroid - tips[i].coords) * lambda;
                 commanded[i] = c;
-                let (_, posture) = place_tip(&model, f, &c, &joints, &thumb_opts, &mut scratch)
+                let (_, posture) = place_tip(&model, &solver, f, &c, &joints, &thumb_opts, &mut scratch)
                     .ok_or_else(|| format!("the commanded {f} is out of reach at t = {t:.3} s"))?;
                 posture.store(f, &mut commanded_joints);
             }

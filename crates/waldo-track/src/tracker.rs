@@ -27,7 +27,7 @@ use waldo_scene::{Scene, Surface, SurfacePoint};
 
 use crate::error::TrackError;
 use crate::filter::{FilterState, TipFilter};
-use crate::hand::{place_tip, Posture};
+use crate::hand::{place_tip, FingerSolver, Posture};
 use crate::pose::equilibrium_motion;
 use crate::roll::{roll_contact, RollOptions, RollReference};
 
@@ -84,11 +84,14 @@ pub struct TrackModel {
     pub scene: Scene,
     pub hand: HandModel,
     pub options: TrackOptions,
+    pub(crate) fingers_ik: FingerSolver,
 }
 
 impl TrackModel {
     pub fn new(scene: Scene, profile: HandProfile, options: TrackOptions) -> Self {
-        TrackModel { scene, hand: HandModel::new(profile), options }
+        let hand = HandModel::new(profile);
+        let fingers_ik = FingerSolver::new(&hand);
+        TrackModel { scene, hand, options, fingers_ik }
     }
 }
 
@@ -320,12 +323,15 @@ fn run_stages(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
     }
     d.grasp_loops = loops;
     let passes = m.options.roll_passes.max(1);
+    // The passes that a later one refines need not be tight.
+    let rough = RollOptions { tolerance_mm: m.options.roll.tolerance_mm.max(1e-4), ..m.options.roll };
     for pass in 0..passes {
         d.stats.roll_passes += 1;
-        roll(m, d); // E
         if pass + 1 == passes {
+            roll(m, d); // E
             break;
         }
+        roll_with(m, d, &rough);
         // A again with the rolled contacts; stop once the pose no longer moves.
         let before = d.pose;
         solve_pose(m, d);
@@ -632,6 +638,12 @@ pub fn slide(m: &TrackModel, d: &mut TrackState) -> bool {
 /// (the thumb's resolved nearest its previous virtual posture). Contacts that cannot
 /// roll (IK out of reach) stay where they are on the object.
 pub fn roll(m: &TrackModel, d: &mut TrackState) {
+    roll_with(m, d, &m.options.roll);
+}
+
+/// [`roll`] with given search options (a looser tolerance for the passes that a later
+/// pass refines).
+fn roll_with(m: &TrackModel, d: &mut TrackState, roll_opts: &RollOptions) {
     let r = m.scene.fingertip_radius;
     let pose = d.pose;
     let rot_t = *pose.rotation.to_rotation_matrix().matrix();
@@ -644,17 +656,17 @@ pub fn roll(m: &TrackModel, d: &mut TrackState) {
         }
         let reference = RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
         let refj = &ik_reference(m, d);
-        let (hand, opts) = (&m.hand, &m.options.thumb_ik);
+        let (hand, solver, opts) = (&m.hand, &m.fingers_ik, &m.options.thumb_ik);
         let scratch = &mut d.scratch;
         let cache = &mut d.ik_cache[i];
         let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
             let world = pose * a;
-            let (rot_w, posture) = place_tip(hand, f, &world, refj, opts, scratch)?;
+            let (rot_w, posture) = place_tip(hand, solver, f, &world, refj, opts, scratch)?;
             *cache = Some((world, rot_w, posture));
             Some(rot_t.transpose() * rot_w)
         };
         let mut jac = st.roll_jac;
-        let out = roll_contact(&m.scene.object, r, &reference, st.roll_b, &mut jac, &m.options.roll, orient);
+        let out = roll_contact(&m.scene.object, r, &reference, st.roll_b, &mut jac, roll_opts, orient);
         d.fingers[i].roll_jac = jac;
         match out {
             Some(out) => {
@@ -699,7 +711,7 @@ fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
                 Some((tip, rot_w, posture)) if !initial && d.fingers[i].rolled && tip == world => Some((rot_w, posture)),
                 _ => None,
             };
-            let placed = cached.or_else(|| place_tip(&m.hand, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch));
+            let placed = cached.or_else(|| place_tip(&m.hand, &m.fingers_ik, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch));
             d.ik_cache[i] = None;
             match placed {
                 Some((rot_w, posture)) => {
