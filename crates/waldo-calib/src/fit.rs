@@ -11,7 +11,7 @@
 //! lower the cost, or that moves a parameter by more than a fraction of its ρ in one go,
 //! is refused and λ raised (the adaptive step reduction of Sec. 4.2.1.3).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use waldo_hand::{Finger, GloveRecord, GloveRow, HandData, HandModel, HandProfile, ParamId};
 
 use crate::error::CalibError;
@@ -110,6 +110,12 @@ pub fn calibrate_with_progress(
 
     let (pairs, used, skipped) = choose_rows(rows, opts.pairs.as_deref())?;
     let mut selection = Selection::for_pairs(&pairs, opts.method);
+    // Rods of known length fix the hand's scale, which pinches alone cannot see: the
+    // length held against the zero-length solution is then free to find its size.
+    if opts.method.includes(waldo_hand::ParamKind::Length) && used.iter().any(|s| s.separation > 0.0) {
+        let [_, length] = Selection::default_fixed(&pairs);
+        selection.free(length)?;
+    }
     for id in &opts.fix {
         selection.fix(*id);
     }
@@ -162,7 +168,9 @@ fn choose_rows(rows: &[GloveRow], asked: Option<&[Finger]>) -> Result<(Vec<Finge
     let used: Vec<Sample> = rows
         .iter()
         .filter_map(|r| match r.pair {
-            Some(f) if pairs.contains(&f) => Some(Sample { record: r.record, pair: f, line: r.line }),
+            Some(f) if pairs.contains(&f) => {
+                Some(Sample { record: r.record, pair: f, line: r.line, separation: r.separation_mm.unwrap_or(0.0) })
+            }
             _ => None,
         })
         .collect();
@@ -175,6 +183,25 @@ struct Sample {
     record: GloveRecord,
     pair: Finger,
     line: u64,
+    /// The known thumb–pair separation (mm): 0 for a pinch, a rod's length in a
+    /// separation row (Figure 4-2), which makes the hand's scale observable.
+    separation: f64,
+}
+
+impl Sample {
+    /// The row's residual from the closure Δd = d_T − d_f: Δd itself for a pinch, and
+    /// Δd − s·Δd/‖Δd‖ (the closure less the rod) for a rod of length s; with the
+    /// matrix that maps ∂Δd to ∂residual, I − (s/‖Δd‖)(I − u uᵀ), u = Δd/‖Δd‖.
+    #[inline]
+    fn residual(&self, d: &Vector3<f64>) -> (Vector3<f64>, Option<Matrix3<f64>>) {
+        let r = d.norm();
+        if self.separation == 0.0 || r == 0.0 {
+            return (*d, None);
+        }
+        let u = d / r;
+        let k = self.separation / r;
+        (d - u * self.separation, Some(Matrix3::identity() * (1.0 - k) + u * u.transpose() * k))
+    }
 }
 
 /// How the iteration ended.
@@ -271,18 +298,21 @@ impl Fit {
         let mut sum = 0.0;
         for (n, s) in self.samples.iter().enumerate() {
             model.forward_record(&mut self.data, &s.record);
-            let d = self.data.tip(Finger::Thumb) - self.data.tip(s.pair); // Eq. 4-2
+            let closure = self.data.tip(Finger::Thumb) - self.data.tip(s.pair); // Eq. 4-2
+            let (d, map) = s.residual(&closure);
             let out = if into_trial { &mut self.trial_res } else { &mut self.res };
             out[3 * n] = d.x;
             out[3 * n + 1] = d.y;
             out[3 * n + 2] = d.z;
             sum += d.norm_squared();
             if jacobian {
-                // B-14: Ĵ_T Δp_T − Ĵ_f Δp_f, over the free columns.
+                // B-14: Ĵ_T Δp_T − Ĵ_f Δp_f, over the free columns (through the rod's
+                // map for a separation row).
                 for (digit, sign) in [(Finger::Thumb, 1.0), (s.pair, -1.0)] {
                     for (id, col) in model.tip_param_jacobian(&self.data, &s.record, digit).iter() {
                         let c = self.col_of[id.0];
                         if c != usize::MAX {
+                            let col = map.map_or(col, |m| m * col);
                             for k in 0..3 {
                                 self.jac[(3 * n + k, c)] += sign * col[k];
                             }
@@ -517,7 +547,7 @@ impl Fit {
             .iter()
             .map(|s| {
                 model.forward_record(&mut self.data, &s.record);
-                let d = self.data.tip(Finger::Thumb) - self.data.tip(s.pair);
+                let (d, _) = s.residual(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
                 RowClosure { line: s.line, pair: s.pair, closure_mm: d.norm(), delta_mm: [d.x, d.y, d.z] }
             })
             .collect()
@@ -615,7 +645,7 @@ mod tests {
         // ERRATA (Eq. 4-17, B-16): the corrective residual per point is ((p − p0)/ρ)¹⁰ mm.
         let ids = vec![ParamId::thumb_length(2)];
         let p = HandProfile::default();
-        let samples = vec![Sample { record: GloveRecord::default(), pair: Finger::Index, line: 0 }; 25];
+        let samples = vec![Sample { record: GloveRecord::default(), pair: Finger::Index, line: 0, separation: 0.0 }; 25];
         let fit = Fit::new(samples, ids, &p, &p);
         let rho = ParamId::thumb_length(2).rho();
         let p0 = p.param(ParamId::thumb_length(2));
@@ -632,7 +662,11 @@ mod tests {
     #[test]
     fn stacked_jacobian_equals_finite_differences() {
         let pairs = [Finger::Index, Finger::Middle, Finger::Ring];
-        let data = rows(&pairs, 9);
+        let mut data = rows(&pairs, 12);
+        // Rod rows too: their residual is the closure less the rod's length.
+        for (i, r) in data.iter_mut().enumerate().skip(9) {
+            r.separation_mm = Some(20.0 + 10.0 * i as f64);
+        }
         let (_, samples, _) = choose_rows(&data, None).unwrap();
         let mut sel = Selection::for_pairs(&pairs, Method::Full);
         sel.free(ParamId::THUMB_GAIN_TR).unwrap();

@@ -123,15 +123,19 @@ pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport
     st.end("simulate");
 
     st.begin("calibrating the hand from the pinches (Sec. 4.2.2.4)");
+    // The pinches, and the rod test that gives the hand its scale (pinches alone fix it
+    // only through the one length held, here at the defaults' 88 mm).
     let cal_rec = GloveRecording::read(&out.join("calibration.csv"))?;
-    let fit = calibrate(&cal_rec.rows, &HandProfile::default(), &CalibOptions::default()).context("calibrating")?;
+    let sep = GloveRecording::read(&out.join("separation.csv"))?;
+    let mut rows = cal_rec.rows.clone();
+    rows.extend(sep.rows.iter().copied());
+    let fit = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).context("calibrating")?;
     let hand_path = out.join("hand.json");
     fit.profile.write(&hand_path)?;
     waldo_hand::profile::write_atomic(
         &out.join("calibration_report.json"),
         format!("{}\n", serde_json::to_string_pretty(&fit.report.to_json())?).as_bytes(),
     )?;
-    let sep = GloveRecording::read(&out.join("separation.csv"))?;
     let separation = separation_test(&sep.rows, &fit.profile).ok();
     st.end("calibrate");
 
