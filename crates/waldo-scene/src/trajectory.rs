@@ -118,8 +118,8 @@ impl Trajectory {
             let mut contacts = [false; 5];
             for f in 0..5 {
                 contacts[f] = match v[8 + f] {
-                    x if x == 0.0 => false,
-                    x if x == 1.0 => true,
+                    0.0 => false,
+                    1.0 => true,
                     x => return Err(err(line, TRAJECTORY_COLUMNS[8 + f], format!("a contact flag is 0 or 1, got {x}"))),
                 };
             }

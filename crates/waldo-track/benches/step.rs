@@ -10,7 +10,7 @@ fn bench(c: &mut Criterion) {
     for ring in [false, true] {
         let grasp = sphere_grasp(ring);
         let demo = make_demo(&grasp, &SynthOptions { seconds: 2.0, ..SynthOptions::default() }).unwrap();
-        let model = TrackModel::new(demo.scene.clone(), grasp.profile.clone(), TrackOptions::default());
+        let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions::default());
         let mut state = TrackState::new(&model);
         let n = demo.records.len();
         // Ping-pong through the records so that the motion stays continuous.

@@ -33,6 +33,11 @@
 //! Units mm, rad, s; poses are `Isometry3<f64>` from the object frame into the hand's
 //! base frame.
 
+
+// NaN-aware comparisons (`!(x > 0.0)` is true for NaN) are deliberate at every input
+// check; per-finger loops index several fixed-size arrays in step.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod dynamic;
 pub mod error;
 pub mod filter;

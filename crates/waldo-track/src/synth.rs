@@ -44,11 +44,10 @@ pub fn sphere_grasp(with_ring: bool) -> SynthGrasp {
         stiffness: 1.0,
         contacts: None,
     };
-    let mut rest = HandJoints::default();
-    rest.thumb = ThumbJoints { tr: 1.35, abd: 0.15, mctwist: 0.52, mpj: 0.84, ij: 0.86 };
-    for k in 0..4 {
-        rest.fingers[k] = FingerJoints { abd: 0.0, mpj: 0.1, pij: 0.15, dij: 0.1 };
-    }
+    let rest = HandJoints {
+        thumb: ThumbJoints { tr: 1.35, abd: 0.15, mctwist: 0.52, mpj: 0.84, ij: 0.86 },
+        fingers: [FingerJoints { abd: 0.0, mpj: 0.1, pij: 0.15, dij: 0.1 }; 4],
+    };
     SynthGrasp {
         scene,
         profile: HandProfile::default(),
@@ -172,7 +171,7 @@ struct TrueFinger {
 /// Make a demonstration of `grasp` following [`motion`]. Errors say which finger
 /// could not follow (out of reach).
 pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, String> {
-    let model = HandModel::new(grasp.profile.clone());
+    let model = HandModel::new(grasp.profile);
     let solver = FingerSolver::new(&model);
     let r = grasp.scene.fingertip_radius;
     let shape = grasp.scene.object;

@@ -172,6 +172,9 @@ pub struct TrackStats {
     pub ik_failures: u64,
 }
 
+/// The last IK of a rolling search: (fingertip point, orientation, posture), base frame.
+type IkCached = (Point3<f64>, Matrix3<f64>, Posture);
+
 /// The tracker's mutable state (the "data" of the model/data pair).
 #[derive(Debug, Clone)]
 pub struct TrackState {
@@ -195,7 +198,7 @@ pub struct TrackState {
     filter: FilterState,
     cmd_data: HandData,
     scratch: HandData,
-    ik_cache: [Option<(Point3<f64>, Matrix3<f64>, Posture)>; 5],
+    ik_cache: [Option<IkCached>; 5],
     initialised: bool,
 }
 
@@ -616,6 +619,7 @@ pub fn slide(m: &TrackModel, d: &mut TrackState) -> bool {
         let psi = cos_psi.acos();
         if psi > cone + 1e-12 {
             let tangential = m.scene.stiffness * len * psi.sin(); // Eq. 6-4 (sin ψ)
+            #[allow(clippy::unnecessary_map_or)] // is_none_or needs Rust 1.82
             if best.map_or(true, |(_, t)| tangential > t) {
                 best = Some((i, tangential));
             }

@@ -13,7 +13,7 @@ fn held(fingers: [bool; 5]) -> (TrackModel, TrackState) {
     let grasp = sphere_grasp(false);
     let demo = make_demo(&grasp, &SynthOptions { seconds: 0.01, ..SynthOptions::default() }).unwrap();
     let opts = TrackOptions { filter: TipFilter::None, fingers, ..TrackOptions::default() };
-    let model = TrackModel::new(demo.scene.clone(), grasp.profile.clone(), opts);
+    let model = TrackModel::new(demo.scene.clone(), grasp.profile, opts);
     let mut state = TrackState::new(&model);
     step(&model, &mut state, &demo.records[0], 0.01).unwrap();
     (model, state)
@@ -32,7 +32,7 @@ fn response(xs: &[f64]) -> Response {
     let late = &xs[50..];
     let (lo, hi) = late.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
     let final_x = *xs.last().unwrap();
-    let last_out = xs.iter().rposition(|x| !((x - final_x).abs() < 0.1)).map_or(0, |k| k + 1);
+    let last_out = xs.iter().rposition(|x| (x - final_x).abs() >= 0.1).map_or(0, |k| k + 1);
     Response {
         peak: xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
         ringing: 0.5 * (hi - lo),

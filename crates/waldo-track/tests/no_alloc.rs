@@ -31,7 +31,7 @@ fn a_tracking_step_allocates_nothing() {
     for ring in [false, true] {
         let grasp = sphere_grasp(ring);
         let demo = make_demo(&grasp, &SynthOptions { seconds: 1.0, noise_deg: 0.5, ..SynthOptions::default() }).unwrap();
-        let model = TrackModel::new(demo.scene.clone(), grasp.profile.clone(), TrackOptions::default());
+        let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions::default());
         let mut state = TrackState::new(&model);
         step(&model, &mut state, &demo.records[0], 0.01).unwrap();
         let before = ALLOCS.load(Ordering::Relaxed);

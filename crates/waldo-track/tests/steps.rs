@@ -13,7 +13,7 @@ fn held() -> (TrackModel, TrackState) {
     let grasp = sphere_grasp(false);
     let opts = SynthOptions { seconds: 0.01, ..SynthOptions::default() };
     let demo = make_demo(&grasp, &opts).unwrap();
-    let model = TrackModel::new(demo.scene.clone(), grasp.profile.clone(), TrackOptions { filter: TipFilter::None, ..TrackOptions::default() });
+    let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions { filter: TipFilter::None, ..TrackOptions::default() });
     let mut state = TrackState::new(&model);
     step(&model, &mut state, &demo.records[0], 0.01).unwrap();
     assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false]);
@@ -167,4 +167,85 @@ fn a_held_still_hand_keeps_the_object_still() {
     }
     assert!((d.pose.translation.vector - start.translation.vector).norm() < 1e-9);
     assert!(d.pose.rotation.angle_to(&start.rotation) < 1e-10);
+}
+
+/// Thumb and index squeezed toward each other (a balanced pair), the middle just
+/// touching (its commanded tip at its virtual tip: in contact, no force).
+fn pair_hold(m: &TrackModel, d: &TrackState, squeeze: f64) -> [Point3<f64>; 5] {
+    let (t, i) = (d.virtual_tips[0], d.virtual_tips[1]);
+    let u = (i - t).normalize();
+    let mut c = d.commanded;
+    c[0] = t + u * squeeze;
+    c[1] = i - u * squeeze;
+    c[2] = d.virtual_tips[2];
+    let _ = m;
+    c
+}
+
+#[test]
+fn a_regrasp_keeps_the_object_still_while_the_finger_is_away() {
+    let (m, mut d) = held();
+    let hold = pair_hold(&m, &d, 3.0);
+    for _ in 0..5 {
+        step_commanded(&m, &mut d, &hold).unwrap();
+    }
+    let still = d.pose;
+    let away_dir = d.pose.rotation * d.fingers[2].normal_obj;
+    let touch = hold[2];
+    let mut worst: f64 = 0.0;
+    let mut released_at = None;
+    // The middle lifts 3r away over 30 records, waits, and comes back to touch.
+    for k in 0..120 {
+        let lift = match k {
+            0..=29 => 3.0 * R * k as f64 / 30.0,
+            30..=59 => 3.0 * R,
+            60..=89 => 3.0 * R * (90 - k) as f64 / 30.0,
+            _ => 0.0,
+        };
+        let mut c = hold;
+        c[2] = touch + away_dir * lift;
+        step_commanded(&m, &mut d, &c).unwrap();
+        if !d.fingers[2].contact && released_at.is_none() {
+            released_at = Some(k);
+        }
+        worst = worst.max((d.pose.translation.vector - still.translation.vector).norm());
+        worst = worst.max(d.pose.rotation.angle_to(&still.rotation) * 25.0);
+    }
+    println!("regrasp: released at record {released_at:?}, worst motion {worst:.2e} mm");
+    assert!(released_at.is_some(), "the middle should let go beyond 2r");
+    assert!(d.fingers[2].contact, "and touch again on the way back");
+    assert!(worst <= 0.1, "{worst}");
+}
+
+#[test]
+fn a_slide_moves_the_finger_not_the_object() {
+    let (m, mut d) = held();
+    let hold = pair_hold(&m, &d, 3.0);
+    for _ in 0..5 {
+        step_commanded(&m, &mut d, &hold).unwrap();
+    }
+    let still = d.pose;
+    let start_contact = d.pose * d.fingers[2].contact_obj;
+    // The middle presses 1 mm and moves 15 mm along the surface, on the great circle
+    // in the plane of the grasp. (Across that plane the object would turn with it: a
+    // rotation about the thumb–index line meets no spring but the middle's.)
+    let n = d.pose.rotation * d.fingers[2].normal_obj;
+    let centre = d.pose.translation.vector;
+    let axis = Vector3::y();
+    let mut worst: f64 = 0.0;
+    for k in 0..=100 {
+        let angle = (15.0 / 33.0) * k as f64 / 100.0;
+        let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+        let mut c = hold;
+        c[2] = Point3::from(centre + rot * (n * (33.0 - 1.0)));
+        step_commanded(&m, &mut d, &c).unwrap();
+        worst = worst.max((d.pose.translation.vector - still.translation.vector).norm());
+    }
+    let moved = (d.pose * d.fingers[2].contact_obj - start_contact).norm();
+    println!("slide: {} slides, the contact moved {moved:.2} mm, the object at most {worst:.3} mm", d.stats.slides);
+    assert!(d.stats.slides > 0 && moved > 10.0);
+    assert!(d.fingers.iter().take(3).all(|f| f.contact));
+    // While it sticks (until the tangential pull reaches μ × 1 mm) the finger drags
+    // the object a little; it never goes far.
+    assert!(worst < 1.0, "{worst}");
 }

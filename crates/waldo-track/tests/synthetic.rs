@@ -27,7 +27,7 @@ fn noise_free_tracking_follows_the_truth() {
         ("filtered (default)", TipFilter::default(), 2, 0.5, 0.01),
     ] {
         let opts = TrackOptions { filter, roll_passes: passes, ..TrackOptions::default() };
-        let (poses, state) = track(&demo, grasp.profile.clone(), opts);
+        let (poses, state) = track(&demo, grasp.profile, opts);
         let e = compare(&poses, &demo.truth);
         println!(
             "{name}: rms {:.4} mm (x {:.4} y {:.4} z {:.4}), {:.5} rad; max {:.4} mm {:.5} rad; stats {:?}",
@@ -47,7 +47,7 @@ fn glove_noise_neither_drops_the_grasp_nor_slides_a_finger() {
     let mut figures = Vec::new();
     for (name, filter) in [("unfiltered", TipFilter::None), ("filtered (τ = 10 ms)", TipFilter::default()), ("filtered (τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 })] {
         let opts = TrackOptions { filter, ..TrackOptions::default() };
-        let (poses, state) = track(&demo, grasp.profile.clone(), opts);
+        let (poses, state) = track(&demo, grasp.profile, opts);
         let e = compare(&poses, &demo.truth);
         println!(
             "{name}: rms {:.3} mm {:.4} rad; motion from start {:.3} mm {:.4} rad; max {:.3} mm; slides {} releases {}",
@@ -71,7 +71,7 @@ fn a_pencil_rolled_between_thumb_and_index() {
     let demo = make_demo(&grasp, &opts).unwrap();
     for (passes, mm, rad) in [(1, 0.5, 0.05), (2, 0.5, 0.03), (3, 0.5, 0.02)] {
         let o = TrackOptions { filter: TipFilter::None, roll_passes: passes, ..TrackOptions::default() };
-        let (poses, state) = track(&demo, grasp.profile.clone(), o);
+        let (poses, state) = track(&demo, grasp.profile, o);
         let e = compare(&poses, &demo.truth);
         println!("pencil, {passes} pass(es): rms {:.4} mm, {:.4} rad; max {:.4} rad; {:?}", e.rms_all_mm, e.rms_rad, e.max_rad, state.stats);
         assert_eq!(state.fingers.map(|f| f.contact), [true, true, false, false, false]);
