@@ -46,6 +46,11 @@ pub struct CalibrateArgs {
     /// Fit a parameter the defaults hold (repeatable), e.g. --free thumb.gain.tr.
     #[arg(long, value_name = "PARAM")]
     pub free: Vec<String>,
+    /// A rod recording (rows with `separation_mm`, Figure 4-2) to fit with the pinches:
+    /// the rods give the hand its size, which pinches alone cannot, so the held length
+    /// is then fitted too.
+    #[arg(long, value_name = "SEP.csv")]
+    pub rods: Option<PathBuf>,
     /// Iteration limit.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -58,7 +63,10 @@ pub struct CalibrateArgs {
 }
 
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
-    let rec = GloveRecording::read(&a.recording)?;
+    let mut rec = GloveRecording::read(&a.recording)?;
+    if let Some(rods) = &a.rods {
+        rec.rows.extend(GloveRecording::read(rods)?.rows);
+    }
     let initial = load_profile(a.initial.as_deref())?;
     let well = a.well.as_deref().map(HandProfile::read).transpose()?;
     let method = match (a.offsets_only, a.method) {

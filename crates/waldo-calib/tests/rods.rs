@@ -1,0 +1,42 @@
+//! Pinches cannot see the hand's size: the length held against the trivial solution
+//! fixes it, at whatever value it was held. Rods of known length between the tips make
+//! the scale observable (Figure 4-2's test, used as data): with them the calibrated
+//! hand has the wearer's size.
+
+use waldo_calib::{calibrate, separation_test, CalibOptions};
+use waldo_glove::set::{calibration_set, glove_recording, separation_set, wearer, SetOptions};
+use waldo_hand::{Finger, HandProfile, ParamId};
+
+#[test]
+fn rods_give_the_calibrated_hand_the_wearers_size() {
+    // Seed 1's wearer has a hand about 13% larger than the defaults.
+    let opts = SetOptions::new(1, false);
+    let w = wearer(&opts);
+    let truth = w.profile;
+    let index_l1 = ParamId::finger_length(Finger::Index, 1);
+    assert!(truth.param(index_l1) / HandProfile::default().param(index_l1) > 1.1);
+    let cal = glove_recording(&w, &calibration_set(&w, &opts).unwrap().motion, opts.seed).unwrap();
+    let sep = glove_recording(&w, &separation_set(&w, &opts).unwrap().motion, opts.seed + 1).unwrap();
+
+    let pinches = calibrate(&cal.rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
+    let mut rows = cal.rows.clone();
+    rows.extend(sep.rows.iter().copied());
+    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
+
+    // Pinches alone keep the held index L1 at 88 mm and shrink the rest with it.
+    assert_eq!(pinches.profile.param(index_l1), 88.0);
+    let slope = |p: &HandProfile| separation_test(&sep.rows, p).unwrap().slope.unwrap();
+    let (s_pinch, s_rods) = (slope(&pinches.profile), slope(&with_rods.profile));
+    assert!(s_pinch < 0.9, "pinches alone: slope {s_pinch}");
+    assert!((s_rods - 1.0).abs() < 0.03, "with rods: slope {s_rods}");
+    // The rods free the held length and it finds the wearer's size.
+    let l1 = with_rods.profile.param(index_l1);
+    assert!((l1 - truth.param(index_l1)).abs() < 0.1 * truth.param(index_l1), "index L1 {l1} vs {}", truth.param(index_l1));
+    // Fingertip lengths come out near the truth, not 12% short.
+    let len = |p: &HandProfile, f: Finger| -> f64 { (2..=4).map(|k| p.param(ParamId::finger_length(f, k))).sum() };
+    for f in [Finger::Index, Finger::Middle, Finger::Ring] {
+        let (t, a, b) = (len(&truth, f), len(&pinches.profile, f), len(&with_rods.profile, f));
+        assert!((b - t).abs() < (a - t).abs(), "{f}: truth {t:.1}, pinches {a:.1}, rods {b:.1} mm");
+    }
+    assert!(with_rods.report.converged);
+}
