@@ -31,6 +31,7 @@ try {
   throw e;
 }
 renderer.setPixelRatio(window.devicePixelRatio || 1);
+const webglVersion = renderer.getContext().getParameter(renderer.getContext().VERSION);
 el('view').appendChild(renderer.domElement);
 
 const scene = new THREE.Scene();
@@ -57,13 +58,13 @@ world.add(new THREE.AxesHelper(25));
 const M = {
   commanded: new THREE.LineBasicMaterial({ color: 0x111111 }),
   joints: new THREE.PointsMaterial({ color: 0x111111, size: 5, sizeAttenuation: false }),
-  virtual: new THREE.MeshStandardMaterial({ color: 0xe2b48c, roughness: 0.7, transparent: true, opacity: 0.5, depthWrite: false }),
-  object: new THREE.MeshStandardMaterial({ color: 0xe8772e, roughness: 0.5, transparent: true, opacity: 0.55, depthWrite: false }),
+  virtual: new THREE.MeshLambertMaterial({ color: 0xe2b48c, transparent: true, opacity: 0.5, depthWrite: false }),
+  object: new THREE.MeshLambertMaterial({ color: 0xe8772e, transparent: true, opacity: 0.55, depthWrite: false }),
   objectWire: new THREE.LineBasicMaterial({ color: 0xa84a0e, transparent: true, opacity: 0.45 }),
   truth: new THREE.LineBasicMaterial({ color: 0x666666, transparent: true, opacity: 0.5 }),
   contact: new THREE.MeshBasicMaterial({ color: 0xd62728 }),
-  robot: new THREE.MeshStandardMaterial({ color: 0x3d6db5, roughness: 0.45, metalness: 0.2 }),
-  robotTip: new THREE.MeshStandardMaterial({ color: 0x23457a, roughness: 0.4 }),
+  robot: new THREE.MeshLambertMaterial({ color: 0x3d6db5 }),
+  robotTip: new THREE.MeshLambertMaterial({ color: 0x23457a }),
   pathAll: new THREE.LineBasicMaterial({ color: 0x3d6db5, transparent: true, opacity: 0.3 }),
   pathDone: new THREE.LineBasicMaterial({ color: 0x1b3f8f }),
 };
@@ -408,7 +409,7 @@ function publish() {
     handSegments: counts.handSegments, virtualCapsules: counts.virtual, objects: counts.objects,
     contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
     renderMs: Math.round(renderMs * 10) / 10, resolution: scale,
-    webgl: renderer ? renderer.getContext().getParameter(renderer.getContext().VERSION) : null,
+    webgl: webglVersion,
   };
   const d = body.dataset;
   d.frame = st.frame; d.frames = st.frames; d.handSegments = st.handSegments; d.virtualCapsules = st.virtualCapsules;
@@ -444,17 +445,19 @@ window.addEventListener('keydown', (e) => {
 });
 
 // ---------------------------------------------------------------- render budget
-// Once a second one frame is rendered to completion (gl.finish) and timed. A renderer
+// Once a second one frame is rendered to completion (a one-pixel read waits for it)
+// and timed. A renderer
 // too slow for 30 Hz (software WebGL, a weak GPU, a huge window) renders at a lower
 // resolution until a frame fits in ~25 ms; a fast one comes back to full resolution.
 // ?adaptive=0 keeps full resolution.
 const adaptive = params.get('adaptive') !== '0';
 let scale = 1, probeT = 0, renderMs = 0;
+const probePixel = new Uint8Array(4);
 function probe() {
   const gl = renderer.getContext();
   const t0 = performance.now();
   renderer.render(scene, camera);
-  gl.finish();
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, probePixel); // waits for the frame
   renderMs = performance.now() - t0;
   if (!adaptive) return;
   const was = scale;
@@ -514,6 +517,7 @@ async function poll() {
     if (S.frames.length && !S.framed) { world.updateMatrixWorld(true); frameCamera(); }
     if (S.follow && S.frames.length) applyFrame(S.frames.length - 1);
     if (S.frames.length) body.dataset.status = 'ready';
+    publish();
   } catch (e) {
     el('live').textContent = '● connection lost';
   }

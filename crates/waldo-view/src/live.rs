@@ -10,6 +10,7 @@
 //! live.finish(); // the page stops polling
 //! ```
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use serde::Serialize;
@@ -28,6 +29,7 @@ struct Inner {
 #[derive(Clone, Default)]
 pub struct LiveSession {
     inner: Arc<Mutex<Inner>>,
+    reads: Arc<AtomicU64>,
 }
 
 /// What `/session.json?since=N` returns: the header, the frames from N on, and where
@@ -48,12 +50,15 @@ struct Slice<'a> {
 impl LiveSession {
     /// A session that is still being made: frames come with [`push`](Self::push).
     pub fn new(header: Header) -> LiveSession {
-        LiveSession { inner: Arc::new(Mutex::new(Inner { session: Session { header, frames: vec![] }, done: false, cache: None })) }
+        LiveSession {
+            inner: Arc::new(Mutex::new(Inner { session: Session { header, frames: vec![] }, done: false, cache: None })),
+            reads: Arc::default(),
+        }
     }
 
     /// A finished session (a recorded folder).
     pub fn finished(session: Session) -> LiveSession {
-        LiveSession { inner: Arc::new(Mutex::new(Inner { session, done: true, cache: None })) }
+        LiveSession { inner: Arc::new(Mutex::new(Inner { session, done: true, cache: None })), reads: Arc::default() }
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
@@ -110,8 +115,16 @@ impl LiveSession {
         self.lock().session.clone()
     }
 
+    /// How many times a watcher has fetched the session (through
+    /// [`json_since`](Self::json_since)): a producer can wait for the page to be open
+    /// before it starts.
+    pub fn reads(&self) -> u64 {
+        self.reads.load(Ordering::SeqCst)
+    }
+
     /// The JSON document of the header and the frames from `since` on.
     pub fn json_since(&self, since: usize) -> Arc<Vec<u8>> {
+        self.reads.fetch_add(1, Ordering::SeqCst);
         let mut g = self.lock();
         if since == 0 {
             if let Some(c) = &g.cache {
