@@ -112,6 +112,7 @@ fn write_demo_folder(dir: &Path) -> f64 {
     tracked_csv.push_str(header);
     let mut j = finger_joints(0.0, 0);
     let mut radius = 0.0;
+    let mut start = [0.0; 3];
     let mut virtual_frames = Vec::new();
     for k in 0..FRAMES {
         let t = k as f64 / 100.0;
@@ -122,10 +123,11 @@ fn write_demo_folder(dir: &Path) -> f64 {
         let sep = 44.0 + 2.0 * (s * 9.0).sin();
         pinch(&model, &mut data, &mut j, Finger::Index, sep, (s * 6.28).sin());
         let (a, b) = (data.tip(Finger::Thumb), data.tip(Finger::Index));
+        let centre = Point3::from((a.coords + b.coords) / 2.0);
         if k == 0 {
             radius = ((a - b).norm() / 2.0 - FINGERTIP_R + 1.0).max(8.0);
+            start = [centre.x, centre.y, centre.z];
         }
-        let centre = Point3::from((a.coords + b.coords) / 2.0);
         let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.6 * (s * 6.28).sin());
         truth_csv.push_str(&pose_row(t, &centre, &q, "1,1,0,0,0"));
         let err = Vector3::new(1.5 * (s * 5.0).sin(), 0.5, -1.0 * (s * 3.0).cos());
@@ -155,9 +157,10 @@ fn write_demo_folder(dir: &Path) -> f64 {
     glove.write(&dir.join("demo_pinch.csv")).unwrap();
     std::fs::write(dir.join("demo_pinch_truth.csv"), truth_csv).unwrap();
     std::fs::write(dir.join("demo_pinch_tracked.csv"), tracked_csv).unwrap();
+    let [x0, y0, z0] = start;
     let scene = format!(
         r#"{{"format": "waldo-scene/1", "object": {{"shape": "sphere", "radius": {radius}}},
-            "pose": {{"position": [0, 0, 0], "quaternion": [1, 0, 0, 0]}},
+            "pose": {{"position": [{x0}, {y0}, {z0}], "quaternion": [1, 0, 0, 0]}},
             "fingertip_radius": {FINGERTIP_R}, "friction": 1.0, "stiffness": 1.0}}"#
     );
     std::fs::write(dir.join("demo_pinch_scene.json"), scene).unwrap();
@@ -281,8 +284,8 @@ fn run_chromium(bin: &Path, extra: &[String], url: &str) -> String {
         "--disable-sync",
         "--hide-scrollbars",
         "--window-size=1280,800",
-        "--virtual-time-budget=6000",
     ])
+    .args((!extra.iter().any(|a| a.starts_with("--virtual-time-budget"))).then_some("--virtual-time-budget=6000"))
     .arg(format!("--user-data-dir={}", profile.path().display()))
     .args(extra)
     .arg(url)
@@ -348,25 +351,86 @@ fn is_dark(p: [u8; 3]) -> bool {
 
 // ------------------------------------------------------------------ the test
 
-#[test]
-fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
-    let Some(bin) = chromium() else {
+/// Chromium, or `None` (skip) outside CI; under `CI=true` a missing browser fails.
+fn chromium_or_skip() -> Option<PathBuf> {
+    let bin = chromium();
+    if bin.is_none() {
         if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
             panic!("chromium is not installed (apt-get install chromium); the viewer's browser test cannot run");
         }
         eprintln!("SKIPPED: chromium is not installed (apt-get install chromium); the viewer's browser test did not run");
-        return;
+    }
+    bin
+}
+
+#[test]
+fn a_live_session_is_followed_as_it_grows() {
+    use waldo_view::{serve, Frame, Header, LiveSession, ObjectShape, ServeOptions};
+    let Some(bin) = chromium_or_skip() else { return };
+    // Frame k: the hand closing a little, the object 1 mm further along x.
+    fn frame(k: usize) -> Frame {
+        let model = HandModel::new(HandProfile::default());
+        let mut data = HandData::new();
+        let mut j = finger_joints(k as f64 / 40.0, 0);
+        j.thumb.mpj = 0.3 + 0.01 * k as f64;
+        model.forward(&mut data, &j);
+        Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&nalgebra::Isometry3::translation(60.0 + k as f64, 45.0, 0.0))
+    }
+    let live = LiveSession::new(Header {
+        title: "live".into(),
+        object: Some(ObjectShape::Sphere { radius: 20.0 }),
+        ..Header::default()
+    });
+    live.extend((0..10).map(frame));
+    let server = serve(live.clone(), &ServeOptions { port: 0, ..ServeOptions::default() }).unwrap();
+    // The producer goes on once the page has the first frames (as `--view` runs do).
+    let producer = {
+        let live = live.clone();
+        std::thread::spawn(move || {
+            let deadline = Instant::now() + Duration::from_secs(60);
+            while live.reads() == 0 && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            for k in 10..40 {
+                live.push(frame(k));
+            }
+            // Finish only once the page has asked twice more: it saw the session live.
+            let seen = live.reads();
+            while live.reads() < seen + 2 && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            live.finish();
+        })
     };
+    // Virtual time for ~75 polls: far more than the producer needs.
+    let s = page_state(&run_chromium(&bin, &["--dump-dom".into(), "--virtual-time-budget=30000".into()], &server.url()));
+    producer.join().unwrap();
+    eprintln!("live: {s}");
+    assert_eq!(s["status"], "ready", "{s}");
+    assert_eq!(s["frames"], 40, "the page fetched the frames that came after it opened: {s}");
+    assert_eq!(s["done"], true);
+    assert_eq!(s["frame"], 39, "the page follows the newest frame: {s}");
+    assert_eq!(s["objectPosition"][0], 99.0);
+    assert!(s["handSegments"].as_u64().unwrap() >= 20);
+    server.stop();
+}
+
+#[test]
+fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
+    let Some(bin) = chromium_or_skip() else { return };
     let made = tempfile::tempdir().unwrap();
     let dir = match std::env::var("WALDO_VIEW_DIR") {
         Ok(d) => PathBuf::from(d),
         Err(_) => {
-            write_demo_folder(made.path());
+            // A folder named as `waldo demo --out demo` would name it (the page's title).
+            let demo = made.path().join("demo");
+            std::fs::create_dir(&demo).unwrap();
+            write_demo_folder(&demo);
             if let Ok(keep) = std::env::var("WALDO_VIEW_KEEP") {
                 std::fs::create_dir_all(&keep).unwrap();
                 write_demo_folder(Path::new(&keep));
             }
-            made.path().to_path_buf()
+            demo
         }
     };
 
