@@ -32,6 +32,38 @@
 //!
 //! Units mm, rad, s; poses are `Isometry3<f64>` from the object frame into the hand's
 //! base frame.
+//!
+//! ## Choices where the thesis and the spec are silent
+//!
+//! - The pose solve is the closed-form minimum of the spring energy (Kabsch), the same
+//!   zero-force, zero-moment fixed point as the thesis's iteration (tested against it);
+//!   one contact translates, two (or collinear) turn by the shortest arc, so nothing
+//!   turns about their line; the push-only rule is an active set re-evaluated at the
+//!   solved pose: a finger pushes while its commanded fingertip point is nearer than r
+//!   to the surface (its commanded cap overlaps the object).
+//! - Sliding uses the tangential force k‖Δ‖ sin ψ (Eq. 6-4 prints cos ψ, the normal
+//!   part) and moves the finger to where its commanded tip projects onto the offset
+//!   surface (ψ = 0).
+//! - Rolling solves the thesis's fixed point with a quasi-Newton iteration in the
+//!   fingertip centre's displacement ([`roll`](mod@roll)), which converges also for
+//!   objects thinner than the fingertip; (A, E) run twice per record by default
+//!   (`roll_passes`; 1 is the thesis's order).
+//! - The first record: the object at the scene's pose, the fingers the scene lists (or
+//!   whose commanded tips are within r) in contact, placed so that the scene's pose is
+//!   their equilibrium (minimum-norm correction of the projections).
+//! - The commanded hand is low-pass filtered ([`TipFilter`], default τ = 10 ms).
+//!
+//! ## Measured (tests in this crate; `examples/step_cpu.rs`)
+//!
+//! | case | centre RMS | rotation RMS |
+//! |---|---|---|
+//! | 50 mm sphere, 3 fingers, noise-free, true profile, raw / filtered | 0.010 / 0.12 mm | 0.0004 / 0.004 rad |
+//! | the same, the thesis's single (A, E) pass | 0.015 mm | 0.0011 rad |
+//! | 8 mm pencil rolled ±0.8 rad, noise-free, 1 / 2 / 3 passes | 0.028 / 0.008 / 0.006 mm | 0.016 / 0.006 / 0.004 rad |
+//! | sphere, 0.5° joint noise, raw / filtered | 0.88 / 0.65 mm | 0.040 / 0.029 rad |
+//!
+//! One step (two passes) costs about 28 µs of CPU with 3 fingers in contact and 29 µs
+//! with 4 (3 passes: 39 / 40 µs); `benches/step.rs` measures wall time.
 
 
 // NaN-aware comparisons (`!(x > 0.0)` is true for NaN) are deliberate at every input

@@ -50,6 +50,11 @@ pub struct TrackOptions {
     pub thumb_ik: ThumbIkOptions,
     /// The posture the redundant thumb's IK stays nearest.
     pub thumb_reference: ThumbReference,
+    /// Remove, for the whole run, the part of the first record's spring displacements
+    /// that does not balance (see `initial_offsets`): a profile whose fingertips are
+    /// off by millimetres relative to each other then no longer throws the object at
+    /// the first record, and the motion is tracked from where the scene puts it.
+    pub compensate_offsets: bool,
 }
 
 /// The reference posture of the virtual thumb's IK (the thumb has four sensed joints
@@ -73,6 +78,7 @@ impl Default for TrackOptions {
             roll: RollOptions::default(),
             thumb_ik: ThumbIkOptions { tolerance_mm: 1e-9, max_iterations: 200 },
             thumb_reference: ThumbReference::PreviousVirtual,
+            compensate_offsets: false,
         }
     }
 }
@@ -195,6 +201,8 @@ pub struct TrackState {
     start_pose: Isometry3<f64>,
     start_fingers: [FingerState; 5],
     start_virtual_joints: HandJoints,
+    /// Per finger, subtracted from the commanded tip (see `compensate_offsets`).
+    pub offsets: [Vector3<f64>; 5],
     filter: FilterState,
     cmd_data: HandData,
     scratch: HandData,
@@ -218,6 +226,7 @@ impl TrackState {
             start_pose: model.scene.pose,
             start_fingers: [FingerState::default(); 5],
             start_virtual_joints: HandJoints::default(),
+            offsets: [Vector3::zeros(); 5],
             filter: FilterState::default(),
             cmd_data: HandData::new(),
             scratch: HandData::new(),
@@ -366,7 +375,7 @@ pub fn commanded_hand(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, 
         if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
             return Err(TrackError::NonFiniteTip { finger: f.name() });
         }
-        tips[f.index()] = p;
+        tips[f.index()] = p - d.offsets[f.index()];
     }
     d.commanded_record = filtered;
     d.commanded_joints = d.cmd_data.joints;
@@ -408,6 +417,9 @@ fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
         }
     }
     balance_initial_contacts(m, d);
+    if m.options.compensate_offsets {
+        initial_offsets(m, d);
+    }
     // Postures for the fingers in contact, and the fingertip contact points.
     d.start_virtual_joints = d.virtual_joints;
     d.start_pose = d.pose;
@@ -423,8 +435,8 @@ fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
 /// possible (minimum-norm Gauss–Newton from the projections), until the net spring
 /// force and moment (Eq. 6-1, 6-2) at the scene's pose vanish. With three contacts
 /// that is six equations in six unknowns; with more, the least displacement; with one
-/// nothing is done (one finger cannot hold an object at rest). If the correction would
-/// exceed one fingertip radius, the projections are kept.
+/// nothing is done (one finger cannot hold an object at rest). If a finger would move
+/// by more than its commanded tip's depth, the projections are kept.
 fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
     use nalgebra::{SMatrix, SVector};
     let r = m.scene.fingertip_radius;
@@ -490,13 +502,72 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
         b = next;
         res = next_res;
     }
-    let moved = (0..n).all(|k| (b[2 * k].hypot(b[2 * k + 1])) <= r);
-    if !moved || !(res.norm() < start) {
+    // Accept only a correction of the size of the squeeze: a finger moves along the
+    // surface by no more than its commanded tip's depth into the offset surface (the
+    // tangential part of a squeeze is smaller than the squeeze). A larger one means the
+    // first record cannot be a grasp at rest here (a loose grip, a poor profile).
+    let small = (0..n).all(|k| b[2 * k].hypot(b[2 * k + 1]) <= (r - shape.sdf(&comm[idx[k]])).max(0.0));
+    if !small || !(res.norm() < start) {
         return;
     }
     for k in 0..n {
         let sp = place(k, &b);
         touch_at(&mut d.fingers[idx[k]], &sp, r);
+    }
+}
+
+/// The offsets of [`TrackOptions::compensate_offsets`]: with w_f = d_comm − d_curr the
+/// first record's spring displacements of the fingers in contact (base frame, at the
+/// scene's pose), u = the nearest balanced set (Σ u_f = 0, Σ (d_curr − centroid) × u_f
+/// = 0, the orthogonal projection of w onto that subspace: a squeeze), and the offset
+/// o_f = w_f − u_f is subtracted from the finger's commanded tip from then on. A
+/// consistent first record (already balanced) gives zero offsets.
+fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
+    use nalgebra::{SMatrix, SVector};
+    let mut idx = [0usize; 5];
+    let mut n = 0;
+    for i in 0..5 {
+        if d.fingers[i].contact {
+            idx[n] = i;
+            n += 1;
+        }
+    }
+    if n < 2 {
+        return;
+    }
+    let tips: [Point3<f64>; 5] = d.fingers.map(|f| d.pose * f.tip_obj);
+    let mut g = Vector3::zeros();
+    for k in 0..n {
+        g += tips[idx[k]].coords;
+    }
+    g /= n as f64;
+    let scale = 1.0 / m.scene.object.bounding_radius().max(1.0);
+    let mut jac = SMatrix::<f64, 6, 15>::zeros();
+    let mut w = SVector::<f64, 15>::zeros();
+    for k in 0..n {
+        let i = idx[k];
+        let lever = (tips[i].coords - g) * scale;
+        for a in 0..3 {
+            jac[(a, 3 * k + a)] = 1.0;
+        }
+        // moment rows: lever × u = [lever]× u
+        let cx = lever.cross_matrix();
+        for a in 0..3 {
+            for b in 0..3 {
+                jac[(3 + a, 3 * k + b)] = cx[(a, b)];
+            }
+        }
+        let wf = d.commanded[i] - tips[i];
+        w.fixed_rows_mut::<3>(3 * k).copy_from(&wf);
+    }
+    let jjt = jac * jac.transpose();
+    let Ok(inv) = jjt.pseudo_inverse(1e-9) else { return };
+    let unbalanced = jac.transpose() * (inv * (jac * w));
+    for k in 0..n {
+        let o = unbalanced.fixed_rows::<3>(3 * k).into_owned();
+        let i = idx[k];
+        d.offsets[i] = o;
+        d.commanded[i] -= o;
     }
 }
 
