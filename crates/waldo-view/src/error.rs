@@ -22,7 +22,7 @@ pub enum ViewError {
     /// A `waldo-session/1` file that does not parse or breaks the schema.
     #[error("{}: {msg}", path.display())]
     Session { path: PathBuf, msg: String },
-    #[error("cannot listen on {addr}: {source}")]
+    #[error("cannot listen on {addr}")]
     Bind {
         addr: String,
         #[source]

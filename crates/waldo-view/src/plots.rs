@@ -11,9 +11,9 @@
 //! The commands that produce each input may call the same [`waldo_plot`] functions
 //! directly; this module is what `waldo view DIR --plots` runs on a finished folder.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use waldo_calib::separation::separation_test;
 use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile, ParamId};
 use waldo_plot::{
     calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath,
@@ -51,29 +51,16 @@ fn pair_distances(rec: &GloveRecording, profile: &HandProfile) -> Vec<(Finger, f
         .collect()
 }
 
-/// The separation test's rods (mean and sample standard deviation per known length)
-/// and the slope of calculated = k · actual through the origin.
-pub fn separation_series(rec: &GloveRecording, profile: &HandProfile, label: &str) -> SeparationSeries {
-    let d = pair_distances(rec, profile);
-    let mut by: BTreeMap<u64, (f64, Vec<f64>)> = BTreeMap::new();
-    let (mut kc, mut kk) = (0.0, 0.0);
-    for (row, (_, c)) in rec.rows.iter().zip(&d) {
-        let Some(known) = row.separation_mm else { continue };
-        by.entry(known.to_bits()).or_insert((known, vec![])).1.push(*c);
-        kc += known * c;
-        kk += known * known;
-    }
-    let mut rods: Vec<RodPoint> = by
-        .into_values()
-        .map(|(known, v)| {
-            let n = v.len() as f64;
-            let mean = v.iter().sum::<f64>() / n;
-            let sd = if v.len() > 1 { (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-            RodPoint { known_mm: known, mean_mm: mean, sd_mm: sd }
-        })
-        .collect();
-    rods.sort_by(|a, b| a.known_mm.total_cmp(&b.known_mm));
-    SeparationSeries { label: label.into(), rods, slope: (kk > 0.0).then(|| kc / kk) }
+/// The separation test (`waldo_calib::separation::separation_test`) of a rod recording
+/// under a profile, as a plot series.
+/// `path` names the recording in errors.
+pub fn separation_series(rec: &GloveRecording, path: &Path, profile: &HandProfile, label: &str) -> Result<SeparationSeries, ViewError> {
+    let r = separation_test(&rec.rows, profile).map_err(|e| ViewError::Folder { path: path.to_path_buf(), msg: e.to_string() })?;
+    Ok(SeparationSeries {
+        label: label.into(),
+        rods: r.rods.iter().map(|r| RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm }).collect(),
+        slope: r.slope,
+    })
 }
 
 /// Write every plot the folder has data for into `out` (created if missing); returns the
@@ -128,13 +115,13 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
         let rec = GloveRecording::read(&sep)?;
         let mut series = Vec::new();
         if calibrated {
-            series.push(separation_series(&rec, &profile, &format!("calibrated ({profile_from})")));
+            series.push(separation_series(&rec, &sep, &profile, &format!("calibrated ({profile_from})"))?);
         }
         if let Some(t) = &truth {
-            series.push(separation_series(&rec, t, "true hand (truth_hand.json)"));
+            series.push(separation_series(&rec, &sep, t, "true hand (truth_hand.json)")?);
         }
         if series.is_empty() {
-            series.push(separation_series(&rec, &HandProfile::default(), "default profile"));
+            series.push(separation_series(&rec, &sep, &HandProfile::default(), "default profile")?);
         }
         let path = out.join("plot_separation.svg");
         separation_plot("separation test (Fig. 4-2)", &series).write(&path)?;

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, LiveSession, ServeOptions, DEFAULT_PORT};
+use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, LiveSession, ServeOptions, ViewError, DEFAULT_PORT};
 
 #[derive(Args)]
 pub struct ViewArgs {
@@ -82,8 +82,15 @@ pub fn run(a: ViewArgs) -> Result<()> {
         Some(d) => format!("demo {d}"),
         None => "session".into(),
     };
-    let server = serve(LiveSession::finished(folder.session), &ServeOptions { bind: a.bind, port: a.port })
-        .with_context(|| if a.port == DEFAULT_PORT { "is another `waldo view` running? try --port 0".to_string() } else { "--port".into() })?;
+    let server = serve(LiveSession::finished(folder.session), &ServeOptions { bind: a.bind, port: a.port }).map_err(|e| {
+        let in_use = matches!(&e, ViewError::Bind { source, .. } if source.kind() == std::io::ErrorKind::AddrInUse);
+        let e = anyhow::Error::new(e);
+        if in_use {
+            e.context(format!("port {} is taken (another `waldo view`? --port 0 picks a free one)", a.port))
+        } else {
+            e
+        }
+    })?;
     if !a.bind.is_loopback() {
         eprintln!("warning: listening on {}: anyone who can reach this machine can see the session", server.addr());
     }
