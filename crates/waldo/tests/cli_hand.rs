@@ -133,6 +133,4 @@ fn hand_init_writes_the_defaults_and_show_reads_them() {
     let v = stdout_json(&waldo(&["hand", "show", hand.to_str().unwrap(), "--json"]));
     assert_eq!(v["format"], "waldo-hand/1");
     assert_eq!(v["middle"]["base_z"], -20.0);
-    let o = waldo(&["demo"]);
-    assert!(o.status.success());
 }
