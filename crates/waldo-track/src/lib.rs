@@ -51,7 +51,9 @@
 //! - The first record: the object at the scene's pose, the fingers the scene lists (or
 //!   whose commanded tips are within r) in contact, placed so that the scene's pose is
 //!   their equilibrium (minimum-norm correction of the projections).
-//! - The commanded hand is low-pass filtered ([`TipFilter`], default τ = 10 ms).
+//! - The commanded hand is low-pass filtered ([`TipFilter`], default τ = 10 ms), and
+//!   the first record's unbalanced spring displacements are subtracted from every
+//!   record (`compensate_offsets`, default on; zero for a consistent first record).
 //!
 //! ## Measured (tests in this crate; `examples/step_cpu.rs`)
 //!

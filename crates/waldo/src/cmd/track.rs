@@ -29,6 +29,13 @@ pub enum FilterArg {
     Critical,
 }
 
+/// What to do with the first record's unbalanced spring displacements.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OffsetsArg {
+    Compensate,
+    Keep,
+}
+
 #[derive(Args)]
 pub struct TrackArgs {
     /// Glove recording (CSV, spec hand-model.md §4).
@@ -54,10 +61,11 @@ pub struct TrackArgs {
     /// Pose-solve/rolling passes per record (1 = the thesis).
     #[arg(long, default_value_t = TrackOptions::default().roll_passes)]
     pub roll_passes: usize,
-    /// Subtract the unbalanced part of the first record's spring displacements from
-    /// every record (for profiles whose fingertips are off relative to each other).
-    #[arg(long)]
-    pub compensate_offsets: bool,
+    /// The first record's unbalanced spring displacements (a profile's relative
+    /// fingertip errors): `compensate` subtracts them from every record (default),
+    /// `keep` leaves them (the thesis).
+    #[arg(long, value_enum, default_value_t = OffsetsArg::Compensate)]
+    pub initial_offsets: OffsetsArg,
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
@@ -98,7 +106,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         FilterArg::None => TipFilter::None,
         FilterArg::Critical => TipFilter::Critical { tau_s: a.filter_ms / 1000.0 },
     };
-    let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.compensate_offsets, ..TrackOptions::default() };
+    let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, ..TrackOptions::default() };
     let model = TrackModel::new(scene, profile, options);
     let result = track_rows(&model, &recording.rows).with_context(|| format!("{}", a.recording.display()))?;
     result.trajectory.write(&a.out)?;
