@@ -82,6 +82,17 @@ pub struct FingerIk {
     pub degenerate: bool,
 }
 
+impl FingerIk {
+    /// The fingertip frame's orientation in the base frame, Ry(abd)·Rz(mpj + pij + dij)
+    /// (A-21..A-25: the flexion axes are parallel), as the rolling search needs it.
+    pub fn tip_rotation(&self) -> Matrix3<f64> {
+        let j = &self.joints;
+        let (sa, ca) = j.abd.sin_cos();
+        let (sf, cf) = (j.mpj + j.pij + j.dij).sin_cos();
+        Matrix3::new(ca, 0.0, sa, 0.0, 1.0, 0.0, -sa, 0.0, ca) * Matrix3::new(cf, -sf, 0.0, sf, cf, 0.0, 0.0, 0.0, 1.0)
+    }
+}
+
 /// The squared planar reach of the three phalanges with PIJ = 3γ, DIJ = 2γ (Eq. 4-31).
 #[inline]
 fn reach_sq(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
@@ -199,7 +210,7 @@ fn solve_gamma(l1: f64, l2: f64, l3: f64, r2: f64, gmax: f64) -> f64 {
     // Near γ = 0 the reach is quadratic in γ: start from that estimate.
     let c = 9.0 * l1 * l2 + 25.0 * l1 * l3 + 4.0 * l2 * l3;
     let mut g = (g_of(0.0) / c).sqrt().clamp(lo, hi);
-    for _ in 0..100 {
+    for _ in 0..60 {
         let fg = g_of(g);
         if fg > 0.0 {
             lo = g;
@@ -211,7 +222,9 @@ fn solve_gamma(l1: f64, l2: f64, l3: f64, r2: f64, gmax: f64) -> f64 {
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
         }
-        if (next - g).abs() <= 1e-16 * (1.0 + g) || hi - lo <= 1e-16 {
+        // Newton converges quadratically: a step of 1e-14 rad leaves an error far below
+        // it. (Waiting for a zero step would dither at the last bit.)
+        if (next - g).abs() <= 1e-14 || hi - lo <= 1e-15 {
             return next;
         }
         g = next;

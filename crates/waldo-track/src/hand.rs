@@ -8,138 +8,30 @@
 //! fingertip point: unique for the index..pinky (DIJ = 2/3 PIJ), and for the redundant
 //! thumb the posture nearest a reference (the previous virtual posture).
 
-use nalgebra::{Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Point3};
 use waldo_hand::{Finger, FingerJoints, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
 
-/// The parallel fingers' inverse kinematics of Sec. 4.3.1 (the same equations and the
-/// same root as `HandModel::finger_ik`: abduction from Eq. 4-25 with the ERRATA sign,
-/// DIJ = 2/3 PIJ, the unique γ = PIJ/3 of Eq. 4-31 on the range where the reach
-/// shrinks, then MPJ), with the tip frame's orientation Ry(abd)·Rz(mpj + pij + dij)
-/// from the same solve. The rolling search calls it several times per finger and
-/// record; this version stops its Newton iteration at 1e-14 rad instead of dithering at
-/// the last bit, about ten times faster (the tests check it against `finger_ik`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The parallel fingers' inverse kinematics of Sec. 4.3.1 (`HandModel::finger_ik`) with
+/// the tip frame's orientation the rolling search needs; the rolling search calls it
+/// several times per finger and record.
+#[derive(Debug, Clone)]
 pub struct FingerSolver {
-    /// Per parallel finger: phalanges l1..l3, knuckle (L1, base_z), γ_max, the squared
-    /// reach at γ_max.
-    fingers: [[f64; 7]; 4],
-}
-
-#[inline]
-fn reach(l: &[f64; 7], g: f64) -> (f64, f64, (f64, f64), (f64, f64)) {
-    let (s2, c2) = (2.0 * g).sin_cos();
-    let (s3, c3) = (3.0 * g).sin_cos();
-    let (s5, c5) = (5.0 * g).sin_cos();
-    let (l1, l2, l3) = (l[0], l[1], l[2]);
-    let r2 = l1 * l1 + l2 * l2 + l3 * l3 + 2.0 * l1 * l2 * c3 + 2.0 * l1 * l3 * c5 + 2.0 * l2 * l3 * c2;
-    let d = -6.0 * l1 * l2 * s3 - 10.0 * l1 * l3 * s5 - 4.0 * l2 * l3 * s2;
-    (r2, d, (s3, c3), (s5, c5))
+    model: HandModel,
 }
 
 impl FingerSolver {
-    /// Precompute for a hand model.
+    /// For a hand model.
     pub fn new(model: &HandModel) -> Self {
-        let mut fingers = [[0.0; 7]; 4];
-        for (k, f) in Finger::PARALLEL.iter().enumerate() {
-            let p = model.profile().finger(*f);
-            let l = [p.lengths[1], p.lengths[2], p.lengths[3], p.lengths[0], p.base_z, 0.0, 0.0];
-            // γ_max: the first γ where the reach stops shrinking (capped at π/3).
-            let cap = std::f64::consts::FRAC_PI_3;
-            let mut gmax = cap;
-            let mut prev = 1e-9;
-            for i in 1..=600 {
-                let g = cap * i as f64 / 600.0;
-                if reach(&l, g).1 >= 0.0 {
-                    let (mut lo, mut hi) = (prev, g);
-                    for _ in 0..80 {
-                        let mid = 0.5 * (lo + hi);
-                        if reach(&l, mid).1 < 0.0 {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                        }
-                    }
-                    gmax = lo;
-                    break;
-                }
-                prev = g;
-            }
-            let mut row = l;
-            row[5] = gmax;
-            row[6] = reach(&l, gmax).0;
-            fingers[k] = row;
-        }
-        FingerSolver { fingers }
+        FingerSolver { model: model.clone() }
     }
 
     /// Joints and tip orientation (base frame) for the tip point `tip` of parallel
     /// finger `f`, or `None` when it is out of reach.
+    #[inline]
     pub fn solve(&self, f: Finger, tip: &Point3<f64>, last_abd: f64) -> Option<(Matrix3<f64>, FingerJoints)> {
-        let k = f.parallel_index()?;
-        let l = &self.fingers[k];
-        let (l1, l2, l3) = (l[0], l[1], l[2]);
-        let d = tip.coords - Vector3::new(l[3], 0.0, l[4]);
-        let h = d.x.hypot(d.z);
-        let abd = if h < 1e-9 * (1.0 + l1 + l2 + l3) {
-            last_abd
-        } else if d.x == 0.0 {
-            -std::f64::consts::FRAC_PI_2 * d.z.signum()
-        } else {
-            (-d.z / d.x).atan() // Eq. 4-25 (ERRATA sign)
-        };
-        let (sa, ca) = abd.sin_cos();
-        let u = d.x * ca - d.z * sa;
-        let v = d.y;
-        let r2 = u * u + v * v;
-        let full = l1 + l2 + l3;
-        if !(r2 <= full * full * (1.0 + 1e-12)) || r2 < l[6] * (1.0 - 1e-12) {
-            return None;
-        }
-        // Eq. 4-31: reach²(γ) = r², decreasing on [0, γ_max]: bracketed Newton.
-        let (mut lo, mut hi) = (0.0, l[5]);
-        let f0 = reach(l, 0.0).0 - r2;
-        let mut g = if f0 <= 0.0 {
-            0.0
-        } else {
-            let c = 9.0 * l1 * l2 + 25.0 * l1 * l3 + 4.0 * l2 * l3;
-            (f0 / c).sqrt().clamp(lo, hi)
-        };
-        let mut ev = reach(l, g);
-        if f0 > 0.0 {
-            for _ in 0..40 {
-                let fg = ev.0 - r2;
-                if fg > 0.0 {
-                    lo = g;
-                } else {
-                    hi = g;
-                }
-                let mut next = if ev.1 < 0.0 { g - fg / ev.1 } else { f64::NAN };
-                if !(next >= lo && next <= hi) {
-                    next = 0.5 * (lo + hi);
-                }
-                let done = (next - g).abs() <= 1e-14;
-                g = next;
-                ev = reach(l, g);
-                if done {
-                    break;
-                }
-            }
-        }
-        let (pij, dij) = (3.0 * g, 2.0 * g);
-        let ((s3, c3), (s5, c5)) = (ev.2, ev.3);
-        let cx = l1 + l2 * c3 + l3 * c5;
-        let cy = l2 * s3 + l3 * s5;
-        let mut mpj = v.atan2(u) - cy.atan2(cx); // Eq. 4-36 (ERRATA), as in finger_ik
-        if mpj > std::f64::consts::PI {
-            mpj -= std::f64::consts::TAU;
-        } else if mpj <= -std::f64::consts::PI {
-            mpj += std::f64::consts::TAU;
-        }
-        // The tip frame: Ry(abd) · Rz(mpj + pij + dij) (A-21..A-25).
-        let (sf, cf) = (mpj + pij + dij).sin_cos();
-        let ry = Matrix3::new(ca, 0.0, sa, 0.0, 1.0, 0.0, -sa, 0.0, ca);
-        let rz = Matrix3::new(cf, -sf, 0.0, sf, cf, 0.0, 0.0, 0.0, 1.0);
-        Some((ry * rz, FingerJoints { abd, mpj, pij, dij }))
+        f.parallel_index()?;
+        let ik = self.model.finger_ik(f, tip, last_abd).ok()?;
+        Some((ik.tip_rotation(), ik.joints))
     }
 }
 
@@ -221,7 +113,7 @@ mod tests {
     use waldo_hand::HandProfile;
 
     #[test]
-    fn the_fast_finger_solver_is_finger_ik() {
+    fn the_solver_gives_finger_ik_and_its_tip_frame() {
         let model = HandModel::new(HandProfile::default());
         let solver = FingerSolver::new(&model);
         let mut data = HandData::new();
