@@ -235,7 +235,10 @@ fn data_ranges(p: &Panel) -> (Range, Range) {
     // by the frame (references and included values are exact).
     if !yr.is_empty() && yr.hi > yr.lo {
         let pad = (yr.hi - yr.lo) * 0.03;
-        yr = Range { lo: yr.lo - pad, hi: yr.hi + pad };
+        // Never across zero: data that start at 0 keep an axis that starts at 0.
+        let lo = if yr.lo >= 0.0 { (yr.lo - pad).max(0.0) } else { yr.lo - pad };
+        let hi = if yr.hi <= 0.0 { (yr.hi + pad).min(0.0) } else { yr.hi + pad };
+        yr = Range { lo, hi };
     }
     for r in &p.references {
         yr.add(r.y);

@@ -117,6 +117,7 @@ fn separation_plot_is_valid_and_includes_the_origin() {
     // Ideal line, two point series, two fits.
     assert_eq!(c.marks, 1 + 5 + 1 + 5 + 1);
     assert!(c.texts.iter().any(|t| t == "0"), "the axes start at 0");
+    assert!(!c.texts.iter().any(|t| t.starts_with('-')), "and not below: {:?}", c.texts);
     assert!(c.texts.iter().any(|t| t == "fit: 1.030 × actual"));
 }
 
