@@ -1,7 +1,8 @@
 //! A session assembled from a folder written by `waldo demo` or `waldo simulate`.
 //!
 //! What is looked for, for a demonstration `NAME` (each can be given explicitly in
-//! [`FolderOptions`] instead):
+//! [`FolderOptions`] instead; without a name, the first demonstration with a robot
+//! program, else with a tracked trajectory, else the first by name):
 //!
 //! | layer | file (first that exists) |
 //! |---|---|
@@ -40,7 +41,7 @@ use crate::session::{Frame, RobotInfo, Session, SESSION_FORMAT};
 /// Files to use instead of the ones looked for (see the module docs).
 #[derive(Debug, Clone, Default)]
 pub struct FolderOptions {
-    /// Which demonstration (`NAME` of `demo_NAME.csv`); default: the first by name.
+    /// Which demonstration (`NAME` of `demo_NAME.csv`); default: [`default_demo`].
     pub demo: Option<String>,
     pub hand: Option<PathBuf>,
     pub glove: Option<PathBuf>,
@@ -110,6 +111,14 @@ pub fn trajectory_files(dir: &Path, name: &str) -> (Option<PathBuf>, Option<Path
     (tracked, truth)
 }
 
+/// The demonstration shown when none is asked for: the first (by name) that has a robot
+/// program, else the first with a tracked trajectory, else the first.
+pub fn default_demo(dir: &Path, demos: &[String]) -> Option<String> {
+    let has_program = |d: &&String| dir.join(format!("demo_{d}_program.json")).is_file();
+    let has_tracked = |d: &&String| trajectory_files(dir, d).0.is_some();
+    demos.iter().find(has_program).or_else(|| demos.iter().find(has_tracked)).or(demos.first()).cloned()
+}
+
 /// The robot program of a demonstration: `demo_NAME_program.json`, else `program.json`.
 pub fn program_file(dir: &Path, name: Option<&str>) -> Option<PathBuf> {
     let mut names: Vec<String> = name.map(|n| vec![format!("demo_{n}_program.json")]).unwrap_or_default();
@@ -131,7 +140,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
             })
         }
         Some(d) => Some(d.clone()),
-        None => demos.first().cloned(),
+        None => default_demo(dir, &demos),
     };
     let named = |suffix: &str| demo.as_ref().and_then(|d| first_existing(dir, &[format!("demo_{d}{suffix}")]));
     let glove_path = opts.glove.clone().or_else(|| named(".csv"));

@@ -14,7 +14,8 @@ use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, 
 pub struct ViewArgs {
     /// A folder written by `waldo demo` or `waldo simulate`.
     pub dir: PathBuf,
-    /// Which demonstration (NAME of demo_NAME.csv); default: the first by name.
+    /// Which demonstration (NAME of demo_NAME.csv); default: the first with a robot
+    /// program, else with a tracked trajectory, else the first by name.
     #[arg(long)]
     pub demo: Option<String>,
     /// The hand profile for the commanded hand (default: the folder's calibrated
