@@ -10,9 +10,10 @@
 //! not blank and shows the object's colour where the page says the object is.
 //!
 //! Without Chromium the test fails under `CI=true` (`.ci/run` installs it) and is
-//! skipped, loudly, elsewhere. `WALDO_WRITE_DOCS=1` also writes the screenshots and the
-//! folder's plots into `docs/`; `WALDO_VIEW_DIR=DIR` shows that folder instead of the
-//! made-up one (for screenshots of a real `waldo demo` run).
+//! skipped, loudly, elsewhere. `WALDO_VIEW_DIR=DIR` shows that folder instead of the
+//! made-up one (a `waldo demo` run); `WALDO_WRITE_DOCS=NAME` also writes the screenshots
+//! as `docs/NAME.png` and `docs/NAME-start.png`, and a real folder's plots into
+//! `docs/plots` (`docs/make-pictures.sh` does both).
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -446,9 +447,9 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
     BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
     let url = first.split_whitespace().find(|w| w.starts_with("http://127.0.0.1:")).unwrap_or_else(|| panic!("no URL in: {first:?}")).to_string();
 
-    // Frame 0 and a later frame.
-    let k = 150;
+    // Frame 0 and a later frame (150 of the made-up folder's 240).
     let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
+    let k = s0["frames"].as_u64().unwrap_or(0) as usize * 5 / 8;
     let sk = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={k}")));
     eprintln!("frame 0: {s0}\nframe {k}: {sk}");
     for s in [&s0, &sk] {
@@ -488,17 +489,23 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
     assert!(px.iter().filter(|p| is_blue(**p)).count() > 200, "no robot colour in the screenshot");
     assert!(px.iter().filter(|p| is_dark(**p)).count() > 100, "no commanded-hand lines in the screenshot");
 
-    if std::env::var("WALDO_WRITE_DOCS").map(|v| v == "1").unwrap_or(false) {
+    // WALDO_WRITE_DOCS=NAME (1: "view"): docs/NAME.png (this frame), docs/NAME-start.png
+    // (frame 0) and, for a real folder (WALDO_VIEW_DIR), its plots in docs/plots.
+    if let Ok(name) = std::env::var("WALDO_WRITE_DOCS") {
+        let name = if name == "1" { "view".to_string() } else { name };
         let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
         std::fs::create_dir_all(&docs).unwrap();
-        std::fs::copy(&shot, docs.join("view.png")).unwrap();
-        run_chromium(&bin, &[format!("--screenshot={}", docs.join("view-frame0.png").display())], &format!("{url}?frame=0"));
-        let out = Command::new(env!("CARGO_BIN_EXE_waldo"))
-            .args(["view", dir.to_str().unwrap(), "--plots", docs.join("plots").to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        eprintln!("wrote docs/view.png, docs/view-frame0.png and:\n{}", String::from_utf8_lossy(&out.stdout));
+        std::fs::copy(&shot, docs.join(format!("{name}.png"))).unwrap();
+        run_chromium(&bin, &[format!("--screenshot={}", docs.join(format!("{name}-start.png")).display())], &format!("{url}?frame=0"));
+        eprintln!("wrote docs/{name}.png, docs/{name}-start.png");
+        if std::env::var("WALDO_VIEW_DIR").is_ok() {
+            let out = Command::new(env!("CARGO_BIN_EXE_waldo"))
+                .args(["view", dir.to_str().unwrap(), "--plots", docs.join("plots").to_str().unwrap()])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            eprintln!("and:\n{}", String::from_utf8_lossy(&out.stdout));
+        }
     }
     drop(server);
 }
