@@ -199,6 +199,47 @@ impl Figure {
     }
 }
 
+/// Fewer points, the same picture: a polyline whose x never decreases (a time series)
+/// keeps, per pixel column, its lowest and highest point in their order; any other drops
+/// points within a third of a pixel of the last one kept. The ends always stay.
+pub fn thin(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    if pts.len() < 3 {
+        return pts.to_vec();
+    }
+    let mut out = Vec::with_capacity(pts.len().min(4096));
+    out.push(pts[0]);
+    if pts.windows(2).all(|w| w[1].0 >= w[0].0) {
+        let mut i = 1;
+        while i < pts.len() - 1 {
+            let c = pts[i].0.floor();
+            let (mut lo, mut hi, mut j) = (i, i, i);
+            while j + 1 < pts.len() - 1 && pts[j + 1].0.floor() == c {
+                j += 1;
+                if pts[j].1 < pts[lo].1 {
+                    lo = j;
+                }
+                if pts[j].1 > pts[hi].1 {
+                    hi = j;
+                }
+            }
+            out.push(pts[lo.min(hi)]);
+            if lo != hi {
+                out.push(pts[lo.max(hi)]);
+            }
+            i = j + 1;
+        }
+    } else {
+        for p in &pts[1..pts.len() - 1] {
+            let q = out[out.len() - 1];
+            if (p.0 - q.0).hypot(p.1 - q.1) >= 0.33 {
+                out.push(*p);
+            }
+        }
+    }
+    out.push(pts[pts.len() - 1]);
+    out
+}
+
 fn data_ranges(p: &Panel) -> (Range, Range) {
     let mut xr = Range::EMPTY;
     let mut yr = Range::EMPTY;
@@ -341,11 +382,11 @@ fn draw_panel(c: &mut Canvas, p: &Panel, k: usize, x0: f64, y0: f64, w: f64, h: 
                     if x.is_finite() && y.is_finite() {
                         run.push((sx.map(x), sy.map(y)));
                     } else {
-                        c.polyline(&run, &style.stroke());
+                        c.polyline(&thin(&run), &style.stroke());
                         run.clear();
                     }
                 }
-                c.polyline(&run, &style.stroke());
+                c.polyline(&thin(&run), &style.stroke());
             }
             Series::Points { points, y_err, style, .. } => {
                 for (i, &(x, y)) in points.iter().enumerate() {

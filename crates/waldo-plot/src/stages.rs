@@ -141,7 +141,7 @@ pub fn trajectory_plot(title: &str, tracked: &[PoseSample], truth: &[PoseSample]
             p.series.push(Series::line("true", series(truth), Style::named("#222").width(1.4)));
         }
         if !tracked.is_empty() {
-            p.series.push(Series::line("tracked", series(tracked), Style::color(1).width(1.6).dashed()));
+            p.series.push(Series::line("tracked", series(tracked), Style::color(1).width(1.2)));
         }
         if !pos {
             p.y_include = vec![0.0];

@@ -65,6 +65,20 @@ pub fn px(v: f64) -> String {
     }
 }
 
+/// A polyline vertex: one decimal (a tenth of a pixel) is all a line needs.
+fn px1(v: f64) -> String {
+    if !v.is_finite() {
+        return "0".into();
+    }
+    let s = format!("{:.1}", v);
+    let s = s.strip_suffix(".0").unwrap_or(&s);
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 /// Text anchoring.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Anchor {
@@ -131,9 +145,9 @@ impl Canvas {
             if i > 0 {
                 d.push(' ');
             }
-            d.push_str(&px(*x));
+            d.push_str(&px1(*x));
             d.push(',');
-            d.push_str(&px(*y));
+            d.push_str(&px1(*y));
         }
         let _ = writeln!(self.body, r#"<polyline points="{d}" fill="none" {style}/>"#);
     }

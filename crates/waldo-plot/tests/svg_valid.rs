@@ -165,3 +165,23 @@ fn labels_are_escaped_and_write_is_atomic() {
     assert_eq!(std::fs::read_to_string(&path).unwrap(), svg.as_str());
     assert!(svg.write(&dir.path().join("missing/plot.svg")).is_err());
 }
+
+#[test]
+fn long_series_are_thinned_to_what_shows() {
+    // 30 000 noisy samples across one panel: a few points per pixel column are left,
+    // and the extremes stay.
+    let pts: Vec<(f64, f64)> = (0..30_000).map(|i| (i as f64, ((i as f64) * 0.37).sin() + if i == 12_345 { 5.0 } else { 0.0 })).collect();
+    let mut p = Panel::new("long", "x", "y");
+    p.series.push(Series::line("l", pts.clone(), Style::color(0)));
+    let svg = Figure::new("long", 1).panel(p).render();
+    check(&svg);
+    let n = svg.as_str().split("points=\"").nth(1).unwrap().split('"').next().unwrap().split(' ').count();
+    assert!(n <= 2 * 480 + 2, "{n} points kept");
+    let px: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x / 100.0, y * 10.0)).collect();
+    let thinned = waldo_plot::figure::thin(&px);
+    let top = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    assert_eq!(top(&thinned), top(&px), "the spike stays");
+    assert!(thinned.len() < px.len() / 10);
+    assert_eq!(thinned.last(), px.last());
+    assert_eq!(thinned.first(), Some(&(0.0, 0.0)));
+}
