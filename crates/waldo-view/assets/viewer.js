@@ -45,6 +45,8 @@ const camera = new THREE.PerspectiveCamera(40, 1, 1, 20000);
 camera.up.set(1, 0, 0); // the fingers point up the screen (base frame x)
 const controls = new THREE.OrbitControls(camera, renderer.domElement);
 controls.enableDamping = false;
+let dirty = true; // something changed since the last drawing
+controls.addEventListener('change', () => { dirty = true; });
 
 // The hand's base frame: x along the index metacarpal, y out of the palm, z to the thumb.
 const world = new THREE.Group();
@@ -293,6 +295,7 @@ const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLink
 
 function applyFrame(k) {
   if (!S.frames.length) return;
+  dirty = true;
   k = Math.max(0, Math.min(S.frames.length - 1, k | 0));
   S.frame = k;
   const f = S.frames[k];
@@ -387,6 +390,7 @@ function frameCamera() {
 }
 
 function resize() {
+  dirty = true;
   const w = window.innerWidth, h = window.innerHeight;
   renderer.setSize(w, h, true);
   camera.aspect = w / Math.max(1, h);
@@ -433,7 +437,7 @@ el('slider').addEventListener('input', (e) => { setPlaying(false); S.follow = fa
 el('speed').addEventListener('change', (e) => { S.speed = +e.target.value; });
 el('follow').addEventListener('change', (e) => { S.follow = e.target.checked; });
 for (const cb of document.querySelectorAll('#layers input')) {
-  cb.addEventListener('change', () => { layer[cb.dataset.layer].visible = cb.checked; });
+  cb.addEventListener('change', () => { layer[cb.dataset.layer].visible = cb.checked; dirty = true; });
 }
 window.addEventListener('keydown', (e) => {
   if (e.target.tagName === 'SELECT') return;
@@ -467,7 +471,7 @@ function probe() {
 }
 
 // ---------------------------------------------------------------- loop
-let last = performance.now(), fpsCount = 0, fpsT0 = last;
+let last = performance.now(), fpsCount = 0, fpsT0 = last, publishT = 0;
 function loop(now) {
   const dt = Math.min(0.25, (now - last) / 1000);
   last = now;
@@ -477,19 +481,24 @@ function loop(now) {
     if (k !== S.frame) applyFrame(k);
     if (k >= S.frames.length - 1 && S.done) setPlaying(false);
   }
-  if (now - probeT >= 1000) {
-    probeT = now;
-    probe();
-  } else {
-    renderer.render(scene, camera);
+  // Draw only when something changed (a new frame, the camera, a layer, the window) or
+  // while playing: an idle page costs nothing.
+  if (dirty || S.playing) {
+    dirty = false;
+    if (now - probeT >= 1000) {
+      probeT = now;
+      probe();
+    } else {
+      renderer.render(scene, camera);
+    }
+    fpsCount++;
   }
-  fpsCount++;
   if (now - fpsT0 >= 1000) {
     fps = Math.round(fpsCount * 1000 / (now - fpsT0)); fpsCount = 0; fpsT0 = now;
     // Shown while playing, when the rate matters.
     el('fps').textContent = S.playing ? `${fps} fps` + (scale < 1 ? ` · ${Math.round(scale * 100)}% resolution` : '') : '';
   }
-  if (fpsCount % 15 === 0) publish();
+  if (now - publishT >= 250) { publishT = now; publish(); }
   requestAnimationFrame(loop);
 }
 
