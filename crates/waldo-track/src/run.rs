@@ -38,6 +38,16 @@ pub struct RunError {
 
 /// Track every row of a recording.
 pub fn track_rows(model: &TrackModel, rows: &[GloveRow]) -> Result<TrackRun, RunError> {
+    track_rows_with(model, rows, &mut |_, _, _| {})
+}
+
+/// [`track_rows`], calling `after_step(k, state, record)` after every record (a live
+/// view, a progress display); its time is not counted in `us_per_step`.
+pub fn track_rows_with(
+    model: &TrackModel,
+    rows: &[GloveRow],
+    after_step: &mut dyn FnMut(usize, &TrackState, &StepRecord),
+) -> Result<TrackRun, RunError> {
     let mut state = TrackState::new(model);
     let mut trajectory = Trajectory { rows: Vec::with_capacity(rows.len()) };
     let mut records = Vec::with_capacity(rows.len());
@@ -54,6 +64,7 @@ pub fn track_rows(model: &TrackModel, rows: &[GloveRow]) -> Result<TrackRun, Run
         step(model, &mut state, &row.record, dt).map_err(|error| RunError { line: row.line, error })?;
         busy += start.elapsed().as_secs_f64();
         let rec = state.record();
+        after_step(k, &state, &rec);
         trajectory.rows.push(TrajectoryRow { t, pose: rec.pose, contacts: rec.contacts });
         records.push(rec);
     }

@@ -40,6 +40,8 @@ pub struct DemoArgs {
     /// Print one JSON document (the report) on stdout.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub live: crate::cmd::view::LiveViewArgs,
 }
 
 /// The figures of one run of the demo.
@@ -114,7 +116,14 @@ impl Stages {
 }
 
 /// Run the whole path into `out`.
-pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport> {
+/// With `view`, the tracking stage is shown in the live view as it runs, paced at the
+/// recording's time; the view is returned to keep serving.
+pub fn run_demo(
+    out: &Path,
+    seed: u64,
+    demonstration: &str,
+    view: Option<&crate::cmd::view::LiveViewArgs>,
+) -> Result<(DemoReport, Option<crate::cmd::view::LiveTrack>)> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut st = Stages::new(6);
 
@@ -145,8 +154,16 @@ pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport
     let truth_path = out.join(format!("demo_{demonstration}_truth.csv"));
     let scene = Scene::read(&scene_path)?;
     let rec = GloveRecording::read(&demo_csv)?;
+    let mut live = match view {
+        Some(v) => Some(crate::cmd::view::LiveTrack::start(v, &format!("waldo demo: {demonstration}"), &scene)?),
+        None => None,
+    };
     let model = TrackModel::new(scene, fit.profile, TrackOptions::default());
-    let run = track_rows(&model, &rec.rows).with_context(|| demo_csv.display().to_string())?;
+    let run = match live.as_mut() {
+        Some(v) => waldo_track::run::track_rows_with(&model, &rec.rows, &mut |k, state, r| v.push(&model, &rec.rows[k], k, state, r)),
+        None => track_rows(&model, &rec.rows),
+    }
+    .with_context(|| demo_csv.display().to_string())?;
     let tracked_path = out.join(format!("demo_{demonstration}_tracked.csv"));
     run.trajectory.write(&tracked_path)?;
     let truth = Trajectory::read(&truth_path)?;
@@ -173,7 +190,7 @@ pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport
     st.finish();
 
     let r = &fit.report;
-    Ok(DemoReport {
+    let report = DemoReport {
         out: out.display().to_string(),
         seed,
         calibration_truth_rms_mm: set.calibration_truth_rms_mm,
@@ -194,14 +211,20 @@ pub fn run_demo(out: &Path, seed: u64, demonstration: &str) -> Result<DemoReport
         robot_dropped_at: exec.dropped_at,
         seconds: st.times.clone(),
         plots: plots.iter().map(|p| p.display().to_string()).collect(),
-    })
+    };
+    Ok((report, live))
 }
 
 pub fn run(a: DemoArgs) -> Result<()> {
-    let r = run_demo(&a.out, a.seed, &a.demonstration)?;
-    if a.json {
-        return print_json(&json!(r));
+    let (r, live) = run_demo(&a.out, a.seed, &a.demonstration, a.live.view.then_some(&a.live))?;
+    let printed = if a.json { print_json(&json!(r)) } else { print_report(&a, &r) };
+    if let Some(v) = live {
+        v.finish_and_wait();
     }
+    printed
+}
+
+fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
     println!("waldo demo (seed {}): every file is in {}", r.seed, r.out);
     println!();
     println!("1. calibration (thumb against index, middle, ring; Sec. 4.2.2.4)");

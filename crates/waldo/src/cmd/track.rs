@@ -69,6 +69,8 @@ pub struct TrackArgs {
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub live: crate::cmd::view::LiveViewArgs,
 }
 
 fn axes(e: &TrackingErrors, motion: bool) -> Value {
@@ -108,7 +110,18 @@ pub fn run(a: TrackArgs) -> Result<()> {
     };
     let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, ..TrackOptions::default() };
     let model = TrackModel::new(scene, profile, options);
-    let result = track_rows(&model, &recording.rows).with_context(|| format!("{}", a.recording.display()))?;
+    let mut live = if a.live.view {
+        Some(crate::cmd::view::LiveTrack::start(&a.live, &format!("waldo track {}", a.recording.display()), &model.scene)?)
+    } else {
+        None
+    };
+    let result = match live.as_mut() {
+        Some(v) => waldo_track::run::track_rows_with(&model, &recording.rows, &mut |k, state, rec| {
+            v.push(&model, &recording.rows[k], k, state, rec)
+        }),
+        None => track_rows(&model, &recording.rows),
+    }
+    .with_context(|| format!("{}", a.recording.display()))?;
     result.trajectory.write(&a.out)?;
     let errors = truth.as_ref().map(|t| {
         let est: Vec<_> = result.trajectory.rows.iter().map(|r| r.pose).collect();
@@ -129,7 +142,11 @@ pub fn run(a: TrackArgs) -> Result<()> {
             "motion_rms_mm": motion_mm,
             "motion_rms_rad": motion_rad,
             "contacts": {"acquisitions": s.acquisitions, "releases": s.releases, "slides": s.slides},
-        }))
+        }))?;
+        if let Some(v) = live {
+            v.finish_and_wait();
+        }
+        Ok(())
     } else {
         println!(
             "tracked {} records ({:.1} µs per step): {} acquisitions, {} releases, {} slides; wrote {}",
@@ -149,6 +166,9 @@ pub fn run(a: TrackArgs) -> Result<()> {
                 "motion from the start: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
                 e.motion_rms_all_mm, e.motion_rms_mm[0], e.motion_rms_mm[1], e.motion_rms_mm[2], e.motion_rms_rad
             );
+        }
+        if let Some(v) = live {
+            v.finish_and_wait();
         }
         Ok(())
     }

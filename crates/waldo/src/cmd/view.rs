@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, LiveSession, ServeOptions, ViewError, DEFAULT_PORT};
+use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, Frame, LiveSession, ServeOptions, ViewError, DEFAULT_PORT};
 
 #[derive(Args)]
 pub struct ViewArgs {
@@ -119,5 +119,77 @@ fn open_browser(url: &str) {
         .spawn();
     if started.is_err() {
         eprintln!("note: could not start `{opener}`; open {url} in a browser");
+    }
+}
+
+/// Options of a live view started by another command (`--view`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct LiveViewArgs {
+    /// Watch it in the live 3D view while it runs (served on loopback; Ctrl-C to stop
+    /// after the run).
+    #[arg(long)]
+    pub view: bool,
+    /// Port of the live view (0: any free port).
+    #[arg(long, default_value_t = DEFAULT_PORT)]
+    pub view_port: u16,
+}
+
+/// A live view of a tracking run: the commanded hand, the virtual hand's cylispheres,
+/// the object and its contacts, frame by frame as the tracker publishes them, paced at
+/// the recording's own time so that a person can watch it.
+pub struct LiveTrack {
+    live: LiveSession,
+    server: waldo_view::server::ViewServer,
+    data: waldo_hand::HandData,
+    scratch: waldo_hand::HandData,
+    start: std::time::Instant,
+}
+
+impl LiveTrack {
+    /// Start serving an empty session for `scene`; prints the address on stderr.
+    pub fn start(args: &LiveViewArgs, title: &str, scene: &waldo_scene::Scene) -> Result<Self> {
+        let header = waldo_view::Header {
+            title: title.to_string(),
+            object: Some((&scene.object).into()),
+            fingertip_radius: Some(scene.fingertip_radius),
+            force_unit: Some("mm".into()),
+            ..waldo_view::Header::default()
+        };
+        let live = LiveSession::new(header);
+        let server = serve(live.clone(), &ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port })
+            .context("--view-port")?;
+        eprintln!("live view: {}", server.url());
+        Ok(LiveTrack { live, server, data: waldo_hand::HandData::new(), scratch: waldo_hand::HandData::new(), start: std::time::Instant::now() })
+    }
+
+    /// One tracker step's frame; waits until the record's time has come.
+    pub fn push(&mut self, model: &waldo_track::TrackModel, row: &waldo_hand::GloveRow, k: usize, state: &waldo_track::TrackState, rec: &waldo_track::StepRecord) {
+        let t = row.t.unwrap_or(k as f64 / 100.0);
+        let hand = &model.hand;
+        hand.forward_record(&mut self.data, &row.record);
+        let mut frame = Frame::new(t).with_commanded(&self.data).with_object(&rec.pose);
+        let r = model.scene.fingertip_radius;
+        for digit in waldo_track::hand::cylispheres(hand, &state.virtual_joints, r, &mut self.scratch) {
+            for c in digit {
+                frame.add_cylisphere(&c.a, &c.b, c.radius);
+            }
+        }
+        for (i, f) in waldo_hand::Finger::ALL.iter().enumerate() {
+            if rec.contacts[i] {
+                frame.add_contact(f.name(), &rec.contact_points[i], Some(&rec.forces[i]));
+            }
+        }
+        self.live.push(frame);
+        let due = std::time::Duration::from_secs_f64(t.max(0.0));
+        if let Some(wait) = due.checked_sub(self.start.elapsed()) {
+            std::thread::sleep(wait.min(std::time::Duration::from_millis(200)));
+        }
+    }
+
+    /// The run is over: keep serving until the user stops the program.
+    pub fn finish_and_wait(self) {
+        self.live.finish();
+        eprintln!("live view: the run is over; still serving {} (Ctrl-C to stop)", self.server.url());
+        self.server.wait();
     }
 }
