@@ -20,7 +20,6 @@ use waldo_plan::PlanOptions;
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Trajectory};
 use waldo_track::metrics::compare;
-use waldo_track::run::track_rows;
 use waldo_track::{TrackModel, TrackOptions};
 
 use crate::cmd::plan::{execute_program, plan_files};
@@ -159,11 +158,18 @@ pub fn run_demo(
         None => None,
     };
     let model = TrackModel::new(scene, fit.profile, TrackOptions::default());
-    let run = match live.as_mut() {
-        Some(v) => waldo_track::run::track_rows_with(&model, &rec.rows, &mut |k, state, r| v.push(&model, &rec.rows[k], k, state, r)),
-        None => track_rows(&model, &rec.rows),
-    }
+    // The virtual hand and the contact forces go into a layer file for `waldo view`.
+    let mut layer = waldo_view::Session::new(&format!("virtual hand and contacts: {demonstration}"));
+    let mut scratch = waldo_hand::HandData::new();
+    let run = waldo_track::run::track_rows_with(&model, &rec.rows, &mut |k, state, r| {
+        let t = rec.rows[k].t.unwrap_or(k as f64 / 100.0);
+        layer.frames.push(crate::cmd::view::tracker_frame(&model, t, state, r, &mut scratch));
+        if let Some(v) = live.as_mut() {
+            v.push(&model, &rec.rows[k], k, state, r);
+        }
+    })
     .with_context(|| demo_csv.display().to_string())?;
+    layer.write(&out.join(format!("demo_{demonstration}_session.json")))?;
     let tracked_path = out.join(format!("demo_{demonstration}_tracked.csv"));
     run.trajectory.write(&tracked_path)?;
     let truth = Trajectory::read(&truth_path)?;

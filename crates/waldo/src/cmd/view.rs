@@ -165,20 +165,8 @@ impl LiveTrack {
     /// One tracker step's frame; waits until the record's time has come.
     pub fn push(&mut self, model: &waldo_track::TrackModel, row: &waldo_hand::GloveRow, k: usize, state: &waldo_track::TrackState, rec: &waldo_track::StepRecord) {
         let t = row.t.unwrap_or(k as f64 / 100.0);
-        let hand = &model.hand;
-        hand.forward_record(&mut self.data, &row.record);
-        let mut frame = Frame::new(t).with_commanded(&self.data).with_object(&rec.pose);
-        let r = model.scene.fingertip_radius;
-        for digit in waldo_track::hand::cylispheres(hand, &state.virtual_joints, r, &mut self.scratch) {
-            for c in digit {
-                frame.add_cylisphere(&c.a, &c.b, c.radius);
-            }
-        }
-        for (i, f) in waldo_hand::Finger::ALL.iter().enumerate() {
-            if rec.contacts[i] {
-                frame.add_contact(f.name(), &rec.contact_points[i], Some(&rec.forces[i]));
-            }
-        }
+        model.hand.forward_record(&mut self.data, &row.record);
+        let frame = tracker_frame(model, t, state, rec, &mut self.scratch).with_commanded(&self.data).with_object(&rec.pose);
         self.live.push(frame);
         let due = std::time::Duration::from_secs_f64(t.max(0.0));
         if let Some(wait) = due.checked_sub(self.start.elapsed()) {
@@ -192,4 +180,28 @@ impl LiveTrack {
         eprintln!("live view: the run is over; still serving {} (Ctrl-C to stop)", self.server.url());
         self.server.wait();
     }
+}
+
+/// What the tracker knows and a folder does not: the virtual hand's cylispheres and the
+/// contacts with their forces, as a frame of a layer (`waldo-session/1`).
+pub fn tracker_frame(
+    model: &waldo_track::TrackModel,
+    t: f64,
+    state: &waldo_track::TrackState,
+    rec: &waldo_track::StepRecord,
+    scratch: &mut waldo_hand::HandData,
+) -> Frame {
+    let mut frame = Frame::new(t);
+    let r = model.scene.fingertip_radius;
+    for digit in waldo_track::hand::cylispheres(&model.hand, &state.virtual_joints, r, scratch) {
+        for c in digit {
+            frame.add_cylisphere(&c.a, &c.b, c.radius);
+        }
+    }
+    for (i, f) in waldo_hand::Finger::ALL.iter().enumerate() {
+        if rec.contacts[i] {
+            frame.add_contact(f.name(), &rec.contact_points[i], Some(&rec.forces[i]));
+        }
+    }
+    frame
 }
