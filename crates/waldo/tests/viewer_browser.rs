@@ -45,7 +45,7 @@ fn truth_profile() -> HandProfile {
 fn finger_joints(s: f64, which: usize) -> HandJoints {
     let mut j = HandJoints::default();
     for (k, f) in j.fingers.iter_mut().enumerate() {
-        let (mpj, pij) = if k == which { (0.85 + 0.15 * (s * 6.28).sin(), 1.0 + 0.12 * (s * 4.1).cos()) } else { (1.2, 1.4) };
+        let (mpj, pij) = if k == which { (0.85 + 0.15 * (s * std::f64::consts::TAU).sin(), 1.0 + 0.12 * (s * 4.1).cos()) } else { (1.2, 1.4) };
         f.mpj = mpj;
         f.pij = pij;
         f.dij = pij * 2.0 / 3.0;
@@ -122,14 +122,14 @@ fn write_demo_folder(dir: &Path) -> f64 {
         j = finger_joints(s, 0);
         j.thumb = thumb;
         let sep = 44.0 + 2.0 * (s * 9.0).sin();
-        pinch(&model, &mut data, &mut j, Finger::Index, sep, (s * 6.28).sin());
+        pinch(&model, &mut data, &mut j, Finger::Index, sep, (s * std::f64::consts::TAU).sin());
         let (a, b) = (data.tip(Finger::Thumb), data.tip(Finger::Index));
         let centre = Point3::from((a.coords + b.coords) / 2.0);
         if k == 0 {
             radius = ((a - b).norm() / 2.0 - FINGERTIP_R + 1.0).max(8.0);
             start = [centre.x, centre.y, centre.z];
         }
-        let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.6 * (s * 6.28).sin());
+        let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.6 * (s * std::f64::consts::TAU).sin());
         truth_csv.push_str(&pose_row(t, &centre, &q, "1,1,0,0,0"));
         let err = Vector3::new(1.5 * (s * 5.0).sin(), 0.5, -1.0 * (s * 3.0).cos());
         let qe = q * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05);
@@ -173,12 +173,12 @@ fn write_demo_folder(dir: &Path) -> f64 {
     for (k, caps) in virtual_frames.iter().enumerate() {
         let t = k as f64 / 100.0;
         let s = k as f64 / FRAMES as f64;
-        let (cx, cy) = (12.0 * (s * 6.28).sin(), 150.0 + 10.0 * (s * 3.14).sin());
+        let (cx, cy) = (12.0 * (s * std::f64::consts::TAU).sin(), 150.0 + 10.0 * (s * std::f64::consts::PI).sin());
         let half = radius + 10.0 - 0.5;
         let (l1, l2) = dexter_ik(-30.0, cx - half, cy, -1.0);
         let (r1, r2) = dexter_ik(30.0, cx + half, cy, 1.0);
         samples.push(format!(r#"{{"t": {t}, "q": [{l1}, {l2}, {r1}, {r2}]}}"#));
-        let theta = 0.6 * (s * 6.28).sin();
+        let theta = 0.6 * (s * std::f64::consts::TAU).sin();
         planned.push(format!("[{cx}, {cy}, {theta}]"));
         demonstrated.push(format!("[{}, {cy}, {theta}]", cx * 1.1));
         // Each robot tip presses on the ball toward its centre.
