@@ -254,7 +254,10 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
     println!("3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped", r.plan_frames_deviating, r.plan_out_of_plane_rms_mm);
     match r.robot_dropped_at {
         Some(t) => println!("4. the robot DROPPED the object at t = {t:.2} s"),
-        None => println!("4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS", r.robot_rms_mm, r.robot_rms_rad),
+        None => println!(
+            "4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS (run on the planar quasi-static object the planner assumes)",
+            r.robot_rms_mm, r.robot_rms_rad
+        ),
     }
     let times: Vec<String> = r.seconds.iter().map(|(s, t)| format!("{s} {t:.2} s")).collect();
     println!("time: {}", times.join(", "));
