@@ -5,19 +5,11 @@
 
 use waldo_calib::synth::{perturbed_profile, pinch_recording, SynthOptions};
 use waldo_calib::{calibrate, CalibOptions, Method, Selection};
-use waldo_hand::{Finger, GloveRow, HandData, HandModel, HandProfile};
+use waldo_hand::{Finger, GloveRow, HandProfile};
 
 fn rms_under(profile: &HandProfile, rows: &[GloveRow]) -> f64 {
-    let model = HandModel::new(*profile);
-    let mut d = HandData::new();
-    let ss: f64 = rows
-        .iter()
-        .map(|r| {
-            model.forward_record(&mut d, &r.record);
-            (d.tip(Finger::Thumb) - d.tip(r.pair.unwrap())).norm_squared()
-        })
-        .sum();
-    (ss / rows.len() as f64).sqrt()
+    let d = waldo_hand::pair_distances(profile, rows);
+    (d.iter().map(|(_, x, _)| x * x).sum::<f64>() / d.len() as f64).sqrt()
 }
 
 fn fit_rms(rows: &[GloveRow], method: Method) -> f64 {

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
+use waldo_hand::{Finger, GloveRecording, HandModel, HandProfile};
 
 use crate::demo::{Demo, DemoOptions};
 use crate::error::GloveError;
@@ -102,16 +102,7 @@ pub fn separation_set(wearer: &Wearer, opts: &SetOptions) -> Result<PinchSet, Gl
 
 /// Tip distances of pinch rows under a profile: (pair, thumb–pair distance, rod).
 pub fn pinch_distances(profile: &HandProfile, rec: &GloveRecording) -> Vec<(Finger, f64, Option<f64>)> {
-    let model = HandModel::new(*profile);
-    let mut data = HandData::new();
-    rec.rows
-        .iter()
-        .filter_map(|r| {
-            let pair = r.pair?;
-            model.forward_record(&mut data, &r.record);
-            Some((pair, (data.tip(Finger::Thumb) - data.tip(pair)).norm(), r.separation_mm))
-        })
-        .collect()
+    waldo_hand::pair_distances(profile, &rec.rows)
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {

@@ -325,6 +325,21 @@ impl HandModel {
     }
 }
 
+/// The distance between the thumb's tip and its `pair` finger's tip (the closure of
+/// Eq. 4-2) of every row that names a pair, in file order, with the row's pair and its
+/// known separation: the figure of merit of calibration and of the rod test.
+pub fn pair_distances(profile: &HandProfile, rows: &[crate::GloveRow]) -> Vec<(Finger, f64, Option<f64>)> {
+    let model = HandModel::new(*profile);
+    let mut data = HandData::new();
+    rows.iter()
+        .filter_map(|r| {
+            let pair = r.pair?;
+            model.forward_record(&mut data, &r.record);
+            Some((pair, (data.tip(Finger::Thumb) - data.tip(pair)).norm(), r.separation_mm))
+        })
+        .collect()
+}
+
 /// The abduction sensor whose gain is the finger's own `gain.abd` (spec §3).
 pub fn own_abduction_sensor(f: Finger) -> Sensor {
     match f {

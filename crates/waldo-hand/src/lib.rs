@@ -38,7 +38,7 @@ pub use error::HandError;
 pub use finger::Finger;
 pub use glove_csv::{GloveRecording, GloveRow};
 pub use ik::{FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
-pub use kinematics::{Frame, HandData, HandModel, ParamColumns};
+pub use kinematics::{pair_distances, Frame, HandData, HandModel, ParamColumns};
 pub use profile::{HandProfile, ParamId, ParamKind, PROFILE_FORMAT};
 pub use sensors::{
     joints_from_sensors, sensors_from_joints, FingerJoints, GloveRecord, HandJoints, Sensor,

@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 
 use waldo_calib::separation::separation_test;
-use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile, ParamId};
+use waldo_hand::{Finger, GloveRecording, HandProfile, ParamId};
 use waldo_plot::{
     calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath,
     PoseSample, RodPoint, SeparationSeries,
@@ -39,16 +39,7 @@ fn samples(t: &Trajectory) -> Vec<PoseSample> {
 
 /// Distance between the thumb tip and the `pair` tip (default index) of every row.
 fn pair_distances(rec: &GloveRecording, profile: &HandProfile) -> Vec<(Finger, f64)> {
-    let model = HandModel::new(*profile);
-    let mut data = HandData::new();
-    rec.rows
-        .iter()
-        .map(|r| {
-            model.forward_record(&mut data, &r.record);
-            let f = r.pair.unwrap_or(Finger::Index);
-            (f, (data.tip(Finger::Thumb) - data.tip(f)).norm())
-        })
-        .collect()
+    waldo_hand::pair_distances(profile, &rec.rows).into_iter().map(|(f, d, _)| (f, d)).collect()
 }
 
 /// The separation test (`waldo_calib::separation::separation_test`) of a rod recording

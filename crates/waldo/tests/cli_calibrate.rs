@@ -41,16 +41,10 @@ fn calibrate_prints_the_report_and_writes_the_profile() {
     let fitted = HandProfile::read(&out).expect("the profile parses");
     assert_ne!(fitted, HandProfile::default());
     // rms_mm is the closure under the written profile.
-    let model = HandModel::new(fitted);
-    let mut d = HandData::new();
     let rows = GloveRecording::read(Path::new(&rec)).unwrap().rows;
-    let ss: f64 = rows
-        .iter()
-        .map(|r| {
-            model.forward_record(&mut d, &r.record);
-            (d.tip(Finger::Thumb) - d.tip(r.pair.unwrap())).norm_squared()
-        })
-        .sum();
+    let dist = waldo_hand::pair_distances(&fitted, &rows);
+    assert_eq!(dist.len(), rows.len());
+    let ss: f64 = dist.iter().map(|(_, x, _)| x * x).sum();
     assert!(((ss / rows.len() as f64).sqrt() - v["rms_mm"].as_f64().unwrap()).abs() < 1e-9);
 
     // Offsets only, with a plot; the text report goes to stdout.
