@@ -1,19 +1,29 @@
-//! Simulated execution of a robot program: the robot's fingertips drive a quasi-static
-//! object, and the object motion that results is compared with the demonstration.
+//! Simulated execution of a robot program: the robot's fingertips drive the tracker's
+//! own quasi-static object model (`waldo_track`, Sec. 6.3), and the object motion that
+//! results is compared with the demonstration.
 //!
-//! The object model is quasi-static, as the tracker's (Sec. 6.3), in the robot's plane:
-//! each fingertip that presses into the object pushes it with a virtual spring along the
-//! contact normal (springs only push), the normal forces balance, and fingers that do
-//! not slide roll on the object (R·Δβ_obj + r·Δα_tip = 0) with friction carrying the
-//! tangential force. Two pinching fingers alone leave the object's sideways position
-//! undetermined by the springs (the "watermelon seed" direction of Sec. 6.3.1); the
-//! rolling contacts fix it. A finger that stops pressing has let go, the object is
-//! dropped, and the run stops there and says when (Sec. 7.2.1: the robot should notice a
-//! drop and call the human). Where the two rolling contacts cannot agree on the
-//! rotation, a finger slips; the slip is reported.
+//! The robot's plane is the x–y plane of the base frame (z = 0); its fingertips are the
+//! tracker's commanded tips (digit 0 ← robot finger 0, digit 1 ← robot finger 1, the
+//! other digits never touch), placed by the program's joints through forward
+//! kinematics, so the squeeze the program commands presses them into the object. Every
+//! stage of the tracker then runs unchanged: the pose solve of zero net spring force and
+//! moment (A, Eq. 6-1, 6-2; springs only push, two contacts do not turn the object about
+//! their line), contact release (B), sliding out of the friction cone (C, Eq. 6-3, 6-4)
+//! and rolling (E, Eq. 6-5..6-14), with the fingertip frames from the robot's own
+//! inverse kinematics ([`RobotTipFrames`]) in place of the human finger IK. The planner
+//! computes its joints with a planar rolling model of its own; this run checks it against
+//! the independent three-dimensional model.
+//!
+//! A finger that stops pressing has let go: the object is dropped, and the run stops
+//! there and says when (Sec. 7.2.1: the robot should notice a drop and call the human).
+//! Slides are counted and the first one's time reported.
 
-use nalgebra::{Point2, Vector2};
-use waldo_robot::{wrap, RobotModel};
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use waldo_robot::{wrap, RobotFinger, RobotModel};
+use waldo_scene::{Scene, Shape, Sphere};
+use waldo_track::{step_commanded, TipFrames, TrackModel, TrackOptions, TrackState};
 
 use crate::planner::Pose2;
 use crate::program::Program;
@@ -21,12 +31,19 @@ use crate::program::Program;
 /// The outcome of running a program.
 #[derive(Debug, Clone)]
 pub struct Execution {
-    /// The object's pose per sample (up to a drop).
+    /// The object's pose in the robot's plane per sample (up to a drop).
     pub poses: Vec<Pose2>,
     /// Time of the drop, if the grasp was lost.
     pub dropped_at: Option<f64>,
-    /// Largest disagreement of the two rolling contacts about the rotation (rad).
-    pub max_slip_rad: f64,
+    /// Steps in which a fingertip slid on the object, and the first one's time.
+    pub slides: u64,
+    pub first_slide_t: Option<f64>,
+    /// Largest distance of the object's centre from the robot's plane (mm) and largest
+    /// tilt of its plane normal (rad): zero for a planar hand, up to rounding.
+    pub max_out_of_plane_mm: f64,
+    pub max_tilt_rad: f64,
+    /// Largest fingertip force over the run (N), to hold against the robot's sensor range.
+    pub max_force_n: f64,
 }
 
 /// Compare an executed motion with the demonstrated one (in the robot plane).
@@ -59,80 +76,145 @@ pub fn compare(got: &[Pose2], want: &[Pose2]) -> Reproduction {
     r
 }
 
+/// The physical figures of a simulated run that the program does not carry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExecuteOptions {
+    /// μ between the robot's fingertips and the object (rubber pads: 1).
+    pub friction: f64,
+    /// The fingertips' impedance k (N/mm): a squeeze of s mm presses with k·s N.
+    pub stiffness: f64,
+}
+
+impl Default for ExecuteOptions {
+    fn default() -> Self {
+        ExecuteOptions { friction: 1.0, stiffness: 0.5 }
+    }
+}
+
+/// Why a program cannot be run.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum ExecuteError {
+    #[error("robot {robot}: the simulated run needs two fingers of two joints each and equal fingertip radii ({why})")]
+    Robot { robot: String, why: String },
+    #[error("the object's radius {0} mm is not a positive number")]
+    Radius(f64),
+    #[error("sample {sample} (t = {t} s): {why}")]
+    Step { sample: usize, t: f64, why: String },
+}
+
+/// The fingertip frames of a planar robot hand for the tracker's rolling step: the
+/// finger is rigid and stands where its joints put it, the pad taking up the squeeze,
+/// so a digit's fingertip frame is that of its commanded tip, by the finger's two-link
+/// IK (the elbow branch nearest the middle of the joint ranges, the one the ranges
+/// allow); the frame turns with the last link about the plane normal z.
+pub struct RobotTipFrames {
+    fingers: [RobotFinger; 2],
+    mid: [[f64; 2]; 2],
+}
+
+impl RobotTipFrames {
+    pub fn new(robot: &RobotModel) -> Result<Self, ExecuteError> {
+        let bad = |why: String| ExecuteError::Robot { robot: robot.name.clone(), why };
+        if robot.fingers.len() != 2 {
+            return Err(bad(format!("it has {} fingers", robot.fingers.len())));
+        }
+        if let Some(f) = robot.fingers.iter().find(|f| f.dof() != 2) {
+            return Err(bad(format!("finger {} has {} joints", f.name, f.dof())));
+        }
+        let (r0, r1) = (robot.fingers[0].tip_radius, robot.fingers[1].tip_radius);
+        if (r0 - r1).abs() > 1e-12 {
+            return Err(bad(format!("fingertip radii {r0} and {r1} mm")));
+        }
+        let mid = |f: &RobotFinger| {
+            let m = f.mid_range();
+            [m[0], m[1]]
+        };
+        Ok(RobotTipFrames { mid: [mid(&robot.fingers[0]), mid(&robot.fingers[1])], fingers: [robot.fingers[0].clone(), robot.fingers[1].clone()] })
+    }
+}
+
+impl TipFrames for RobotTipFrames {
+    fn tip_rotation(&self, digit: usize, _tip: &Point3<f64>, commanded: &Point3<f64>) -> Option<Matrix3<f64>> {
+        let f = self.fingers.get(digit)?;
+        // The finger stands where its joints put it (the pad takes up the squeeze).
+        let (q, excess) = f.ik_unlimited(nalgebra::Point2::new(commanded.x, commanded.y), &self.mid[digit])?;
+        if excess > 1e-6 {
+            return None;
+        }
+        let phi = f.base_angle + q[0] + q[1];
+        Some(*UnitQuaternion::from_axis_angle(&Vector3::z_axis(), phi).to_rotation_matrix().matrix())
+    }
+}
+
+fn planar(pose: &Isometry3<f64>) -> Pose2 {
+    let r = pose.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    Pose2 { x: pose.translation.x, y: pose.translation.y, theta: m[(1, 0)].atan2(m[(0, 0)]) }
+}
+
 /// Run `program` on `robot` holding a round object of `radius` that starts at `start`.
-pub fn execute(program: &Program, robot: &RobotModel, radius: f64, start: Pose2) -> Execution {
-    let fingers = &robot.fingers;
-    let mut c = Point2::new(start.x, start.y);
+pub fn execute(program: &Program, robot: &RobotModel, radius: f64, start: Pose2) -> Result<Execution, ExecuteError> {
+    execute_with(program, robot, radius, start, &ExecuteOptions::default())
+}
+
+/// [`execute`] with the physical figures given.
+pub fn execute_with(program: &Program, robot: &RobotModel, radius: f64, start: Pose2, opts: &ExecuteOptions) -> Result<Execution, ExecuteError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(ExecuteError::Radius(radius));
+    }
+    let frames = RobotTipFrames::new(robot)?;
+    let scene = Scene {
+        object: Shape::Sphere(Sphere { radius }),
+        pose: Isometry3::from_parts(
+            Translation3::new(start.x, start.y, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), start.theta),
+        ),
+        fingertip_radius: robot.fingers[0].tip_radius,
+        friction: opts.friction,
+        stiffness: opts.stiffness,
+        contacts: Some([true, true, false, false, false]),
+    };
+    // The robot's fingertips are where its joints put them: no glove filter, and no
+    // first-record offsets to remove (those are a calibrated human hand's).
+    let options = TrackOptions { fingers: [true, true, false, false, false], compensate_offsets: false, ..TrackOptions::default() };
+    let model = TrackModel::with_tip_frames(scene, options, Arc::new(frames));
+    let mut state = TrackState::new(&model);
+    // The digits that take no part stay far from the object.
+    let mut tips = [Point3::new(0.0, 0.0, -1e4); 5];
+    let mut run = Execution {
+        poses: Vec::with_capacity(program.samples.len()),
+        dropped_at: None,
+        slides: 0,
+        first_slide_t: None,
+        max_out_of_plane_mm: 0.0,
+        max_tilt_rad: 0.0,
+        max_force_n: 0.0,
+    };
     let mut theta = start.theta;
-    let mut poses = Vec::with_capacity(program.samples.len());
-    let mut beta_obj0 = [0.0; 2];
-    let mut alpha0 = [0.0; 2];
-    let mut max_slip = 0.0_f64;
-    let mut dropped_at = None;
     for (i, s) in program.samples.iter().enumerate() {
-        // Commanded fingertips and their last-link directions (forward kinematics).
-        let mut tips = [Point2::origin(); 2];
-        let mut phis = [0.0; 2];
         let mut off = 0;
-        for (k, f) in fingers.iter().take(2).enumerate() {
-            let (p, phi) = f.tip(&s.q[off..off + f.dof()]);
-            tips[k] = p;
-            phis[k] = phi;
+        for (k, f) in robot.fingers.iter().enumerate() {
+            let (p, _) = f.tip(&s.q[off..off + f.dof()]);
+            tips[k] = Point3::new(p.x, p.y, 0.0);
             off += f.dof();
         }
-        // The object's pose: each finger presses along its contact normal with the same
-        // force (the springs' normal balance, s_left = s_right), and each rolls without
-        // slipping, which ties the object's rotation to that finger's motion; friction
-        // carries the tangential part. Unknown: the centre c; two equations:
-        //   θ_left(c) = θ_right(c),   |c − p_left| − r_left = |c − p_right| − r_right.
-        let reach = |k: usize| radius + fingers[k].tip_radius;
-        let theta_of = |c: Point2<f64>, k: usize, b0: &[f64; 2], a0: &[f64; 2]| -> f64 {
-            let d = tips[k] - c;
-            let beta = d.y.atan2(d.x);
-            let alpha = wrap(beta + std::f64::consts::PI - phis[k]);
-            // R (β − θ − β_obj0) + r (α − α0) = 0  ⇒  θ
-            beta - b0[k] + fingers[k].tip_radius / radius * wrap(alpha - a0[k])
-        };
-        if i == 0 {
-            for k in 0..2 {
-                let d = tips[k] - c;
-                let beta = d.y.atan2(d.x);
-                beta_obj0[k] = wrap(beta - theta);
-                alpha0[k] = wrap(beta + std::f64::consts::PI - phis[k]);
-            }
-        }
-        let resid = |c: Point2<f64>| -> Vector2<f64> {
-            Vector2::new(
-                wrap(theta_of(c, 0, &beta_obj0, &alpha0) - theta_of(c, 1, &beta_obj0, &alpha0)) * radius,
-                ((c - tips[0]).norm() - reach(0)) - ((c - tips[1]).norm() - reach(1)),
-            )
-        };
-        for _ in 0..30 {
-            let r = resid(c);
-            if r.norm() < 1e-11 {
-                break;
-            }
-            let h = 1e-6;
-            let jx = (resid(c + Vector2::new(h, 0.0)) - resid(c - Vector2::new(h, 0.0))) / (2.0 * h);
-            let jy = (resid(c + Vector2::new(0.0, h)) - resid(c - Vector2::new(0.0, h))) / (2.0 * h);
-            let j = nalgebra::Matrix2::from_columns(&[jx, jy]);
-            let Some(step) = j.try_inverse().map(|inv| inv * r) else { break };
-            let n = step.norm();
-            c -= if n > 5.0 { step * (5.0 / n) } else { step };
-        }
-        let slip = resid(c)[0].abs() / radius;
-        max_slip = max_slip.max(slip);
-        let depth = [reach(0) - (c - tips[0]).norm(), reach(1) - (c - tips[1]).norm()];
-        if depth.iter().any(|d| *d <= 0.0) || !c.coords.iter().all(|v| v.is_finite()) {
-            dropped_at = Some(s.t);
+        step_commanded(&model, &mut state, &tips).map_err(|e| ExecuteError::Step { sample: i, t: s.t, why: e.to_string() })?;
+        let rec = state.record();
+        if !(rec.pushing[0] && rec.pushing[1]) {
+            run.dropped_at = Some(s.t);
             break;
         }
-        let th = theta_of(c, 0, &beta_obj0, &alpha0);
-        if i > 0 {
-            // Keep θ continuous across the ±π seam.
-            theta += wrap(th - theta);
+        if rec.slid[0] || rec.slid[1] {
+            run.slides += 1;
+            run.first_slide_t.get_or_insert(s.t);
         }
-        poses.push(Pose2 { x: c.x, y: c.y, theta });
+        run.max_out_of_plane_mm = run.max_out_of_plane_mm.max(rec.pose.translation.z.abs());
+        run.max_tilt_rad = run.max_tilt_rad.max((rec.pose.rotation * Vector3::z()).angle(&Vector3::z()));
+        run.max_force_n = run.max_force_n.max(rec.forces[0].norm()).max(rec.forces[1].norm());
+        let p = planar(&rec.pose);
+        // Keep θ continuous across the ±π seam.
+        theta += wrap(p.theta - theta);
+        run.poses.push(Pose2 { theta, ..p });
     }
-    Execution { poses, dropped_at, max_slip_rad: max_slip }
+    Ok(run)
 }

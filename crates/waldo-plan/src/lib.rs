@@ -9,13 +9,14 @@
 //!   virtual-finger grasp mapping, the demonstration brought into the robot's plane and
 //!   workspace, rolling fingertips, and the nearest feasible motion under per-axis
 //!   priority weights where the demonstration cannot be followed.
-//! - [`execute`]: the program run against a quasi-static object, compared with the
-//!   demonstration; dropped grasps are noticed.
+//! - [`execute`]: the program run against the tracker's quasi-static object model
+//!   (`waldo_track`, driven by the robot's fingertips), compared with the
+//!   demonstration; dropped grasps and slides are noticed.
 
 pub mod execute;
 pub mod planner;
 pub mod program;
 
-pub use execute::{compare, execute, Execution, Reproduction};
+pub use execute::{compare, execute, execute_with, ExecuteError, ExecuteOptions, Execution, Reproduction, RobotTipFrames};
 pub use planner::{plan, Demonstration, Deviation, Plan, PlanError, PlanOptions, PlaneMapping, Pose2, Priority};
 pub use program::{Event, EventKind, Program, ProgramError, ProgramObject, Sample, PROGRAM_FORMAT};

@@ -42,7 +42,7 @@ fn a_demonstration_inside_the_workspace_is_reproduced() {
     // The program is valid for the robot (limits, time order).
     plan.program.validate(&robot, "plan").unwrap();
     // Running it moves the object as demonstrated.
-    let run = execute(&plan.program, &robot, demo.radius, start_of(&plan));
+    let run = execute(&plan.program, &robot, demo.radius, start_of(&plan)).unwrap();
     assert!(run.dropped_at.is_none());
     let r = compare(&run.poses, &plan.demo);
     assert!(r.max_mm < 1.0 && r.max_rad < 0.02, "{r:?}");
@@ -68,7 +68,7 @@ fn priority_weights_choose_which_axes_are_kept() {
     assert!(pos(&b) < pos(&a), "position kept better when it weighs more: {a:?} vs {b:?}");
     // Each plan still runs without dropping the object.
     for p in [&keep_rot, &keep_pos] {
-        let run = execute(&p.program, &robot, demo.radius, p.planned[0]);
+        let run = execute(&p.program, &robot, demo.radius, p.planned[0]).unwrap();
         assert!(run.dropped_at.is_none());
         let r = compare(&run.poses, &p.planned);
         assert!(r.max_mm < 1.0 && r.max_rad < 0.02, "the robot does what was planned: {r:?}");
@@ -95,6 +95,30 @@ fn releasing_the_fingers_is_an_event_and_opening_drops_the_object() {
         s.q[2] = f.joints[0].max;
         s.q[3] = f.joints[1].min;
     }
-    let run = execute(&prog, &robot, demo.radius, p.planned[0]);
+    let run = execute(&prog, &robot, demo.radius, p.planned[0]).unwrap();
     assert!((run.dropped_at.unwrap() - 1.0).abs() < 1e-9, "{:?}", run.dropped_at);
+}
+
+#[test]
+fn the_run_is_the_trackers_object_model_and_notices_slides() {
+    let robot = RobotModel::dexter();
+    let demo = sphere_demo(0.25, 8.0, 10.0);
+    let p = plan(&demo, &robot, &PlanOptions::default()).unwrap();
+    // Rubber pads: the fingers roll, nothing slides, the object stays in the plane and
+    // the grip force is the impedance times the squeeze, inside Dexter's 5 N.
+    let run = execute(&p.program, &robot, demo.radius, p.planned[0]).unwrap();
+    assert_eq!(run.slides, 0);
+    assert!(run.max_out_of_plane_mm < 1e-9 && run.max_tilt_rad < 1e-9, "{run:?}");
+    let k = waldo_plan::ExecuteOptions::default().stiffness;
+    assert!((run.max_force_n - k * p.program.squeeze_mm).abs() < 0.05 * k * p.program.squeeze_mm, "{}", run.max_force_n);
+    assert!(run.max_force_n <= robot.force_max_n);
+    // Nearly frictionless pads: the contacts leave the friction cone once the rolling
+    // turns them off the line through the centre, and the run says so.
+    let slippery = waldo_plan::ExecuteOptions { friction: 0.005, ..Default::default() };
+    let run = waldo_plan::execute_with(&p.program, &robot, demo.radius, p.planned[0], &slippery).unwrap();
+    assert!(run.slides > 0, "{run:?}");
+    assert!(run.first_slide_t.unwrap() > 0.0);
+    // A hand the run cannot model is refused in one line.
+    let err = execute(&p.program, &RobotModel::explorer(), demo.radius, p.planned[0]).unwrap_err();
+    assert!(err.to_string().contains("two joints"), "{err}");
 }

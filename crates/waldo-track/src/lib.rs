@@ -13,6 +13,10 @@
 //!   [`roll`] (E), [`finish`] (F); [`TrackState::record`] publishes the result.
 //! - [`pose`]: the quasi-static equilibrium of Eq. 6-1, 6-2 (closed form and the
 //!   thesis's iteration); [`roll`](mod@roll): the rolling search of Eq. 6-5..6-14.
+//! - The virtual fingertips may belong to another hand: [`TrackModel::with_tip_frames`]
+//!   takes their orientations from a [`TipFrames`] (a robot hand's kinematics), and
+//!   [`step_commanded`] takes its commanded tips, so that a robot program runs against
+//!   the very object model that tracked the demonstration (Ch. 7).
 //! - [`dynamic`]: the force-based virtual object (f = ma) that the thesis argues
 //!   against, for comparison; [`metrics`]: errors against a true trajectory;
 //!   [`synth`]: synthetic demonstrations with ground truth for tests and benchmarks.
@@ -87,5 +91,5 @@ pub use error::TrackError;
 pub use filter::{FilterState, TipFilter};
 pub use tracker::{
     begin_step, commanded_hand, finish, roll, slide, solve_pose, step, step_commanded, update_contacts, FingerState, StepRecord, TrackModel,
-    ThumbReference, TrackOptions, TrackState, TrackStats,
+    ThumbReference, TipFrames, TrackOptions, TrackState, TrackStats,
 };

@@ -87,21 +87,60 @@ impl Default for TrackOptions {
     }
 }
 
+/// Fingertip frames from a hand other than the human one (a robot hand, Ch. 7): what
+/// the rolling step (E) and Step F need of the virtual hand's kinematics, the
+/// orientation of a digit's fingertip frame when its fingertip point (cap centre) is at
+/// a given place. The human hand's own is its finger IK (Sec. 4.3), used when a
+/// [`TrackModel`] has no `TipFrames`.
+pub trait TipFrames: Send + Sync {
+    /// The fingertip frame's orientation (base frame) of digit `digit` (thumb = 0) with
+    /// its virtual fingertip point at `tip` while commanded to `commanded` (base frame),
+    /// or `None` where the digit cannot reach. A rigid finger with a compliant pad
+    /// stands where it is commanded, and may answer from `commanded` alone; the human
+    /// virtual hand's answer is the posture that puts the fingertip at `tip`. It must
+    /// not allocate: it runs inside the step.
+    fn tip_rotation(&self, digit: usize, tip: &Point3<f64>, commanded: &Point3<f64>) -> Option<Matrix3<f64>>;
+}
+
 /// The immutable model of a tracking run: the scene, the hand model of the calibrated
-/// profile, the options.
-#[derive(Debug, Clone)]
+/// profile, the options, and optionally the fingertip frames of another hand.
+#[derive(Clone)]
 pub struct TrackModel {
     pub scene: Scene,
     pub hand: HandModel,
     pub options: TrackOptions,
     pub(crate) fingers_ik: FingerSolver,
+    /// When set, the virtual fingertips' orientations come from here instead of the
+    /// human hand's IK: the commanded tips are then given directly
+    /// ([`step_commanded`]) and the virtual postures are not kept.
+    pub tip_frames: Option<std::sync::Arc<dyn TipFrames>>,
+}
+
+impl std::fmt::Debug for TrackModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TrackModel")
+            .field("scene", &self.scene)
+            .field("hand", &self.hand)
+            .field("options", &self.options)
+            .field("tip_frames", &self.tip_frames.as_ref().map(|_| "given"))
+            .finish()
+    }
 }
 
 impl TrackModel {
     pub fn new(scene: Scene, profile: HandProfile, options: TrackOptions) -> Self {
         let hand = HandModel::new(profile);
         let fingers_ik = FingerSolver::new(&hand);
-        TrackModel { scene, hand, options, fingers_ik }
+        TrackModel { scene, hand, options, fingers_ik, tip_frames: None }
+    }
+
+    /// A model whose fingertips belong to another hand (a robot's, driven by
+    /// [`step_commanded`]): the same object model (A–F), with the fingertip frames for
+    /// rolling from `frames`. Digits that `options.fingers` leaves out never touch.
+    pub fn with_tip_frames(scene: Scene, options: TrackOptions, frames: std::sync::Arc<dyn TipFrames>) -> Self {
+        let mut m = TrackModel::new(scene, HandProfile::default(), options);
+        m.tip_frames = Some(frames);
+        m
     }
 }
 
@@ -738,8 +777,13 @@ fn roll_with(m: &TrackModel, d: &mut TrackState, roll_opts: &RollOptions) {
         let (hand, solver, opts) = (&m.hand, &m.fingers_ik, &m.options.thumb_ik);
         let scratch = &mut d.scratch;
         let cache = &mut d.ik_cache[i];
+        let frames = m.tip_frames.as_deref();
+        let commanded = d.commanded[i];
         let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
             let world = pose * a;
+            if let Some(frames) = frames {
+                return Some(rot_t.transpose() * frames.tip_rotation(i, &world, &commanded)?);
+            }
             let (rot_w, posture) = place_tip(hand, solver, f, &world, refj, opts, scratch)?;
             *cache = Some((world, rot_w, posture));
             Some(rot_t.transpose() * rot_w)
@@ -780,6 +824,10 @@ fn roll_with(m: &TrackModel, d: &mut TrackState, roll_opts: &RollOptions) {
 fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
     let r = m.scene.fingertip_radius;
     let rot_t = *d.pose.rotation.to_rotation_matrix().matrix();
+    if let Some(frames) = m.tip_frames.as_deref() {
+        place_given_fingers(m, d, frames);
+        return;
+    }
     for f in Finger::ALL {
         let i = f.index();
         if d.fingers[i].contact {
@@ -818,6 +866,26 @@ fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
             let rot_cmd = *d.cmd_data.tip_frame(f).rotation.matrix();
             d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_cmd;
         }
+    }
+}
+
+/// [`place_virtual_fingers`] for fingertip frames given by another hand: the virtual
+/// tips, their orientations (kept from before where the hand cannot reach) and the
+/// fingertip contact points; free digits follow their commanded tips.
+fn place_given_fingers(m: &TrackModel, d: &mut TrackState, frames: &dyn TipFrames) {
+    let r = m.scene.fingertip_radius;
+    let rot_t = *d.pose.rotation.to_rotation_matrix().matrix();
+    for i in 0..5 {
+        let world = if d.fingers[i].contact { d.pose * d.fingers[i].tip_obj } else { d.commanded[i] };
+        match frames.tip_rotation(i, &world, &d.commanded[i]) {
+            Some(rot_w) => d.fingers[i].tip_rot_obj = rot_t.transpose() * rot_w,
+            None if d.fingers[i].contact => d.stats.ik_failures += 1,
+            None => {}
+        }
+        d.virtual_tips[i] = world;
+        let st = &mut d.fingers[i];
+        // Eq. 6-5: the contact point in the fingertip frame.
+        st.contact_tip = Point3::from(st.tip_rot_obj.transpose() * (-st.normal_obj * r));
     }
 }
 

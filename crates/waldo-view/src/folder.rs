@@ -332,7 +332,7 @@ pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), View
 pub fn simulate(program: &Program, robot: &RobotModel) -> Option<Execution> {
     let obj = program.object.as_ref()?;
     let start = obj.planned.first().map(|p| Pose2 { x: p[0], y: p[1], theta: p[2] })?;
-    Some(execute(program, robot, obj.radius, start))
+    execute(program, robot, obj.radius, start).ok()
 }
 
 /// Index of the last program sample at or before time `t` (0 before the first).

@@ -70,6 +70,9 @@ pub struct DemoReport {
     pub robot_rms_mm: f64,
     pub robot_rms_rad: f64,
     pub robot_dropped_at: Option<f64>,
+    /// Steps in which a robot fingertip slid, and the largest fingertip force (N).
+    pub robot_slides: u64,
+    pub robot_max_force_n: f64,
     /// Wall time per stage (s).
     pub seconds: Vec<(String, f64)>,
     /// The plots written (SVG).
@@ -215,6 +218,8 @@ pub fn run_demo(
         robot_rms_mm: vs_demo.rms_mm,
         robot_rms_rad: vs_demo.rms_rad,
         robot_dropped_at: exec.dropped_at,
+        robot_slides: exec.slides,
+        robot_max_force_n: exec.max_force_n,
         seconds: st.times.clone(),
         plots: plots.iter().map(|p| p.display().to_string()).collect(),
     };
@@ -255,8 +260,8 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
     match r.robot_dropped_at {
         Some(t) => println!("4. the robot DROPPED the object at t = {t:.2} s"),
         None => println!(
-            "4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS (run on the planar quasi-static object the planner assumes)",
-            r.robot_rms_mm, r.robot_rms_rad
+            "4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS on the tracker's object model; {} slides, fingertip forces up to {:.2} N",
+            r.robot_rms_mm, r.robot_rms_rad, r.robot_slides, r.robot_max_force_n
         ),
     }
     let times: Vec<String> = r.seconds.iter().map(|(s, t)| format!("{s} {t:.2} s")).collect();

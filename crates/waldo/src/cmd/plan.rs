@@ -159,7 +159,7 @@ pub fn execute_program(prog: &Program, robot: &RobotModel) -> Result<(waldo_plan
     let Some(obj) = &prog.object else { bail!("the program names no object to run against (plan it with `waldo plan`)") };
     let planned: Vec<Pose2> = obj.planned.iter().map(pose).collect();
     let demonstrated: Vec<Pose2> = obj.demonstrated.iter().map(pose).collect();
-    let run = execute(prog, robot, obj.radius, planned[0]);
+    let run = execute(prog, robot, obj.radius, planned[0])?;
     let vs_plan = compare(&run.poses, &planned);
     let vs_demo = compare(&run.poses, &demonstrated);
     Ok((run, vs_plan, vs_demo))
@@ -173,7 +173,10 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
         return print_json(&json!({
             "samples": run.poses.len(),
             "dropped_at": run.dropped_at,
-            "max_slip_rad": run.max_slip_rad,
+            "slides": run.slides,
+            "first_slide_t": run.first_slide_t,
+            "max_force_n": run.max_force_n,
+            "max_out_of_plane_mm": run.max_out_of_plane_mm,
             "vs_plan": {"rms_mm": vs_plan.rms_mm, "rms_rad": vs_plan.rms_rad, "max_mm": vs_plan.max_mm, "max_rad": vs_plan.max_rad},
             "vs_demonstration": {"rms_mm": vs_demo.rms_mm, "rms_rad": vs_demo.rms_rad, "max_mm": vs_demo.max_mm, "max_rad": vs_demo.max_rad},
         }));
