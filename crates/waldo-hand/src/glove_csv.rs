@@ -264,7 +264,7 @@ mod tests {
         bad[5] = "inf";
         assert!(read(&format!("{}\n{}\n", header(), bad.join(","))).is_err());
 
-        let e = read(&format!("{}\n{}\n", header(), vec!["0"; 10].join(","))).unwrap_err().to_string();
+        let e = read(&format!("{}\n{}\n", header(), ["0"; 10].join(","))).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains(SENSOR_NAMES[10]), "{e}");
 
         let e = read(&format!("{},pair\n{},thumb\n", header(), zeros())).unwrap_err().to_string();

@@ -26,6 +26,10 @@
 //! assert!((tip.x - (88.0 + 43.5 + 24.7 + 19.7)).abs() < 1e-12);
 //! ```
 
+// `!(x > 0.0)` is how a NaN is refused along with the out-of-range; index loops follow
+// the equations' subscripts.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod error;
 pub mod finger;
 pub mod glove_csv;

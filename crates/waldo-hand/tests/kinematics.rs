@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! Forward kinematics, Jacobians and inverse kinematics against independent references:
 //! closed-form poses, central finite differences, and FK(IK(x)) = x.
 
@@ -214,8 +215,7 @@ proptest! {
         let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.5 + 0.3 * ju[2], 0.45 + 0.3 * ju[3]);
         let (tw, _, _) = m.thumb_mctwist_of(tr, abd).unwrap();
         let truth = ThumbJoints { tr, abd, mctwist: tw, mpj, ij };
-        let mut j = HandJoints::default();
-        j.thumb = truth;
+        let mut j = HandJoints { thumb: truth, ..Default::default() };
         m.forward(&mut d, &j);
         let target = d.tip(Finger::Thumb);
         // A reference near the truth (the virtual hand's last posture, say). Far from it,

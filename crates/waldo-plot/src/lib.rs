@@ -24,6 +24,10 @@
 //! assert!(svg.as_str().starts_with("<?xml"));
 //! ```
 
+// `!(x > 0.0)` is how a NaN is refused along with the out-of-range; index loops follow
+// the equations' subscripts.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod axis;
 pub mod error;
 pub mod figure;

@@ -157,6 +157,7 @@ impl Canvas {
     }
 
     /// Text at a point; `rotate` in degrees about that point.
+    #[allow(clippy::too_many_arguments)]
     pub fn text(&mut self, x: f64, y: f64, s: &str, size: f64, anchor: Anchor, rotate: f64, style: &str) {
         let tr = if rotate != 0.0 {
             format!(r#" transform="rotate({} {} {})""#, px(rotate), px(x), px(y))

@@ -131,7 +131,7 @@ fn write_demo_folder(dir: &Path) -> f64 {
         }
         let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.6 * (s * std::f64::consts::TAU).sin());
         truth_csv.push_str(&pose_row(t, &centre, &q, "1,1,0,0,0"));
-        let err = Vector3::new(1.5 * (s * 5.0).sin(), 0.5, -1.0 * (s * 3.0).cos());
+        let err = Vector3::new(1.5 * (s * 5.0).sin(), 0.5, -(s * 3.0).cos());
         let qe = q * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05);
         tracked_csv.push_str(&pose_row(t, &(centre + err), &qe, "1,1,0,0,0"));
         glove.rows.push(glove_row(&truth, &j, Some(t), 0.0));
