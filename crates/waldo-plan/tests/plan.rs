@@ -108,7 +108,7 @@ fn the_run_is_the_trackers_object_model_and_notices_slides() {
     // the grip force is the impedance times the squeeze, inside Dexter's 5 N.
     let run = execute(&p.program, &robot, demo.radius, p.planned[0]).unwrap();
     assert_eq!(run.slides, 0);
-    assert!(run.max_out_of_plane_mm < 1e-9 && run.max_tilt_rad < 1e-9, "{run:?}");
+    assert!(run.max_out_of_plane_mm < 1e-9 && run.max_tilt_rad < 1e-9, "{} mm, {} rad", run.max_out_of_plane_mm, run.max_tilt_rad);
     let k = waldo_plan::ExecuteOptions::default().stiffness;
     assert!((run.max_force_n - k * p.program.squeeze_mm).abs() < 0.05 * k * p.program.squeeze_mm, "{}", run.max_force_n);
     assert!(run.max_force_n <= robot.force_max_n);
@@ -116,7 +116,7 @@ fn the_run_is_the_trackers_object_model_and_notices_slides() {
     // turns them off the line through the centre, and the run says so.
     let slippery = waldo_plan::ExecuteOptions { friction: 0.005, ..Default::default() };
     let run = waldo_plan::execute_with(&p.program, &robot, demo.radius, p.planned[0], &slippery).unwrap();
-    assert!(run.slides > 0, "{run:?}");
+    assert!(run.slides > 0, "no slide with μ = 0.005 (dropped at {:?})", run.dropped_at);
     assert!(run.first_slide_t.unwrap() > 0.0);
     // A hand the run cannot model is refused in one line.
     let err = execute(&p.program, &RobotModel::explorer(), demo.radius, p.planned[0]).unwrap_err();
