@@ -7,10 +7,14 @@
 //!
 //! 1. the true fingertips roll on the object without slipping (the fine-step
 //!    integration of the private `rolling` module), or follow their scripted path while sliding or
-//!    in the air;
+//!    in the air; an object held by two digits only does not spin about the line
+//!    through their fingertip points (nothing the fingers do resists or drives that
+//!    spin), so the scripted rotation loses that component (`SpinFree`);
 //! 2. the measured (commanded) fingertips are the true ones pushed into the object by a
 //!    grip squeeze whose forces and moments balance (the private `grip` module), so the true pose
-//!    is the equilibrium of the tracker's virtual springs (Eq. 6-1, 6-2);
+//!    is the equilibrium of the tracker's virtual springs (Eq. 6-1, 6-2); a sliding
+//!    finger drags with Coulomb's kinetic friction, its force on the cone's edge, and
+//!    the holding fingers' pads carry the drag;
 //! 3. the commanded joints come from the inverse kinematics of the commanded tips
 //!    (Sec. 4.3; the thumb nearest its true posture), and the glove records from the
 //!    wearer's sensor model.
@@ -23,7 +27,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{Finger, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
 
-use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
+use crate::digit::{finger_joints, finger_q, kin, thumb_joints, thumb_q};
 use crate::error::GloveError;
 use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
 use crate::plan::Grasp;
@@ -389,7 +393,14 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
     let r = opts.fingertip_radius;
     let surface = Surface::of(&script.shape).ok_or_else(|| sim("only spheres and cylinders can be scripted".into()))?;
     let initial = grasp.initial;
-    let pose = |t: f64| wave_pose(&initial, &script.waves, t);
+    // The true pose is the scripted one right-multiplied by an offset K (object frame),
+    // P(t) = S(t) K: K is the identity until a two-digit hold removes a spin (below).
+    let scripted = |t: f64| wave_pose(&initial, &script.waves, t);
+    let mut offset: Option<Isometry3<f64>> = None;
+    let truth_at = |t: f64, offset: &Option<Isometry3<f64>>| match offset {
+        None => scripted(t),
+        Some(k) => unit_rotation(scripted(t) * k),
+    };
     let limits = FingerLimits::default();
     let mut data = HandData::new();
     let thumb_opts = ThumbIkOptions::default();
@@ -442,7 +453,7 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 let step = (k - 1) * opts.substeps + j;
                 let t = time_of(step);
                 // Enter and leave phases on the step grid.
-                let p0 = pose(t);
+                let p0 = truth_at(t, &offset);
                 let radials: Vec<Vector3<f64>> = digits
                     .iter()
                     .map(|d| roll.contact(d.finger, &d.q, &p0).map(|cp| radial(&surface, &cp.on_object)))
@@ -473,6 +484,19 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                         }
                     }
                 }
+                // The object's motion over the substep: the scripted one, except that an
+                // object held by two digits does not spin about the line through their
+                // fingertip points (see `spin_free`).
+                let held: Vec<Point3<f64>> =
+                    digits.iter().filter(|d| !matches!(d.mode, Mode::Air { .. })).map(|d| kin(model, d.finger, &d.q).tip).collect();
+                let spin = match held[..] {
+                    [a, b] => SpinFree::new(&scripted, t, h, &p0, &a, &b),
+                    _ => None,
+                };
+                let pose = |tau: f64| match &spin {
+                    Some(sf) => sf.at(&scripted(tau)),
+                    None => truth_at(tau, &offset),
+                };
                 // Roll the rolling digits, place the others.
                 let rolling: Vec<usize> = (0..digits.len()).filter(|&i| matches!(digits[i].mode, Mode::Roll)).collect();
                 let fingers: Vec<Finger> = rolling.iter().map(|&i| digits[i].finger).collect();
@@ -483,6 +507,9 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 }
                 let t1 = time_of(step + 1);
                 let p1 = pose(t1);
+                if spin.is_some() {
+                    offset = Some(unit_rotation(scripted(t1).inverse() * p1));
+                }
                 for d in digits.iter_mut() {
                     let target = match d.mode {
                         Mode::Roll => None,
@@ -522,7 +549,7 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
             }
         }
         let t = k as f64 / opts.rate_hz;
-        let p = pose(t);
+        let p = truth_at(t, &offset);
         let placed = Placed { surface: &surface, pose: &p };
         // The true hand.
         let mut joints = script.rest;
@@ -589,7 +616,7 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 )));
             }
         }
-        let w = squeeze(&tips, &normals, &chords, script.push).map_err(|m| sim(format!("{m} at t = {t:.2} s")))?;
+        let w = squeeze(&tips, &normals, &chords, script.push, drag(script, t, &normals)).map_err(|m| sim(format!("{m} at t = {t:.2} s")))?;
         for f in Finger::ALL {
             let wi = w[f.index()];
             if wi.norm() > 0.0 {
@@ -666,6 +693,78 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
         contacts: Some(start),
     };
     Ok(Demo { name: script.name.into(), description: script.description.into(), scene, motion, truth, true_tips, true_joints, report })
+}
+
+/// The motion over one integration substep [t, t + h] of an object held by two digits.
+///
+/// Two fingertips (spheres about their fingertip points) hold an object in every way but
+/// one: turning it about the line through the two fingertip points keeps both at their
+/// distance from the surface (a rotation about an axis through a point does not change
+/// the point's distance from the object), so nothing the fingers do resists or causes
+/// that spin, and a light object held so does not spin (the tracker's pose solve makes
+/// the same choice for two contacts, Sec. 6.3.1). Over the substep the scripted
+/// increment D(τ) = S(τ) S(t)⁻¹ keeps its rotation vector less the component along the
+/// line (as it is at t), and moves the line's midpoint as the script does.
+struct SpinFree {
+    s0_inv: Isometry3<f64>,
+    u: Vector3<f64>,
+    mid: Point3<f64>,
+    p0: Isometry3<f64>,
+}
+
+impl SpinFree {
+    /// For fingertip points `a`, `b` and the pose `p0` at t; `None` when the scripted
+    /// motion over the substep has no spin about their line to remove.
+    fn new(scripted: &dyn Fn(f64) -> Isometry3<f64>, t: f64, h: f64, p0: &Isometry3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> Option<Self> {
+        let u = (b - a).try_normalize(1e-12)?;
+        let s0_inv = scripted(t).inverse();
+        if (scripted(t + h) * s0_inv).rotation.scaled_axis().dot(&u) == 0.0 {
+            return None;
+        }
+        Some(SpinFree { s0_inv, u, mid: Point3::from((a.coords + b.coords) * 0.5), p0: *p0 })
+    }
+
+    /// The true pose at τ in the substep, from the scripted pose S(τ).
+    fn at(&self, scripted_tau: &Isometry3<f64>) -> Isometry3<f64> {
+        let d = scripted_tau * self.s0_inv;
+        let phi = d.rotation.scaled_axis();
+        let rot = UnitQuaternion::from_scaled_axis(phi - self.u * phi.dot(&self.u));
+        let moved = d * self.mid;
+        unit_rotation(Isometry3::from_parts(Translation3::from(moved.coords - rot * self.mid.coords), rot) * self.p0)
+    }
+}
+
+/// The pose with its rotation renormalised (products of unit quaternions drift from
+/// unit length by rounding, and the truth file keeps only unit ones bit for bit).
+fn unit_rotation(p: Isometry3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(p.translation, UnitQuaternion::new_normalize(p.rotation.into_inner()))
+}
+
+/// The pusher's tangential squeeze at t (base frame, mm): Coulomb's kinetic friction
+/// while it slides, μ times its normal push along its motion over the object (the
+/// force on the cone's edge, Eq. 6-3), taken up in the [`GRIP_FADE`] before a slide
+/// and let go in the one after while the finger sticks (inside the cone).
+fn drag(script: &Script, t: f64, normals: &[Vector3<f64>; 5]) -> Vector3<f64> {
+    let Some(p) = script.push else { return Vector3::zeros() };
+    let Some(c) = script.contacts.iter().find(|c| c.finger == p.finger) else { return Vector3::zeros() };
+    let mut best = (0.0, Vector3::zeros());
+    for ph in &c.phases {
+        let PhaseKind::Slide { away_from, angle } = ph.kind else { continue };
+        let g = if t < ph.t0 {
+            ramp((t - (ph.t0 - GRIP_FADE)) / GRIP_FADE)
+        } else if t <= ph.t1 {
+            1.0
+        } else {
+            1.0 - ramp((t - ph.t1) / GRIP_FADE)
+        };
+        if g > best.0 {
+            // The slide turns the normal about n_other × n, by `angle` away from the other.
+            let n = normals[p.finger.index()];
+            let along = normals[away_from.index()].cross(&n).cross(&n) * angle.signum();
+            best = (g, along.try_normalize(1e-12).unwrap_or_else(Vector3::zeros));
+        }
+    }
+    best.1 * (script.friction * p.mm * best.0)
 }
 
 /// A posture as the sensor model of the profile reproduces it: the sensed joints as

@@ -6,8 +6,14 @@
 //! (Eq. 6-1, 6-2). For the true object pose to be the springs' equilibrium, the
 //! squeeze must have zero net force and zero net moment. Squeezes along the chords
 //! between pairs of fingertip points do (each pair is equal and opposite on one line);
-//! a finger that must push along its normal only (a sliding finger, whose force after
-//! a slide has ψ = 0, Sec. 6.3.3) gets its push split onto its chords to two others.
+//! a finger whose force is given (a pusher: along its normal, plus a tangential drag
+//! while it slides) gets that force split onto its chords to two others, which is
+//! possible when the force lies in the plane of the three fingertip points.
+//!
+//! A sliding finger's force is Coulomb's kinetic friction: on the edge of its friction
+//! cone, tan ψ = μ (Eq. 6-3), its tangential part along the finger's motion over the
+//! object. The holding fingers carry that drag with their pads (their commanded tips
+//! shift sideways against it), so the object stays where it is.
 
 use nalgebra::{Matrix3x2, Point3, Vector3};
 use waldo_hand::Finger;
@@ -20,8 +26,8 @@ pub(crate) struct Chord {
     pub mm: f64,
 }
 
-/// A finger whose squeeze is `mm` along its inward normal, carried by its chords to two
-/// partner fingertips.
+/// A finger whose squeeze is `mm` along its inward normal (plus the drag that
+/// [`squeeze`] is given), carried by its chords to two partner fingertips.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct NormalPush {
     pub finger: Finger,
@@ -30,13 +36,15 @@ pub(crate) struct NormalPush {
 }
 
 /// The commanded-minus-true displacement of every fingertip (thumb first), or an error
-/// when a normal push cannot be carried by its partners (the three points and the
-/// normal not coplanar, or a partner on the wrong side).
+/// when a push cannot be carried by its partners: the three points and the pusher's
+/// force not coplanar, or (without drag) a partner on the wrong side. `drag` is the
+/// pusher's tangential displacement (mm, base frame; zero for a pure normal push).
 pub(crate) fn squeeze(
     tips: &[Point3<f64>; 5],
     normals: &[Vector3<f64>; 5],
     chords: &[Chord],
     push: Option<NormalPush>,
+    drag: Vector3<f64>,
 ) -> Result<[Vector3<f64>; 5], String> {
     let mut w = [Vector3::zeros(); 5];
     let mut add = |a: Finger, b: Finger, mm: f64| {
@@ -52,7 +60,7 @@ pub(crate) fn squeeze(
     if let Some(p) = push {
         if p.mm > 0.0 {
             let f = p.finger.index();
-            let want = -normals[f] * p.mm;
+            let want = -normals[f] * p.mm + drag;
             let u1 = (tips[p.partners[0].index()] - tips[f]).normalize();
             let u2 = (tips[p.partners[1].index()] - tips[f]).normalize();
             let m = Matrix3x2::from_columns(&[u1, u2]);
@@ -61,7 +69,10 @@ pub(crate) fn squeeze(
                 .map(|inv| inv * (m.transpose() * want))
                 .ok_or_else(|| format!("the {} push has collinear partners", p.finger))?;
             let residual = (m * ab - want).norm();
-            if residual > 1e-6 * p.mm.max(1.0) || ab[0] < 0.0 || ab[1] < 0.0 {
+            // With a drag a share may pull: what matters then is that each partner's
+            // whole squeeze pushes inside its cone, which the callers check.
+            let pulls = drag == Vector3::zeros() && (ab[0] < 0.0 || ab[1] < 0.0);
+            if residual > 1e-6 * p.mm.max(1.0) || pulls {
                 return Err(format!(
                     "the {}'s normal push cannot be carried by the {} and the {} (residual {residual:.2e} mm, shares {:.3}, {:.3})",
                     p.finger, p.partners[0], p.partners[1], ab[0], ab[1]
@@ -104,15 +115,22 @@ mod tests {
         }
         let chords = [Chord { a: Finger::Thumb, b: Finger::Middle, mm: 2.0 }];
         let push = NormalPush { finger: Finger::Index, mm: 3.0, partners: [Finger::Thumb, Finger::Middle] };
-        let w = squeeze(&tips, &normals, &chords, Some(push)).unwrap();
+        let w = squeeze(&tips, &normals, &chords, Some(push), Vector3::zeros()).unwrap();
         let f: Vector3<f64> = w.iter().sum();
         let m: Vector3<f64> = (0..5).map(|i| (tips[i] - o).cross(&w[i])).sum();
         assert!(f.norm() < 1e-12 && m.norm() < 1e-10, "{f} {m}");
         assert!(tan_psi(&w[1], &normals[1]) < 1e-9);
         assert!((-w[1].dot(&normals[1]) - 3.0).abs() < 1e-9);
+        // A sliding pusher's drag in the plane: balanced, on the cone's edge.
+        let t = Vector3::z().cross(&normals[1]) * 3.0;
+        let w = squeeze(&tips, &normals, &chords, Some(push), t).unwrap();
+        let f: Vector3<f64> = w.iter().sum();
+        let m: Vector3<f64> = (0..5).map(|i| (tips[i] - o).cross(&w[i])).sum();
+        assert!(f.norm() < 1e-12 && m.norm() < 1e-10, "{f} {m}");
+        assert!((tan_psi(&w[1], &normals[1]) - 1.0).abs() < 1e-9);
         // Out of plane, the push cannot be carried.
         normals[1] = n(-0.5, 0.8, 0.3);
         tips[1] = o + normals[1] * 33.0;
-        assert!(squeeze(&tips, &normals, &chords, Some(push)).is_err());
+        assert!(squeeze(&tips, &normals, &chords, Some(push), Vector3::zeros()).is_err());
     }
 }

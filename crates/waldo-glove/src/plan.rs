@@ -269,7 +269,8 @@ fn combinations(per_digit: &[Vec<Placement>], slots: &[usize]) -> Vec<Vec<Option
 }
 
 /// The score of a set of contacts together, or `None` when the fingertips overlap or
-/// the squeeze would leave a friction cone (or a push cannot be balanced).
+/// the squeeze would leave a friction cone (or a push, or a sliding pusher's drag,
+/// cannot be balanced).
 fn combination_score(script: &Script, pick: &[Placement], r: f64) -> Option<f64> {
     let mut tips = [Point3::origin(); 5];
     let mut normals = [Vector3::zeros(); 5];
@@ -285,12 +286,25 @@ fn combination_score(script: &Script, pick: &[Placement], r: f64) -> Option<f64>
         }
     }
     let chords: Vec<Chord> = script.chords.iter().map(|c| Chord { a: c.a, b: c.b, mm: c.mm }).collect();
-    let w = squeeze(&tips, &normals, &chords, script.push).ok()?;
+    // A pusher may slide either way along its partners' great circle, dragging with
+    // kinetic friction (see `crate::grip`): the partners must hold against that too.
+    let mut drags = vec![Vector3::zeros()];
+    if let Some(p) = script.push {
+        let n = normals[p.finger.index()];
+        let k = normals[p.partners[0].index()].cross(&normals[p.partners[1].index()]);
+        if let Some(t) = k.cross(&n).try_normalize(1e-9) {
+            drags.push(t * (script.friction * p.mm));
+            drags.push(-t * (script.friction * p.mm));
+        }
+    }
     let mut worst: f64 = 0.0;
-    for c in &script.contacts {
-        let i = c.finger.index();
-        if w[i].norm() > 0.0 && script.push.map(|p| p.finger) != Some(c.finger) {
-            worst = worst.max(tan_psi(&w[i], &normals[i]));
+    for drag in drags {
+        let w = squeeze(&tips, &normals, &chords, script.push, drag).ok()?;
+        for c in &script.contacts {
+            let i = c.finger.index();
+            if w[i].norm() > 0.0 && script.push.map(|p| p.finger) != Some(c.finger) {
+                worst = worst.max(tan_psi(&w[i], &normals[i]));
+            }
         }
     }
     if worst > 0.6 * script.friction {

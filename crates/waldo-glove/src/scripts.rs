@@ -146,7 +146,11 @@ pub(crate) fn regrasp() -> Script {
 }
 
 /// (d) A slide: the middle slides along the sphere and back while the thumb and index
-/// hold it still.
+/// hold it still. The middle presses 1 mm and, sliding, drags with μ × 1 mm (Coulomb);
+/// thumb and index squeeze 4 mm, so that each carries its share of the drag well
+/// inside its cone (tan ψ ≤ 0.57 with μ = 1). The path lies in the plane of the three
+/// fingertips (the planner puts the middle on its partners' great circle), where the
+/// three forces can balance.
 pub(crate) fn slide() -> Script {
     let mut contacts = tripod_contacts();
     contacts[2].phases.push(Phase { t0: 1.0, t1: 3.0, kind: PhaseKind::Slide { away_from: Finger::Index, angle: 0.3 } });
@@ -160,8 +164,8 @@ pub(crate) fn slide() -> Script {
         initial: at(SPHERE_CENTRE[0], SPHERE_CENTRE[1], SPHERE_CENTRE[2]),
         waves: vec![],
         contacts,
-        chords: vec![chord(Finger::Thumb, Finger::Index, 3.0)],
-        push: Some(NormalPush { finger: Finger::Middle, mm: 2.5, partners: [Finger::Thumb, Finger::Index] }),
+        chords: vec![chord(Finger::Thumb, Finger::Index, 4.0)],
+        push: Some(NormalPush { finger: Finger::Middle, mm: 1.0, partners: [Finger::Thumb, Finger::Index] }),
         rest: rest(),
         thumb_reference: ThumbJoints { tr: 1.3, abd: 0.4, mctwist: 0.52, mpj: 0.45, ij: 0.4 },
         thumb_min_flex: 0.6,
