@@ -6,20 +6,26 @@
 //! | [`commanded_hand`] | glove record ⇒ filtered record, commanded joints, commanded tips | 6.2, 4.1 |
 //! | [`solve_pose`] (A) | start pose, virtual tips on the object, commanded tips, contacts ⇒ pose, pushing, forces | 6.3.1, Eq. 6-1, 6-2 |
 //! | [`update_contacts`] (B) | pose, commanded tips ⇒ contacts acquired / released | 6.3.2, Fig. 6-3 |
-//! | [`slide`] (C) | pose, forces, normals ⇒ at most one finger moved to ψ = 0 | 6.3.3, Eq. 6-3, 6-4 |
+//! | [`slide`] (C) | pose, forces, normals ⇒ at most one finger moved to its cone's edge (ψ = atan μ, pose solved again) or to ψ = 0 | 6.3.3, Eq. 6-3, 6-4 |
 //! | D | any grasp change in B or C ⇒ back to A (at most `max_grasp_loops` times) | 6.3.5 |
 //! | [`roll`] (E) | start contacts, new pose, finger IK ⇒ rolled contacts | 6.3.4, Eq. 6-5..6-14 |
 //! | [`finish`] (F) | contacts ⇒ virtual postures, virtual tips, forces; checked finite | 6.3.5 |
 //!
 //! [`step`] runs them. The state is allocated once; a step allocates nothing.
 //!
-//! Two choices beyond the thesis, both with the thesis's behaviour one option away:
+//! Choices beyond the thesis, each with the thesis's behaviour one option away:
 //! - the commanded hand is filtered ([`TipFilter`]; `TipFilter::None` is the thesis);
-//! - A and E are repeated `roll_passes` times (A E A E A E by default; 1 is the thesis):
+//! - A and E are repeated `roll_passes` times (A E A E by default; 1 is the thesis):
 //!   the thesis solves the pose with the contacts of the previous step and rolls after,
 //!   so the pose lags the rolling by a step (a geometric factor r/(R + r) per step for a
 //!   fingertip of radius r on a sphere of radius R); repeating the pair solves the step's
-//!   pose and contacts together.
+//!   pose and contacts together, and the first pass starts from the contacts moved on
+//!   by the last step's rolling ([`TrackOptions::predict_rolling`]);
+//! - a finger that slides stops on the edge of its friction cone, Coulomb's kinetic
+//!   friction, instead of relaxing to ψ = 0 ([`SlideTo`]), so the pull of a finger
+//!   dragged over the object stays balanced by the others and the object stays still;
+//! - the first record's unbalanced spring displacements are removed
+//!   ([`TrackOptions::compensate_offsets`]).
 
 use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, Vector2, Vector3};
 use waldo_hand::{Finger, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions, SENSOR_NAMES};
@@ -43,6 +49,15 @@ pub struct TrackOptions {
     /// How many times the pair (A, E) runs: 1 is the thesis, more solve the step's pose
     /// and rolling together.
     pub roll_passes: usize,
+    /// With more than one pass: the first pass's Step A takes the contacts moved on by
+    /// the last step's rolling (a guess only Step A reads; the rolling starts from the
+    /// step's contacts), so that the passes start nearer their fixed point: the lag
+    /// left after the passes is then of the change of the rolling from step to step,
+    /// not of the rolling itself. On the simulated wearer's pencil (a 3.5 mm radius
+    /// under 8 mm fingertips, where a pass removes only about half of the lag): 0.013
+    /// → 0.001 rad RMS with two passes, unfiltered and noise-free (four passes without
+    /// it: 0.005). Off is the thesis (with one pass). On by default.
+    pub predict_rolling: bool,
 
     /// The rolling search.
     pub roll: RollOptions,
@@ -59,6 +74,26 @@ pub struct TrackOptions {
     /// first record has zero offsets, so this changes nothing there. On by default;
     /// off is the thesis.
     pub compensate_offsets: bool,
+    /// Where a finger that slides (Step C) comes to rest.
+    pub slide_to: SlideTo,
+}
+
+/// Where Step C puts a finger whose spring left the friction cone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlideTo {
+    /// On the edge of the cone, ψ = atan μ: the finger slides from where it was toward
+    /// the ψ = 0 place only as far as it must. Coulomb's law for a sliding contact (its
+    /// force lies on the cone's edge, the kinetic friction μ × normal force opposing the
+    /// slip), so a finger dragged along the surface keeps pulling on the object with μ
+    /// times its push and the holding fingers' springs keep balancing that pull: the
+    /// object stays where it is while the finger slides. (At ψ = 0 the pull vanishes
+    /// at every slide and builds up again until the next, so the object is jerked to
+    /// and fro by up to μ times the push: on the simulated wearer's slide, 2 mm and
+    /// 0.1 rad.) The default.
+    ConeEdge,
+    /// ψ = 0, where the commanded tip projects onto the offset surface: the thesis
+    /// (Sec. 6.3.3), the spring relaxed to a pure push.
+    Normal,
 }
 
 /// The reference posture of the virtual thumb's IK (the thumb has four sensed joints
@@ -79,10 +114,12 @@ impl Default for TrackOptions {
             fingers: [true; 5],
             max_grasp_loops: 8,
             roll_passes: 2,
+            predict_rolling: true,
             roll: RollOptions::default(),
             thumb_ik: ThumbIkOptions { tolerance_mm: 1e-9, max_iterations: 200 },
             thumb_reference: ThumbReference::PreviousVirtual,
             compensate_offsets: true,
+            slide_to: SlideTo::ConeEdge,
         }
     }
 }
@@ -361,7 +398,18 @@ fn run_stages(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
         initial_contacts(m, d);
         d.initialised = true;
     }
+    // How far each rolling contact moved on the object in the last step.
+    let mut rolled_by = [None; 5];
+    if m.options.roll_passes > 1 && m.options.predict_rolling {
+        for i in 0..5 {
+            let (s0, st) = (&d.start_fingers[i], &d.fingers[i]);
+            if st.rolled && s0.contact && st.contact {
+                rolled_by[i] = Some(st.tip_obj - s0.tip_obj);
+            }
+        }
+    }
     begin_step(d);
+    predict_rolling(m, d, &rolled_by);
     let mut loops = 0;
     loop {
         solve_pose(m, d); // A
@@ -405,6 +453,22 @@ fn run_stages(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
     }
     d.stats.steps += 1;
     Ok(())
+}
+
+/// The first pass's guess of the step's contacts (see [`TrackOptions::predict_rolling`]):
+/// each contact that rolled in the last step moved on by as much again, on the offset
+/// surface. Only Step A reads the guess; the rolling (E) starts from the step's start
+/// contacts, so the passes converge to the same contacts and pose, from nearer.
+fn predict_rolling(m: &TrackModel, d: &mut TrackState, rolled_by: &[Option<Vector3<f64>>; 5]) {
+    let r = m.scene.fingertip_radius;
+    for (st, by) in d.fingers.iter_mut().zip(rolled_by) {
+        if let Some(by) = by {
+            let sp = m.scene.object.closest(&(st.tip_obj + by));
+            st.contact_obj = sp.point;
+            st.normal_obj = sp.normal;
+            st.tip_obj = sp.point + sp.normal * r;
+        }
+    }
 }
 
 /// The commanded hand: record ⇒ filtered record ⇒ commanded joints ⇒ commanded tips
@@ -713,8 +777,11 @@ pub fn update_contacts(m: &TrackModel, d: &mut TrackState) -> bool {
 /// friction cone, ψ > atan μ with ψ the angle between the force and the inward normal
 /// (Eq. 6-3), may slide; only the one with the largest tangential force
 /// k‖d_comm − d_curr‖ sin ψ slides (Eq. 6-4 — the text prints cos ψ, which is the
-/// normal part), to the nearest place where it touches the object with ψ = 0: where
-/// its commanded tip projects onto the offset surface. Returns whether one slid.
+/// normal part). The thesis moves it to the nearest place where it touches the object
+/// with ψ = 0: where its commanded tip projects onto the offset surface
+/// ([`SlideTo::Normal`]); by default it stops on the way there where ψ = atan μ
+/// ([`SlideTo::ConeEdge`], see `slide_to_cone_edge`; the pose is then solved again
+/// for it). Returns whether one slid.
 pub fn slide(m: &TrackModel, d: &mut TrackState) -> bool {
     let cone = m.scene.friction.atan();
     let mut best: Option<(usize, f64)> = None;
@@ -741,12 +808,115 @@ pub fn slide(m: &TrackModel, d: &mut TrackState) -> bool {
     }
     let Some((i, _)) = best else { return false };
     let local = d.pose.inverse_transform_point(&d.commanded[i]);
+    let r = m.scene.fingertip_radius;
     let sp = m.scene.object.closest(&local);
+    match m.options.slide_to {
+        SlideTo::Normal => touch_at(&mut d.fingers[i], &sp, r),
+        SlideTo::ConeEdge => {
+            if !slide_to_cone_edge(m, d, i, cone, &sp) {
+                return false;
+            }
+        }
+    }
     let st = &mut d.fingers[i];
-    touch_at(st, &sp, m.scene.fingertip_radius);
     st.slid = true;
-    st.force = (d.commanded[i] - d.pose * st.tip_obj) * m.scene.stiffness;
+    st.force = if st.pushing || m.options.slide_to == SlideTo::Normal {
+        (d.commanded[i] - d.pose * st.tip_obj) * m.scene.stiffness
+    } else {
+        Vector3::zeros()
+    };
     d.stats.slides += 1;
+    true
+}
+
+/// The angle ψ between finger i's spring and the inward normal (Eq. 6-3) at the current
+/// pose; 0 for a spring of zero length.
+fn spring_psi(d: &TrackState, i: usize) -> f64 {
+    let st = &d.fingers[i];
+    let spring = d.commanded[i] - d.pose * st.tip_obj;
+    let len = spring.norm();
+    if !(len > 1e-12) {
+        return 0.0;
+    }
+    let inward = -(d.pose.rotation * st.normal_obj);
+    (spring.dot(&inward) / len).clamp(-1.0, 1.0).acos()
+}
+
+/// [`SlideTo::ConeEdge`]: finger i slides from where it is toward `normal_place` (its
+/// ψ = 0 place at the current pose, object frame), along the chord between the two
+/// fingertip points projected onto the offset surface (on a sphere, a great circle),
+/// to the place where, with the pose solved again (Step A), its spring is on the
+/// friction cone's edge: g(λ) = ψ − atan μ = 0 for the fraction λ of the way. That is
+/// the fixed point which repeated returns from D to A would approach (each return
+/// shrinking the excess by a constant factor, about a half on the simulated wearer's
+/// slide, so some forty returns to reach rounding); a bracketed root search (regula
+/// falsi, Illinois variant) on g reaches it in a few pose solves. g(0) > 0 after Step
+/// A (else the finger need not slide: `false`, the finger where it was and the pose
+/// solved); g(1) < 0 in all but odd cases (the bracket is widened if not). Ends with
+/// the finger placed inside the cone (ψ ≤ atan μ, by at most 1e-10 rad) and the pose
+/// solved for it; a finger that no longer pushes there ends the search.
+fn slide_to_cone_edge(m: &TrackModel, d: &mut TrackState, i: usize, cone: f64, normal_place: &SurfacePoint) -> bool {
+    const TOL: f64 = 1e-10;
+    let r = m.scene.fingertip_radius;
+    let from = d.fingers[i].tip_obj;
+    let to = normal_place.point + normal_place.normal * r;
+    let eval = |d: &mut TrackState, lambda: f64| -> f64 {
+        let sp = m.scene.object.closest(&(from + (to - from) * lambda));
+        touch_at(&mut d.fingers[i], &sp, r);
+        solve_pose(m, d);
+        if d.fingers[i].pushing {
+            spring_psi(d, i) - cone
+        } else {
+            -cone
+        }
+    };
+    let saved = d.fingers[i];
+    let g0 = eval(d, 0.0);
+    if g0 <= 1e-12 {
+        d.fingers[i] = saved;
+        solve_pose(m, d);
+        return false;
+    }
+    let (mut a, mut ga) = (0.0, g0);
+    let (mut b, mut gb) = (1.0, eval(d, 1.0));
+    for _ in 0..4 {
+        if gb <= 0.0 {
+            break;
+        }
+        (a, ga) = (b, gb);
+        b *= 2.0;
+        gb = eval(d, b);
+    }
+    if gb > 0.0 {
+        return true; // still outside: the next pass through C slides it on
+    }
+    let mut at = b;
+    let mut inside = gb; // g(b) itself; gb is the working value Illinois may halve
+    let mut kept = 0i8; // which end the last step replaced: 1 the outside, −1 the inside
+    for _ in 0..40 {
+        if inside > -TOL || (b - a).abs() < 1e-15 {
+            break;
+        }
+        let c = b - gb * (b - a) / (gb - ga);
+        let gc = eval(d, c);
+        at = c;
+        if gc > 0.0 {
+            (a, ga) = (c, gc);
+            if kept == 1 {
+                gb *= 0.5;
+            }
+            kept = 1;
+        } else {
+            (b, gb, inside) = (c, gc, gc);
+            if kept == -1 {
+                ga *= 0.5;
+            }
+            kept = -1;
+        }
+    }
+    if at != b {
+        eval(d, b);
+    }
     true
 }
 

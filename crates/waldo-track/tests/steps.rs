@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_scene::Surface;
 use waldo_track::synth::{make_demo, sphere_grasp, SynthOptions};
+use waldo_track::tracker::SlideTo;
 use waldo_track::*;
 
 const R: f64 = 8.0;
@@ -122,26 +123,80 @@ fn a_force_inside_the_friction_cone_never_slides_outside_only_the_largest_slides
     d.fingers.iter_mut().for_each(|f| f.pushing = f.contact);
     assert!(!slide(&m, &mut d));
     // Outside the cone for two fingers: index 3 mm sideways, middle 5 mm; 2 mm in.
-    let (m, mut d) = held();
-    for (i, side) in [(1usize, 3.0), (2, 5.0)] {
-        let f = d.fingers[i];
-        let (e1, _) = waldo_scene::tangent_basis(&f.normal_obj);
-        d.commanded[i] = d.pose * (f.tip_obj - f.normal_obj * 2.0 + e1 * side);
+    // (Step C on its own, with the thesis's rule: the default rule solves the pose
+    // again, see the next test.)
+    let (mut m, mut d) = held();
+    m.options.slide_to = SlideTo::Normal;
+    {
+        for (i, side) in [(1usize, 3.0), (2, 5.0)] {
+            let f = d.fingers[i];
+            let (e1, _) = waldo_scene::tangent_basis(&f.normal_obj);
+            d.commanded[i] = d.pose * (f.tip_obj - f.normal_obj * 2.0 + e1 * side);
+        }
+        d.fingers.iter_mut().for_each(|f| f.pushing = f.contact);
+        let before = d.fingers;
+        assert!(slide(&m, &mut d));
+        assert!(d.fingers[2].slid && !d.fingers[1].slid && !d.fingers[0].slid);
+        assert_eq!(d.fingers[1].tip_obj, before[1].tip_obj);
+        let f = d.fingers[2];
+        let spring = d.commanded[2] - d.pose * f.tip_obj;
+        let inward = -(d.pose.rotation * f.normal_obj);
+        let psi = spring.normalize().dot(&inward).clamp(-1.0, 1.0).acos();
+        // The thesis: the slid finger now pushes along the normal, ψ = 0.
+        assert!(psi < 1e-6, "{psi}");
+        // The next pass slides the other one.
+        assert!(slide(&m, &mut d));
+        assert!(d.fingers[1].slid);
+        assert!(!slide(&m, &mut d));
     }
-    d.fingers.iter_mut().for_each(|f| f.pushing = f.contact);
-    let before = d.fingers;
-    assert!(slide(&m, &mut d));
-    assert!(d.fingers[2].slid && !d.fingers[1].slid && !d.fingers[0].slid);
-    assert_eq!(d.fingers[1].tip_obj, before[1].tip_obj);
-    // The slid finger now pushes along the normal: ψ = 0.
+}
+
+/// The default rule (Coulomb): a finger dragged out of its cone slides only until its
+/// force, with the pose solved again, is on the cone's edge; the others' springs
+/// balance its pull, and Step A again finds the same pose.
+#[test]
+fn a_sliding_finger_stops_on_the_cone_edge_and_the_pose_is_its_equilibrium() {
+    let (m, mut d) = held();
+    assert_eq!(m.options.slide_to, SlideTo::ConeEdge);
+    let cone = m.scene.friction.atan();
+    let mut c = pair_hold(&m, &d, 3.0);
+    // The middle 1 mm in and 2 mm sideways in the plane of the three fingertips
+    // (across it the object would turn with the middle: a rotation about the
+    // thumb–index line meets no spring but the middle's): tan ψ = 2 > μ = 1.
     let f = d.fingers[2];
-    let spring = d.commanded[2] - d.pose * f.tip_obj;
-    let inward = -(d.pose.rotation * f.normal_obj);
-    assert!(spring.normalize().dot(&inward) > 1.0 - 1e-12);
-    // The next pass slides the other one.
+    let (pt, pi) = (d.fingers[0].tip_obj, d.fingers[1].tip_obj);
+    let across = (pt - f.tip_obj).cross(&(pi - f.tip_obj));
+    let e1 = across.cross(&f.normal_obj).normalize();
+    c[2] = d.pose * (f.tip_obj - f.normal_obj * 1.0 + e1 * 2.0);
+    d.commanded = c;
+    begin_step(&mut d);
+    let start = d.pose;
+    solve_pose(&m, &mut d);
+    let psi = |d: &TrackState| {
+        let f = d.fingers[2];
+        let s = d.commanded[2] - d.pose * f.tip_obj;
+        (s.normalize().dot(&-(d.pose.rotation * f.normal_obj))).clamp(-1.0, 1.0).acos()
+    };
+    assert!(psi(&d) > cone + 0.1);
     assert!(slide(&m, &mut d));
-    assert!(d.fingers[1].slid);
+    assert!(d.fingers[2].slid && d.fingers[2].pushing);
+    assert!(psi(&d) <= cone + 1e-12 && psi(&d) > cone - 1e-9, "{}", psi(&d));
+    let pose = d.pose;
+    solve_pose(&m, &mut d);
+    assert!((d.pose.translation.vector - pose.translation.vector).norm() < 1e-12);
     assert!(!slide(&m, &mut d));
+    // The object moved only as far as the holding springs must stretch to take up the
+    // pull of μ × 1 mm (a fraction of a millimetre), not with the finger.
+    let moved = (d.pose.translation.vector - start.translation.vector).norm();
+    assert!(moved < 1.0, "{moved}");
+    // With the thesis's rule the same finger ends at ψ = 0.
+    let (mut m, mut d) = held();
+    m.options.slide_to = SlideTo::Normal;
+    d.commanded = c;
+    begin_step(&mut d);
+    solve_pose(&m, &mut d);
+    assert!(slide(&m, &mut d));
+    assert!(psi(&d) < 1e-6);
 }
 
 #[test]
