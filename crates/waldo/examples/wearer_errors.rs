@@ -26,7 +26,7 @@ fn track(dir: &Path, name: &str, profile: &HandProfile, options: TrackOptions) -
     let scene = Scene::read(&dir.join(format!("demo_{name}_scene.json"))).unwrap();
     let rec = GloveRecording::read(&dir.join(format!("demo_{name}.csv"))).unwrap();
     let truth = Trajectory::read(&dir.join(format!("demo_{name}_truth.csv"))).unwrap();
-    let run = track_rows(&TrackModel::new(scene, profile.clone(), options), &rec.rows).unwrap();
+    let run = track_rows(&TrackModel::new(scene, *profile, options), &rec.rows).unwrap();
     let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
     let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
     compare(&est, &tru)
