@@ -10,8 +10,10 @@
 //! sliding are left out, so the two differ only in how the pose follows the springs.
 //! Its equilibrium is the quasi-static pose: the difference is the motion on the way.
 //!
-//! A small explicit integrator rather than a physics engine (rapier): the comparison
-//! needs only a rigid body and point springs, and the workspace runs on two shared cores.
+//! A small explicit integrator on the tracker's own springs. The same comparison on a
+//! real physics engine, rigid fingertip balls against a rigid object with the engine's
+//! contacts and friction, is `dynamic_rapier` (feature `rapier`, off by default since
+//! the engine is a few minutes' build); `docs/dynamic.md` tabulates all three models.
 //!
 //! ## What it shows (measured by `tests/dynamic.rs`, same inputs for both)
 //!

@@ -18,7 +18,11 @@
 //!   [`step_commanded`] takes its commanded tips, so that a robot program runs against
 //!   the very object model that tracked the demonstration (Ch. 7).
 //! - [`dynamic`]: the force-based virtual object (f = ma) that the thesis argues
-//!   against, for comparison; [`metrics`]: errors against a true trajectory;
+//!   against, for comparison, with a hand-written integrator; `dynamic_rapier` (feature
+//!   `rapier`, off by default): the same comparison on the rapier3d-f64 physics engine,
+//!   the fingertips kinematic balls and contacts and friction the engine's (the three
+//!   models measured side by side in `docs/dynamic.md`);
+//!   [`metrics`]: errors against a true trajectory;
 //!   [`synth`]: synthetic demonstrations with ground truth for tests and benchmarks.
 //!
 //! ```no_run
@@ -77,6 +81,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod dynamic;
+#[cfg(feature = "rapier")]
+pub mod dynamic_rapier;
 pub mod error;
 pub mod filter;
 pub mod hand;

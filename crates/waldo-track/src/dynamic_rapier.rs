@@ -1,0 +1,297 @@
+//! The force-based dynamic virtual object on a real physics engine (rapier3d-f64),
+//! behind the `rapier` feature: the comparison of [`dynamic`](crate::dynamic) without
+//! its hand-written springs.
+//!
+//! The object is a dynamic rigid body with the scene's shape (sphere, cylinder, rounded
+//! box; an ellipsoid as the convex hull of 314 of its surface points), the mass `mass_kg`
+//! and the inertia of [`dynamic::inertia`](crate::dynamic::inertia) (a solid of uniform
+//! density). Each taking-part finger is a position-based kinematic ball of the
+//! fingertip radius whose centre is driven to its commanded tip, linearly over the
+//! record's substeps from the previous command. Contact, penetration recovery and
+//! Coulomb friction (the scene's coefficient) are rapier's: this is the force-based
+//! grasp of Sec. 6.3.1 with the engine's contact model in place of the tracker's
+//! virtual springs, so a commanded tip inside the object is a rigid finger inside a
+//! rigid object that the solver pushes apart.
+//!
+//! Units are the tracker's (mm, kg, s; forces in mN); no gravity by default, as in the
+//! quasi-static solve and [`dynamic`](crate::dynamic). Rapier's tolerances scale with
+//! its `length_unit`, which its documentation sets to the typical object size: here the
+//! object's diameter (2 × bounding radius) unless [`RapierParams::length_unit_mm`] says
+//! otherwise; for the 50 mm sphere that is 0.25 mm allowed penetration, 150 mm/s largest
+//! penetration-recovery speed and 20 m/s largest speed.
+//!
+//! [`follow`] runs a glove recording through the quasi-static tracker and feeds the
+//! tracker's commanded hand (filtered, offsets compensated) to the rapier object, so both
+//! see exactly the same fingertip commands; `tests/dynamic_rapier.rs` measures the
+//! comparison, tabulated in `docs/dynamic.md`.
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::dynamics::{CoefficientCombineRule, IntegrationParameters, MassProperties, RigidBodyBuilder, RigidBodyHandle};
+use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::pipeline::PhysicsWorld;
+use waldo_hand::GloveRow;
+use waldo_scene::{Scene, Shape, Surface};
+
+use crate::dynamic::inertia;
+use crate::run::{track_rows_with, RunError, TrackRun, NOMINAL_DT};
+use crate::tracker::TrackModel;
+
+/// A fingertip ball this near the surface (beyond r) still counts as touching (mm).
+pub const TOUCH_MM: f64 = 0.1;
+
+/// Parameters of the rapier object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RapierParams {
+    /// Object mass (kg).
+    pub mass_kg: f64,
+    /// Physics steps per glove record (each one rapier `step`).
+    pub substeps: usize,
+    /// Solver iterations per physics step (rapier's default 4).
+    pub solver_iterations: usize,
+    /// Coulomb friction between fingertips and object; `None`: the scene's.
+    pub friction: Option<f64>,
+    /// Gravity (mm/s²) in the base frame.
+    pub gravity: Vector3<f64>,
+    /// Rapier's `length_unit` (mm); `None`: the object's diameter.
+    pub length_unit_mm: Option<f64>,
+}
+
+impl Default for RapierParams {
+    /// 50 g, 10 physics steps per record (1 ms at the glove's 100 Hz), rapier's 4 solver
+    /// iterations, the scene's friction, no gravity.
+    fn default() -> Self {
+        RapierParams { mass_kg: 0.05, substeps: 10, solver_iterations: 4, friction: None, gravity: Vector3::zeros(), length_unit_mm: None }
+    }
+}
+
+/// A shape rapier could not be given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RapierError {
+    #[error("rapier could not build a convex hull for the {0}")]
+    Shape(&'static str),
+    #[error("the object's mass must be positive and finite, not {0} kg")]
+    Mass(f64),
+}
+
+/// The rapier world of one grasp: the object and the kinematic fingertips.
+pub struct RapierGrasp {
+    world: PhysicsWorld,
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    tips: [Option<(RigidBodyHandle, ColliderHandle)>; 5],
+    last: [Point3<f64>; 5],
+    substeps: usize,
+    quarantined: bool,
+    shape: Shape,
+    radius: f64,
+}
+
+fn vec_in(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn vec_out(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn pose_in(p: &Isometry3<f64>) -> Pose {
+    let q = p.rotation.quaternion();
+    Pose::from_parts(vec_in(&p.translation.vector), Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize())
+}
+
+fn pose_out(p: &Pose) -> Isometry3<f64> {
+    let q = p.rotation;
+    let rot = UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z));
+    Isometry3::from_parts(Translation3::from(vec_out(p.translation)), rot)
+}
+
+/// The scene's shape as a rapier collider (object frame).
+fn object_collider(shape: &Shape) -> Result<ColliderBuilder, RapierError> {
+    Ok(match shape {
+        Shape::Sphere(s) => ColliderBuilder::ball(s.radius),
+        // waldo's cylinder runs along z, rapier's along y.
+        Shape::Cylinder(c) => ColliderBuilder::cylinder(c.half_length, c.radius)
+            .position(Pose::from_parts(Vector::ZERO, Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2))),
+        Shape::Box(b) => {
+            let r = b.corner_radius;
+            let [x, y, z] = b.half_extents.map(|h| (h - r).max(0.0));
+            if r > 0.0 {
+                ColliderBuilder::round_cuboid(x, y, z, r)
+            } else {
+                ColliderBuilder::cuboid(x, y, z)
+            }
+        }
+        Shape::Ellipsoid(e) => {
+            let [a, b, c] = e.radii;
+            let mut pts = vec![Vector::new(0.0, 0.0, c), Vector::new(0.0, 0.0, -c)];
+            for i in 1..13 {
+                let th = std::f64::consts::PI * i as f64 / 13.0;
+                for j in 0..26 {
+                    let ph = std::f64::consts::TAU * j as f64 / 26.0;
+                    pts.push(Vector::new(a * th.sin() * ph.cos(), b * th.sin() * ph.sin(), c * th.cos()));
+                }
+            }
+            ColliderBuilder::convex_hull(&pts).ok_or(RapierError::Shape("ellipsoid"))?
+        }
+    })
+}
+
+impl RapierGrasp {
+    /// The object at rest at `pose`, a kinematic fingertip ball for each of `fingers` at
+    /// its commanded tip.
+    pub fn new(
+        scene: &Scene,
+        params: &RapierParams,
+        pose: Isometry3<f64>,
+        commanded: &[Point3<f64>; 5],
+        fingers: &[bool; 5],
+    ) -> Result<Self, RapierError> {
+        if !(params.mass_kg > 0.0 && params.mass_kg.is_finite()) {
+            return Err(RapierError::Mass(params.mass_kg));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = vec_in(&params.gravity);
+        let lu = params.length_unit_mm.unwrap_or(2.0 * scene.object.bounding_radius());
+        world.integration_parameters = IntegrationParameters { length_unit: lu, num_solver_iterations: params.solver_iterations.max(1), ..IntegrationParameters::default() };
+        let mu = params.friction.unwrap_or(scene.friction);
+        let i = inertia(&scene.object, params.mass_kg);
+        let body = RigidBodyBuilder::dynamic()
+            .pose(pose_in(&pose))
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, params.mass_kg, vec_in(&i)))
+            .can_sleep(false);
+        let collider = object_collider(&scene.object)?
+            .density(0.0)
+            .friction(mu)
+            .friction_combine_rule(CoefficientCombineRule::Average)
+            .restitution(0.0);
+        let (object, object_collider) = world.insert(body, collider);
+        let mut tips = [None; 5];
+        for f in 0..5 {
+            if !fingers[f] {
+                continue;
+            }
+            let body = RigidBodyBuilder::kinematic_position_based().translation(vec_in(&commanded[f].coords));
+            let ball = ColliderBuilder::ball(scene.fingertip_radius).friction(mu).restitution(0.0);
+            tips[f] = Some(world.insert(body, ball));
+        }
+        Ok(RapierGrasp { world, object, object_collider, tips, last: *commanded, substeps: params.substeps.max(1), quarantined: false, shape: scene.object, radius: scene.fingertip_radius })
+    }
+
+    /// One glove record's worth of time `dt` (s): the fingertips move linearly from the
+    /// last command to `commanded` over the substeps.
+    pub fn step(&mut self, commanded: &[Point3<f64>; 5], dt: f64) {
+        let n = self.substeps;
+        self.world.integration_parameters.dt = dt / n as f64;
+        for j in 1..=n {
+            let s = j as f64 / n as f64;
+            for f in 0..5 {
+                if let Some((h, _)) = self.tips[f] {
+                    let p = self.last[f] + (commanded[f] - self.last[f]) * s;
+                    self.world.bodies[h].set_next_kinematic_translation(vec_in(&p.coords));
+                }
+            }
+            self.world.step();
+            self.quarantined |= !self.world.quarantine().is_empty();
+        }
+        self.last = *commanded;
+    }
+
+    /// The object's pose (object frame → base frame).
+    pub fn pose(&self) -> Isometry3<f64> {
+        pose_out(self.world.bodies[self.object].position())
+    }
+
+    /// Whether rapier has disabled a body whose state went non-finite (NaN or infinite):
+    /// the object is then frozen at its last finite pose.
+    pub fn quarantined(&self) -> bool {
+        self.quarantined || !self.world.bodies[self.object].is_enabled()
+    }
+
+    /// The object's linear (mm/s) and angular (rad/s) velocity, base frame.
+    pub fn velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let b = &self.world.bodies[self.object];
+        (vec_out(b.linvel()), vec_out(b.angvel()))
+    }
+
+    /// Per finger, whether its ball touches the object: its centre within r + 0.1 mm of
+    /// the scene's surface at the object's pose. (Geometric rather than rapier's "active"
+    /// contacts, which include speculative ones up to its prediction distance.)
+    pub fn contacts(&self) -> [bool; 5] {
+        let pose = self.pose();
+        self.tips.map(|t| {
+            t.is_some_and(|(h, _)| {
+                let c = Point3::from(vec_out(self.world.bodies[h].translation()));
+                self.shape.sdf(&pose.inverse_transform_point(&c)) <= self.radius + TOUCH_MM
+            })
+        })
+    }
+
+    /// Per finger, the magnitude of the contact force of the last physics step (N).
+    pub fn contact_forces(&self) -> [f64; 5] {
+        let h = self.world.integration_parameters.dt;
+        self.tips.map(|t| {
+            t.and_then(|(_, c)| self.world.narrow_phase.contact_pair(c, self.object_collider))
+                .map_or(0.0, |p| p.total_impulse_magnitude() / h * 1e-3) // kg·mm/s² = mN
+        })
+    }
+}
+
+/// A recording through the quasi-static tracker and the rapier object side by side.
+#[derive(Debug, Clone)]
+pub struct RapierRun {
+    /// The quasi-static tracker's run.
+    pub quasi_static: TrackRun,
+    /// The rapier object's pose and contacts ([`RapierGrasp::contacts`]), one per record
+    /// (the first: the scene's pose).
+    pub poses: Vec<Isometry3<f64>>,
+    pub contacts: Vec<[bool; 5]>,
+    /// Rapier disabled the object after its state went non-finite.
+    pub quarantined: bool,
+}
+
+/// Why [`follow`] stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FollowError {
+    #[error(transparent)]
+    Track(#[from] RunError),
+    #[error(transparent)]
+    Rapier(#[from] RapierError),
+}
+
+/// Track `rows` with the quasi-static tracker and drive the rapier object, starting at
+/// the scene's pose, with the tracker's commanded fingertips of every record (the
+/// fingers of `model.options.fingers`); time steps as in [`track_rows`](crate::run::track_rows).
+pub fn follow(model: &TrackModel, rows: &[GloveRow], params: &RapierParams) -> Result<RapierRun, FollowError> {
+    let mut grasp: Option<Result<RapierGrasp, RapierError>> = None;
+    let (mut poses, mut contacts) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
+    let mut prev_t: Option<f64> = None;
+    let quasi_static = track_rows_with(model, rows, &mut |k, state, _| {
+        let t = rows[k].t.unwrap_or(k as f64 / 100.0);
+        let dt = match prev_t {
+            Some(p) if t - p > 0.0 && (t - p).is_finite() => t - p,
+            _ => NOMINAL_DT,
+        };
+        prev_t = Some(t);
+        match &mut grasp {
+            None => grasp = Some(RapierGrasp::new(&model.scene, params, model.scene.pose, &state.commanded, &model.options.fingers)),
+            Some(Ok(g)) => g.step(&state.commanded, dt),
+            Some(Err(_)) => return,
+        }
+        if let Some(Ok(g)) = &grasp {
+            poses.push(g.pose());
+            contacts.push(g.contacts());
+        }
+    })?;
+    match grasp {
+        Some(Err(e)) => Err(e.into()),
+        g => Ok(RapierRun { quasi_static, poses, contacts, quarantined: matches!(g, Some(Ok(g)) if g.quarantined()) }),
+    }
+}
+
+/// How many taking-part commanded fingertips are within `2 r` of the object's surface at
+/// `pose` (the tracker's release distance): fewer than two, and the object is out of
+/// the grasp.
+pub fn within_reach(scene: &Scene, pose: &Isometry3<f64>, commanded: &[Point3<f64>; 5], fingers: &[bool; 5]) -> usize {
+    (0..5).filter(|f| fingers[*f] && scene.object.sdf(&pose.inverse_transform_point(&commanded[*f])) <= 2.0 * scene.fingertip_radius).count()
+}
