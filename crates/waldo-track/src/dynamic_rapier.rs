@@ -13,9 +13,10 @@
 //! virtual springs, so a commanded tip inside the object is a rigid finger inside a
 //! rigid object that the solver pushes apart.
 //!
-//! Units are the tracker's (mm, kg, s; forces in mN); no gravity by default, as in the
-//! quasi-static solve and [`dynamic`](crate::dynamic). Rapier's tolerances scale with
-//! its `length_unit`, which its documentation sets to the typical object size: here the
+//! Units are the tracker's (mm, kg, s: the engine's forces are in mN, reported in N);
+//! no gravity by default, as in the quasi-static solve and [`dynamic`](crate::dynamic).
+//! Rapier's tolerances scale with its `length_unit`, which its documentation sets to
+//! the typical object size: here the
 //! object's diameter (2 × bounding radius) unless [`RapierParams::length_unit_mm`] says
 //! otherwise; for the 50 mm sphere that is 0.25 mm allowed penetration, 150 mm/s largest
 //! penetration-recovery speed and 20 m/s largest speed.
