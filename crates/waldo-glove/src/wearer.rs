@@ -309,8 +309,7 @@ mod tests {
         let p = draw_true_profile(&ProfileDraw::default(), &mut ChaCha8Rng::seed_from_u64(3));
         let mut w = Wearer::new(p);
         w.imperfections = Imperfections::none();
-        let mut j = HandJoints::default();
-        j.thumb = waldo_hand::ThumbJoints { tr: 0.9, abd: 0.5, mctwist: 0.0, mpj: 0.3, ij: 0.4 };
+        let mut j = HandJoints { thumb: waldo_hand::ThumbJoints { tr: 0.9, abd: 0.5, mctwist: 0.0, mpj: 0.3, ij: 0.4 }, ..Default::default() };
         j.fingers[0] = waldo_hand::FingerJoints { abd: 0.05, mpj: 0.7, pij: 0.9, dij: 0.6 };
         let rng = &mut ChaCha8Rng::seed_from_u64(1);
         let back = joints_from_sensors(&p, &w.record(&j, rng).unwrap());

@@ -852,7 +852,8 @@ fn spring_psi(d: &TrackState, i: usize) -> f64 {
 /// slide, so some forty returns to reach rounding); a bracketed root search (regula
 /// falsi, Illinois variant) on g reaches it in a few pose solves. g(0) > 0 after Step
 /// A (else the finger need not slide: `false`, the finger where it was and the pose
-/// solved); g(1) < 0 in all but odd cases (the bracket is widened if not). Ends with
+/// solved); g(1) < 0 in all but odd cases (if not, the finger stays at the ψ = 0 place, λ = 1,
+/// as the thesis's rule puts it). Ends with
 /// the finger placed inside the cone (ψ ≤ atan μ, by at most 1e-10 rad) and the pose
 /// solved for it; a finger that no longer pushes there ends the search.
 fn slide_to_cone_edge(m: &TrackModel, d: &mut TrackState, i: usize, cone: f64, normal_place: &SurfacePoint) -> bool {
@@ -877,18 +878,14 @@ fn slide_to_cone_edge(m: &TrackModel, d: &mut TrackState, i: usize, cone: f64, n
         solve_pose(m, d);
         return false;
     }
-    let (mut a, mut ga) = (0.0, g0);
-    let (mut b, mut gb) = (1.0, eval(d, 1.0));
-    for _ in 0..4 {
-        if gb <= 0.0 {
-            break;
-        }
-        (a, ga) = (b, gb);
-        b *= 2.0;
-        gb = eval(d, b);
-    }
+    let (mut a, mut ga) = (0.0_f64, g0);
+    let (mut b, mut gb) = (1.0_f64, eval(d, 1.0));
     if gb > 0.0 {
-        return true; // still outside: the next pass through C slides it on
+        // Outside the cone even at the ψ = 0 place (the pose moved with it): a finger
+        // slides no farther than that place (the thesis's rule; the next pass through C
+        // may slide it on). A search beyond it could put the finger across the object
+        // from where it was: on a noisy record, a 14 mm jump of the object in one step.
+        return true;
     }
     let mut at = b;
     let mut inside = gb; // g(b) itself; gb is the working value Illinois may halve

@@ -38,3 +38,30 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
         assert!(out.join(name).is_file(), "{name} missing");
     }
 }
+
+/// Other wearers (seeds): the figures hold in general, not on one hand. The 0.05 rad
+/// rotation target is met by seed 1 and by about half of the others (the pinch
+/// calibration leaves the fingertips 1–3 mm off relative to each other, comparable to the
+/// grip squeeze; see `examples/wearer_sweep.rs`), so here the bound is the thesis's
+/// absolute figures and twice the target for the motion; a lost object or a jump fails it.
+#[test]
+fn the_demo_holds_on_other_wearers() {
+    for seed in ["2", "3", "4", "5"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("demo");
+        let o = Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["demo", "--out", out.to_str().unwrap(), "--seed", seed, "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "seed {seed}: {}", String::from_utf8_lossy(&o.stderr));
+        let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON document");
+        let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{k}: {r}"));
+        assert!(r["calibration_converged"].as_bool().unwrap(), "seed {seed}: {r}");
+        assert!(f("calibration_rms_mm") <= 1.1 * f("calibration_truth_rms_mm"), "seed {seed}: {r}");
+        assert!((f("separation_slope") - 1.0).abs() < 0.05, "seed {seed}: {r}");
+        assert!(f("tracking_motion_rms_mm") <= 2.0 && f("tracking_motion_rms_rad") <= 0.1, "seed {seed}: {r}");
+        assert!(f("tracking_rms_mm") <= 7.7 && f("tracking_rms_rad") <= 0.20, "seed {seed}: {r}");
+        assert!(r["robot_dropped_at"].is_null(), "seed {seed}: {r}");
+        assert!(f("robot_rms_mm") <= 1.0 && f("robot_rms_rad") <= 0.02, "seed {seed}: {r}");
+    }
+}
