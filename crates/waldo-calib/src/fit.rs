@@ -16,7 +16,7 @@ use waldo_hand::{Finger, GloveRecord, GloveRow, HandData, HandModel, HandProfile
 
 use crate::error::CalibError;
 use crate::qr::{damped_solve, householder_in_place, DampedScratch};
-use crate::report::{Mode, PairReport, ParamReport, Report, RowClosure, Stop, PRESSED_RHO};
+use crate::report::{Mode, PairReport, ParamReport, Report, RodsReport, RowClosure, Stop, PRESSED_RHO};
 use crate::select::{Method, Selection};
 
 /// The exponent m of the potential well (Eq. 4-17 with m = 10, B-16).
@@ -55,6 +55,12 @@ pub struct CalibOptions {
     pub step_tolerance_rho: f64,
     /// A recording whose scaled Jacobian has σmin/σmax below this is degenerate.
     pub degenerate_ratio: f64,
+    /// Rows with a `separation_mm` (rods of known length, Figure 4-2) fix the hand's
+    /// scale, which pinches alone cannot see: with this set and rod rows present, the
+    /// length held against the zero-length solution (the index's L1 by default) is
+    /// fitted too. Off by default, so that the default held parameters are the spec's
+    /// whatever the recording holds (`waldo calibrate --rods` sets it).
+    pub rods_free_length: bool,
 }
 
 impl Default for CalibOptions {
@@ -70,6 +76,7 @@ impl Default for CalibOptions {
             cost_tolerance: 1e-10,
             step_tolerance_rho: 1e-7,
             degenerate_ratio: 1e-8,
+            rods_free_length: false,
         }
     }
 }
@@ -112,7 +119,7 @@ pub fn calibrate_with_progress(
     let mut selection = Selection::for_pairs(&pairs, opts.method);
     // Rods of known length fix the hand's scale, which pinches alone cannot see: the
     // length held against the zero-length solution is then free to find its size.
-    if opts.method.includes(waldo_hand::ParamKind::Length) && used.iter().any(|s| s.separation > 0.0) {
+    if opts.rods_free_length && opts.method.includes(waldo_hand::ParamKind::Length) && used.iter().any(|s| s.separation > 0.0) {
         let [_, length] = Selection::default_fixed(&pairs);
         selection.free(length)?;
     }
@@ -548,7 +555,8 @@ impl Fit {
             .map(|s| {
                 model.forward_record(&mut self.data, &s.record);
                 let (d, _) = s.residual(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
-                RowClosure { line: s.line, pair: s.pair, closure_mm: d.norm(), delta_mm: [d.x, d.y, d.z] }
+                let separation_mm = (s.separation > 0.0).then_some(s.separation);
+                RowClosure { line: s.line, pair: s.pair, separation_mm, closure_mm: d.norm(), delta_mm: [d.x, d.y, d.z] }
             })
             .collect()
     }
@@ -567,18 +575,29 @@ impl Fit {
     ) -> Report {
         let rows = self.closures(fitted);
         let start_rows = self.closures(initial);
-        let rms = |rs: &[RowClosure], f: Option<Finger>| {
-            let v: Vec<f64> = rs.iter().filter(|r| f.is_none() || f == Some(r.pair)).map(|r| r.closure_mm).collect();
+        // The pinch rows' closure is the thumb–pair tip distance (spec §6); a rod row's
+        // error is its distance less the rod's length, reported apart.
+        let rms = |rs: &[RowClosure], f: Option<Finger>, rods: bool| {
+            let v: Vec<f64> = rs
+                .iter()
+                .filter(|r| (f.is_none() || f == Some(r.pair)) && r.separation_mm.is_some() == rods)
+                .map(|r| r.closure_mm)
+                .collect();
             ((v.iter().map(|x| x * x).sum::<f64>()) / v.len().max(1) as f64).sqrt()
         };
         let pair_reports = pairs
             .iter()
+            .filter(|f| rows.iter().any(|r| r.pair == **f && r.separation_mm.is_none()))
             .map(|f| {
-                let points = rows.iter().filter(|r| r.pair == *f).count();
-                let max_mm = rows.iter().filter(|r| r.pair == *f).map(|r| r.closure_mm).fold(0.0, f64::max);
-                (f.name().to_string(), PairReport { rms_mm: rms(&rows, Some(*f)), points, initial_rms_mm: rms(&start_rows, Some(*f)), max_mm })
+                let pinch = |r: &&RowClosure| r.pair == *f && r.separation_mm.is_none();
+                let points = rows.iter().filter(pinch).count();
+                let max_mm = rows.iter().filter(pinch).map(|r| r.closure_mm).fold(0.0, f64::max);
+                let report = PairReport { rms_mm: rms(&rows, Some(*f), false), points, initial_rms_mm: rms(&start_rows, Some(*f), false), max_mm };
+                (f.name().to_string(), report)
             })
             .collect();
+        let rod_points = rows.iter().filter(|r| r.separation_mm.is_some()).count();
+        let rods = (rod_points > 0).then(|| RodsReport { rms_mm: rms(&rows, None, true), points: rod_points, initial_rms_mm: rms(&start_rows, None, true) });
         let params: Vec<ParamReport> = self
             .ids
             .iter()
@@ -605,9 +624,10 @@ impl Fit {
             .map(|id| id.field())
             .collect();
         Report {
-            rms_mm: rms(&rows, None),
-            initial_rms_mm: rms(&start_rows, None),
+            rms_mm: rms(&rows, None, false),
+            initial_rms_mm: rms(&start_rows, None, false),
             pairs: pair_reports,
+            rods,
             iterations: outcome.iterations,
             converged: outcome.stop.converged(),
             stop: outcome.stop,

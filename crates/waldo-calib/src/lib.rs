@@ -40,6 +40,6 @@ pub mod synth;
 
 pub use error::CalibError;
 pub use fit::{calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress};
-pub use report::{Mode, PairReport, ParamReport, Report, RowClosure, Stop, PRESSED_RHO};
+pub use report::{Mode, PairReport, ParamReport, Report, RodsReport, RowClosure, Stop, PRESSED_RHO};
 pub use select::{parse_param, Method, Selection};
 pub use separation::{separation_test, RodReport, SeparationReport};

@@ -38,12 +38,26 @@ pub struct PairReport {
     pub max_mm: f64,
 }
 
-/// Closure of one row: Δd = d_thumb − d_pair (Eq. 4-2, B-11) under the fitted profile.
+/// The rod rows' fit (Figure 4-2): the thumb–pair tip distance less the rod's length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RodsReport {
+    /// RMS over the rod rows of ‖Δd‖ − separation, i.e. of the residual Δd − s·u (mm).
+    pub rms_mm: f64,
+    pub points: usize,
+    /// The same under the starting profile (mm).
+    pub initial_rms_mm: f64,
+}
+
+/// Closure of one row: Δd = d_thumb − d_pair (Eq. 4-2, B-11) under the fitted profile;
+/// for a rod row, Δd less the rod along it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RowClosure {
     /// Line of the row in its file (0 when not read from a file).
     pub line: u64,
     pub pair: Finger,
+    /// The rod's length, for a separation row.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub separation_mm: Option<f64>,
     /// ‖Δd‖ (mm).
     pub closure_mm: f64,
     /// Δd (mm, base frame).
@@ -96,12 +110,16 @@ impl Stop {
 /// The report of one calibration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
-    /// RMS over all rows of the thumb–pair tip distance under the fitted profile (mm).
+    /// RMS over the pinch rows of the thumb–pair tip distance under the fitted profile
+    /// (mm; spec §6).
     pub rms_mm: f64,
     /// The same under the starting profile (mm).
     pub initial_rms_mm: f64,
-    /// Per pair, keyed by finger name.
+    /// Per pair with pinch rows, keyed by finger name.
     pub pairs: BTreeMap<String, PairReport>,
+    /// The rod rows (rows with `separation_mm`), if any: fitted as distance less rod.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rods: Option<RodsReport>,
     /// Outer iterations: each one Jacobian and one accepted (or finally refused) damped
     /// Gauss–Newton step, however many λ it tried.
     pub iterations: usize,
@@ -152,6 +170,9 @@ impl fmt::Display for Report {
                 "  {name:<7} {:>4} points  RMS {:>7.3} mm  max {:>7.3} mm  (start RMS {:.3} mm)",
                 p.points, p.rms_mm, p.max_mm, p.initial_rms_mm
             )?;
+        }
+        if let Some(r) = &self.rods {
+            writeln!(f, "  rods    {:>4} points  RMS {:>7.3} mm of distance less rod  (start RMS {:.3} mm)", r.points, r.rms_mm, r.initial_rms_mm)?;
         }
         if self.skipped_rows > 0 {
             writeln!(f, "  {} rows without a used pair were skipped", self.skipped_rows)?;

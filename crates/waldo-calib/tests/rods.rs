@@ -21,7 +21,15 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
     let pinches = calibrate(&cal.rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     let mut rows = cal.rows.clone();
     rows.extend(sep.rows.iter().copied());
-    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
+    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap();
+    // Without the option the default held length stays held, rods or not (spec §6).
+    let held = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
+    assert_eq!(held.profile.param(index_l1), 88.0);
+    assert!(held.report.fixed.iter().any(|f| f == "index.lengths[0]"), "{:?}", held.report.fixed);
+    // The pinch rows' figure is their tip distance; the rods are reported apart.
+    let rods = with_rods.report.rods.expect("rod rows are reported");
+    assert_eq!(rods.points, sep.rows.len());
+    assert_eq!(with_rods.report.pairs.values().map(|p| p.points).sum::<usize>(), cal.rows.len());
 
     // Pinches alone keep the held index L1 at 88 mm and shrink the rest with it.
     assert_eq!(pinches.profile.param(index_l1), 88.0);

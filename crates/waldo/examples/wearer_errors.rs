@@ -19,7 +19,7 @@ use waldo_track::{TipFilter, TrackModel, TrackOptions};
 fn calibrated(dir: &Path) -> HandProfile {
     let mut rows = GloveRecording::read(&dir.join("calibration.csv")).unwrap().rows;
     rows.extend(GloveRecording::read(&dir.join("separation.csv")).unwrap().rows);
-    calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap().profile
+    calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap().profile
 }
 
 fn track(dir: &Path, name: &str, profile: &HandProfile, options: TrackOptions) -> TrackingErrors {

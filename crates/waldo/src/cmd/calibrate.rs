@@ -48,7 +48,9 @@ pub struct CalibrateArgs {
     pub free: Vec<String>,
     /// A rod recording (rows with `separation_mm`, Figure 4-2) to fit with the pinches:
     /// the rods give the hand its size, which pinches alone cannot, so the held length
-    /// is then fitted too.
+    /// is then fitted too (rod rows in RECORDING itself are fitted as rods, with the
+    /// default held parameters). The report's `rms_mm` and `pairs` cover the pinch rows;
+    /// `rods` the rod rows (distance less rod).
     #[arg(long, value_name = "SEP.csv")]
     pub rods: Option<PathBuf>,
     /// Iteration limit.
@@ -84,6 +86,8 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         free: params(&a.free, "free")?,
         well,
         max_iterations: a.max_iterations,
+        // The rods of --rods give the hand its size: the held length is fitted then.
+        rods_free_length: a.rods.is_some(),
         ..CalibOptions::default()
     };
 
