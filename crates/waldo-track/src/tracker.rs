@@ -272,6 +272,11 @@ pub struct TrackState {
     pub commanded_record: GloveRecord,
     pub commanded_joints: HandJoints,
     pub commanded: [Point3<f64>; 5],
+    /// The commanded fingertip points of the record itself, unfiltered (the same as
+    /// `commanded` with the filter off): contact is acquired and released on these
+    /// (Step B, the spec's "commanded fingertip point"), so the filter's lag never
+    /// delays a touch or a let-go; the springs use the filtered `commanded`.
+    pub measured: [Point3<f64>; 5],
     /// The virtual hand: its posture and fingertip points (base frame).
     pub virtual_joints: HandJoints,
     pub virtual_tips: [Point3<f64>; 5],
@@ -299,6 +304,7 @@ impl TrackState {
             commanded_record: GloveRecord::default(),
             commanded_joints: HandJoints::default(),
             commanded: [Point3::origin(); 5],
+            measured: [Point3::origin(); 5],
             virtual_joints: HandJoints::default(),
             virtual_tips: [Point3::origin(); 5],
             grasp_loops: 0,
@@ -389,6 +395,7 @@ pub fn step_commanded(m: &TrackModel, d: &mut TrackState, commanded: &[Point3<f6
         return Err(TrackError::NonFiniteTip { finger: Finger::ALL[f].name() });
     }
     d.commanded = *commanded;
+    d.measured = *commanded;
     run_stages(m, d)
 }
 
@@ -487,6 +494,18 @@ pub fn commanded_hand(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, 
     d.commanded_record = filtered;
     d.commanded_joints = d.cmd_data.joints;
     d.commanded = tips;
+    if m.options.filter == TipFilter::None {
+        d.measured = tips;
+    } else {
+        m.hand.forward_record(&mut d.scratch, record);
+        for f in Finger::ALL {
+            let p = d.scratch.tip(f);
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(TrackError::NonFiniteTip { finger: f.name() });
+            }
+            d.measured[f.index()] = p - d.offsets[f.index()];
+        }
+    }
     Ok(())
 }
 
@@ -675,6 +694,7 @@ fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
         let i = idx[k];
         d.offsets[i] = o;
         d.commanded[i] -= o;
+        d.measured[i] -= o;
     }
 }
 
@@ -741,7 +761,8 @@ pub fn solve_pose(m: &TrackModel, d: &mut TrackState) {
 }
 
 /// Step B, contact acquisition and release (Sec. 6.3.2, Fig. 6-3), on the commanded
-/// fingertip point against the object at its new pose: a free finger comes into
+/// fingertip point of the record itself (unfiltered, [`TrackState::measured`]) against
+/// the object at its new pose: a free finger comes into
 /// contact when that point is inside the object or within r of its surface; a finger
 /// in contact is released when it is farther than 2r. Between r and 2r nothing
 /// changes (the hysteresis against chatter). Returns whether the grasp changed.
@@ -752,16 +773,19 @@ pub fn update_contacts(m: &TrackModel, d: &mut TrackState) -> bool {
         if !m.options.fingers[i] {
             continue;
         }
+        // The hysteresis on the record's own fingertip point (no filter lag); the
+        // contact is placed where the filtered one touches.
+        let measured = m.scene.object.closest(&d.pose.inverse_transform_point(&d.measured[i]));
         let local = d.pose.inverse_transform_point(&d.commanded[i]);
         let sp = m.scene.object.closest(&local);
         let st = &mut d.fingers[i];
-        if !st.contact && sp.distance <= r {
+        if !st.contact && measured.distance <= r {
             st.contact = true;
             st.acquired = true;
             touch_at(st, &sp, r);
             d.stats.acquisitions += 1;
             changed = true;
-        } else if st.contact && sp.distance > 2.0 * r {
+        } else if st.contact && measured.distance > 2.0 * r {
             st.contact = false;
             st.pushing = false;
             st.released = true;

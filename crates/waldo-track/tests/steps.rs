@@ -78,22 +78,42 @@ fn hysteresis_enter_within_r_stay_between_r_and_2r_release_beyond_2r() {
     // The index, in contact: it stays up to 2r and is released beyond.
     for (dist, contact) in [(0.5 * R, true), (1.5 * R, true), (1.99 * R, true), (2.01 * R, false)] {
         d.commanded[1] = along_normal(&m, &d, 1, dist);
+        d.measured[1] = d.commanded[1];
         update_contacts(&m, &mut d);
         assert_eq!(d.fingers[1].contact, contact, "in contact, at {dist}");
     }
     // Now free: it stays free down to r and comes into contact within r, or inside.
     for (dist, contact) in [(1.99 * R, false), (1.2 * R, false), (1.01 * R, false), (0.99 * R, true)] {
         d.commanded[1] = along_normal(&m, &d, 1, dist);
+        d.measured[1] = d.commanded[1];
         let changed = update_contacts(&m, &mut d);
         assert_eq!(d.fingers[1].contact, contact, "free, at {dist}");
         assert_eq!(changed, contact);
     }
     d.fingers[1].contact = false;
     d.commanded[1] = along_normal(&m, &d, 1, -3.0); // inside the object
+    d.measured[1] = d.commanded[1];
     assert!(update_contacts(&m, &mut d) && d.fingers[1].contact);
     // A newly acquired finger touches at the commanded tip's projection.
     let tip = d.pose * d.fingers[1].tip_obj;
     assert!((m.scene.object.sdf(&d.pose.inverse_transform_point(&tip)) - R).abs() < 1e-9);
+}
+
+#[test]
+fn contact_is_decided_on_the_records_own_fingertip_not_the_filtered_one() {
+    // The filter lags: the filtered tip (commanded) may still be beyond r when the
+    // record's own (measured) is within it, and the other way round on the way out.
+    let (m, mut d) = held();
+    d.fingers[1].contact = false;
+    d.commanded[1] = along_normal(&m, &d, 1, 1.2 * R);
+    d.measured[1] = along_normal(&m, &d, 1, 0.9 * R);
+    assert!(update_contacts(&m, &mut d) && d.fingers[1].contact, "acquired on the record's tip");
+    d.commanded[1] = along_normal(&m, &d, 1, 1.9 * R);
+    d.measured[1] = along_normal(&m, &d, 1, 2.1 * R);
+    assert!(update_contacts(&m, &mut d) && !d.fingers[1].contact, "released on the record's tip");
+    // With the filter off the two are one point.
+    let (_, d) = held();
+    assert_eq!(d.measured, d.commanded);
 }
 
 #[test]
