@@ -133,7 +133,8 @@ pub fn calibrate_with_progress(
     if ids.is_empty() {
         return Err(CalibError::NothingFree);
     }
-    let needed = (2 * ids.len()).div_ceil(3);
+    // Each row gives three equations (Δd): at least as many equations as unknowns.
+    let needed = ids.len().div_ceil(3);
     if used.len() < needed {
         return Err(CalibError::TooFewRows { rows: used.len(), free: ids.len(), needed });
     }

@@ -14,13 +14,15 @@ fn fit(rows: &[GloveRow], opts: &CalibOptions) -> CalibError {
 
 #[test]
 fn too_few_rows() {
-    // 27 free parameters in the two-finger full calibration need at least 18 rows.
-    let e = fit(&index_rows(10), &CalibOptions::default());
-    assert!(matches!(e, CalibError::TooFewRows { rows: 10, free: 27, needed: 18 }), "{e}");
+    // 27 free parameters in the two-finger full calibration need at least 9 rows (27
+    // equations).
+    let e = fit(&index_rows(8), &CalibOptions::default());
+    assert!(matches!(e, CalibError::TooFewRows { rows: 8, free: 27, needed: 9 }), "{e}");
     assert!(e.to_string().contains("too few rows"), "{e}");
-    // The offsets-only calibration has 9 free parameters: 10 rows are enough for it.
+    assert!(calibrate(&index_rows(10), &HandProfile::default(), &CalibOptions::default()).is_ok());
+    // The offsets-only calibration has 9 free parameters: 3 rows are enough for it.
     let opts = CalibOptions { method: waldo_calib::Method::Offsets, ..Default::default() };
-    assert!(calibrate(&index_rows(10), &HandProfile::default(), &opts).is_ok());
+    assert!(calibrate(&index_rows(3), &HandProfile::default(), &opts).is_ok());
 }
 
 #[test]

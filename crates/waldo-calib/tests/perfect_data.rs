@@ -82,3 +82,20 @@ fn the_fixed_gain_and_length_decide_the_solution() {
     assert_eq!(fit.profile.thumb.gain.tr, start.thumb.gain.tr);
     assert!(fit.report.rms_mm > 0.05, "closure {}", fit.report.rms_mm);
 }
+
+#[test]
+fn few_rows_of_perfect_data_recover_the_truth_too() {
+    // 15 poses per pair, three pairs: 135 equations for the free parameters, fewer rows
+    // than a thesis session records but enough to determine them.
+    let pairs = [Finger::Index, Finger::Middle, Finger::Ring];
+    let defaults = HandProfile::default();
+    let selection = Selection::for_pairs(&pairs, Method::Full);
+    let free = selection.free_ids();
+    assert!(3 * 15 * pairs.len() > free.len());
+    let truth = perturbed_profile(&defaults, &selection, 0.4, 14);
+    let rec = pinch_recording(&truth, &pairs, &SynthOptions { rows_per_pair: 15, seed: 14, ..Default::default() });
+    let fit = calibrate(&rec.rows, &defaults, &CalibOptions { well: Some(truth), ..Default::default() }).unwrap();
+    assert!(fit.report.converged, "{:?}", fit.report.stop);
+    let (worst, name) = worst_rho(&fit.profile, &truth, &free);
+    assert!(worst < 1e-4, "{name} is {worst:e} ρ from the truth");
+}
