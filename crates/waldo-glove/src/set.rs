@@ -153,8 +153,9 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     files.push(SetFile {
         name: "separation.csv".into(),
         about: format!(
-            "separation test (Sec. 4.2.1.4): rods of {} mm between thumb and index, {} poses each, `separation_mm` filled; RMS (tip distance − rod) under the true profile {sep_rms:.2} mm",
+            "separation test (Sec. 4.2.1.4): rods of {} mm between the thumb and the {}, {} poses each, `separation_mm` filled; RMS (tip distance − rod) under the true profile {sep_rms:.2} mm",
             crate::pinch::RODS_MM.map(|r| r.to_string()).join(", "),
+            crate::pinch::ROD_FINGERS.map(|f| f.name()).join(" and the "),
             opts.pinch.poses_per_rod
         ),
     });

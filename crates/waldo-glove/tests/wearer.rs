@@ -57,14 +57,15 @@ fn separation_rows_have_their_rod_lengths_under_the_truth() {
     let w = wearer(&o);
     let sep = separation_set(&w, &o).unwrap();
     let rec = glove_recording(&w, &sep.motion, 2).unwrap();
-    assert_eq!(rec.rows.len(), 300);
+    assert_eq!(rec.rows.len(), 600);
     let d = pinch_distances(&w.profile, &rec);
-    for (pair, dist, rod) in &d {
-        assert_eq!(*pair, Finger::Index);
+    for (_, dist, rod) in &d {
         assert!((dist - rod.unwrap()).abs() < 1e-6, "{dist} vs {rod:?}");
     }
-    for rod in waldo_glove::pinch::RODS_MM {
-        assert_eq!(d.iter().filter(|x| x.2 == Some(rod)).count(), 60);
+    for finger in [Finger::Index, Finger::Middle] {
+        for rod in waldo_glove::pinch::RODS_MM {
+            assert_eq!(d.iter().filter(|x| x.0 == finger && x.2 == Some(rod)).count(), 60, "{finger} {rod}");
+        }
     }
     // With soft fingertips the pads compress: the tips come closer by a millimetre or two.
     let o = options(3, Imperfections { deformation: true, ..Imperfections::none() });

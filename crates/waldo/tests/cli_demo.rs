@@ -39,11 +39,11 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
     }
 }
 
-/// Other wearers (seeds): the figures hold in general, not on one hand. The 0.05 rad
-/// rotation target is met by seed 1 and by about half of the others (the pinch
-/// calibration leaves the fingertips 1–3 mm off relative to each other, comparable to the
-/// grip squeeze; see `examples/wearer_sweep.rs`), so here the bound is the thesis's
-/// absolute figures and twice the target for the motion; a lost object or a jump fails it.
+/// Other wearers (seeds): the figures hold in general, not on one hand. Over wearers
+/// 1–12 (`examples/wearer_sweep.rs`) the sphere's motion stays within 1.2 mm and its
+/// rotation within 0.05 rad on ten; wearers 10 and 11 reach 0.058 and 0.054 rad (the
+/// calibrated fingertips stay 1–2 mm off relative to each other, comparable to the grip
+/// squeeze).
 #[test]
 fn the_demo_holds_on_other_wearers() {
     for seed in ["2", "3", "4", "5"] {
@@ -59,7 +59,7 @@ fn the_demo_holds_on_other_wearers() {
         assert!(r["calibration_converged"].as_bool().unwrap(), "seed {seed}: {r}");
         assert!(f("calibration_rms_mm") <= 1.1 * f("calibration_truth_rms_mm"), "seed {seed}: {r}");
         assert!((f("separation_slope") - 1.0).abs() < 0.05, "seed {seed}: {r}");
-        assert!(f("tracking_motion_rms_mm") <= 2.0 && f("tracking_motion_rms_rad") <= 0.1, "seed {seed}: {r}");
+        assert!(f("tracking_motion_rms_mm") <= 2.0 && f("tracking_motion_rms_rad") <= 0.05, "seed {seed}: {r}");
         assert!(f("tracking_rms_mm") <= 7.7 && f("tracking_rms_rad") <= 0.20, "seed {seed}: {r}");
         assert!(r["robot_dropped_at"].is_null(), "seed {seed}: {r}");
         assert!(f("robot_rms_mm") <= 1.0 && f("robot_rms_rad") <= 0.02, "seed {seed}: {r}");
