@@ -290,3 +290,17 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
     }
     Ok(demo)
 }
+
+/// A model and a state holding the 50 mm sphere of [`sphere_grasp`] at rest after its
+/// first record, the digits `fingers` taking part, unfiltered: the start of the
+/// per-stage tests and of the comparisons with a dynamic object.
+pub fn held_sphere(fingers: [bool; 5]) -> (crate::TrackModel, crate::TrackState) {
+    use crate::{step, TipFilter, TrackModel, TrackOptions, TrackState};
+    let grasp = sphere_grasp(false);
+    let demo = make_demo(&grasp, &SynthOptions { seconds: 0.01, ..SynthOptions::default() }).expect("the sphere grasp is reachable");
+    let opts = TrackOptions { filter: TipFilter::None, fingers, ..TrackOptions::default() };
+    let model = TrackModel::new(demo.scene.clone(), grasp.profile, opts);
+    let mut state = TrackState::new(&model);
+    step(&model, &mut state, &demo.records[0], 0.01).expect("the first record is finite");
+    (model, state)
+}

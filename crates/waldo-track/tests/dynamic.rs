@@ -6,17 +6,10 @@
 
 use nalgebra::{Point3, Vector3};
 use waldo_track::dynamic::{DynamicParams, DynamicState};
-use waldo_track::synth::{make_demo, sphere_grasp, SynthOptions};
 use waldo_track::*;
 
 fn held(fingers: [bool; 5]) -> (TrackModel, TrackState) {
-    let grasp = sphere_grasp(false);
-    let demo = make_demo(&grasp, &SynthOptions { seconds: 0.01, ..SynthOptions::default() }).unwrap();
-    let opts = TrackOptions { filter: TipFilter::None, fingers, ..TrackOptions::default() };
-    let model = TrackModel::new(demo.scene.clone(), grasp.profile, opts);
-    let mut state = TrackState::new(&model);
-    step(&model, &mut state, &demo.records[0], 0.01).unwrap();
-    (model, state)
+    waldo_track::synth::held_sphere(fingers)
 }
 
 struct Response {

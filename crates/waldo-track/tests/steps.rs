@@ -3,7 +3,6 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_scene::Surface;
-use waldo_track::synth::{make_demo, sphere_grasp, SynthOptions};
 use waldo_track::tracker::SlideTo;
 use waldo_track::*;
 
@@ -11,12 +10,7 @@ const R: f64 = 8.0;
 
 /// A model and a state holding the 50 mm sphere in thumb, index and middle at rest.
 fn held() -> (TrackModel, TrackState) {
-    let grasp = sphere_grasp(false);
-    let opts = SynthOptions { seconds: 0.01, ..SynthOptions::default() };
-    let demo = make_demo(&grasp, &opts).unwrap();
-    let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions { filter: TipFilter::None, ..TrackOptions::default() });
-    let mut state = TrackState::new(&model);
-    step(&model, &mut state, &demo.records[0], 0.01).unwrap();
+    let (model, state) = waldo_track::synth::held_sphere([true; 5]);
     assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false]);
     assert!(state.fingers[..3].iter().all(|f| f.pushing));
     (model, state)

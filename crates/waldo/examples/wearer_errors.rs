@@ -6,31 +6,12 @@
 //! `cargo run --release -p waldo --example wearer_errors -- [SEED]` (default 3, the
 //! seed of waldo-track's simulated-wearer test; `waldo demo` uses 1).
 
-use std::path::Path;
+mod common;
 
-use waldo_calib::{calibrate, CalibOptions};
+use common::{calibrated, track};
 use waldo_glove::set::{write_set, SetOptions};
-use waldo_hand::{GloveRecording, HandProfile};
-use waldo_scene::{Scene, Trajectory};
-use waldo_track::metrics::{compare, TrackingErrors};
-use waldo_track::run::track_rows;
-use waldo_track::{TipFilter, TrackModel, TrackOptions};
-
-fn calibrated(dir: &Path) -> HandProfile {
-    let mut rows = GloveRecording::read(&dir.join("calibration.csv")).unwrap().rows;
-    rows.extend(GloveRecording::read(&dir.join("separation.csv")).unwrap().rows);
-    calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap().profile
-}
-
-fn track(dir: &Path, name: &str, profile: &HandProfile, options: TrackOptions) -> TrackingErrors {
-    let scene = Scene::read(&dir.join(format!("demo_{name}_scene.json"))).unwrap();
-    let rec = GloveRecording::read(&dir.join(format!("demo_{name}.csv"))).unwrap();
-    let truth = Trajectory::read(&dir.join(format!("demo_{name}_truth.csv"))).unwrap();
-    let run = track_rows(&TrackModel::new(scene, *profile, options), &rec.rows).unwrap();
-    let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
-    let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
-    compare(&est, &tru)
-}
+use waldo_hand::HandProfile;
+use waldo_track::{TipFilter, TrackOptions};
 
 fn main() {
     let seed: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(3);
@@ -47,7 +28,7 @@ fn main() {
             ("noise-free, true, unfiltered", clean.path(), &truth, unfiltered),
             ("noisy, calibrated hand      ", noisy.path(), &cal, TrackOptions::default()),
         ] {
-            let e = track(dir, name, profile, options);
+            let (e, _) = track(dir, name, profile, options);
             println!(
                 "{name:8} {label} {:6.3} mm {:6.4} rad | {:6.3} mm {:6.4} rad",
                 e.motion_rms_all_mm, e.motion_rms_rad, e.rms_all_mm, e.rms_rad

@@ -6,32 +6,12 @@
 //! `cargo run --release -p waldo --example wearer_sweep -- FIRST LAST [DEMO...]`
 //! (default seeds 1..=12, the sphere).
 
-use std::path::Path;
+mod common;
 
-use waldo_calib::{calibrate, CalibOptions};
+use common::{calibrated, track};
 use waldo_glove::set::{write_set, SetOptions};
-use waldo_hand::{GloveRecording, HandProfile};
-use waldo_scene::{Scene, Trajectory};
-use waldo_track::metrics::{compare, TrackingErrors};
-use waldo_track::run::track_rows;
 use waldo_track::tracker::SlideTo;
-use waldo_track::{TrackModel, TrackOptions};
-
-fn calibrated(dir: &Path) -> HandProfile {
-    let mut rows = GloveRecording::read(&dir.join("calibration.csv")).unwrap().rows;
-    rows.extend(GloveRecording::read(&dir.join("separation.csv")).unwrap().rows);
-    calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap().profile
-}
-
-fn track(dir: &Path, name: &str, profile: &HandProfile, options: TrackOptions) -> (TrackingErrors, u64) {
-    let scene = Scene::read(&dir.join(format!("demo_{name}_scene.json"))).unwrap();
-    let rec = GloveRecording::read(&dir.join(format!("demo_{name}.csv"))).unwrap();
-    let truth = Trajectory::read(&dir.join(format!("demo_{name}_truth.csv"))).unwrap();
-    let run = track_rows(&TrackModel::new(scene, *profile, options), &rec.rows).unwrap();
-    let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
-    let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
-    (compare(&est, &tru), run.stats.slides)
-}
+use waldo_track::TrackOptions;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
