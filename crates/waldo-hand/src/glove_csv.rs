@@ -11,6 +11,7 @@ use crate::error::HandError;
 use crate::finger::Finger;
 use crate::profile::write_atomic;
 use crate::sensors::{GloveRecord, SENSOR_COUNT, SENSOR_NAMES};
+use crate::text;
 
 /// One row of a glove recording.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -42,27 +43,39 @@ impl GloveRecording {
     }
 
     /// Read glove CSV text; `path` only names the source in errors.
-    pub fn from_reader<R: Read>(reader: R, path: &Path) -> Result<Self, HandError> {
+    ///
+    /// Lines end with LF, CRLF or a lone CR; line numbers in errors are the file's
+    /// (header = 1) under each. Empty and blank (whitespace-only) lines are skipped;
+    /// empty fields beyond the header's columns (a trailing comma) are ignored.
+    pub fn from_reader<R: Read>(mut reader: R, path: &Path) -> Result<Self, HandError> {
         let err = |line: u64, column: &str, msg: String| HandError::Csv {
             path: path.to_path_buf(),
             line,
             column: column.to_string(),
             msg,
         };
+        let mut buf = Vec::new();
+        reader
+            .read_to_end(&mut buf)
+            .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        let bytes = text::strip_bom_bytes(&buf);
+        let lines = text::LineIndex::new(bytes);
+        let line_at = |pos: Option<&csv::Position>| pos.map(|p| lines.record_line(bytes, p.byte())).unwrap_or(0);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(reader);
+            .from_reader(bytes);
         let headers = rdr
             .headers()
-            .map_err(|e| err(1, "(header)", format!("cannot read the header: {e}")))?
+            .map_err(|e| err(line_at(e.position()).max(1), "(header)", format!("cannot read the header: {}", text::csv_error_message(&e))))?
             .clone();
+        let hline = line_at(headers.position()).max(1);
         let mut sensor_col = [usize::MAX; SENSOR_COUNT];
         let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
         for (i, name) in headers.iter().enumerate() {
             let name = name.trim_start_matches('\u{feff}');
-            let dup = |col: &str| err(1, col, "the column appears twice in the header".into());
+            let dup = |col: &str| err(hline, col, "the column appears twice in the header".into());
             if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == name) {
                 if sensor_col[k] != usize::MAX {
                     return Err(dup(name));
@@ -82,7 +95,7 @@ impl GloveRecording {
             }
         }
         if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
-            return Err(err(1, SENSOR_NAMES[k], "the sensor column is missing from the header".into()));
+            return Err(err(hline, SENSOR_NAMES[k], "the sensor column is missing from the header".into()));
         }
         let n_cols = headers.len();
         let mut rows = Vec::new();
@@ -91,12 +104,12 @@ impl GloveRecording {
             match rdr.read_record(&mut rec) {
                 Ok(false) => break,
                 Ok(true) => {}
-                Err(e) => {
-                    let line = e.position().map(|p| p.line()).unwrap_or(0);
-                    return Err(err(line, "(row)", format!("malformed CSV: {e}")));
-                }
+                Err(e) => return Err(err(line_at(e.position()), "(row)", format!("malformed CSV: {}", text::csv_error_message(&e)))),
             }
-            let line = rec.position().map(|p| p.line()).unwrap_or(0);
+            if rec.position().is_some_and(|p| text::is_blank_line(bytes, p.byte())) {
+                continue;
+            }
+            let line = line_at(rec.position());
             if rec.len() < n_cols {
                 let missing = headers.get(rec.len()).unwrap_or("?");
                 return Err(err(
@@ -105,7 +118,7 @@ impl GloveRecording {
                     format!("the row has {} fields, the header {}", rec.len(), n_cols),
                 ));
             }
-            if rec.len() > n_cols {
+            if rec.len() > n_cols && rec.iter().skip(n_cols).any(|f| !f.is_empty()) {
                 return Err(err(
                     line,
                     "(row)",
@@ -274,6 +287,52 @@ mod tests {
 
         let e = read(&format!("{},separation_mm\n{},x\n", header(), zeros())).unwrap_err().to_string();
         assert!(e.contains("separation_mm") && e.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn line_numbers_are_the_files_under_lf_crlf_and_cr() {
+        let mut bad = vec!["0"; SENSOR_COUNT];
+        bad[5] = "NaN";
+        let bad = bad.join(",");
+        for eol in ["\n", "\r\n", "\r"] {
+            for (k, at) in [2usize, 3, 4].into_iter().enumerate() {
+                let mut lines = [header(), zeros(), zeros(), zeros()];
+                lines[at - 1] = bad.clone();
+                let text = lines.join(eol) + eol;
+                let e = read(&text).unwrap_err().to_string();
+                assert!(e.contains(&format!("line {at},")) && e.contains("index_pij"), "{eol:?} #{k}: {e}");
+            }
+            // Rows remember their own line, blank lines between them counted.
+            let text = [header(), zeros(), String::new(), zeros(), "  ".into(), zeros()].join(eol) + eol;
+            let rec = read(&text).unwrap();
+            assert_eq!(rec.rows.iter().map(|r| r.line).collect::<Vec<_>>(), [2, 4, 6], "{eol:?}");
+            // A short row and a bad pair name their lines too.
+            let text = [header(), zeros(), ["0"; 10].join(",")].join(eol);
+            let e = read(&text).unwrap_err().to_string();
+            assert!(e.contains("line 3,"), "{eol:?}: {e}");
+            let text = [format!("{},pair", header()), format!("{},index", zeros()), format!("{},elbow", zeros())].join(eol);
+            let e = read(&text).unwrap_err().to_string();
+            assert!(e.contains("line 3,") && e.contains("elbow"), "{eol:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn blank_lines_trailing_commas_and_a_bom() {
+        // Whitespace-only lines, anywhere (also the last), are blank lines.
+        let text = format!("{}\n   \n{}\n\t \n{}\n   \n", header(), zeros(), zeros());
+        assert_eq!(read(&text).unwrap().rows.len(), 2);
+        // Empty fields beyond the header's (a trailing comma, or two) are ignored ...
+        let text = format!("{}\n{},\n{}, ,\n", header(), zeros(), zeros());
+        assert_eq!(read(&text).unwrap().rows.len(), 2);
+        // ... but a value there is still refused.
+        let e = read(&format!("{}\n{},\n{},,5\n", header(), zeros(), zeros())).unwrap_err().to_string();
+        assert!(e.contains("line 3,") && e.contains("more than the header"), "{e}");
+        // An empty field inside the header's columns is still an empty value.
+        let e = read(&format!("{}\n,{}\n", header(), vec!["0"; SENSOR_COUNT - 1].join(","))).unwrap_err().to_string();
+        assert!(e.contains("line 2,") && e.contains("thumb_rotation") && e.contains("empty"), "{e}");
+        // A leading byte-order mark does not hide the first column.
+        let text = format!("\u{feff}{}\r\n{}\r\n", header(), zeros());
+        assert_eq!(read(&text).unwrap().rows[0].line, 2);
     }
 
     #[test]

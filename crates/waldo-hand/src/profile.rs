@@ -156,15 +156,17 @@ impl HandProfile {
         }
     }
 
-    /// Check every number: finite, lengths positive, the index's `base_z` zero.
+    /// Check every number: finite, lengths not negative, the index's `base_z` zero.
     pub fn validate(&self) -> Result<(), HandError> {
         for id in ParamId::all() {
             let v = self.param(id);
             if !v.is_finite() {
                 return Err(profile_err(id.field(), format!("must be a finite number, got {v}")));
             }
-            if id.kind() == ParamKind::Length && v <= 0.0 {
-                return Err(profile_err(id.field(), format!("a length must be positive, got {v}")));
+            // A zero length (a bone the hand lacks, or -0.0) is allowed: only negative
+            // lengths are refused (spec §5).
+            if id.kind() == ParamKind::Length && v < 0.0 {
+                return Err(profile_err(id.field(), format!("a length cannot be negative, got {v}")));
             }
         }
         if self.index.base_z != 0.0 {
@@ -184,14 +186,14 @@ impl HandProfile {
     }
 
     fn parse(text: &str, path: &Path) -> Result<Self, HandError> {
-        let json_err = |e: serde_json::Error| {
-            let msg = e.to_string().split(" at line ").next().unwrap_or_default().to_string();
-            // Name the field being read when the text broke (NaN, 1e999, a stray token).
-            let msg = match json_path_at(text, e.line(), e.column()) {
-                Some(field) => format!("field `{field}`: {msg}"),
-                None => msg,
-            };
-            HandError::Json { path: path.to_path_buf(), line: e.line(), column: e.column(), msg }
+        // A leading byte-order mark is not part of the JSON.
+        let text = crate::text::strip_bom(text);
+        // Name the field being read when the text broke (NaN, 1e999, a stray token).
+        let json_err = |e: serde_json::Error| HandError::Json {
+            path: path.to_path_buf(),
+            line: e.line(),
+            column: e.column(),
+            msg: crate::text::json_error_message(text, &e),
         };
         let value: Value = serde_json::from_str(text).map_err(json_err)?;
         let Value::Object(obj) = &value else {
@@ -238,11 +240,16 @@ impl HandProfile {
                 merge(m.get_mut(f.name()).expect("default finger"), v);
             }
         }
-        let profile: HandProfile = serde_json::from_value(merged).map_err(|e| HandError::Profile {
+        let mut profile: HandProfile = serde_json::from_value(merged).map_err(|e| HandError::Profile {
             path: Some(path.to_path_buf()),
             field: "(profile)".into(),
             msg: e.to_string(),
         })?;
+        // -0.0 is the length 0 (x + 0.0 turns -0.0 into +0.0 and leaves every other x).
+        for id in ParamId::all().filter(|id| id.kind() == ParamKind::Length) {
+            let v = profile.param(id);
+            profile.set_param(id, v + 0.0);
+        }
         profile.validate().map_err(|e| e.in_file(path))?;
         Ok(profile)
     }
@@ -376,77 +383,6 @@ fn check_shape(v: &Value, default: &Value, field: &str) -> Result<(), HandError>
         (Value::Array(_), other) => Err(profile_err(field.into(), format!("must be an array, got {other}"))),
         (_, other) => Err(profile_err(field.into(), format!("must be a number, got {other}"))),
     }
-}
-
-/// The dotted path (`thumb.gain.tr`, `ring.lengths[2]`) of the JSON value being read at
-/// a (1-based) line and column of possibly malformed text: a forgiving scan that tracks
-/// object keys and array indices up to that point.
-fn json_path_at(text: &str, line: usize, column: usize) -> Option<String> {
-    enum Level {
-        Object(Option<String>),
-        Array(usize),
-    }
-    let mut offset = 0;
-    for (i, l) in text.split_inclusive('\n').enumerate() {
-        if i + 1 == line {
-            offset += l.char_indices().nth(column.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
-            break;
-        }
-        offset += l.len();
-    }
-    let mut stack: Vec<Level> = Vec::new();
-    let mut chars = text[..offset.min(text.len())].chars().peekable();
-    let mut expect_key = false;
-    while let Some(c) = chars.next() {
-        match c {
-            '{' => {
-                stack.push(Level::Object(None));
-                expect_key = true;
-            }
-            '[' => stack.push(Level::Array(0)),
-            '}' | ']' => {
-                stack.pop();
-            }
-            ',' => match stack.last_mut() {
-                Some(Level::Array(i)) => *i += 1,
-                Some(Level::Object(_)) => expect_key = true,
-                None => {}
-            },
-            ':' => expect_key = false,
-            '"' => {
-                let mut sbuf = String::new();
-                while let Some(d) = chars.next() {
-                    match d {
-                        '\\' => {
-                            chars.next();
-                        }
-                        '"' => break,
-                        _ => sbuf.push(d),
-                    }
-                }
-                if expect_key {
-                    if let Some(Level::Object(k)) = stack.last_mut() {
-                        *k = Some(sbuf);
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut path = String::new();
-    for level in &stack {
-        match level {
-            Level::Object(Some(k)) => {
-                if !path.is_empty() {
-                    path.push('.');
-                }
-                path.push_str(k);
-            }
-            Level::Object(None) => {}
-            Level::Array(i) => path.push_str(&format!("[{i}]")),
-        }
-    }
-    (!path.is_empty()).then_some(path)
 }
 
 fn merge(base: &mut Value, over: &Value) {
@@ -719,7 +655,7 @@ mod tests {
         let e = err_of(r#"{"thumb":{}}"#);
         assert!(e.contains("format") && e.contains("missing"), "{e}");
         let e = err_of(r#"{"format":"waldo-hand/1","ring":{"lengths":[88,43.5,-1,19.7]}}"#);
-        assert!(e.contains("ring.lengths[2]") && e.contains("positive"), "{e}");
+        assert!(e.contains("ring.lengths[2]") && e.contains("negative"), "{e}");
         let e = err_of(r#"{"format":"waldo-hand/1","thumb":{"gain":{"tr":"x"}}}"#);
         assert!(e.contains("thumb.gain.tr"), "{e}");
         let e = err_of(r#"{"format":"waldo-hand/1","index":{"base_z":3}}"#);
@@ -734,6 +670,35 @@ mod tests {
         assert!(HandProfile::from_json_str(r#"{"format":"waldo-hand/1","ring":{"note":"left out"}}"#).is_ok());
         let e = err_of(r#"{"format":"waldo-hand/1","thumb":{"lengths":[1,1,1]}}"#);
         assert!(e.contains("thumb.lengths") && e.contains("4 entries"), "{e}");
+    }
+
+    #[test]
+    fn zero_lengths_are_allowed_negative_ones_refused() {
+        // Spec §5 refuses only negative lengths: 0 and -0.0 are lengths of nothing.
+        for zero in ["0", "-0.0", "0e0"] {
+            let p = HandProfile::from_json_str(&format!(r#"{{"format":"waldo-hand/1","ring":{{"lengths":[88,43.5,{zero},19.7]}}}}"#))
+                .unwrap();
+            assert_eq!(p.ring.lengths[2], 0.0);
+            assert!(p.ring.lengths[2].is_sign_positive(), "-0.0 reads as 0");
+            assert_eq!(HandProfile::from_json_str(&p.to_json_string()).unwrap(), p);
+        }
+        let e = err_of(r#"{"format":"waldo-hand/1","thumb":{"lengths":[10,40,-1e-300,28]}}"#);
+        assert!(e.contains("thumb.lengths[2]") && e.contains("negative"), "{e}");
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let p = HandProfile::from_json_str("\u{feff}{\"format\":\"waldo-hand/1\",\"ring\":{\"base_z\":-37}}").unwrap();
+        assert_eq!(p.ring.base_z, -37.0);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bom.json");
+        let mut bytes = b"\xef\xbb\xbf".to_vec();
+        bytes.extend_from_slice(HandProfile::default().to_json_string().as_bytes());
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(HandProfile::read(&path).unwrap(), HandProfile::default());
+        // Errors after a byte-order mark still name the field.
+        let e = err_of("\u{feff}{\"format\":\"waldo-hand/1\",\"ring\":{\"gain\":{\"pij\":NaN}}}");
+        assert!(e.contains("ring.gain.pij") && e.contains("line 1"), "{e}");
     }
 
     #[test]

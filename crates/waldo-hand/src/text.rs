@@ -1,0 +1,219 @@
+//! Helpers shared by the project's text readers (profiles and glove CSV here, scenes
+//! and trajectories in `waldo-scene`, robot descriptions and programs): a leading UTF-8
+//! byte-order mark, 1-based line numbers under any line ending, blank CSV lines, and the
+//! JSON field being read where malformed text broke.
+
+/// The UTF-8 byte-order mark, as a `char`.
+pub const BOM: char = '\u{feff}';
+
+/// `text` without a leading byte-order mark (editors on some systems write one).
+pub fn strip_bom(text: &str) -> &str {
+    text.strip_prefix(BOM).unwrap_or(text)
+}
+
+/// `bytes` without a leading UTF-8 byte-order mark.
+pub fn strip_bom_bytes(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(b"\xef\xbb\xbf".as_slice()).unwrap_or(bytes)
+}
+
+/// Where each line of a text starts, so that a byte offset gives the 1-based line of the
+/// file. CRLF, LF and a lone CR each end a line (a CRLF is one line end, not two).
+#[derive(Debug, Clone)]
+pub struct LineIndex {
+    /// Byte offset of the first byte of each line; `starts[0] == 0`.
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    /// Index the line starts of `bytes`.
+    pub fn new(bytes: &[u8]) -> Self {
+        let mut starts = vec![0];
+        let mut i = 0;
+        while i < bytes.len() {
+            match bytes[i] {
+                b'\n' => starts.push(i + 1),
+                b'\r' if bytes.get(i + 1) == Some(&b'\n') => {
+                    starts.push(i + 2);
+                    i += 1;
+                }
+                b'\r' => starts.push(i + 1),
+                _ => {}
+            }
+            i += 1;
+        }
+        LineIndex { starts }
+    }
+
+    /// The 1-based line holding byte `offset`.
+    pub fn line_of(&self, offset: usize) -> u64 {
+        self.starts.partition_point(|s| *s <= offset).max(1) as u64
+    }
+
+    /// The 1-based line where a CSV record starting at byte `offset` of `bytes` has its
+    /// first character: line ends at `offset` (a CSV reader may place a record's start
+    /// before the end of the previous line's terminator) are stepped over.
+    pub fn record_line(&self, bytes: &[u8], offset: u64) -> u64 {
+        self.line_of(content_start(bytes, offset))
+    }
+}
+
+/// The first byte at or after `offset` that is not a line terminator.
+fn content_start(bytes: &[u8], offset: u64) -> usize {
+    let mut i = usize::try_from(offset).unwrap_or(usize::MAX).min(bytes.len());
+    while i < bytes.len() && matches!(bytes[i], b'\r' | b'\n') {
+        i += 1;
+    }
+    i
+}
+
+/// Whether the CSV record starting at byte `offset` of `bytes` is a blank line: nothing
+/// but spaces and tabs before the line's end. Such a line is skipped like an empty one.
+pub fn is_blank_line(bytes: &[u8], offset: u64) -> bool {
+    bytes[content_start(bytes, offset)..]
+        .iter()
+        .take_while(|b| !matches!(b, b'\r' | b'\n'))
+        .all(|b| matches!(b, b' ' | b'\t' | b'\x0b' | b'\x0c'))
+}
+
+/// A CSV error's message without the csv crate's own position (its line count differs
+/// from the file's under CR line ends; the caller names the line).
+pub fn csv_error_message(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::Utf8 { err, .. } => format!("invalid UTF-8 in field {}", err.field() + 1),
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
+            format!("the row has {len} fields, expected {expected_len}")
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// The dotted path (`thumb.gain.tr`, `ring.lengths[2]`, `pose.position[1]`) of the JSON
+/// value being read at a (1-based) line and column of possibly malformed text, as
+/// `serde_json` reports them: a forgiving scan that tracks object keys and array
+/// indices up to that point. `None` at the top level.
+pub fn json_path_at(text: &str, line: usize, column: usize) -> Option<String> {
+    enum Level {
+        Object(Option<String>),
+        Array(usize),
+    }
+    let mut offset = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            offset += l.char_indices().nth(column.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
+            break;
+        }
+        offset += l.len();
+    }
+    let mut stack: Vec<Level> = Vec::new();
+    let mut chars = text[..offset.min(text.len())].chars().peekable();
+    let mut expect_key = false;
+    while let Some(c) = chars.next() {
+        match c {
+            '{' => {
+                stack.push(Level::Object(None));
+                expect_key = true;
+            }
+            '[' => stack.push(Level::Array(0)),
+            '}' | ']' => {
+                stack.pop();
+            }
+            ',' => match stack.last_mut() {
+                Some(Level::Array(i)) => *i += 1,
+                Some(Level::Object(_)) => expect_key = true,
+                None => {}
+            },
+            ':' => expect_key = false,
+            '"' => {
+                let mut sbuf = String::new();
+                while let Some(d) = chars.next() {
+                    match d {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => break,
+                        _ => sbuf.push(d),
+                    }
+                }
+                if expect_key {
+                    if let Some(Level::Object(k)) = stack.last_mut() {
+                        *k = Some(sbuf);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut path = String::new();
+    for level in &stack {
+        match level {
+            Level::Object(Some(k)) => {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(k);
+            }
+            Level::Object(None) => {}
+            Level::Array(i) => path.push_str(&format!("[{i}]")),
+        }
+    }
+    (!path.is_empty()).then_some(path)
+}
+
+/// A `serde_json` error message without its " at line L column C" tail, preceded by the
+/// field being read when the text broke (`field `pose.position[1]`: expected value`).
+pub fn json_error_message(text: &str, e: &serde_json::Error) -> String {
+    let msg = e.to_string().split(" at line ").next().unwrap_or_default().to_string();
+    match json_path_at(text, e.line(), e.column()) {
+        Some(field) => format!("field `{field}`: {msg}"),
+        None => msg,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_under_every_ending() {
+        for (text, want) in [
+            ("a\nb\nc", [1, 2, 3]),
+            ("a\r\nb\r\nc", [1, 2, 3]),
+            ("a\rb\rc", [1, 2, 3]),
+            ("a\r\nb\rc\n", [1, 2, 3]),
+        ] {
+            let b = text.as_bytes();
+            let idx = LineIndex::new(b);
+            for (k, ch) in ["a", "b", "c"].iter().enumerate() {
+                let off = text.find(ch).unwrap();
+                assert_eq!(idx.line_of(off), want[k], "{text:?} {ch}");
+                // A record start reported on the terminator before it still names its line.
+                if off > 0 {
+                    assert_eq!(idx.record_line(b, off as u64 - 1), want[k], "{text:?} {ch}");
+                }
+            }
+        }
+        // Two line ends in a row are two lines, whatever the ending.
+        let t = b"h\r\n\r\nx";
+        assert_eq!(LineIndex::new(t).record_line(t, 3), 3);
+        let t = b"h\r\rx";
+        assert_eq!(LineIndex::new(t).record_line(t, 1), 3);
+    }
+
+    #[test]
+    fn blank_lines_and_bom() {
+        let t = b"h\n  \t \nx, \n";
+        assert!(is_blank_line(t, 2));
+        assert!(!is_blank_line(t, 7));
+        assert_eq!(strip_bom("\u{feff}{}"), "{}");
+        assert_eq!(strip_bom("{}"), "{}");
+        assert_eq!(strip_bom_bytes(b"\xef\xbb\xbfa,b"), b"a,b");
+    }
+
+    #[test]
+    fn json_paths() {
+        let t = "{\"pose\": {\"position\": [1, NaN, 2]}}";
+        let e = serde_json::from_str::<serde_json::Value>(t).unwrap_err();
+        assert_eq!(json_error_message(t, &e), "field `pose.position[1]`: expected value");
+        assert_eq!(json_path_at("{", 1, 1), None);
+    }
+}
