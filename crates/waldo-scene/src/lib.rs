@@ -30,11 +30,13 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod error;
+pub mod quaternion;
 pub mod scene;
 pub mod shape;
 pub mod trajectory;
 
 pub use error::SceneError;
-pub use scene::{Scene, SCENE_FORMAT};
+pub use quaternion::{unit_quaternion, QuaternionError};
+pub use scene::{Scene, MAX_LENGTH_MM, MAX_POSITION_MM, SCENE_FORMAT};
 pub use shape::{tangent_basis, Curvature, Cylinder, Ellipsoid, RoundedBox, Shape, Sphere, Surface, SurfacePoint};
 pub use trajectory::{Trajectory, TrajectoryRow, TRAJECTORY_COLUMNS};

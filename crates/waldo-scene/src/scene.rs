@@ -21,15 +21,29 @@
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3};
 use serde_json::{json, Map, Value};
 use waldo_hand::Finger;
 
 use crate::error::SceneError;
+use crate::quaternion::unit_quaternion;
 use crate::shape::{Cylinder, Ellipsoid, RoundedBox, Shape, Sphere};
 
 /// The format tag of a scene file.
 pub const SCENE_FORMAT: &str = "waldo-scene/1";
+
+/// The largest length a scene may give (mm): radii, half lengths and extents, the
+/// corner radius and the fingertip radius. A kilometre is far beyond any object a hand
+/// holds, and the tracker's products of lengths (inertia-like sums, the pose solve's
+/// cross-covariance) then stay far from overflow.
+pub const MAX_LENGTH_MM: f64 = 1e6;
+
+/// The largest magnitude of a coordinate of the object's initial position (mm).
+pub const MAX_POSITION_MM: f64 = 1e9;
+
+fn too_big(v: f64, max: f64, what: &str) -> String {
+    format!("{v:e} mm is beyond the largest {what} a scene may have ({max:e} mm), where the tracker's arithmetic would overflow")
+}
 
 /// A virtual environment of one object (Sec. 6.2).
 #[derive(Debug, Clone, PartialEq)]
@@ -51,12 +65,16 @@ pub struct Scene {
 
 impl Scene {
     /// Parse scene JSON text; `path` names the source in errors.
+    ///
+    /// A leading byte-order mark is skipped. Malformed JSON (NaN, 1e999, a stray token)
+    /// is an error naming the line, the column and the field being read there.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Scene, SceneError> {
+        let text = waldo_hand::text::strip_bom(text);
         let value: Value = serde_json::from_str(text).map_err(|e| SceneError::Json {
             path: path.to_path_buf(),
             line: e.line(),
             column: e.column(),
-            msg: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
+            msg: waldo_hand::text::json_error_message(text, &e),
         })?;
         let fe = |field: &str, msg: String| SceneError::Field { path: path.to_path_buf(), field: field.into(), msg };
         let Value::Object(top) = &value else {
@@ -95,11 +113,15 @@ impl Scene {
                 })
                 .collect()
         };
+        // A length: positive, and small enough that the tracker's products of lengths
+        // stay finite.
         let positive = |v: f64, field: &str| -> Result<f64, SceneError> {
-            if v > 0.0 {
-                Ok(v)
-            } else {
+            if !(v > 0.0) {
                 Err(fe(field, format!("must be positive, got {v}")))
+            } else if v > MAX_LENGTH_MM {
+                Err(fe(field, too_big(v, MAX_LENGTH_MM, "size")))
+            } else {
+                Ok(v)
             }
         };
         let object = match top.get("object") {
@@ -147,24 +169,25 @@ impl Scene {
             Some(v) => return Err(fe("pose", format!("must be an object, got {v}"))),
         };
         let p = array(pose, "position", "pose.position", 3)?;
-        let q = array(pose, "quaternion", "pose.quaternion", 4)?;
-        let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
-        let norm = quat.norm();
-        if !(norm > 1e-12) {
-            return Err(fe("pose.quaternion", "is zero: a rotation needs a non-zero quaternion [w, x, y, z]".into()));
+        for (i, v) in p.iter().enumerate() {
+            if v.abs() > MAX_POSITION_MM {
+                return Err(fe(&format!("pose.position[{i}]"), too_big(*v, MAX_POSITION_MM, "coordinate")));
+            }
         }
-        // Already unit (e.g. a file this crate wrote): keep it bit for bit.
-        let rotation = if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
-            UnitQuaternion::new_unchecked(quat)
-        } else {
-            UnitQuaternion::from_quaternion(quat)
-        };
+        let q = array(pose, "quaternion", "pose.quaternion", 4)?;
+        // Normalised whatever its scale; already unit (e.g. a file this crate wrote): kept
+        // bit for bit. The components are finite here, so only all-zero is refused.
+        let rotation = unit_quaternion([q[0], q[1], q[2], q[3]])
+            .map_err(|_| fe("pose.quaternion", "is zero: a rotation needs a non-zero quaternion [w, x, y, z]".into()))?;
         let r = positive(number(top, "fingertip_radius", "fingertip_radius")?, "fingertip_radius")?;
         let mu = number(top, "friction", "friction")?;
         if mu < 0.0 {
             return Err(fe("friction", format!("cannot be negative, got {mu}")));
         }
-        let k = positive(number(top, "stiffness", "stiffness")?, "stiffness")?;
+        let k = number(top, "stiffness", "stiffness")?;
+        if !(k > 0.0) {
+            return Err(fe("stiffness", format!("must be positive, got {k}")));
+        }
         let contacts = match top.get("contacts") {
             None | Some(Value::Null) => None,
             Some(Value::Array(items)) => {
@@ -302,6 +325,69 @@ mod tests {
         }
         let e = parse("{ not json").unwrap_err().to_string();
         assert!(e.contains("scene.json") && e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn quaternions_of_any_scale_are_normalised() {
+        let s = 0.5f64.sqrt();
+        for (q, want) in [
+            ("[1e160, 0, 0, 0]", [1.0, 0.0, 0.0, 0.0]),
+            ("[3e200, 0, 0, 0]", [1.0, 0.0, 0.0, 0.0]),
+            ("[1e200, 1e200, 0, 0]", [s, s, 0.0, 0.0]),
+            ("[1e154, 1e154, 0, 0]", [s, s, 0.0, 0.0]),
+            ("[1e-20, 0, 0, 0]", [1.0, 0.0, 0.0, 0.0]),
+            ("[0, 0, 1e-160, -1e-160]", [0.0, 0.0, s, -s]),
+            ("[0, 0, 0, 5e-324]", [0.0, 0.0, 0.0, 1.0]),
+        ] {
+            let sc = parse(&EXAMPLE.replace("[1.0, 0.0, 0.0, 0.0]", q)).unwrap();
+            let u = sc.pose.rotation;
+            for (got, want) in [u.w, u.i, u.j, u.k].into_iter().zip(want) {
+                assert!((got - want).abs() < 1e-15, "{q}: {u:?}");
+            }
+        }
+        for q in ["[0, 0, 0, 0]", "[-0.0, 0, -0.0, 0]"] {
+            let e = parse(&EXAMPLE.replace("[1.0, 0.0, 0.0, 0.0]", q)).unwrap_err().to_string();
+            assert!(e.contains("`pose.quaternion`") && e.contains("zero"), "{q}: {e}");
+        }
+    }
+
+    #[test]
+    fn sizes_the_tracker_cannot_compute_with_are_refused() {
+        let sized = |sh: &str| EXAMPLE.replace(r#"{"shape": "sphere", "radius": 25.0}"#, sh);
+        let cases = [
+            (EXAMPLE.replace("\"fingertip_radius\": 8.0", "\"fingertip_radius\": 1e155"), "fingertip_radius"),
+            (EXAMPLE.replace("\"radius\": 25.0", "\"radius\": 1e20"), "object.radius"),
+            (sized(r#"{"shape": "ellipsoid", "radii": [1e300, 25, 25]}"#), "object.radii[0]"),
+            (sized(r#"{"shape": "cylinder", "radius": 4, "half_length": 2e6}"#), "object.half_length"),
+            (sized(r#"{"shape": "box", "half_extents": [5, 5e7, 5], "corner_radius": 1}"#), "object.half_extents[1]"),
+            (EXAMPLE.replace("[60.0, 45.0, -10.0]", "[60.0, 45.0, -1e300]"), "pose.position[2]"),
+        ];
+        for (text, field) in cases {
+            let e = parse(&text).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{field}`")) && e.contains("largest") && !e.contains('\n'), "{field}: {e}");
+        }
+        // At the limits, and big values that are not lengths, still read.
+        assert!(parse(&EXAMPLE.replace("\"radius\": 25.0", "\"radius\": 1e6")).is_ok());
+        assert!(parse(&EXAMPLE.replace("[60.0, 45.0, -10.0]", "[1e9, -1e9, 0]")).is_ok());
+        assert!(parse(&EXAMPLE.replace("\"stiffness\": 1.0", "\"stiffness\": 1e300")).is_ok());
+    }
+
+    #[test]
+    fn malformed_numbers_name_the_field_and_a_bom_is_skipped() {
+        for (bad, field) in [
+            (EXAMPLE.replace("[60.0, 45.0, -10.0]", "[60.0, NaN, -10.0]"), "pose.position[1]"),
+            (EXAMPLE.replace("\"fingertip_radius\": 8.0", "\"fingertip_radius\": 1e999"), "fingertip_radius"),
+            (EXAMPLE.replace("\"radius\": 25.0", "\"radius\": Infinity"), "object.radius"),
+        ] {
+            let e = parse(&bad).unwrap_err().to_string();
+            assert!(e.contains("scene.json") && e.contains("line ") && e.contains(&format!("`{field}`")), "{field}: {e}");
+        }
+        let s = parse(&format!("\u{feff}{EXAMPLE}")).unwrap();
+        assert_eq!(s, parse(EXAMPLE).unwrap());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bom.json");
+        std::fs::write(&path, [b"\xef\xbb\xbf".as_slice(), EXAMPLE.as_bytes()].concat()).unwrap();
+        assert_eq!(Scene::read(&path).unwrap(), s);
     }
 
     #[test]

@@ -15,9 +15,11 @@
 use std::io::Read;
 use std::path::Path;
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3};
+use waldo_hand::text;
 
 use crate::error::SceneError;
+use crate::quaternion::unit_quaternion;
 
 /// The spec's column names, in order.
 pub const TRAJECTORY_COLUMNS: [&str; 13] = [
@@ -61,27 +63,40 @@ impl Trajectory {
     }
 
     /// Read trajectory CSV text; `path` only names the source in errors.
-    pub fn from_reader<R: Read>(reader: R, path: &Path) -> Result<Self, SceneError> {
+    ///
+    /// Lines end with LF, CRLF or a lone CR; line numbers in errors are the file's
+    /// (header = 1) under each. Empty and blank (whitespace-only) lines are skipped;
+    /// empty fields beyond the header's columns (a trailing comma) are ignored.
+    pub fn from_reader<R: Read>(mut reader: R, path: &Path) -> Result<Self, SceneError> {
         let err = |line: u64, column: &str, msg: String| SceneError::Csv {
             path: path.to_path_buf(),
             line,
             column: column.to_string(),
             msg,
         };
-        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(reader);
-        let headers = rdr.headers().map_err(|e| err(1, "(header)", format!("cannot read the header: {e}")))?.clone();
+        let mut buf = Vec::new();
+        reader.read_to_end(&mut buf).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let bytes = text::strip_bom_bytes(&buf);
+        let lines = text::LineIndex::new(bytes);
+        let line_at = |pos: Option<&csv::Position>| pos.map(|p| lines.record_line(bytes, p.byte())).unwrap_or(0);
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(bytes);
+        let headers = rdr
+            .headers()
+            .map_err(|e| err(line_at(e.position()).max(1), "(header)", format!("cannot read the header: {}", text::csv_error_message(&e))))?
+            .clone();
+        let hline = line_at(headers.position()).max(1);
         let mut col = [usize::MAX; 13];
         for (i, name) in headers.iter().enumerate() {
             let name = name.trim_start_matches('\u{feff}');
             if let Some(k) = TRAJECTORY_COLUMNS.iter().position(|n| *n == name) {
                 if col[k] != usize::MAX {
-                    return Err(err(1, name, "the column appears twice in the header".into()));
+                    return Err(err(hline, name, "the column appears twice in the header".into()));
                 }
                 col[k] = i;
             }
         }
         if let Some(k) = col.iter().position(|c| *c == usize::MAX) {
-            return Err(err(1, TRAJECTORY_COLUMNS[k], "the column is missing from the header".into()));
+            return Err(err(hline, TRAJECTORY_COLUMNS[k], "the column is missing from the header".into()));
         }
         let n_cols = headers.len();
         let mut rows = Vec::new();
@@ -90,13 +105,14 @@ impl Trajectory {
             match rdr.read_record(&mut rec) {
                 Ok(false) => break,
                 Ok(true) => {}
-                Err(e) => {
-                    let line = e.position().map(|p| p.line()).unwrap_or(0);
-                    return Err(err(line, "(row)", format!("malformed CSV: {e}")));
-                }
+                Err(e) => return Err(err(line_at(e.position()), "(row)", format!("malformed CSV: {}", text::csv_error_message(&e)))),
             }
-            let line = rec.position().map(|p| p.line()).unwrap_or(0);
-            if rec.len() != n_cols {
+            if rec.position().is_some_and(|p| text::is_blank_line(bytes, p.byte())) {
+                continue;
+            }
+            let line = line_at(rec.position());
+            let extra_empty = rec.len() > n_cols && rec.iter().skip(n_cols).all(|f| f.is_empty());
+            if rec.len() != n_cols && !extra_empty {
                 let column = headers.get(rec.len()).unwrap_or("(row)");
                 return Err(err(line, column, format!("the row has {} fields, the header {}", rec.len(), n_cols)));
             }
@@ -111,10 +127,9 @@ impl Trajectory {
                     Err(_) => return Err(err(line, name, format!("`{s}` is not a number"))),
                 };
             }
-            let q = Quaternion::new(v[4], v[5], v[6], v[7]);
-            if !(q.norm() > 1e-12) {
-                return Err(err(line, "qw", "the quaternion (qw, qx, qy, qz) is zero".into()));
-            }
+            // Finite components were checked above: only an all-zero quaternion is left to refuse.
+            let rotation = unit_quaternion([v[4], v[5], v[6], v[7]])
+                .map_err(|_| err(line, "qw", "the quaternion (qw, qx, qy, qz) is zero".into()))?;
             let mut contacts = [false; 5];
             for f in 0..5 {
                 contacts[f] = match v[8 + f] {
@@ -125,7 +140,7 @@ impl Trajectory {
             }
             rows.push(TrajectoryRow {
                 t: v[0],
-                pose: Isometry3::from_parts(Translation3::new(v[1], v[2], v[3]), unit(q)),
+                pose: Isometry3::from_parts(Translation3::new(v[1], v[2], v[3]), rotation),
                 contacts,
             });
         }
@@ -147,15 +162,6 @@ impl Trajectory {
     /// Write the trajectory atomically.
     pub fn write(&self, path: &Path) -> Result<(), SceneError> {
         Ok(waldo_hand::profile::write_atomic(path, self.to_csv_string().as_bytes())?)
-    }
-}
-
-/// A unit quaternion from a non-zero one; already-unit input is kept bit for bit.
-fn unit(q: Quaternion<f64>) -> UnitQuaternion<f64> {
-    if (q.norm() - 1.0).abs() <= 4.0 * f64::EPSILON {
-        UnitQuaternion::new_unchecked(q)
-    } else {
-        UnitQuaternion::from_quaternion(q)
     }
 }
 
@@ -217,6 +223,51 @@ mod tests {
         assert_eq!(r.pose.translation.vector, Vector3::new(1.0, 2.0, 3.0));
         assert_eq!(r.pose.rotation.quaternion().w, 1.0);
         assert_eq!(r.contacts, [true, true, true, false, false]);
+    }
+
+    #[test]
+    fn quaternions_of_any_scale_are_normalised() {
+        let s = 0.5f64.sqrt();
+        for (q, want) in [
+            ("1e160,0,0,0", [1.0, 0.0, 0.0, 0.0]),
+            ("1e200,1e200,0,0", [s, s, 0.0, 0.0]),
+            ("1e-20,0,0,0", [1.0, 0.0, 0.0, 0.0]),
+            ("0,1e-160,0,1e-160", [0.0, s, 0.0, s]),
+        ] {
+            let tr = read(&format!("{HEAD}\n0,1,2,3,{q},1,1,0,0,0\n")).unwrap();
+            let u = tr.rows[0].pose.rotation;
+            for (got, want) in [u.w, u.i, u.j, u.k].into_iter().zip(want) {
+                assert!((got - want).abs() < 1e-15, "{q}: {u:?}");
+            }
+        }
+        let e = read(&format!("{HEAD}\n0,1,2,3,-0.0,0,0,0,1,1,0,0,0\n")).unwrap_err().to_string();
+        assert!(e.contains("line 2,") && e.contains("`qw`") && e.contains("zero"), "{e}");
+    }
+
+    #[test]
+    fn line_numbers_under_lf_crlf_and_cr_and_blank_lines() {
+        let row = "0,1,2,3,1,0,0,0,1,1,0,0,0";
+        let bad = row.replace("0,1,2,3", "0,1,NaN,3");
+        for eol in ["\n", "\r\n", "\r"] {
+            for at in [2usize, 3, 4] {
+                let mut lines = [HEAD.to_string(), row.into(), row.into(), row.into()];
+                lines[at - 1] = bad.clone();
+                let e = read(&(lines.join(eol) + eol)).unwrap_err().to_string();
+                assert!(e.contains(&format!("line {at},")) && e.contains("`y`"), "{eol:?}: {e}");
+            }
+            // Blank (whitespace-only) lines are skipped, and still counted.
+            let text = [HEAD, row, "   ", "", row, "\t"].join(eol) + eol + &bad + eol;
+            let e = read(&text).unwrap_err().to_string();
+            assert!(e.contains("line 7,"), "{eol:?}: {e}");
+            let text = [HEAD, row, "   ", row, "  "].join(eol);
+            assert_eq!(read(&text).unwrap().rows.len(), 2, "{eol:?}");
+        }
+        // Trailing empty fields are ignored; a value there is refused as before.
+        assert_eq!(read(&format!("{HEAD}\n{row},\n{row},,\n")).unwrap().rows.len(), 2);
+        let e = read(&format!("{HEAD}\n{row},\n{row},,7\n")).unwrap_err().to_string();
+        assert!(e.contains("line 3,"), "{e}");
+        // A byte-order mark before the header.
+        assert_eq!(read(&format!("\u{feff}{HEAD}\r\n{row}\r\n")).unwrap().rows.len(), 1);
     }
 
     #[test]
