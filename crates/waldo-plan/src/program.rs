@@ -158,7 +158,7 @@ impl Program {
     pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
-        let p: Program = serde_json::from_str(&text).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
+        let p: Program = serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
         p.validate(robot, &file)?;
         Ok(p)
     }
@@ -198,6 +198,17 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.json");
         program().write(&path, &robot).unwrap();
+        assert_eq!(Program::read(&path, &robot).unwrap(), program());
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let robot = RobotModel::dexter();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        program().write(&path, &robot).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, format!("\u{feff}{text}")).unwrap();
         assert_eq!(Program::read(&path, &robot).unwrap(), program());
     }
 

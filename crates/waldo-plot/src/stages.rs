@@ -22,12 +22,17 @@ pub struct PoseSample {
 
 type Quat = [f64; 4];
 
+/// The unit quaternion of any finite non-zero q (scaled by its largest component first,
+/// so neither [1e160, 0, 0, 0] overflows nor [1e-170, 0, 0, 0] underflows); the
+/// identity for a zero or non-finite q.
 fn q_norm(q: Quat) -> Quat {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    if !(n > 0.0) || !n.is_finite() {
+    let m = q.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if !(m > 0.0 && m.is_finite() && q.iter().all(|v| v.is_finite())) {
         return [1.0, 0.0, 0.0, 0.0];
     }
-    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+    let s = q.map(|v| v / m);
+    let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
+    s.map(|v| v / n)
 }
 
 fn q_mul(a: Quat, b: Quat) -> Quat {
@@ -329,6 +334,20 @@ mod tests {
         // q and −q are the same rotation.
         let w = rotation_vector([-h.cos(), 0.0, -h.sin(), 0.0]);
         assert!((w[1] - v[1]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quaternions_of_any_scale_normalise() {
+        let r = 0.5f64.sqrt();
+        for k in [1e-200, 1e-20, 1.0, 1e160, 1e200, f64::MAX] {
+            assert_eq!(q_norm([k, 0.0, 0.0, 0.0]), [1.0, 0.0, 0.0, 0.0], "{k}");
+            let q = q_norm([0.0, k, 0.0, k]);
+            assert!((q[1] - r).abs() < 1e-15 && (q[3] - r).abs() < 1e-15, "{k}: {q:?}");
+        }
+        // A quarter turn scaled by 1e160 is still a quarter turn against the identity.
+        let h = std::f64::consts::FRAC_PI_4;
+        let a = rotation_angle_between([1.0, 0.0, 0.0, 0.0], [1e160 * h.cos(), 0.0, 1e160 * h.sin(), 0.0]);
+        assert!((a - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{a}");
     }
 
     #[test]

@@ -160,7 +160,7 @@ impl RobotModel {
 
     /// Parse and validate a description; `file` names the source in errors.
     pub fn from_json_str(text: &str, file: &str) -> Result<Self, RobotError> {
-        let f: RobotFile = serde_json::from_str(text)
+        let f: RobotFile = serde_json::from_str(waldo_hand::text::strip_bom(text))
             .map_err(|e| RobotError::File { file: file.into(), msg: e.to_string() })?;
         let field = |field: String, msg: String| RobotError::Field { file: file.into(), field, msg };
         if f.format != ROBOT_FORMAT {
@@ -526,6 +526,13 @@ mod tests {
         let e = RobotModel::from_json_str(&text.replace("\"min_deg\": -80.0", "\"min_deg\": 80.0"), "d.json").unwrap_err();
         assert!(e.to_string().contains("fingers[0].joints[0]"), "{e}");
         assert!(RobotModel::from_json_str("{", "d.json").unwrap_err().to_string().starts_with("d.json"));
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let text = include_str!("../robots/dexter.json");
+        let m = RobotModel::from_json_str(&format!("\u{feff}{text}"), "d.json").unwrap();
+        assert_eq!(m, RobotModel::dexter());
     }
 
     #[test]

@@ -306,7 +306,7 @@ fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
 /// name, else the folder's `robot.json`).
 pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
     let text = std::fs::read_to_string(pp).map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: e.to_string() })?;
-    let name = serde_json::from_str::<serde_json::Value>(&text)
+    let name = serde_json::from_str::<serde_json::Value>(waldo_hand::text::strip_bom(&text))
         .ok()
         .and_then(|v| v.get("robot").and_then(|r| r.as_str()).map(str::to_string))
         .ok_or_else(|| ViewError::Folder { path: pp.to_path_buf(), msg: "field `robot`: missing (a waldo-program/1 file names its robot)".into() })?;

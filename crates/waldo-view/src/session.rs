@@ -13,6 +13,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use waldo_hand::kinematics::finger_frame;
 use waldo_hand::HandData;
+use waldo_scene::unit_quaternion;
 
 use crate::error::ViewError;
 
@@ -352,8 +353,7 @@ impl Frame {
         }
         for (name, p) in [("object", &self.object), ("truth", &self.truth), ("robot_object", &self.robot_object)] {
             if let Some(p) = p {
-                let n = p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6];
-                if !finite(p) || n < 1e-12 {
+                if !finite(p) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
                     return Err(format!("frames[{k}].{name}: a pose is [x, y, z, qw, qx, qy, qz] with a non-zero quaternion"));
                 }
             }
@@ -388,7 +388,7 @@ impl Session {
         }
         if let Some(r) = &self.header.robot {
             let p = &r.placement;
-            if !p.iter().all(|v| v.is_finite()) || p[3..].iter().map(|v| v * v).sum::<f64>() < 1e-12 {
+            if !p.iter().all(|v| v.is_finite()) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
                 return Err("field `robot.placement`: a pose [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into());
             }
         }
@@ -402,9 +402,28 @@ impl Session {
     pub fn read(path: &Path) -> Result<Session, ViewError> {
         let err = |msg: String| ViewError::Session { path: path.to_path_buf(), msg };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let s: Session = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let mut s: Session = serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| err(e.to_string()))?;
         s.validate().map_err(err)?;
+        s.normalise_quaternions();
         Ok(s)
+    }
+
+    /// Make every pose's quaternion unit, whatever its scale (a layer written by hand
+    /// may carry [2, 0, 0, 0] or [1e160, 0, 0, 0]); call after [`Session::validate`].
+    pub fn normalise_quaternions(&mut self) {
+        let unit = |p: &mut [f64; 7]| {
+            if let Ok(u) = unit_quaternion([p[3], p[4], p[5], p[6]]) {
+                p[3..].copy_from_slice(&[u.w, u.i, u.j, u.k]);
+            }
+        };
+        if let Some(r) = &mut self.header.robot {
+            unit(&mut r.placement);
+        }
+        for f in &mut self.frames {
+            for p in [&mut f.object, &mut f.truth, &mut f.robot_object].into_iter().flatten() {
+                unit(p);
+            }
+        }
     }
 
     /// Write atomically, compact JSON.
@@ -488,6 +507,24 @@ mod tests {
         assert!(s.validate().unwrap_err().contains("frames[1].object"));
         s.header.format = "waldo-session/9".into();
         assert!(s.validate().unwrap_err().contains("format"));
+    }
+
+    #[test]
+    fn quaternions_of_any_scale_read_as_unit() {
+        let mut s = Session::new("t");
+        s.frames.push(Frame { object: Some([0.0, 0.0, 0.0, 1e160, 0.0, 0.0, 0.0]), ..Frame::new(0.0) });
+        s.frames.push(Frame { object: Some([0.0, 0.0, 0.0, 0.0, 1e-20, 0.0, 1e-20]), ..Frame::new(0.1) });
+        s.validate().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.json");
+        let text = serde_json::to_string(&s).unwrap();
+        std::fs::write(&path, format!("\u{feff}{text}")).unwrap();
+        let back = Session::read(&path).unwrap();
+        assert_eq!(back.frames[0].object.unwrap()[3..], [1.0, 0.0, 0.0, 0.0]);
+        let q = back.frames[1].object.unwrap();
+        assert!((q[4] - 0.5f64.sqrt()).abs() < 1e-15 && (q[6] - 0.5f64.sqrt()).abs() < 1e-15, "{q:?}");
+        s.frames[1].object = Some([0.0, 0.0, 0.0, 0.0, -0.0, 0.0, 0.0]);
+        assert!(s.validate().unwrap_err().contains("frames[1].object"));
     }
 
     #[test]
