@@ -59,10 +59,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            // clap's own message, folded to one line.
-            let text = e.render().to_string();
-            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: bad arguments");
-            eprintln!("{}", first.trim());
+            eprintln!("{}", usage_error_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };
@@ -86,5 +83,41 @@ fn main() -> ExitCode {
             eprintln!("{}", output::one_line(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// clap's message folded to one line: its first paragraph (the error and what it lists,
+/// such as the missing arguments), without the usage and help hints after it.
+fn usage_error_line(text: &str) -> String {
+    let words: Vec<&str> = text
+        .lines()
+        .skip_while(|l| l.trim().is_empty())
+        .take_while(|l| !l.trim().is_empty())
+        .flat_map(str::split_whitespace)
+        .collect();
+    if words.is_empty() {
+        "error: bad arguments".into()
+    } else {
+        words.join(" ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_usage_error_keeps_what_it_lists() {
+        let text = "error: the following required arguments were not provided:\n  --out <OUT>\n  --scene <SCENE>\n\nUsage: waldo track --scene <SCENE> --out <OUT> <RECORDING>\n\nFor more information, try '--help'.\n";
+        assert_eq!(usage_error_line(text), "error: the following required arguments were not provided: --out <OUT> --scene <SCENE>");
+        assert_eq!(usage_error_line("error: unexpected argument '--x' found\n\n  tip: ...\n"), "error: unexpected argument '--x' found");
+        assert_eq!(usage_error_line("\n\n"), "error: bad arguments");
+    }
+
+    #[test]
+    fn a_missing_argument_is_named() {
+        let e = Cli::try_parse_from(["waldo", "track", "demo.csv", "--scene", "s.json"]).err().expect("--out is required");
+        let line = usage_error_line(&e.render().to_string());
+        assert!(line.starts_with("error: ") && line.contains("--out") && !line.contains('\n'), "{line}");
     }
 }

@@ -134,3 +134,90 @@ fn hand_init_writes_the_defaults_and_show_reads_them() {
     assert_eq!(v["format"], "waldo-hand/1");
     assert_eq!(v["middle"]["base_z"], -20.0);
 }
+
+fn zeros_csv(dir: &Path) -> String {
+    let csv = dir.join("rec.csv");
+    write(&csv, &format!("{}\n{}\n", SENSOR_NAMES.join(","), vec!["0.1"; 22].join(",")));
+    csv.to_str().unwrap().to_string()
+}
+
+#[test]
+fn overflowing_results_are_errors_not_nulls() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = zeros_csv(dir.path());
+    let hand = dir.path().join("maxlen.json");
+    write(&hand, r#"{"format":"waldo-hand/1","thumb":{"lengths":[1.7e308,1.7e308,1.7e308,1.7e308]}}"#);
+    for json in [true, false] {
+        let mut args = vec!["tips", &csv, "--hand", hand.to_str().unwrap()];
+        if json {
+            args.push("--json");
+        }
+        let o = waldo(&args);
+        assert!(!o.status.success() && o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+        let last = last_stderr_line(&o);
+        assert!(last.contains("rec.csv") && last.contains("line 2") && last.contains("thumb") && last.contains("finite"), "{last}");
+    }
+    let hand2 = dir.path().join("maxlen2.json");
+    write(&hand2, r#"{"format":"waldo-hand/1","index":{"lengths":[1.7e308,1.7e308,1.7e308,1.7e308]}}"#);
+    for tip in ["--tip=100,40,-20", "--tip=1e308,0,0"] {
+        let o = waldo(&["ik", "--finger", "index", tip, "--hand", hand2.to_str().unwrap(), "--json"]);
+        assert!(!o.status.success() && o.stdout.is_empty(), "{tip}: {}", String::from_utf8_lossy(&o.stdout));
+        let last = last_stderr_line(&o);
+        assert!(last.starts_with("error: ") && last.contains("index"), "{tip}: {last}");
+    }
+}
+
+#[test]
+fn zero_lengths_work_in_the_hand_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = zeros_csv(dir.path());
+    for lengths in ["[88,43.5,0,19.7]", "[88,43.5,-0.0,19.7]", "[0,0,0,0]"] {
+        let hand = dir.path().join("zero.json");
+        write(&hand, &format!(r#"{{"format":"waldo-hand/1","thumb":{{"lengths":{lengths}}},"ring":{{"lengths":{lengths}}}}}"#));
+        let h = hand.to_str().unwrap();
+        let v = stdout_json(&waldo(&["tips", &csv, "--hand", h, "--json"]));
+        for f in Finger::ALL {
+            assert!(v["rows"][0][f.name()].as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{lengths}: {v}");
+        }
+        // IK: a solution with finite joints, or a one-line error; never a null.
+        for (finger, tip) in [("ring", "--tip=120,30,-38"), ("ring", "--tip=88,0,-38"), ("thumb", "--tip=20,30,40")] {
+            let o = waldo(&["ik", "--finger", finger, tip, "--hand", h, "--json"]);
+            if o.status.success() {
+                let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+                assert!(v.as_object().unwrap().values().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{lengths} {finger}: {v}");
+            } else {
+                let err = String::from_utf8_lossy(&o.stderr);
+                assert!(err.lines().count() == 1 && err.starts_with("error: "), "{lengths} {finger}: {err}");
+            }
+        }
+    }
+    // The fingertip of a finger with every length zero sits on the base frame origin.
+    let hand = dir.path().join("zero.json");
+    write(&hand, r#"{"format":"waldo-hand/1","index":{"lengths":[0,0,0,0]}}"#);
+    let v = stdout_json(&waldo(&["tips", &csv, "--hand", hand.to_str().unwrap(), "--json"]));
+    assert_eq!(v["rows"][0]["index"], serde_json::json!([0.0, 0.0, 0.0]));
+}
+
+#[test]
+fn a_missing_argument_is_named_on_one_line() {
+    let o = waldo(&["hand", "init"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("required") && err.contains("--out"), "{err}");
+}
+
+#[test]
+fn crlf_and_cr_recordings_give_the_files_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bad = vec!["0.1"; 22];
+    bad[6] = "NaN";
+    for (eol, name) in [("\n", "lf.csv"), ("\r\n", "crlf.csv"), ("\r", "cr.csv")] {
+        let csv = dir.path().join(name);
+        let lines = [SENSOR_NAMES.join(","), vec!["0.1"; 22].join(","), "   ".into(), bad.join(",")];
+        write(&csv, &(lines.join(eol) + eol));
+        let o = waldo(&["tips", csv.to_str().unwrap(), "--json"]);
+        let last = last_stderr_line(&o);
+        assert!(!o.status.success() && last.contains("line 4,") && last.contains(SENSOR_NAMES[6]), "{name}: {last}");
+    }
+}

@@ -40,31 +40,43 @@ pub fn tips(a: TipsArgs) -> Result<()> {
     let rec = GloveRecording::read(&a.recording)?;
     let model = HandModel::new(profile);
     let mut data = HandData::new();
-    let mut rows = Vec::with_capacity(rec.rows.len());
+    // Every tip first: a result that overflowed (huge lengths or gains) is an error
+    // naming the row and the finger, never a null or NaN in the output.
+    let mut tips = Vec::with_capacity(rec.rows.len());
     for r in &rec.rows {
         model.forward_record(&mut data, &r.record);
-        let mut o = serde_json::Map::new();
-        for f in Finger::ALL {
-            o.insert(f.name().into(), pt(&data.tip(f)));
+        let t = Finger::ALL.map(|f| data.tip(f));
+        if let Some(f) = Finger::ALL.into_iter().find(|f| !t[f.index()].coords.iter().all(|v| v.is_finite())) {
+            bail!(
+                "{}: line {}: the {f} fingertip is not a finite point under the profile{} (its lengths or gains overflow the computation)",
+                a.recording.display(),
+                r.line,
+                profile_origin(a.hand.as_deref())
+            );
         }
-        rows.push(Value::Object(o));
+        tips.push(t);
     }
     if a.json {
+        let rows: Vec<Value> = tips
+            .iter()
+            .map(|t| Value::Object(Finger::ALL.iter().map(|f| (f.name().to_string(), pt(&t[f.index()]))).collect()))
+            .collect();
         print_json(&json!({ "rows": rows }))
     } else {
         println!("row  {:>26}  {:>26}  {:>26}  {:>26}  {:>26}", "thumb", "index", "middle", "ring", "pinky");
-        for (i, r) in rec.rows.iter().enumerate() {
-            model.forward_record(&mut data, &r.record);
-            let cells: Vec<String> = Finger::ALL
-                .iter()
-                .map(|f| {
-                    let p = data.tip(*f);
-                    format!("{:8.2} {:8.2} {:8.2}", p.x, p.y, p.z)
-                })
-                .collect();
+        for (i, t) in tips.iter().enumerate() {
+            let cells: Vec<String> = t.iter().map(|p| format!("{:8.2} {:8.2} {:8.2}", p.x, p.y, p.z)).collect();
             println!("{:<4} {}", i + 1, cells.join("  "));
         }
         Ok(())
+    }
+}
+
+/// ` HAND.json` for messages about a `--hand` profile, or ` (the defaults)`.
+fn profile_origin(hand: Option<&Path>) -> String {
+    match hand {
+        Some(p) => format!(" {}", p.display()),
+        None => " (the defaults)".into(),
     }
 }
 
@@ -115,6 +127,9 @@ pub fn ik(a: IkArgs) -> Result<()> {
         let reference = model.joints(&Default::default()).thumb;
         let s = model.thumb_ik(&tip, &reference, &ThumbIkOptions::default(), &mut data)?;
         let j = s.joints;
+        if ![j.tr, j.abd, j.mctwist, j.mpj, j.ij].iter().all(|v| v.is_finite()) {
+            bail!(not_finite(finger, a.hand.as_deref()));
+        }
         if a.json {
             return print_json(&json!({"tr": j.tr, "abd": j.abd, "mctwist": j.mctwist, "mpj": j.mpj, "ij": j.ij}));
         }
@@ -123,6 +138,9 @@ pub fn ik(a: IkArgs) -> Result<()> {
     }
     let s = model.finger_ik(finger, &tip, a.last_abd)?;
     let j = s.joints;
+    if ![j.abd, j.mpj, j.pij, j.dij].iter().all(|v| v.is_finite()) {
+        bail!(not_finite(finger, a.hand.as_deref()));
+    }
     let bad = FingerLimits::default().violations(&j);
     if !bad.is_empty() {
         let msg = format!("the {finger} solution is outside the biological range of: {}", bad.join(", "));
@@ -144,6 +162,13 @@ pub fn ik(a: IkArgs) -> Result<()> {
         );
         Ok(())
     }
+}
+
+fn not_finite(finger: Finger, hand: Option<&Path>) -> String {
+    format!(
+        "the {finger} solution is not finite under the profile{} (its lengths overflow the computation)",
+        profile_origin(hand)
+    )
 }
 
 #[derive(Subcommand)]

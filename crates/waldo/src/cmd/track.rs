@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Value};
-use waldo_hand::GloveRecording;
-use waldo_scene::{Scene, Trajectory};
+use waldo_hand::{Finger, GloveRecording, HandProfile};
+use waldo_scene::{Scene, Trajectory, MAX_POSITION_MM};
 use waldo_track::metrics::{compare, TrackingErrors};
 use waldo_track::run::track_rows;
 use waldo_track::{TipFilter, TrackModel, TrackOptions};
@@ -78,6 +78,27 @@ fn axes(e: &TrackingErrors, motion: bool) -> Value {
     json!({"x": v[0], "y": v[1], "z": v[2], "all": all})
 }
 
+/// Every fingertip lies within its digit's reach of the base frame's origin (the sum
+/// of its lengths plus its knuckle's |base_z|), whatever the glove reads. A profile
+/// whose reach exceeds what a scene may hold ([`MAX_POSITION_MM`]) would overflow the
+/// tracker's products of positions: refused with the digit named.
+fn check_reach(profile: &HandProfile, hand: Option<&std::path::Path>) -> Result<()> {
+    for f in Finger::ALL {
+        let (lengths, base_z) = match f {
+            Finger::Thumb => (profile.thumb.lengths, 0.0),
+            _ => (profile.finger(f).lengths, profile.finger(f).base_z),
+        };
+        let reach = lengths.iter().sum::<f64>() + base_z.abs();
+        if reach.is_nan() || reach > MAX_POSITION_MM {
+            bail!(
+                "{}: the {f}'s reach of {reach:e} mm (its lengths and |base_z|) is beyond the {MAX_POSITION_MM:e} mm the tracker computes with",
+                hand.map(|p| p.display().to_string()).unwrap_or_else(|| "the hand profile".into())
+            );
+        }
+    }
+    Ok(())
+}
+
 pub fn run(a: TrackArgs) -> Result<()> {
     if !(a.filter_ms.is_finite() && a.filter_ms > 0.0) {
         bail!("--filter-ms must be a positive number of milliseconds, got {}", a.filter_ms);
@@ -86,6 +107,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         bail!("--roll-passes must be at least 1");
     }
     let profile = load_profile(a.hand.as_deref())?;
+    check_reach(&profile, a.hand.as_deref())?;
     let scene = Scene::read(&a.scene)?;
     let recording = GloveRecording::read(&a.recording)?;
     let truth = match &a.truth {
