@@ -65,7 +65,12 @@ pub fn equilibrium_motion(p: &[Point3<f64>; 5], c: &[Point3<f64>; 5], active: &[
 /// cross-covariance H = Σ x yᵀ; the shortest arc between the principal directions when
 /// the points are collinear (rank 1).
 fn kabsch(h: &Matrix3<f64>) -> UnitQuaternion<f64> {
-    let svd = h.svd(true, true);
+    // A non-finite H (overflowing inputs) would keep the SVD iterating for ever: no
+    // turn, and the step's finite check reports the state.
+    if !h.iter().all(|v| v.is_finite()) {
+        return UnitQuaternion::identity();
+    }
+    let Some(svd) = h.try_svd(true, true, f64::EPSILON, 1000) else { return UnitQuaternion::identity() };
     let (Some(u), Some(vt)) = (svd.u, svd.v_t) else { return UnitQuaternion::identity() };
     let s = svd.singular_values;
     // Sort order is not guaranteed: find the largest two.
@@ -84,8 +89,9 @@ fn kabsch(h: &Matrix3<f64>) -> UnitQuaternion<f64> {
     let d = (v * u.transpose()).determinant().signum();
     let mut m = Matrix3::identity();
     m[(idx[2], idx[2])] = if d == 0.0 { 1.0 } else { d };
+    // V·M·Uᵀ is a rotation already (orthogonal, det +1): no iterative fit needed.
     let r = v * m * u.transpose();
-    UnitQuaternion::from_matrix(&r)
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r))
 }
 
 /// The rotation by the smallest angle that turns direction `a` into direction `b` (its
@@ -180,6 +186,14 @@ pub fn thesis_iteration(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overflowing_tips_give_no_turn_instead_of_an_endless_svd() {
+        let p = [Point3::new(1e300, 0.0, 0.0), Point3::new(-1e300, 1.0, 0.0), Point3::new(0.0, 1e300, 0.0), Point3::origin(), Point3::origin()];
+        let c = [Point3::new(f64::NAN, 0.0, 0.0), Point3::new(-1e300, 1.0, 0.0), Point3::new(0.0, 1e300, 1.0), Point3::origin(), Point3::origin()];
+        let m = equilibrium_motion(&p, &c, &[true, true, true, false, false]);
+        assert_eq!(m.rotation, UnitQuaternion::identity());
+    }
 
     fn pseudo(seed: u64) -> impl FnMut() -> f64 {
         let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1;
