@@ -290,25 +290,24 @@ impl Demo {
 }
 
 /// Read the true fingertip points of a truth file (its `tip_<finger>_x..z` columns); the
-/// trajectory itself reads with `waldo_scene::Trajectory::read`.
+/// trajectory itself reads with `waldo_scene::Trajectory::read`. Errors name the file,
+/// the file's line (header = 1, under any line end) and the column; blank lines are
+/// skipped and trailing empty fields ignored, as in the project's other CSV files.
 pub fn read_true_tips(path: &std::path::Path) -> Result<Vec<[Point3<f64>; 5]>, GloveError> {
-    let bad = |line: u64, msg: String| GloveError::Simulation(format!("{}: line {line}: {msg}", path.display()));
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| GloveError::Io { path: path.to_path_buf(), err: std::io::Error::other(e.to_string()) })?;
-    let headers = rdr.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-    let cols: Vec<usize> = tip_columns()
+    use waldo_hand::text::{finite_field, CsvProblem, CsvRecords};
+    let bad = |p: CsvProblem| GloveError::Hand(waldo_hand::HandError::Csv { path: path.to_path_buf(), line: p.line, column: p.column, msg: p.msg });
+    let bytes = std::fs::read(path).map_err(|err| GloveError::Io { path: path.to_path_buf(), err })?;
+    let mut rdr = CsvRecords::new(&bytes).map_err(bad)?;
+    let names = tip_columns();
+    let cols: Vec<usize> = names
         .iter()
-        .map(|c| headers.iter().position(|h| h == c).ok_or_else(|| bad(1, format!("no column `{c}`"))))
+        .map(|c| rdr.headers().iter().position(|h| h == c).ok_or_else(|| bad(rdr.header_problem(c, "the column is missing from the header"))))
         .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| bad(0, e.to_string()))?;
-        let line = rec.position().map_or(0, |p| p.line());
+    while let Some((line, rec)) = rdr.next_record().map_err(bad)? {
         let mut v = [0.0; 15];
         for (k, &c) in cols.iter().enumerate() {
-            v[k] = rec.get(c).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite()).ok_or_else(|| bad(line, format!("`{}` is not a number", tip_columns()[k])))?;
+            v[k] = finite_field(&rec[c]).map_err(|msg| bad(CsvProblem { line, column: names[k].clone(), msg }))?;
         }
         out.push([0, 1, 2, 3, 4].map(|i| Point3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])));
     }
@@ -815,4 +814,63 @@ pub fn slide(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> 
 /// Every demonstration, in [`DEMO_NAMES`] order.
 pub fn all(model: &HandModel, opts: &DemoOptions) -> Result<Vec<Demo>, GloveError> {
     crate::scripts::all().iter().map(|s| play(s, model, opts)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A truth file's lines: the header, then `rows` rows whose tips are 1, 2, 3, ...
+    fn truth_lines(rows: usize) -> Vec<String> {
+        let mut head: Vec<String> = waldo_scene::TRAJECTORY_COLUMNS.iter().map(|s| s.to_string()).collect();
+        head.extend(tip_columns());
+        let mut lines = vec![head.join(",")];
+        for r in 0..rows {
+            let mut v: Vec<String> = ["0", "0", "0", "0", "1", "0", "0", "0", "0", "0", "0", "0", "0"].map(String::from).to_vec();
+            v.extend((0..15).map(|k| (r * 15 + k).to_string()));
+            lines.push(v.join(","));
+        }
+        lines
+    }
+
+    #[test]
+    fn true_tips_name_the_files_line_under_lf_crlf_and_cr() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("truth.csv");
+        for eol in ["\n", "\r\n", "\r"] {
+            // A bad value on line 4 (the header is line 1).
+            let mut lines = truth_lines(4);
+            lines[3] = lines[3].replacen(",33,", ",x,", 1);
+            std::fs::write(&path, lines.join(eol) + eol).unwrap();
+            let e = read_true_tips(&path).unwrap_err().to_string();
+            assert!(e.contains("truth.csv") && e.contains("line 4,") && e.contains("tip_index_x") && e.contains("`x`"), "{eol:?}: {e}");
+            // A short row on line 5, after a blank (whitespace-only) line 3.
+            let mut lines = truth_lines(3);
+            lines.insert(2, "  \t".into());
+            lines[4] = lines[4].split(',').take(20).collect::<Vec<_>>().join(",");
+            std::fs::write(&path, lines.join(eol)).unwrap();
+            let e = read_true_tips(&path).unwrap_err().to_string();
+            assert!(e.contains("line 5,") && e.contains("fields"), "{eol:?}: {e}");
+            // Blank lines and trailing empty fields are not rows and not errors.
+            let mut lines = truth_lines(3);
+            lines.insert(2, " ".into());
+            lines[1].push(',');
+            lines.push("   ".into());
+            std::fs::write(&path, lines.join(eol) + eol).unwrap();
+            let tips = read_true_tips(&path).unwrap();
+            assert_eq!(tips.len(), 3, "{eol:?}");
+            assert_eq!(tips[2][4], Point3::new(42.0, 43.0, 44.0));
+        }
+        // A value beyond the header's columns is still refused; a missing column is named.
+        let mut lines = truth_lines(2);
+        lines[2].push_str(",,7");
+        std::fs::write(&path, lines.join("\n")).unwrap();
+        let e = read_true_tips(&path).unwrap_err().to_string();
+        assert!(e.contains("line 3,") && e.contains("more than the header"), "{e}");
+        let mut lines = truth_lines(1);
+        lines[0] = lines[0].replace("tip_ring_y", "tip_ring_w");
+        std::fs::write(&path, lines.join("\n")).unwrap();
+        let e = read_true_tips(&path).unwrap_err().to_string();
+        assert!(e.contains("line 1,") && e.contains("tip_ring_y"), "{e}");
+    }
 }

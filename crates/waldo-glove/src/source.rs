@@ -11,12 +11,11 @@
 //! driver fits the same shape: a blocking read of one frame, a checksum or framing error
 //! as `Corrupt`, a sequence-number gap as `Dropped`, an unplugged port as `Failed`.
 
-use std::fs::File;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use thiserror::Error;
-use waldo_hand::{Finger, GloveRecord, GloveRecording, GloveRow, SENSOR_COUNT, SENSOR_NAMES};
+use waldo_hand::{Finger, GloveCsvReader, GloveRecord, GloveRecording, GloveRow, HandError};
 
 /// One glove record as a source delivers it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,14 +125,7 @@ enum Rows {
 }
 
 struct FileRows {
-    reader: csv::Reader<File>,
-    sensor_col: [usize; SENSOR_COUNT],
-    t_col: Option<usize>,
-    pair_col: Option<usize>,
-    sep_col: Option<usize>,
-    n_cols: usize,
-    headers: csv::StringRecord,
-    record: csv::StringRecord,
+    reader: GloveCsvReader,
     failed: bool,
 }
 
@@ -156,62 +148,18 @@ impl ReplaySource {
     /// Stream a glove CSV file row by row. The header is checked now (a missing sensor
     /// column fails here); a bad row later is a recoverable [`SourceError::Corrupt`]
     /// naming its line and column, and the stream goes on with the next row, as a device
-    /// driver skips a corrupt frame. The checks are those of spec §4.
+    /// driver skips a corrupt frame. The file is read by `waldo_hand`'s glove CSV reader,
+    /// with its checks (spec §4), line numbers under any line end, blank lines skipped
+    /// and trailing empty fields ignored.
     pub fn open(path: &Path, pacing: Pacing) -> Result<Self, SourceError> {
         let name = path.display().to_string();
         let failed = |msg: String| SourceError::Failed { source_name: name.clone(), msg };
-        let file = File::open(path).map_err(|e| failed(e.to_string()))?;
-        let mut reader = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(file);
-        let headers = reader
-            .headers()
-            .map_err(|e| SourceError::Corrupt { source_name: name.clone(), line: Some(1), column: "(header)".into(), msg: format!("cannot read the header: {e}") })?
-            .clone();
-        let header_err = |column: &str, msg: &str| SourceError::Failed {
-            source_name: name.clone(),
-            msg: format!("line 1, column `{column}`: {msg}"),
-        };
-        let mut sensor_col = [usize::MAX; SENSOR_COUNT];
-        let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
-        for (i, h) in headers.iter().enumerate() {
-            let h = h.trim_start_matches('\u{feff}');
-            if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == h) {
-                if sensor_col[k] != usize::MAX {
-                    return Err(header_err(h, "the column appears twice in the header"));
-                }
-                sensor_col[k] = i;
-            } else {
-                let slot = match h {
-                    "t" => &mut t_col,
-                    "pair" => &mut pair_col,
-                    "separation_mm" => &mut sep_col,
-                    _ => continue,
-                };
-                if slot.is_some() {
-                    return Err(header_err(h, "the column appears twice in the header"));
-                }
-                *slot = Some(i);
-            }
-        }
-        if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
-            return Err(header_err(SENSOR_NAMES[k], "the sensor column is missing from the header"));
-        }
-        let n_cols = headers.len();
-        Ok(ReplaySource {
-            name,
-            rows: Rows::File(Box::new(FileRows {
-                reader,
-                sensor_col,
-                t_col,
-                pair_col,
-                sep_col,
-                n_cols,
-                headers,
-                record: csv::StringRecord::new(),
-                failed: false,
-            })),
-            pacer: Pacer::new(pacing),
-            index: 0,
-        })
+        let bytes = std::fs::read(path).map_err(|e| failed(e.to_string()))?;
+        let reader = GloveCsvReader::new(&bytes, path).map_err(|e| match e {
+            HandError::Csv { line, column, msg, .. } => failed(format!("line {line}, column `{column}`: {msg}")),
+            other => failed(other.to_string()),
+        })?;
+        Ok(ReplaySource { name, rows: Rows::File(Box::new(FileRows { reader, failed: false })), pacer: Pacer::new(pacing), index: 0 })
     }
 }
 
@@ -220,68 +168,16 @@ impl FileRows {
         if self.failed {
             return Ok(None);
         }
-        match self.reader.read_record(&mut self.record) {
-            Ok(false) => return Ok(None),
-            Ok(true) => {}
+        match self.reader.next_row() {
+            Ok(row) => Ok(row.as_ref().map(TimedRecord::from_row)),
+            Err(HandError::Csv { line, column, msg, .. }) => {
+                Err(SourceError::Corrupt { source_name: name.into(), line: Some(line), column, msg })
+            }
             Err(e) => {
-                let line = e.position().map(|p| p.line());
-                if e.is_io_error() {
-                    self.failed = true;
-                    return Err(SourceError::Failed { source_name: name.into(), msg: e.to_string() });
-                }
-                return Err(SourceError::Corrupt { source_name: name.into(), line, column: "(row)".into(), msg: format!("malformed CSV: {e}") });
+                self.failed = true;
+                Err(SourceError::Failed { source_name: name.into(), msg: e.to_string() })
             }
         }
-        let rec = &self.record;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let corrupt = |column: &str, msg: String| SourceError::Corrupt { source_name: name.into(), line: Some(line), column: column.into(), msg };
-        if rec.len() < self.n_cols {
-            let missing = self.headers.get(rec.len()).unwrap_or("?");
-            return Err(corrupt(missing, format!("the row has {} fields, the header {}", rec.len(), self.n_cols)));
-        }
-        if rec.len() > self.n_cols {
-            return Err(corrupt("(row)", format!("the row has {} fields, more than the header's {}", rec.len(), self.n_cols)));
-        }
-        let number = |col: usize, column: &str| -> Result<f64, SourceError> {
-            let s = &rec[col];
-            match s.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                Ok(v) => Err(corrupt(column, format!("`{s}` is not a finite number ({v})"))),
-                Err(_) if s.is_empty() => Err(corrupt(column, "the value is empty".into())),
-                Err(_) => Err(corrupt(column, format!("`{s}` is not a number"))),
-            }
-        };
-        let mut out = TimedRecord { t: None, record: GloveRecord::default(), pair: None, separation_mm: None };
-        for k in 0..SENSOR_COUNT {
-            out.record.0[k] = number(self.sensor_col[k], SENSOR_NAMES[k])?;
-        }
-        if let Some(c) = self.t_col {
-            out.t = Some(number(c, "t")?);
-        }
-        if let Some(c) = self.sep_col {
-            if !rec[c].is_empty() {
-                let v = number(c, "separation_mm")?;
-                if v < 0.0 {
-                    return Err(corrupt("separation_mm", format!("a separation cannot be negative, got {v}")));
-                }
-                out.separation_mm = Some(v);
-            }
-        }
-        if let Some(c) = self.pair_col {
-            let s = &rec[c];
-            if !s.is_empty() {
-                match s.parse::<Finger>() {
-                    Ok(Finger::Thumb) | Err(_) => {
-                        return Err(corrupt(
-                            "pair",
-                            format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
-                        ))
-                    }
-                    Ok(f) => out.pair = Some(f),
-                }
-            }
-        }
-        Ok(Some(out))
     }
 }
 
@@ -362,6 +258,7 @@ pub fn record_to_csv(source: &mut dyn GloveSource, path: &Path, limit: Option<us
 #[cfg(test)]
 mod tests {
     use super::*;
+    use waldo_hand::{SENSOR_COUNT, SENSOR_NAMES};
 
     fn sample() -> GloveRecording {
         let mut rec = GloveRecording::default();
@@ -432,6 +329,56 @@ mod tests {
         std::fs::write(&a, "t,thumb_rotation\n0,1\n").unwrap();
         let e = ReplaySource::open(&a, Pacing::AsFastAsPossible).err().unwrap();
         assert!(!e.is_recoverable() && e.to_string().contains("thumb_mpj"), "{e}");
+    }
+
+    /// Every record of a replay, and the errors met on the way.
+    fn replay_all(path: &Path) -> (usize, Vec<String>) {
+        let mut src = ReplaySource::open(path, Pacing::AsFastAsPossible).unwrap();
+        let (mut n, mut errs) = (0, Vec::new());
+        loop {
+            match src.next_record() {
+                Ok(Some(_)) => n += 1,
+                Ok(None) => break,
+                Err(e) => {
+                    assert!(e.is_recoverable(), "{e}");
+                    errs.push(e.to_string());
+                }
+            }
+        }
+        (n, errs)
+    }
+
+    #[test]
+    fn replay_lines_are_the_files_under_lf_crlf_and_cr() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let text = sample().to_csv_string();
+        for eol in ["\n", "\r\n", "\r"] {
+            let mut lines: Vec<String> = text.lines().take(8).map(String::from).collect();
+            lines[3] = lines[3].replacen(',', ",oops", 2); // line 4: a bad number
+            lines.insert(5, " \t ".into()); // line 6: blank
+            lines[6].push(','); // line 7: a trailing empty field
+            lines[7] = lines[7].split(',').take(5).collect::<Vec<_>>().join(","); // line 8: too short
+            lines.push(String::new());
+            lines.push("  ".into());
+            std::fs::write(&a, lines.join(eol)).unwrap();
+            let (n, errs) = replay_all(&a);
+            assert_eq!(n, 5, "{eol:?}: {errs:?}");
+            assert_eq!(errs.len(), 2, "{eol:?}: {errs:?}");
+            assert!(errs[0].contains("line 4,") && errs[0].contains("oops"), "{eol:?}: {}", errs[0]);
+            assert!(errs[1].contains("line 8,") && errs[1].contains("fields"), "{eol:?}: {}", errs[1]);
+            // A value beyond the header's columns is still corrupt.
+            let mut lines: Vec<String> = text.lines().take(4).map(String::from).collect();
+            lines[2].push_str(",,1");
+            std::fs::write(&a, lines.join(eol) + eol).unwrap();
+            let (n, errs) = replay_all(&a);
+            assert_eq!(n, 2, "{eol:?}");
+            assert!(errs.len() == 1 && errs[0].contains("line 3,") && errs[0].contains("more than the header"), "{eol:?}: {errs:?}");
+        }
+        // A header problem is named on the header's line, after a leading BOM too.
+        std::fs::write(&a, format!("\u{feff}{}\r\n", SENSOR_NAMES[1..].join(","))).unwrap();
+        let e = ReplaySource::open(&a, Pacing::AsFastAsPossible).err().unwrap().to_string();
+        assert!(e.contains("line 1,") && e.contains("thumb_rotation"), "{e}");
     }
 
     #[test]

@@ -48,126 +48,16 @@ impl GloveRecording {
     /// (header = 1) under each. Empty and blank (whitespace-only) lines are skipped;
     /// empty fields beyond the header's columns (a trailing comma) are ignored.
     pub fn from_reader<R: Read>(mut reader: R, path: &Path) -> Result<Self, HandError> {
-        let err = |line: u64, column: &str, msg: String| HandError::Csv {
-            path: path.to_path_buf(),
-            line,
-            column: column.to_string(),
-            msg,
-        };
         let mut buf = Vec::new();
         reader
             .read_to_end(&mut buf)
             .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
-        let bytes = text::strip_bom_bytes(&buf);
-        let lines = text::LineIndex::new(bytes);
-        let line_at = |pos: Option<&csv::Position>| pos.map(|p| lines.record_line(bytes, p.byte())).unwrap_or(0);
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(bytes);
-        let headers = rdr
-            .headers()
-            .map_err(|e| err(line_at(e.position()).max(1), "(header)", format!("cannot read the header: {}", text::csv_error_message(&e))))?
-            .clone();
-        let hline = line_at(headers.position()).max(1);
-        let mut sensor_col = [usize::MAX; SENSOR_COUNT];
-        let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
-        for (i, name) in headers.iter().enumerate() {
-            let name = name.trim_start_matches('\u{feff}');
-            let dup = |col: &str| err(hline, col, "the column appears twice in the header".into());
-            if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == name) {
-                if sensor_col[k] != usize::MAX {
-                    return Err(dup(name));
-                }
-                sensor_col[k] = i;
-            } else {
-                let slot = match name {
-                    "t" => &mut t_col,
-                    "pair" => &mut pair_col,
-                    "separation_mm" => &mut sep_col,
-                    _ => continue,
-                };
-                if slot.is_some() {
-                    return Err(dup(name));
-                }
-                *slot = Some(i);
-            }
+        let mut rows = GloveCsvReader::new(&buf, path)?;
+        let mut out = Vec::new();
+        while let Some(row) = rows.next_row()? {
+            out.push(row);
         }
-        if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
-            return Err(err(hline, SENSOR_NAMES[k], "the sensor column is missing from the header".into()));
-        }
-        let n_cols = headers.len();
-        let mut rows = Vec::new();
-        let mut rec = csv::StringRecord::new();
-        loop {
-            match rdr.read_record(&mut rec) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(err(line_at(e.position()), "(row)", format!("malformed CSV: {}", text::csv_error_message(&e)))),
-            }
-            if rec.position().is_some_and(|p| text::is_blank_line(bytes, p.byte())) {
-                continue;
-            }
-            let line = line_at(rec.position());
-            if rec.len() < n_cols {
-                let missing = headers.get(rec.len()).unwrap_or("?");
-                return Err(err(
-                    line,
-                    missing,
-                    format!("the row has {} fields, the header {}", rec.len(), n_cols),
-                ));
-            }
-            if rec.len() > n_cols && rec.iter().skip(n_cols).any(|f| !f.is_empty()) {
-                return Err(err(
-                    line,
-                    "(row)",
-                    format!("the row has {} fields, more than the header's {}", rec.len(), n_cols),
-                ));
-            }
-            let number = |col: usize, name: &str| -> Result<f64, HandError> {
-                let s = &rec[col];
-                match s.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    Ok(v) => Err(err(line, name, format!("`{s}` is not a finite number ({v})"))),
-                    Err(_) if s.is_empty() => Err(err(line, name, "the value is empty".into())),
-                    Err(_) => Err(err(line, name, format!("`{s}` is not a number"))),
-                }
-            };
-            let mut row = GloveRow { line, ..GloveRow::default() };
-            for k in 0..SENSOR_COUNT {
-                row.record.0[k] = number(sensor_col[k], SENSOR_NAMES[k])?;
-            }
-            if let Some(c) = t_col {
-                row.t = Some(number(c, "t")?);
-            }
-            if let Some(c) = sep_col {
-                if !rec[c].is_empty() {
-                    let v = number(c, "separation_mm")?;
-                    if v < 0.0 {
-                        return Err(err(line, "separation_mm", format!("a separation cannot be negative, got {v}")));
-                    }
-                    row.separation_mm = Some(v);
-                }
-            }
-            if let Some(c) = pair_col {
-                let s = &rec[c];
-                if !s.is_empty() {
-                    match s.parse::<Finger>() {
-                        Ok(Finger::Thumb) | Err(_) => {
-                            return Err(err(
-                                line,
-                                "pair",
-                                format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
-                            ))
-                        }
-                        Ok(f) => row.pair = Some(f),
-                    }
-                }
-            }
-            rows.push(row);
-        }
-        Ok(GloveRecording { rows })
+        Ok(GloveRecording { rows: out })
     }
 
     /// The recording as glove CSV text: `t` first when any row has a time, the 22
@@ -223,6 +113,102 @@ impl GloveRecording {
     /// Write the recording atomically.
     pub fn write(&self, path: &Path) -> Result<(), HandError> {
         write_atomic(path, self.to_csv_string().as_bytes())
+    }
+}
+
+/// A glove CSV file read row by row (spec §4), the reader behind
+/// [`GloveRecording::from_reader`] and the glove crate's file replay.
+///
+/// The header is checked by [`GloveCsvReader::new`]; each [`GloveCsvReader::next_row`]
+/// gives the next row or the error of that row (naming the file, the file's line and
+/// the column), after which reading goes on with the next row. Line ends, blank lines
+/// and trailing empty fields are handled as [`text::CsvRecords`] does.
+pub struct GloveCsvReader {
+    path: std::path::PathBuf,
+    csv: text::CsvRecords,
+    sensor_col: [usize; SENSOR_COUNT],
+    t_col: Option<usize>,
+    pair_col: Option<usize>,
+    sep_col: Option<usize>,
+}
+
+impl GloveCsvReader {
+    /// Start reading glove CSV text (the whole file) and check its header; `path` only
+    /// names the source in errors.
+    pub fn new(bytes: &[u8], path: &Path) -> Result<Self, HandError> {
+        let err = |p: text::CsvProblem| HandError::Csv { path: path.to_path_buf(), line: p.line, column: p.column, msg: p.msg };
+        let csv = text::CsvRecords::new(bytes).map_err(err)?;
+        let mut sensor_col = [usize::MAX; SENSOR_COUNT];
+        let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
+        for (i, name) in csv.headers().iter().enumerate() {
+            let name = name.trim_start_matches('\u{feff}');
+            let dup = |col: &str| err(csv.header_problem(col, "the column appears twice in the header"));
+            if let Some(k) = SENSOR_NAMES.iter().position(|n| *n == name) {
+                if sensor_col[k] != usize::MAX {
+                    return Err(dup(name));
+                }
+                sensor_col[k] = i;
+            } else {
+                let slot = match name {
+                    "t" => &mut t_col,
+                    "pair" => &mut pair_col,
+                    "separation_mm" => &mut sep_col,
+                    _ => continue,
+                };
+                if slot.is_some() {
+                    return Err(dup(name));
+                }
+                *slot = Some(i);
+            }
+        }
+        if let Some(k) = sensor_col.iter().position(|c| *c == usize::MAX) {
+            return Err(err(csv.header_problem(SENSOR_NAMES[k], "the sensor column is missing from the header")));
+        }
+        Ok(GloveCsvReader { path: path.to_path_buf(), csv, sensor_col, t_col, pair_col, sep_col })
+    }
+
+    /// The next row (`Ok(None)` at the end of the file), or the error of that row.
+    pub fn next_row(&mut self) -> Result<Option<GloveRow>, HandError> {
+        let path = &self.path;
+        let err = |line: u64, column: &str, msg: String| HandError::Csv { path: path.clone(), line, column: column.to_string(), msg };
+        let (line, rec) = match self.csv.next_record() {
+            Ok(Some(r)) => r,
+            Ok(None) => return Ok(None),
+            Err(p) => return Err(err(p.line, &p.column, p.msg)),
+        };
+        let number = |col: usize, name: &str| text::finite_field(&rec[col]).map_err(|msg| err(line, name, msg));
+        let mut row = GloveRow { line, ..GloveRow::default() };
+        for k in 0..SENSOR_COUNT {
+            row.record.0[k] = number(self.sensor_col[k], SENSOR_NAMES[k])?;
+        }
+        if let Some(c) = self.t_col {
+            row.t = Some(number(c, "t")?);
+        }
+        if let Some(c) = self.sep_col {
+            if !rec[c].is_empty() {
+                let v = number(c, "separation_mm")?;
+                if v < 0.0 {
+                    return Err(err(line, "separation_mm", format!("a separation cannot be negative, got {v}")));
+                }
+                row.separation_mm = Some(v);
+            }
+        }
+        if let Some(c) = self.pair_col {
+            let s = &rec[c];
+            if !s.is_empty() {
+                match s.parse::<Finger>() {
+                    Ok(Finger::Thumb) | Err(_) => {
+                        return Err(err(
+                            line,
+                            "pair",
+                            format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
+                        ))
+                    }
+                    Ok(f) => row.pair = Some(f),
+                }
+            }
+        }
+        Ok(Some(row))
     }
 }
 

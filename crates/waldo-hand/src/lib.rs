@@ -41,7 +41,7 @@ pub mod text;
 
 pub use error::HandError;
 pub use finger::Finger;
-pub use glove_csv::{GloveRecording, GloveRow};
+pub use glove_csv::{GloveCsvReader, GloveRecording, GloveRow};
 pub use ik::{FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
 pub use kinematics::{pair_distances, Frame, HandData, HandModel, ParamColumns};
 pub use profile::{HandProfile, ParamId, ParamKind, PROFILE_FORMAT};

@@ -87,6 +87,110 @@ pub fn csv_error_message(e: &csv::Error) -> String {
     }
 }
 
+/// A CSV problem found by [`CsvRecords`]: the 1-based line of the file (header = 1), the
+/// column it is about (`(header)` or `(row)` when no one column is) and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvProblem {
+    pub line: u64,
+    pub column: String,
+    pub msg: String,
+}
+
+/// CSV text with a header, read record by record the way the project's CSV readers read
+/// it: a leading byte-order mark is dropped, fields are trimmed, line numbers are the
+/// file's under LF, CRLF and lone-CR line ends (the csv crate's own count differs under
+/// CR), empty and blank (whitespace-only) lines are skipped, and empty fields beyond the
+/// header's columns (a trailing comma) are ignored. After a problem with one record,
+/// reading goes on with the next.
+pub struct CsvRecords {
+    bytes: std::sync::Arc<[u8]>,
+    lines: LineIndex,
+    reader: csv::Reader<std::io::Cursor<std::sync::Arc<[u8]>>>,
+    headers: csv::StringRecord,
+    header_line: u64,
+    record: csv::StringRecord,
+}
+
+impl CsvRecords {
+    /// Start reading `bytes` (the whole text) and read its header.
+    pub fn new(bytes: &[u8]) -> Result<Self, CsvProblem> {
+        let bytes: std::sync::Arc<[u8]> = strip_bom_bytes(bytes).into();
+        let lines = LineIndex::new(&bytes);
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(std::io::Cursor::new(bytes.clone()));
+        let headers = match reader.headers() {
+            Ok(h) => h.clone(),
+            Err(e) => {
+                let line = e.position().map_or(1, |p| lines.record_line(&bytes, p.byte())).max(1);
+                return Err(CsvProblem { line, column: "(header)".into(), msg: format!("cannot read the header: {}", csv_error_message(&e)) });
+            }
+        };
+        let header_line = headers.position().map_or(1, |p| lines.record_line(&bytes, p.byte())).max(1);
+        Ok(CsvRecords { bytes, lines, reader, headers, header_line, record: csv::StringRecord::new() })
+    }
+
+    /// The header's column names (trimmed).
+    pub fn headers(&self) -> &csv::StringRecord {
+        &self.headers
+    }
+
+    /// The header's line in the file.
+    pub fn header_line(&self) -> u64 {
+        self.header_line
+    }
+
+    /// A problem on the header's line about `column`.
+    pub fn header_problem(&self, column: &str, msg: impl Into<String>) -> CsvProblem {
+        CsvProblem { line: self.header_line, column: column.to_string(), msg: msg.into() }
+    }
+
+    /// The next record that is not blank, with its line: `Ok(None)` at the end of the
+    /// text. A record with fewer fields than the header, or with a value beyond the
+    /// header's columns, is a problem (naming the first missing column); so is malformed
+    /// CSV. The record is given with at least the header's number of fields.
+    pub fn next_record(&mut self) -> Result<Option<(u64, &csv::StringRecord)>, CsvProblem> {
+        loop {
+            match self.reader.read_record(&mut self.record) {
+                Ok(false) => return Ok(None),
+                Ok(true) => {}
+                Err(e) => {
+                    let at = e.position().map_or_else(|| self.reader.position().byte(), |p| p.byte());
+                    let line = self.lines.record_line(&self.bytes, at);
+                    return Err(CsvProblem { line, column: "(row)".into(), msg: format!("malformed CSV: {}", csv_error_message(&e)) });
+                }
+            }
+            let at = self.record.position().map_or_else(|| self.reader.position().byte(), |p| p.byte());
+            if is_blank_line(&self.bytes, at) {
+                continue;
+            }
+            let line = self.lines.record_line(&self.bytes, at);
+            let (n, n_cols) = (self.record.len(), self.headers.len());
+            if n < n_cols {
+                let missing = self.headers.get(n).unwrap_or("?");
+                return Err(CsvProblem { line, column: missing.to_string(), msg: format!("the row has {n} fields, the header {n_cols}") });
+            }
+            if n > n_cols && self.record.iter().skip(n_cols).any(|f| !f.is_empty()) {
+                return Err(CsvProblem { line, column: "(row)".into(), msg: format!("the row has {n} fields, more than the header's {n_cols}") });
+            }
+            return Ok(Some((line, &self.record)));
+        }
+    }
+}
+
+/// A CSV field as a finite number, or what is wrong with it (empty, not a number, not
+/// finite).
+pub fn finite_field(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("`{s}` is not a finite number ({v})")),
+        Err(_) if s.is_empty() => Err("the value is empty".into()),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
 /// The dotted path (`thumb.gain.tr`, `ring.lengths[2]`, `pose.position[1]`) of the JSON
 /// value being read at a (1-based) line and column of possibly malformed text, as
 /// `serde_json` reports them: a forgiving scan that tracks object keys and array
