@@ -34,16 +34,32 @@ pub enum CalibError {
     #[error("no parameter is free to fit")]
     NothingFree,
     /// The recording cannot determine the free parameters: the poses are too alike, or a
-    /// free parameter does not affect the tips of the recorded pairs.
-    #[error("degenerate recording: the poses do not determine the free parameters (smallest/largest singular value of the scaled Jacobian {ratio:.1e}; weakest direction mostly {weakest}); record more varied poses or fix those parameters")]
-    Degenerate { ratio: f64, weakest: String },
-    /// The model gave a non-finite tip for the starting profile.
-    #[error("the {what} profile gives non-finite fingertips on line {line} of the recording")]
-    NonFinite { what: &'static str, line: u64 },
+    /// free parameter does not affect the tips of the recorded pairs. When the weakest
+    /// direction lies in a digit whose starting profile has a zero bone length, that
+    /// length is the cause and `zero_length` names it (`ring.lengths[2]`).
+    #[error("{}", degenerate_message(*ratio, weakest, zero_length.as_deref()))]
+    Degenerate { ratio: f64, weakest: String, zero_length: Option<String> },
+    /// The model gave something non-finite (a fingertip, a closure, its square or its
+    /// derivative) for a profile; `detail` says what and on which row, e.g. `gives a
+    /// thumb–index closure too large to square (1.0e200 mm) on line 5 of the recording`.
+    #[error("the {what} profile {detail}")]
+    NonFinite { what: &'static str, detail: String },
     /// The iteration limit was reached without any reduction of the cost.
     #[error("the fit made no progress in {iterations} iterations (RMS closure stays {rms_mm:.3} mm)")]
     NoProgress { iterations: usize, rms_mm: f64 },
     /// The separation test found no row with a `separation_mm`.
     #[error("the recording has no row with a `separation_mm` value, so there is no separation to test")]
     NoSeparations,
+}
+
+fn degenerate_message(ratio: f64, weakest: &str, zero_length: Option<&str>) -> String {
+    let figures = format!("smallest/largest singular value of the scaled Jacobian {ratio:.1e}; weakest direction mostly {weakest}");
+    match zero_length {
+        Some(field) => format!(
+            "degenerate starting profile: {field} is 0, so the free parameters of that digit are not determined ({figures}); give the bone a length or fix those parameters"
+        ),
+        None => format!(
+            "degenerate recording: the poses do not determine the free parameters ({figures}); record more varied poses or fix those parameters"
+        ),
+    }
 }

@@ -186,6 +186,36 @@ fn choose_rows(rows: &[GloveRow], asked: Option<&[Finger]>) -> Result<(Vec<Finge
     Ok((pairs, used, skipped))
 }
 
+/// What is not finite about the thumb–`pair` closure of one record under `model` (a
+/// fingertip, the closure, or the closure being too large to square), or `None`. Leaves
+/// the record's forward kinematics in `data`.
+pub(crate) fn non_finite_closure(model: &HandModel, data: &mut HandData, record: &GloveRecord, pair: Finger) -> Option<String> {
+    model.forward_record(data, record);
+    for f in [Finger::Thumb, pair] {
+        if !data.tip(f).iter().all(|v| v.is_finite()) {
+            return Some(format!("a non-finite {} fingertip", f.name()));
+        }
+    }
+    let d = data.tip(Finger::Thumb) - data.tip(pair);
+    if !d.iter().all(|v| v.is_finite()) {
+        return Some(format!("a non-finite thumb–{} closure", pair.name()));
+    }
+    if !d.norm_squared().is_finite() {
+        return Some(format!("a thumb–{} closure too large to square ({:.1e} mm)", pair.name(), d.amax()));
+    }
+    None
+}
+
+/// Where a row is, for messages: its line of the recording, or (a row not read from a
+/// file) its place among the rows used.
+pub(crate) fn row_place(line: u64, k: usize) -> String {
+    if line > 0 {
+        format!("on line {line} of the recording")
+    } else {
+        format!("in row {} of those used (it has no line in a file)", k + 1)
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Sample {
     record: GloveRecord,
@@ -329,7 +359,8 @@ impl Fit {
                 }
             }
         }
-        sum.is_finite().then_some(sum)
+        let jacobian_finite = !jacobian || self.jac.iter().all(|v| v.is_finite());
+        (sum.is_finite() && jacobian_finite).then_some(sum)
     }
 
     /// Update the Marquardt scale from the current Jacobian (ERRATA's Eq. 4-19, B-24):
@@ -352,7 +383,7 @@ impl Fit {
         let rows = self.samples.len() as f64;
         let x0 = self.x.clone();
         let Some(mut data_cost) = self.residuals(&x0, true, false) else {
-            return Err(self.non_finite_error(&x0));
+            return Err(self.non_finite_error(&x0, "starting"));
         };
         let mut cost = data_cost + self.well_cost(&self.x);
         let start_cost = cost;
@@ -460,7 +491,7 @@ impl Fit {
                 break Stop::Converged;
             }
             if self.residuals(&trial, true, false).is_none() {
-                return Err(self.non_finite_error(&trial));
+                return Err(self.non_finite_error(&trial, "fitted"));
             }
         };
         if !accepted_any && !stop.converged() && cost >= start_cost {
@@ -527,25 +558,75 @@ impl Fit {
             }
             None => String::new(),
         };
-        Err(CalibError::Degenerate { ratio, weakest })
+        let zero_length = svd.v_t.as_ref().and_then(|vt| self.zero_length_behind(vt.row(k_lo).iter().copied()));
+        Err(CalibError::Degenerate { ratio, weakest, zero_length })
     }
 
-    fn non_finite_error(&mut self, x: &[f64]) -> CalibError {
+    /// A zero bone length of the current profile (the starting one, at the rank check)
+    /// in the digit that dominates the weakest direction `v` (weights of the free
+    /// parameters): the field of the first such length, e.g. `ring.lengths[2]`.
+    fn zero_length_behind(&self, v: impl Iterator<Item = f64>) -> Option<String> {
+        let profile = self.profile_at(&self.x);
+        let mut weight = [0.0f64; 5];
+        for (id, w) in self.ids.iter().zip(v) {
+            weight[Finger::ALL.iter().position(|f| *f == id.digit())?] += w * w;
+        }
+        let (k, _) = weight.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+        let digit = Finger::ALL[k];
+        ParamId::of(digit)
+            .find(|id| id.kind() == waldo_hand::ParamKind::Length && profile.param(*id) == 0.0)
+            .map(|id| id.field())
+    }
+
+    /// Why the residuals (or their Jacobian) at `x` are not finite: the first row whose
+    /// fingertip, closure, squared closure or closure derivative is not, or the sum of
+    /// squares overflowing, named by the row's line (or its place among the paired rows
+    /// when it has no line).
+    fn non_finite_error(&mut self, x: &[f64], what: &'static str) -> CalibError {
         let profile = self.profile_at(x);
         if let Err(source) = profile.validate() {
-            return CalibError::Profile { what: "fitted", source };
+            return CalibError::Profile { what, source };
         }
         let model = HandModel::new(profile);
-        let line = self
-            .samples
-            .iter()
-            .find(|s| {
-                model.forward_record(&mut self.data, &s.record);
-                let d = self.data.tip(Finger::Thumb) - self.data.tip(s.pair);
-                !d.iter().all(|v| v.is_finite())
-            })
-            .map_or(0, |s| s.line);
-        CalibError::NonFinite { what: "starting", line }
+        let mut sum = 0.0f64;
+        let mut largest: Option<(f64, usize)> = None;
+        for (k, s) in self.samples.iter().enumerate() {
+            if let Some(why) = non_finite_closure(&model, &mut self.data, &s.record, s.pair) {
+                return CalibError::NonFinite { what, detail: format!("gives {why} {}", row_place(s.line, k)) };
+            }
+            let closure = self.data.tip(Finger::Thumb) - self.data.tip(s.pair);
+            let (d, map) = s.residual(&closure);
+            let d2 = d.norm_squared();
+            if !d2.is_finite() {
+                return CalibError::NonFinite { what, detail: format!("gives a thumb–{} residual too large to square {}", s.pair.name(), row_place(s.line, k)) };
+            }
+            sum += d2;
+            if !matches!(largest, Some((v, _)) if v >= d2) {
+                largest = Some((d2, k));
+            }
+            for (digit, _) in [(Finger::Thumb, 1.0), (s.pair, -1.0)] {
+                let finite = model
+                    .tip_param_jacobian(&self.data, &s.record, digit)
+                    .iter()
+                    .all(|(_, col)| map.map_or(col, |m| m * col).iter().all(|v| v.is_finite()));
+                if !finite {
+                    return CalibError::NonFinite {
+                        what,
+                        detail: format!("gives a non-finite derivative of the thumb–{} closure {}", s.pair.name(), row_place(s.line, k)),
+                    };
+                }
+            }
+        }
+        let detail = match largest {
+            Some((d2, k)) if !sum.is_finite() => format!(
+                "gives closures whose sum of squares overflows (the largest, thumb–{} {:.1e} mm, {})",
+                self.samples[k].pair.name(),
+                d2.sqrt(),
+                row_place(self.samples[k].line, k)
+            ),
+            _ => "gives a non-finite closure".to_string(),
+        };
+        CalibError::NonFinite { what, detail }
     }
 
     /// The closure of every row under a profile, and the per-pair RMS.

@@ -56,11 +56,13 @@ pub fn separation_test(rows: &[GloveRow], profile: &HandProfile) -> Result<Separ
         if !pairs.contains(&pair) {
             pairs.push(pair);
         }
-        model.forward_record(&mut data, &r.record);
-        let computed = (data.tip(Finger::Thumb) - data.tip(pair)).norm();
-        if !computed.is_finite() {
-            return Err(CalibError::NonFinite { what: "hand", line: r.line });
+        let k = points.len();
+        let why = crate::fit::non_finite_closure(&model, &mut data, &r.record, pair)
+            .or_else(|| (!(data.tip(Finger::Thumb) - data.tip(pair)).norm().is_finite()).then(|| format!("a thumb–{} separation too large to compute", pair.name())));
+        if let Some(why) = why {
+            return Err(CalibError::NonFinite { what: "hand", detail: format!("gives {why} {}", crate::fit::row_place(r.line, k)) });
         }
+        let computed = (data.tip(Finger::Thumb) - data.tip(pair)).norm();
         points.push((known, computed));
     }
     if points.is_empty() {
