@@ -11,8 +11,18 @@
 //! exponential smoothers with the time constant τ each, exact for any time step
 //! (α = 1 − e^{−Δt/τ}): transfer function 1/(τs + 1)², no overshoot on a step, and a
 //! steady lag on a ramp of 2a/(1 − a)·Δt with a = e^{−Δt/τ} (→ 2τ as Δt → 0): 11.6 ms
-//! for the default τ = 10 ms at 100 Hz, i.e. 0.23 mm at 20 mm/s. White noise keeps
+//! for τ = 10 ms at 100 Hz, i.e. 0.23 mm at 20 mm/s. White noise keeps
 //! 0.53 of its standard deviation at that setting (both measured by the tests below).
+//! [`TipFilter::ZeroLag`] (the default) is Brown's double exponential smoothing: the same
+//! two smoothers, put out as 2·s₁ − s₂, which follows a ramp with no steady lag at all
+//! (the smoothers' lags cancel) and overshoots a step by e⁻² = 13.5 % at t = 2τ (the
+//! contact decisions do not see it: they use the unfiltered record). With τ = 50 ms it
+//! keeps 0.48 of white noise's standard deviation at 100 Hz (the critical filter at 10 ms:
+//! 0.53), and on the simulated wearers it tracks the noise-free
+//! demonstrations as if unfiltered (the pencil, rolled at up to 1.9 rad/s: 0.016 rad with
+//! the critical filter's lag, 0.006 with this) with the noisy ones as well as or better
+//! than the critical filter (over wearers 1–12 the sphere's mean rotation error 0.038
+//! against 0.039 rad).
 //! [`TipFilter::None`] passes the record through.
 
 use waldo_hand::{GloveRecord, SENSOR_COUNT};
@@ -24,12 +34,15 @@ pub enum TipFilter {
     None,
     /// Critically damped second order with time constant `tau_s` (s) per pole.
     Critical { tau_s: f64 },
+    /// Brown's double exponential smoothing with time constant `tau_s` (s): no lag on
+    /// a ramp.
+    ZeroLag { tau_s: f64 },
 }
 
 impl Default for TipFilter {
-    /// τ = 10 ms: a 20 ms ramp lag, half the jitter.
+    /// Zero lag, τ = 50 ms: no ramp lag, 0.48 of the jitter.
     fn default() -> Self {
-        TipFilter::Critical { tau_s: 0.010 }
+        TipFilter::ZeroLag { tau_s: 0.050 }
     }
 }
 
@@ -42,6 +55,7 @@ impl TipFilter {
                 let a = (-dt / tau_s).exp();
                 2.0 * a / (1.0 - a) * dt
             }
+            TipFilter::ZeroLag { .. } => 0.0,
         }
     }
 }
@@ -71,7 +85,7 @@ impl FilterState {
     pub fn apply(&mut self, filter: &TipFilter, record: &GloveRecord, dt: f64) -> GloveRecord {
         match filter {
             TipFilter::None => *record,
-            TipFilter::Critical { tau_s } => {
+            TipFilter::Critical { tau_s } | TipFilter::ZeroLag { tau_s } => {
                 if !self.primed || !(*tau_s > 0.0) {
                     self.stage1 = record.0;
                     self.stage2 = record.0;
@@ -82,6 +96,13 @@ impl FilterState {
                 for k in 0..SENSOR_COUNT {
                     self.stage1[k] += alpha * (record.0[k] - self.stage1[k]);
                     self.stage2[k] += alpha * (self.stage1[k] - self.stage2[k]);
+                }
+                if let TipFilter::ZeroLag { .. } = filter {
+                    let mut out = self.stage2;
+                    for k in 0..SENSOR_COUNT {
+                        out[k] = 2.0 * self.stage1[k] - self.stage2[k];
+                    }
+                    return GloveRecord(out);
                 }
                 GloveRecord(self.stage2)
             }
@@ -142,6 +163,57 @@ mod tests {
         }
         let ratio = (sum_out / sum_in).sqrt();
         assert!((ratio - 0.53).abs() < 0.01, "{ratio}");
+    }
+
+    #[test]
+    fn zero_lag_follows_a_ramp_exactly_and_overshoots_a_step_by_e_to_the_minus_two() {
+        let f = TipFilter::default();
+        assert_eq!(f, TipFilter::ZeroLag { tau_s: 0.050 });
+        let mut s = FilterState::default();
+        let dt = 0.01;
+        let mut lag = 1.0;
+        for i in 0..600 {
+            let t = i as f64 * dt;
+            let mut r = GloveRecord::default();
+            r.0[3] = t;
+            lag = t - s.apply(&f, &r, dt).0[3];
+        }
+        // The discrete smoothers' ramp lags are (1 − α)/α·Δt each: 2·s₁ − s₂ cancels them.
+        assert!(lag.abs() < 1e-9, "lag {lag}");
+        assert_eq!(f.ramp_lag_s(dt), 0.0);
+        let mut s = FilterState::default();
+        s.apply(&f, &GloveRecord::default(), dt);
+        let mut one = GloveRecord::default();
+        one.0[0] = 1.0;
+        let peak = (0..200).map(|_| s.apply(&f, &one, dt).0[0]).fold(0.0, f64::max);
+        // Continuous: 1 + e⁻² at t = 2τ; sampled at 100 Hz a little less.
+        assert!(peak > 1.10 && peak < 1.0 + (-2.0f64).exp() + 1e-9, "peak {peak}");
+        let last = s.apply(&f, &one, dt).0[0];
+        assert!((last - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn zero_lag_white_noise_reduction() {
+        let f = TipFilter::ZeroLag { tau_s: 0.050 };
+        let mut s = FilterState::default();
+        let mut x = 0x9E3779B97F4A7C15u64;
+        let (mut sum_in, mut sum_out) = (0.0, 0.0);
+        for i in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let mut r = GloveRecord::default();
+            r.0[0] = u;
+            let y = s.apply(&f, &r, 0.01).0[0];
+            if i > 1000 {
+                sum_in += u * u;
+                sum_out += y * y;
+            }
+        }
+        let ratio = (sum_out / sum_in).sqrt();
+        eprintln!("zero-lag 50 ms keeps {ratio:.3} of white noise");
+        assert!((ratio - 0.476).abs() < 0.01, "{ratio}");
     }
 
     #[test]

@@ -59,7 +59,8 @@
 //! - The first record: the object at the scene's pose, the fingers the scene lists (or
 //!   whose commanded tips are within r) in contact, placed so that the scene's pose is
 //!   their equilibrium (minimum-norm correction of the projections).
-//! - The commanded hand is low-pass filtered ([`TipFilter`], default τ = 10 ms), and
+//! - The commanded hand is filtered ([`TipFilter`], default Brown's zero-lag double
+//!   exponential smoothing, τ = 50 ms; contact is decided on the unfiltered record), and
 //!   the first record's unbalanced spring displacements are subtracted from every
 //!   record (`compensate_offsets`, default on; zero for a consistent first record).
 //!
@@ -67,10 +68,10 @@
 //!
 //! | case | centre RMS | rotation RMS |
 //! |---|---|---|
-//! | 50 mm sphere, 3 fingers, noise-free, true profile, raw / filtered | 0.010 / 0.12 mm | 0.0004 / 0.004 rad |
+//! | 50 mm sphere, 3 fingers, noise-free, true profile, raw / filtered | 0.003 / 0.057 mm | 0.0002 / 0.0016 rad |
 //! | the same, the thesis's single (A, E) pass | 0.015 mm | 0.0011 rad |
-//! | 8 mm pencil rolled ±0.8 rad, noise-free, 1 / 2 / 3 passes | 0.028 / 0.008 / 0.006 mm | 0.016 / 0.006 / 0.004 rad |
-//! | sphere, 0.5° joint noise, raw / filtered | 0.88 / 0.65 mm | 0.040 / 0.029 rad |
+//! | 8 mm pencil rolled ±0.8 rad, noise-free, 1 / 2 / 3 passes | 0.028 / 0.002 / 0.002 mm | 0.016 / 0.002 / 0.002 rad |
+//! | sphere, 0.5° joint noise, raw / filtered | 0.86 / 0.63 mm | 0.040 / 0.028 rad |
 //!
 //! One step (two passes) costs about 28 µs of CPU with 3 fingers in contact and 29 µs
 //! with 4 (3 passes: 39 / 40 µs); `benches/step.rs` measures wall time.

@@ -1,10 +1,10 @@
 //! The tracker on the simulated wearer's demonstrations (waldo-glove), against their
 //! ground truth: noise-free records under the true profile measure the algorithm's own
-//! error, every demonstration to 0.5 mm and 0.01 rad RMS. That is measured unfiltered:
-//! the commanded-hand filter is there for glove noise, and on noise-free records it only
-//! adds its lag (2τ = 20 ms, 0.016 rad on the pencil's roll of up to 1.9 rad/s), so with
-//! the default options the pencil is held to 0.02 rad. The regrasp must keep the object
-//! still while the finger is away, and the slide must move the finger and not the object.
+//! error, every demonstration to 0.5 mm and 0.01 rad RMS, unfiltered and with the default
+//! (zero-lag) filter alike: the filter is there for glove noise, and has no lag to add on
+//! noise-free records (the critical filter's 2τ = 20 ms cost 0.016 rad on the pencil's
+//! roll of up to 1.9 rad/s). The regrasp must keep the object still while the finger is
+//! away, and the slide must move the finger and not the object.
 
 use waldo_glove::set::{write_set, SetOptions};
 use waldo_hand::{Finger, GloveRecording, HandProfile};
@@ -42,12 +42,11 @@ fn noise_free_demonstrations_under_the_true_hand() {
         eprintln!("{name}: {:.3} mm, {:.4} rad; from the start {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad, e.motion_rms_all_mm, e.motion_rms_rad);
         assert!(e.rms_all_mm <= 0.5 && e.rms_rad <= 0.01, "{name}: {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
         assert!(e.motion_rms_all_mm <= 0.5 && e.motion_rms_rad <= 0.01, "{name}: {:.3} mm, {:.4} rad from the start", e.motion_rms_all_mm, e.motion_rms_rad);
-        // With the default filter: its lag on the pencil's fast roll, nothing else.
+        // With the default filter.
         let (run, truth) = track(dir.path(), name, TrackOptions::default());
         let e = errors(&run, &truth);
-        let rad = if name == "pencil" { 0.02 } else { 0.01 };
         eprintln!("{name}, filtered: {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
-        assert!(e.rms_all_mm <= 0.5 && e.rms_rad <= rad, "{name} (filtered): {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
+        assert!(e.rms_all_mm <= 0.5 && e.rms_rad <= 0.01, "{name} (filtered): {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
     }
     // The regrasp: while the middle finger is away, the object stays where it was.
     let (run, truth) = track(dir.path(), "regrasp", TrackOptions::default());
@@ -91,8 +90,12 @@ fn the_slide_moves_the_finger_and_not_the_object() {
         run.stats.slides
     );
     assert!(run.stats.slides > 100 && travel > 5.0, "the contact should slide: {travel} mm");
-    // Behind the true contact by the filter's lag (20 ms at up to 9 mm/s) at most.
-    assert!(off_truth <= 0.15, "{off_truth}");
-    assert!(moved <= 0.01 && turned <= 1e-4, "the object moved {moved} mm, turned {turned} rad");
+    // Off the true contact by the filter's transient at most, where the slide starts and
+    // stops (the zero-lag filter has no lag at a steady 9 mm/s; it over- and undershoots
+    // for about 2τ = 100 ms when the speed changes).
+    assert!(off_truth <= 0.2, "{off_truth}");
+    // Still, as the regrasp's object must be (≤ 0.1 mm): what moves it at all is the
+    // filter's transient where the slide starts and stops (unfiltered: below 1e-4 mm).
+    assert!(moved <= 0.1 && turned <= 0.005, "the object moved {moved} mm, turned {turned} rad");
     assert_eq!(run.stats.grasp_loop_caps, 0);
 }

@@ -45,7 +45,7 @@ fn glove_noise_neither_drops_the_grasp_nor_slides_a_finger() {
     let grasp = sphere_grasp(false);
     let demo = make_demo(&grasp, &SynthOptions { noise_deg: 0.5, seconds: 6.0, seed: 7, ..SynthOptions::default() }).unwrap();
     let mut figures = Vec::new();
-    for (name, filter) in [("unfiltered", TipFilter::None), ("filtered (τ = 10 ms)", TipFilter::default()), ("filtered (τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 })] {
+    for (name, filter) in [("unfiltered", TipFilter::None), ("filtered (default)", TipFilter::default()), ("filtered (critical, τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 })] {
         let opts = TrackOptions { filter, ..TrackOptions::default() };
         let (poses, state) = track(&demo, grasp.profile, opts);
         let e = compare(&poses, &demo.truth);

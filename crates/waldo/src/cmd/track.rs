@@ -25,8 +25,10 @@ use crate::output::print_json;
 pub enum FilterArg {
     /// Raw glove records (the thesis).
     None,
-    /// Critically damped second-order low-pass (default).
+    /// Critically damped second-order low-pass (lags a ramp by about 2τ).
     Critical,
+    /// Brown's double exponential smoothing: no lag on a ramp (default).
+    ZeroLag,
 }
 
 /// What to do with the first record's unbalanced spring displacements.
@@ -53,11 +55,11 @@ pub struct TrackArgs {
     #[arg(long)]
     pub truth: Option<PathBuf>,
     /// The commanded-hand filter.
-    #[arg(long, value_enum, default_value_t = FilterArg::Critical)]
+    #[arg(long, value_enum, default_value_t = FilterArg::ZeroLag)]
     pub filter: FilterArg,
-    /// The critical filter's time constant (ms).
-    #[arg(long, default_value_t = 10.0)]
-    pub filter_ms: f64,
+    /// The filter's time constant (ms; default 50 for zero-lag, 10 for critical).
+    #[arg(long)]
+    pub filter_ms: Option<f64>,
     /// Pose-solve/rolling passes per record (1 = the thesis).
     #[arg(long, default_value_t = TrackOptions::default().roll_passes)]
     pub roll_passes: usize,
@@ -100,8 +102,9 @@ fn check_reach(profile: &HandProfile, hand: Option<&std::path::Path>) -> Result<
 }
 
 pub fn run(a: TrackArgs) -> Result<()> {
-    if !(a.filter_ms.is_finite() && a.filter_ms > 0.0) {
-        bail!("--filter-ms must be a positive number of milliseconds, got {}", a.filter_ms);
+    let filter_ms = a.filter_ms.unwrap_or(if a.filter == FilterArg::Critical { 10.0 } else { 50.0 });
+    if !(filter_ms.is_finite() && filter_ms > 0.0) {
+        bail!("--filter-ms must be a positive number of milliseconds, got {filter_ms}");
     }
     if a.roll_passes == 0 {
         bail!("--roll-passes must be at least 1");
@@ -128,7 +131,8 @@ pub fn run(a: TrackArgs) -> Result<()> {
     };
     let filter = match a.filter {
         FilterArg::None => TipFilter::None,
-        FilterArg::Critical => TipFilter::Critical { tau_s: a.filter_ms / 1000.0 },
+        FilterArg::Critical => TipFilter::Critical { tau_s: filter_ms / 1000.0 },
+        FilterArg::ZeroLag => TipFilter::ZeroLag { tau_s: filter_ms / 1000.0 },
     };
     let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, ..TrackOptions::default() };
     let model = TrackModel::new(scene, profile, options);
