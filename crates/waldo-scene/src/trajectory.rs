@@ -76,56 +76,25 @@ impl Trajectory {
         };
         let mut buf = Vec::new();
         reader.read_to_end(&mut buf).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
-        let bytes = text::strip_bom_bytes(&buf);
-        let lines = text::LineIndex::new(bytes);
-        let line_at = |pos: Option<&csv::Position>| pos.map(|p| lines.record_line(bytes, p.byte())).unwrap_or(0);
-        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(bytes);
-        let headers = rdr
-            .headers()
-            .map_err(|e| err(line_at(e.position()).max(1), "(header)", format!("cannot read the header: {}", text::csv_error_message(&e))))?
-            .clone();
-        let hline = line_at(headers.position()).max(1);
+        let problem = |p: text::CsvProblem| err(p.line, &p.column, p.msg);
+        let mut csv = text::CsvRecords::new(&buf).map_err(problem)?;
         let mut col = [usize::MAX; 13];
-        for (i, name) in headers.iter().enumerate() {
-            let name = name.trim_start_matches('\u{feff}');
+        for (i, name) in csv.headers().iter().enumerate() {
             if let Some(k) = TRAJECTORY_COLUMNS.iter().position(|n| *n == name) {
                 if col[k] != usize::MAX {
-                    return Err(err(hline, name, "the column appears twice in the header".into()));
+                    return Err(problem(csv.header_problem(name, "the column appears twice in the header")));
                 }
                 col[k] = i;
             }
         }
         if let Some(k) = col.iter().position(|c| *c == usize::MAX) {
-            return Err(err(hline, TRAJECTORY_COLUMNS[k], "the column is missing from the header".into()));
+            return Err(problem(csv.header_problem(TRAJECTORY_COLUMNS[k], "the column is missing from the header")));
         }
-        let n_cols = headers.len();
         let mut rows = Vec::new();
-        let mut rec = csv::StringRecord::new();
-        loop {
-            match rdr.read_record(&mut rec) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(err(line_at(e.position()), "(row)", format!("malformed CSV: {}", text::csv_error_message(&e)))),
-            }
-            if rec.position().is_some_and(|p| text::is_blank_line(bytes, p.byte())) {
-                continue;
-            }
-            let line = line_at(rec.position());
-            let extra_empty = rec.len() > n_cols && rec.iter().skip(n_cols).all(|f| f.is_empty());
-            if rec.len() != n_cols && !extra_empty {
-                let column = headers.get(rec.len()).unwrap_or("(row)");
-                return Err(err(line, column, format!("the row has {} fields, the header {}", rec.len(), n_cols)));
-            }
+        while let Some((line, rec)) = csv.next_record().map_err(problem)? {
             let mut v = [0.0; 13];
             for k in 0..13 {
-                let s = &rec[col[k]];
-                let name = TRAJECTORY_COLUMNS[k];
-                v[k] = match s.parse::<f64>() {
-                    Ok(x) if x.is_finite() => x,
-                    Ok(x) => return Err(err(line, name, format!("`{s}` is not a finite number ({x})"))),
-                    Err(_) if s.is_empty() => return Err(err(line, name, "the value is empty".into())),
-                    Err(_) => return Err(err(line, name, format!("`{s}` is not a number"))),
-                };
+                v[k] = text::finite_field(&rec[col[k]]).map_err(|msg| err(line, TRAJECTORY_COLUMNS[k], msg))?;
             }
             // Finite components were checked above: only an all-zero quaternion is left to refuse.
             let rotation = unit_quaternion([v[4], v[5], v[6], v[7]])
