@@ -142,9 +142,8 @@ mod tests {
         assert!(peak <= 1.0 && peak > 0.999);
     }
 
-    #[test]
-    fn white_noise_reduction() {
-        let f = TipFilter::Critical { tau_s: 0.010 };
+    /// The standard deviation the filter keeps of uniform white noise at 100 Hz.
+    fn white_noise_kept(f: &TipFilter) -> f64 {
         let mut s = FilterState::default();
         let mut x = 0x9E3779B97F4A7C15u64;
         let (mut sum_in, mut sum_out) = (0.0, 0.0);
@@ -155,13 +154,18 @@ mod tests {
             let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             let mut r = GloveRecord::default();
             r.0[0] = u;
-            let y = s.apply(&f, &r, 0.01).0[0];
-            if i > 100 {
+            let y = s.apply(f, &r, 0.01).0[0];
+            if i > 1000 {
                 sum_in += u * u;
                 sum_out += y * y;
             }
         }
-        let ratio = (sum_out / sum_in).sqrt();
+        (sum_out / sum_in).sqrt()
+    }
+
+    #[test]
+    fn white_noise_reduction() {
+        let ratio = white_noise_kept(&TipFilter::Critical { tau_s: 0.010 });
         assert!((ratio - 0.53).abs() < 0.01, "{ratio}");
     }
 
@@ -194,25 +198,7 @@ mod tests {
 
     #[test]
     fn zero_lag_white_noise_reduction() {
-        let f = TipFilter::ZeroLag { tau_s: 0.050 };
-        let mut s = FilterState::default();
-        let mut x = 0x9E3779B97F4A7C15u64;
-        let (mut sum_in, mut sum_out) = (0.0, 0.0);
-        for i in 0..200_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let u = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            let mut r = GloveRecord::default();
-            r.0[0] = u;
-            let y = s.apply(&f, &r, 0.01).0[0];
-            if i > 1000 {
-                sum_in += u * u;
-                sum_out += y * y;
-            }
-        }
-        let ratio = (sum_out / sum_in).sqrt();
-        eprintln!("zero-lag 50 ms keeps {ratio:.3} of white noise");
+        let ratio = white_noise_kept(&TipFilter::ZeroLag { tau_s: 0.050 });
         assert!((ratio - 0.476).abs() < 0.01, "{ratio}");
     }
 
