@@ -256,21 +256,35 @@ pub fn calibration(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) -
         if pair == Finger::Thumb {
             return Err(GloveError::Simulation("the thumb cannot pinch itself".into()));
         }
-        let cands = draw_candidates(wearer, &model, pair, None, opts.poses_per_pair * opts.oversample, rng);
-        if cands.len() < opts.poses_per_pair {
-            return Err(GloveError::Simulation(format!(
-                "only {} of {} thumb–{pair} pinch poses are reachable by this hand",
-                cands.len(),
-                opts.poses_per_pair
-            )));
-        }
-        for c in diverse(cands, opts.poses_per_pair) {
-            let t = set.motion.postures.len() as f64 * opts.period_s;
-            set.motion.postures.push(Posture { t, joints: c.joints, pair: Some(pair), separation_mm: None });
-            set.truth.push(c.truth);
-        }
+        add_poses(&mut set, wearer, &model, pair, None, opts.poses_per_pair, opts, rng)
+            .map_err(|n| GloveError::Simulation(format!("only {n} of {} thumb–{pair} pinch poses are reachable by this hand", opts.poses_per_pair)))?;
     }
     Ok(set)
+}
+
+/// Append `count` diverse poses of the thumb against `finger` (touching, or holding a
+/// rod of `separation` mm) to `set`, 100 Hz apart; `Err(n)` when only n are reachable.
+#[allow(clippy::too_many_arguments)]
+fn add_poses(
+    set: &mut PinchSet,
+    wearer: &Wearer,
+    model: &HandModel,
+    finger: Finger,
+    separation: Option<f64>,
+    count: usize,
+    opts: &PinchOptions,
+    rng: &mut ChaCha8Rng,
+) -> Result<(), usize> {
+    let cands = draw_candidates(wearer, model, finger, separation, count * opts.oversample, rng);
+    if cands.len() < count {
+        return Err(cands.len());
+    }
+    for c in diverse(cands, count) {
+        let t = set.motion.postures.len() as f64 * opts.period_s;
+        set.motion.postures.push(Posture { t, joints: c.joints, pair: Some(finger), separation_mm: separation });
+        set.truth.push(c.truth);
+    }
+    Ok(())
 }
 
 /// The fingers that hold the separation test's rods against the thumb. The thesis holds
@@ -288,19 +302,12 @@ pub fn separation(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) ->
     let mut set = PinchSet { motion: Motion::default(), truth: Vec::new() };
     for finger in ROD_FINGERS {
         for rod in RODS_MM {
-            let cands = draw_candidates(wearer, &model, finger, Some(rod), opts.poses_per_rod * opts.oversample, rng);
-            if cands.len() < opts.poses_per_rod {
-                return Err(GloveError::Simulation(format!(
-                    "only {} of {} poses holding the {rod} mm rod between thumb and {finger} are reachable by this hand",
-                    cands.len(),
+            add_poses(&mut set, wearer, &model, finger, Some(rod), opts.poses_per_rod, opts, rng).map_err(|n| {
+                GloveError::Simulation(format!(
+                    "only {n} of {} poses holding the {rod} mm rod between thumb and {finger} are reachable by this hand",
                     opts.poses_per_rod
-                )));
-            }
-            for c in diverse(cands, opts.poses_per_rod) {
-                let t = set.motion.postures.len() as f64 * opts.period_s;
-                set.motion.postures.push(Posture { t, joints: c.joints, pair: Some(finger), separation_mm: Some(rod) });
-                set.truth.push(c.truth);
-            }
+                ))
+            })?;
         }
     }
     Ok(set)
