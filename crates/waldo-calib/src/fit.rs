@@ -56,12 +56,25 @@ pub struct CalibOptions {
     /// A recording whose scaled Jacobian has σmin/σmax below this is degenerate.
     pub degenerate_ratio: f64,
     /// Rows with a `separation_mm` (rods of known length, Figure 4-2) fix the hand's
-    /// scale, which pinches alone cannot see: with this set and rod rows present, the
-    /// length held against the zero-length solution (the index's L1 by default) is
-    /// fitted too. Off by default, so that the default held parameters are the spec's
+    /// scale, which pinches alone cannot see. With this set and rod rows present:
+    /// - the length and the gain held against the trivial solutions (the index's L1
+    ///   and the thumb's TR gain by default) are fitted too: rods of several lengths
+    ///   rule out both the zero-length hand and the frozen one;
+    /// - the well's lengths and knuckle offsets (base_z) follow the hand's size: they
+    ///   are the well centre's, scaled by the factor s that best maps them onto the
+    ///   fitted lengths (least squares in units of ρ), s found again after each fit
+    ///   until it settles. The relative bone lengths vary little between people (Sec.
+    ///   4.2.1.1), the size a great deal (a hand 13 % larger than the defaults has
+    ///   bones 1–1.5 ρ longer), so a well held at the defaults' size pulls a large hand
+    ///   toward a small one.
+    ///
+    /// Off by default, so that the default held parameters and the well are the spec's
     /// whatever the recording holds (`waldo calibrate --rods` sets it).
-    pub rods_free_length: bool,
+    pub rods_scale: bool,
 }
+
+/// Rounds of (well size, then profile) at most.
+const MAX_ROUNDS: usize = 12;
 
 impl Default for CalibOptions {
     fn default() -> Self {
@@ -76,7 +89,7 @@ impl Default for CalibOptions {
             cost_tolerance: 1e-10,
             step_tolerance_rho: 1e-7,
             degenerate_ratio: 1e-8,
-            rods_free_length: false,
+            rods_scale: false,
         }
     }
 }
@@ -118,10 +131,16 @@ pub fn calibrate_with_progress(
     let (pairs, used, skipped) = choose_rows(rows, opts.pairs.as_deref())?;
     let mut selection = Selection::for_pairs(&pairs, opts.method);
     // Rods of known length fix the hand's scale, which pinches alone cannot see: the
-    // length held against the zero-length solution is then free to find its size.
-    if opts.rods_free_length && opts.method.includes(waldo_hand::ParamKind::Length) && used.iter().any(|s| s.separation > 0.0) {
-        let [_, length] = Selection::default_fixed(&pairs);
-        selection.free(length)?;
+    // length and gain held against the trivial solutions are then free.
+    let rods = opts.rods_scale && used.iter().any(|s| s.separation > 0.0);
+    if rods {
+        let [gain, length] = Selection::default_fixed(&pairs);
+        if opts.method.includes(waldo_hand::ParamKind::Length) {
+            selection.free(length)?;
+        }
+        if opts.method.includes(waldo_hand::ParamKind::Gain) {
+            selection.free(gain)?;
+        }
     }
     for id in &opts.fix {
         selection.fix(*id);
@@ -139,11 +158,39 @@ pub fn calibrate_with_progress(
         return Err(CalibError::TooFewRows { rows: used.len(), free: ids.len(), needed });
     }
     let mut fit = Fit::new(used, ids, initial, &well);
-    let outcome = fit.run(opts, progress)?;
+    let mut outcome = fit.run(opts, progress)?;
+    let mut well = well;
+    let scaled = rods && fit.ids.iter().any(|id| id.kind() == waldo_hand::ParamKind::Length);
+    if scaled {
+        let centre = well;
+        for _ in 0..MAX_ROUNDS {
+            let s0 = fit.well_scale;
+            fit.well_scale = fit.best_well_scale(&centre);
+            well = scaled_well(&centre, fit.well_scale);
+            fit.p0 = fit.ids.iter().map(|id| well.param(*id)).collect();
+            if (fit.well_scale - s0).abs() <= 1e-6 {
+                break;
+            }
+            let more = fit.run(opts, progress)?;
+            outcome = Outcome { iterations: outcome.iterations + more.iterations, ..more };
+        }
+    }
 
     let profile = fit.profile_at(&fit.x);
-    let report = fit.report(&profile, initial, &well, &pairs, opts, &selection, outcome, skipped);
+    let mut report = fit.report(&profile, initial, &well, &pairs, opts, &selection, outcome, skipped);
+    report.well_scale = scaled.then_some(fit.well_scale);
     Ok(Calibration { profile, report })
+}
+
+/// The well centre with its lengths and knuckle offsets scaled by `s`.
+fn scaled_well(centre: &HandProfile, s: f64) -> HandProfile {
+    let mut w = *centre;
+    for id in ParamId::all() {
+        if matches!(id.kind(), waldo_hand::ParamKind::Length | waldo_hand::ParamKind::BaseZ) {
+            w.set_param(id, centre.param(id) * s);
+        }
+    }
+    w
 }
 
 /// The pairs to calibrate and the rows that go with them.
@@ -274,6 +321,8 @@ struct Fit {
     trial_res: DVector<f64>,
     /// Marquardt scale w_i = max over rows of ‖∂Δd_n/∂p_i‖ (running maximum).
     w: Vec<f64>,
+    /// The factor on the well centre's lengths (1 unless rods scale it).
+    well_scale: f64,
 }
 
 impl Fit {
@@ -296,6 +345,7 @@ impl Fit {
             res: DVector::zeros(m),
             trial_res: DVector::zeros(m),
             w: vec![0.0; n],
+            well_scale: 1.0,
             samples,
             ids,
         }
@@ -629,6 +679,25 @@ impl Fit {
         CalibError::NonFinite { what, detail }
     }
 
+    /// The factor s on the well centre's free lengths L0 that best maps them onto the
+    /// fitted ones: min Σ ((L − s·L0)/ρ)², s = Σ L·L0/ρ² / Σ L0²/ρ².
+    fn best_well_scale(&self, centre: &HandProfile) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (id, v) in self.ids.iter().zip(&self.x) {
+            if id.kind() == waldo_hand::ParamKind::Length {
+                let (l0, r2) = (centre.param(*id), id.rho().powi(2));
+                num += v * l0 / r2;
+                den += l0 * l0 / r2;
+            }
+        }
+        let s = num / den;
+        if s.is_finite() && s > 0.0 {
+            s
+        } else {
+            self.well_scale
+        }
+    }
+
     /// The closure of every row under a profile, and the per-pair RMS.
     fn closures(&mut self, profile: &HandProfile) -> Vec<RowClosure> {
         let model = HandModel::new(*profile);
@@ -721,6 +790,7 @@ impl Fit {
             fixed,
             skipped_rows,
             rows,
+            well_scale: None,
         }
     }
 }

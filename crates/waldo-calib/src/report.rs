@@ -140,6 +140,10 @@ pub struct Report {
     pub skipped_rows: usize,
     /// Every used row's closure, in file order.
     pub rows: Vec<RowClosure>,
+    /// The factor on the well centre's lengths found from the rods
+    /// ([`crate::CalibOptions::rods_scale`]): about the hand's size against the centre's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub well_scale: Option<f64>,
 }
 
 impl Report {

@@ -21,7 +21,7 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
     let pinches = calibrate(&cal.rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     let mut rows = cal.rows.clone();
     rows.extend(sep.rows.iter().copied());
-    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap();
+    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
     // Without the option the default held length stays held, rods or not (spec §6).
     let held = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     assert_eq!(held.profile.param(index_l1), 88.0);
@@ -47,4 +47,35 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
         assert!((b - t).abs() < (a - t).abs(), "{f}: truth {t:.1}, pinches {a:.1}, rods {b:.1} mm");
     }
     assert!(with_rods.report.converged);
+}
+
+/// With rods the scale is observed, so nothing need be held and the well can follow the
+/// hand's size: on noise-free records of a hand 11 % larger than the defaults, the rods'
+/// calibration recovers the true hand, the thumb's TR gain included. Held at the
+/// defaults' size, the well would keep the bones up to 0.84 ρ short of the truth.
+#[test]
+fn with_rods_the_perfect_data_calibration_finds_a_large_hand() {
+    let mut opts = SetOptions::new(1, true);
+    opts.pinch.poses_per_pair = 30;
+    opts.pinch.poses_per_rod = 20;
+    let w = wearer(&opts);
+    let truth = w.profile;
+    let mut rows = glove_recording(&w, &calibration_set(&w, &opts).unwrap().motion, opts.seed).unwrap().rows;
+    rows.extend(glove_recording(&w, &separation_set(&w, &opts).unwrap().motion, opts.seed + 1).unwrap().rows);
+    let cal = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
+    assert!(cal.report.converged && cal.report.rms_mm < 1e-3, "{} mm", cal.report.rms_mm);
+    // Both trivial-solution guards are fitted with rods.
+    assert!(cal.report.fixed.is_empty(), "{:?}", cal.report.fixed);
+    let tr_gain = ParamId::thumb(5);
+    assert!(cal.report.params.iter().any(|p| p.name == tr_gain.field()));
+    // The well's lengths scaled to the hand: about its size against the defaults.
+    let index_l1 = ParamId::finger_length(Finger::Index, 1);
+    let s = cal.report.well_scale.expect("the rods scale the well");
+    let size = truth.param(index_l1) / HandProfile::default().param(index_l1);
+    assert!(s > 1.05 && (s - size).abs() < 0.05, "well scale {s}, index L1 ratio {size}");
+    for p in &cal.report.params {
+        let id = ParamId::all().find(|id| id.field() == p.name).unwrap();
+        let err = (p.fitted - truth.param(id)) / id.rho();
+        assert!(err.abs() < 1e-3, "{}: {} vs truth {} ({err:.2e} ρ)", p.name, p.fitted, truth.param(id));
+    }
 }

@@ -14,7 +14,7 @@ use waldo_track::{TrackModel, TrackOptions};
 pub fn calibrated(dir: &Path) -> HandProfile {
     let mut rows = GloveRecording::read(&dir.join("calibration.csv")).unwrap().rows;
     rows.extend(GloveRecording::read(&dir.join("separation.csv")).unwrap().rows);
-    calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_free_length: true, ..Default::default() }).unwrap().profile
+    calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap().profile
 }
 
 /// Demonstration `name` of the set in `dir` tracked under `profile`: its errors against

@@ -48,9 +48,10 @@ pub struct CalibrateArgs {
     pub free: Vec<String>,
     /// A rod recording (rows with `separation_mm`, Figure 4-2) to fit with the pinches:
     /// the rods give the hand its size, which pinches alone cannot, so the held length
-    /// is then fitted too (rod rows in RECORDING itself are fitted as rods, with the
-    /// default held parameters). The report's `rms_mm` and `pairs` cover the pinch rows;
-    /// `rods` the rod rows (distance less rod).
+    /// and gain are then fitted too and the well's lengths follow the hand's size (the
+    /// report's `well_scale`). Rod rows in RECORDING itself are fitted as rods, with the
+    /// default held parameters and well. The report's `rms_mm` and `pairs` cover the
+    /// pinch rows; `rods` the rod rows (distance less rod).
     #[arg(long, value_name = "SEP.csv")]
     pub rods: Option<PathBuf>,
     /// Iteration limit.
@@ -86,8 +87,9 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         free: params(&a.free, "free")?,
         well,
         max_iterations: a.max_iterations,
-        // The rods of --rods give the hand its size: the held length is fitted then.
-        rods_free_length: a.rods.is_some(),
+        // The rods of --rods give the hand its size: the held length and gain are fitted
+        // then, and the well follows the size.
+        rods_scale: a.rods.is_some(),
         ..CalibOptions::default()
     };
 

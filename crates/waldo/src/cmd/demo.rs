@@ -140,7 +140,7 @@ pub fn run_demo(
     let sep = GloveRecording::read(&out.join("separation.csv"))?;
     let mut rows = cal_rec.rows.clone();
     rows.extend(sep.rows.iter().copied());
-    let opts = CalibOptions { rods_free_length: true, ..CalibOptions::default() };
+    let opts = CalibOptions { rods_scale: true, ..CalibOptions::default() };
     let fit = calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?;
     let hand_path = out.join("hand.json");
     fit.profile.write(&hand_path)?;

@@ -1,0 +1,52 @@
+//! The error budget of the tracking on one simulated wearer: each glove imperfection
+//! alone under the true hand, then the calibrated hand on noise-free and on full records.
+//!
+//! `cargo run --release -p waldo --example wearer_budget -- [SEED] [DEMO...]`
+
+mod common;
+
+use common::{calibrated, track};
+use waldo_glove::set::{write_set, SetOptions};
+use waldo_glove::wearer::Imperfections;
+use waldo_hand::HandProfile;
+use waldo_track::TrackOptions;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let seed: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let demos: Vec<&str> =
+        if args.len() > 1 { args[1..].iter().map(|s| s.as_str()).collect() } else { vec!["sphere", "pencil", "regrasp", "slide"] };
+    let none = Imperfections::none();
+    let cases = [
+        ("noise-free", none),
+        ("noise only", Imperfections { noise: true, ..none }),
+        ("quantisation only", Imperfections { quantisation: true, ..none }),
+        ("noise + quantisation", Imperfections { noise: true, quantisation: true, ..none }),
+        ("TR saturation only", Imperfections { tr_nonlinear: true, ..none }),
+        ("all", Imperfections::all()),
+    ];
+    let dirs: Vec<_> = cases
+        .iter()
+        .map(|(_, imp)| {
+            let d = tempfile::tempdir().unwrap();
+            let mut o = SetOptions::new(seed, false);
+            o.imperfections = *imp;
+            write_set(d.path(), &o).unwrap();
+            d
+        })
+        .collect();
+    let truth = HandProfile::read(&dirs[0].path().join("truth_hand.json")).unwrap();
+    let cal = calibrated(dirs[5].path());
+    let options = TrackOptions::default();
+    println!("seed {seed}: motion-from-start RMS (mm, rad) and slides");
+    for name in &demos {
+        for (k, (label, _)) in cases.iter().enumerate() {
+            let (e, s) = track(dirs[k].path(), name, &truth, options);
+            let (c, cs) = track(dirs[k].path(), name, &cal, options);
+            println!(
+                "{name:8} {label:22} true hand {:5.2} mm {:.4} rad ({s:3}) | calibrated {:5.2} mm {:.4} rad ({cs:3})",
+                e.motion_rms_all_mm, e.motion_rms_rad, c.motion_rms_all_mm, c.motion_rms_rad
+            );
+        }
+    }
+}
