@@ -63,6 +63,10 @@
 //!   exponential smoothing, τ = 50 ms; contact is decided on the unfiltered record), and
 //!   the first record's unbalanced spring displacements are subtracted from every
 //!   record (`compensate_offsets`, default on; zero for a consistent first record).
+//! - A whole recording whose hand holds still over its first 0.2 s starts (grasp,
+//!   offsets, filter) from the mean of those records, not from one noisy record
+//!   (`start_window_s`, [`run::start_record`]); a start that moves, or a noise-free
+//!   one, starts from its first record.
 //!
 //! ## Measured (tests in this crate; `examples/step_cpu.rs`)
 //!

@@ -76,6 +76,15 @@ pub struct TrackOptions {
     pub compensate_offsets: bool,
     /// Where a finger that slides (Step C) comes to rest.
     pub slide_to: SlideTo,
+    /// A whole recording ([`crate::run::track_rows`]) starts from the mean of its
+    /// records within this many seconds of the first, when the hand holds still over
+    /// them ([`crate::run::start_record`]): the initial contacts, the offsets of
+    /// `compensate_offsets` and the filter's start come from that mean instead of one
+    /// noisy record, whose noise the offsets would otherwise keep for the whole run (on
+    /// the simulated wearer's noisy regrasp, 0.66 mm / 0.047 rad → 0.39 mm / 0.023 rad
+    /// with the calibrated hand). A start that moves, and any noise-free record, starts
+    /// from the first record as before. 0.2 s by default; 0 is the thesis.
+    pub start_window_s: f64,
 }
 
 /// Where Step C puts a finger whose spring left the friction cone.
@@ -120,6 +129,7 @@ impl Default for TrackOptions {
             thumb_reference: ThumbReference::PreviousVirtual,
             compensate_offsets: true,
             slide_to: SlideTo::ConeEdge,
+            start_window_s: 0.2,
         }
     }
 }
@@ -293,6 +303,11 @@ pub struct TrackState {
     scratch: HandData,
     ik_cache: [Option<IkCached>; 5],
     initialised: bool,
+    /// Set before the first step: the record whose commanded hand places the initial
+    /// contacts and offsets and starts the filter, instead of the first record's own
+    /// (see [`TrackOptions::start_window_s`]). The first step then tracks its record
+    /// from there.
+    pub start_record: Option<GloveRecord>,
 }
 
 impl TrackState {
@@ -318,6 +333,7 @@ impl TrackState {
             scratch: HandData::new(),
             ik_cache: [None; 5],
             initialised: false,
+            start_record: None,
         }
     }
 
@@ -382,6 +398,16 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
     let first = !d.initialised;
     if first {
         d.filter.reset();
+        if let Some(start) = d.start_record {
+            if let Some(k) = start.0.iter().position(|v| !v.is_finite()) {
+                return Err(TrackError::NonFiniteRecord { sensor: SENSOR_NAMES[k], value: start.0[k] });
+            }
+            // The start's commanded hand places the grasp and is the filter's first
+            // input; the record itself follows it through the filter.
+            commanded_hand(m, d, &start, dt)?;
+            initial_contacts(m, d);
+            d.initialised = true;
+        }
     }
     commanded_hand(m, d, record, dt)?;
     run_stages(m, d)

@@ -99,3 +99,26 @@ fn the_slide_moves_the_finger_and_not_the_object() {
     assert!(moved <= 0.1 && turned <= 0.005, "the object moved {moved} mm, turned {turned} rad");
     assert_eq!(run.stats.grasp_loop_caps, 0);
 }
+
+/// The glove's imperfections under the true hand (the tracker's own handling of noise,
+/// apart from the calibration's): the sphere, the regrasp and the slide within 2 mm and
+/// 0.05 rad of motion. The pencil is not: its 7 mm roll turns 0.14 rad per mm of the
+/// tips' relative motion, and the glove's relative tip error left by the filter is
+/// 0.3 mm RMS. Averaging the still start (`start_window_s`) keeps the first record's
+/// noise out of the offsets for the whole run: without it the regrasp and the slide are
+/// further off.
+#[test]
+fn noisy_demonstrations_under_the_true_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    write_set(dir.path(), &SetOptions::new(1, false)).unwrap();
+    for name in ["sphere", "regrasp", "slide"] {
+        let (run, truth) = track(dir.path(), name, TrackOptions::default());
+        let e = errors(&run, &truth);
+        assert!(e.motion_rms_all_mm <= 2.0 && e.motion_rms_rad <= 0.05, "{name}: {:.3} mm, {:.4} rad", e.motion_rms_all_mm, e.motion_rms_rad);
+        let (run0, _) = track(dir.path(), name, TrackOptions { start_window_s: 0.0, ..TrackOptions::default() });
+        let e0 = errors(&run0, &truth);
+        if name != "sphere" {
+            assert!(e.motion_rms_all_mm < 0.7 * e0.motion_rms_all_mm, "{name}: {:.3} mm with the averaged start, {:.3} without", e.motion_rms_all_mm, e0.motion_rms_all_mm);
+        }
+    }
+}

@@ -1,5 +1,7 @@
 //! The error budget of the tracking on one simulated wearer: each glove imperfection
-//! alone under the true hand, then the calibrated hand on noise-free and on full records.
+//! alone, tracked under the true hand and under the hand calibrated from the wearer's
+//! pinches and rods with every imperfection (except on the "all but soft pads" line,
+//! whose hand is calibrated from pinches and rods recorded without the pads' deformation).
 //!
 //! `cargo run --release -p waldo --example wearer_budget -- [SEED] [DEMO...]`
 
@@ -23,6 +25,7 @@ fn main() {
         ("quantisation only", Imperfections { quantisation: true, ..none }),
         ("noise + quantisation", Imperfections { noise: true, quantisation: true, ..none }),
         ("TR saturation only", Imperfections { tr_nonlinear: true, ..none }),
+        ("all but soft pads", Imperfections { deformation: false, ..Imperfections::all() }),
         ("all", Imperfections::all()),
     ];
     let dirs: Vec<_> = cases
@@ -36,13 +39,14 @@ fn main() {
         })
         .collect();
     let truth = HandProfile::read(&dirs[0].path().join("truth_hand.json")).unwrap();
-    let cal = calibrated(dirs[5].path());
+    let cal = calibrated(dirs[6].path());
+    let cal_hard = calibrated(dirs[5].path());
     let options = TrackOptions::default();
     println!("seed {seed}: motion-from-start RMS (mm, rad) and slides");
     for name in &demos {
         for (k, (label, _)) in cases.iter().enumerate() {
             let (e, s) = track(dirs[k].path(), name, &truth, options);
-            let (c, cs) = track(dirs[k].path(), name, &cal, options);
+            let (c, cs) = track(dirs[k].path(), name, if k == 5 { &cal_hard } else { &cal }, options);
             println!(
                 "{name:8} {label:22} true hand {:5.2} mm {:.4} rad ({s:3}) | calibrated {:5.2} mm {:.4} rad ({cs:3})",
                 e.motion_rms_all_mm, e.motion_rms_rad, c.motion_rms_all_mm, c.motion_rms_rad

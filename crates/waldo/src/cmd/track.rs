@@ -68,6 +68,11 @@ pub struct TrackArgs {
     /// `keep` leaves them (the thesis).
     #[arg(long, value_enum, default_value_t = OffsetsArg::Compensate)]
     pub initial_offsets: OffsetsArg,
+    /// When the hand holds still over the recording's first this many milliseconds,
+    /// the grasp, the offsets and the filter start from the mean of those records
+    /// rather than from the first alone (0: from the first, the thesis).
+    #[arg(long, default_value_t = TrackOptions::default().start_window_s * 1000.0)]
+    pub start_ms: f64,
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
@@ -109,6 +114,9 @@ pub fn run(a: TrackArgs) -> Result<()> {
     if a.roll_passes == 0 {
         bail!("--roll-passes must be at least 1");
     }
+    if !(a.start_ms.is_finite() && a.start_ms >= 0.0) {
+        bail!("--start-ms must be zero or a positive number of milliseconds, got {}", a.start_ms);
+    }
     let profile = load_profile(a.hand.as_deref())?;
     check_reach(&profile, a.hand.as_deref())?;
     let scene = Scene::read(&a.scene)?;
@@ -134,7 +142,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         FilterArg::Critical => TipFilter::Critical { tau_s: filter_ms / 1000.0 },
         FilterArg::ZeroLag => TipFilter::ZeroLag { tau_s: filter_ms / 1000.0 },
     };
-    let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, ..TrackOptions::default() };
+    let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, start_window_s: a.start_ms / 1000.0, ..TrackOptions::default() };
     let model = TrackModel::new(scene, profile, options);
     let mut live = if a.live.view {
         Some(crate::cmd::view::LiveTrack::start(&a.live, &format!("waldo track {}", a.recording.display()), &model.scene)?)
