@@ -41,6 +41,11 @@ pub const MAX_LENGTH_MM: f64 = 1e6;
 /// The largest magnitude of a coordinate of the object's initial position (mm).
 pub const MAX_POSITION_MM: f64 = 1e9;
 
+/// The largest spring stiffness k a scene may give (N/mm). Steel on steel is about 1e5
+/// N/mm; the tracker's forces are k times spring lengths of up to 2·[`MAX_POSITION_MM`],
+/// and stay finite with room to spare below this.
+pub const MAX_STIFFNESS: f64 = 1e12;
+
 fn too_big(v: f64, max: f64, what: &str) -> String {
     format!("{v:e} mm is beyond the largest {what} a scene may have ({max:e} mm), where the tracker's arithmetic would overflow")
 }
@@ -187,6 +192,9 @@ impl Scene {
         let k = number(top, "stiffness", "stiffness")?;
         if !(k > 0.0) {
             return Err(fe("stiffness", format!("must be positive, got {k}")));
+        }
+        if k > MAX_STIFFNESS {
+            return Err(fe("stiffness", format!("{k:e} N/mm is beyond the largest stiffness a scene may have ({MAX_STIFFNESS:e} N/mm), where the forces would overflow")));
         }
         let contacts = match top.get("contacts") {
             None | Some(Value::Null) => None,
@@ -369,7 +377,9 @@ mod tests {
         // At the limits, and big values that are not lengths, still read.
         assert!(parse(&EXAMPLE.replace("\"radius\": 25.0", "\"radius\": 1e6")).is_ok());
         assert!(parse(&EXAMPLE.replace("[60.0, 45.0, -10.0]", "[1e9, -1e9, 0]")).is_ok());
-        assert!(parse(&EXAMPLE.replace("\"stiffness\": 1.0", "\"stiffness\": 1e300")).is_ok());
+        assert!(parse(&EXAMPLE.replace("\"stiffness\": 1.0", "\"stiffness\": 1e12")).is_ok());
+        let e = parse(&EXAMPLE.replace("\"stiffness\": 1.0", "\"stiffness\": 1.7e308")).unwrap_err().to_string();
+        assert!(e.contains("`stiffness`") && e.contains("largest") && !e.contains('\n'), "{e}");
     }
 
     #[test]

@@ -1139,9 +1139,11 @@ pub fn finish(m: &TrackModel, d: &mut TrackState) -> Result<(), TrackError> {
         return Err(TrackError::NonFiniteState { what: "object pose" });
     }
     for i in 0..5 {
-        let ok = d.virtual_tips[i].coords.iter().all(|v| v.is_finite()) && d.fingers[i].force.iter().all(|v| v.is_finite());
-        if !ok {
+        if !d.virtual_tips[i].coords.iter().all(|v| v.is_finite()) {
             return Err(TrackError::NonFiniteState { what: "virtual fingertip" });
+        }
+        if !d.fingers[i].force.iter().all(|v| v.is_finite()) {
+            return Err(TrackError::NonFiniteState { what: "fingertip force" });
         }
     }
     Ok(())
