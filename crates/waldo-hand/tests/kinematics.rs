@@ -200,7 +200,12 @@ proptest! {
             // The solution is the one that made the point (the valid branch).
             prop_assert!((sol.joints.pij - 3.0 * g).abs() < 1e-6, "pij {} vs {}", sol.joints.pij, 3.0 * g);
             prop_assert!((sol.joints.mpj - mpj).abs() < 1e-6);
-            prop_assert!((sol.joints.abd - abd).abs() < 1e-9);
+            // Abduction turns about the knuckle's y axis: it is known to the rounding of
+            // the tip over the tip's distance h from that axis, so the check is on the arc
+            // h·Δabd (a finger curled back over its knuckle has h of micrometres).
+            let pf = profile.finger(f);
+            let h = (target.x - pf.lengths[0]).hypot(target.z - pf.base_z);
+            prop_assert!((sol.joints.abd - abd).abs() * h < 1e-9, "abd {} vs {abd} at h = {h:e} mm", sol.joints.abd);
         }
     }
 
@@ -256,4 +261,33 @@ fn unreachable_and_degenerate_targets() {
     assert_eq!(sol.joints.abd, 0.25);
     assert!(m.finger_ik(Finger::Index, &Point3::new(f64::NAN, 0.0, 0.0), 0.0).is_err());
     assert!(m.thumb_ik(&Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d).is_err());
+}
+
+/// A case the property above once drew: the middle finger, its phalanges lengthened,
+/// curled (MPJ 0.41, PIJ 1.68, DIJ 1.12) until its tip lies within micrometres of the
+/// knuckle's abduction axis. The tip is still reached exactly; the abduction only to
+/// the rounding of the tip over that distance.
+#[test]
+fn a_finger_curled_over_its_knuckle_is_reached() {
+    let mut p = HandProfile::default();
+    for (k, x) in [(2, 0.3010366908133707), (3, -0.08704814464020573), (4, 0.534561879393858)] {
+        let id = ParamId::finger_length(Finger::Middle, k);
+        p.set_param(id, p.param(id) + 0.8 * x * id.rho());
+    }
+    let m = HandModel::new(p);
+    let (abd, mpj, g) = (-0.42440586915764383, 0.41173924310827864, 0.5595599717557234);
+    let mut j = HandJoints::default();
+    j.fingers[1] = FingerJoints { abd, mpj, pij: 3.0 * g, dij: 2.0 * g };
+    let mut d = HandData::new();
+    m.forward(&mut d, &j);
+    let target = d.tip(Finger::Middle);
+    let h = (target.x - p.middle.lengths[0]).hypot(target.z - p.middle.base_z);
+    assert!(h < 1e-3, "the tip is near the axis: h = {h} mm");
+    let sol = m.finger_ik(Finger::Middle, &target, 0.0).unwrap();
+    let mut back = HandJoints::default();
+    back.fingers[1] = sol.joints;
+    m.forward(&mut d, &back);
+    assert!((d.tip(Finger::Middle) - target).norm() < 1e-9);
+    assert!((sol.joints.mpj - mpj).abs() < 1e-6 && (sol.joints.pij - 3.0 * g).abs() < 1e-6);
+    assert!((sol.joints.abd - abd).abs() * h < 1e-9);
 }
