@@ -12,6 +12,8 @@
 //!   well around p0 (Eq. 4-17, B-16), Marquardt scaling and damping (ERRATA's Eq. 4-19,
 //!   4-22) and adaptive step reduction; [`CalibOptions`] chooses the method (offsets,
 //!   gains, full), the well centre and the fixed/free parameters ([`Selection`]).
+//!   With rods of known length among the rows (`rods_scale`), the hand's size is
+//!   observed: nothing need be held, and the well's lengths follow the fitted size.
 //! - [`Report`]: RMS closure per pair and per row, iterations, convergence, how far each
 //!   parameter moved in units of its well radius ρ, and which ones press against the
 //!   well; text via `Display`, JSON via serde.
