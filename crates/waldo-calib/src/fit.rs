@@ -171,7 +171,11 @@ pub fn calibrate_with_progress(
             if (fit.well_scale - s0).abs() <= 1e-6 {
                 break;
             }
-            let more = fit.run(opts, progress)?;
+            // A round that finds no lower cost leaves the fit where it was.
+            let more = match fit.run(opts, progress) {
+                Err(CalibError::NoProgress { .. }) => break,
+                r => r?,
+            };
             outcome = Outcome { iterations: outcome.iterations + more.iterations, ..more };
         }
     }
