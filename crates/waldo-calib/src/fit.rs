@@ -68,6 +68,13 @@ pub struct CalibOptions {
     ///   bones 1–1.5 ρ longer), so a well held at the defaults' size pulls a large hand
     ///   toward a small one.
     ///
+    /// This needs [`MIN_SCALE_ROD_ROWS`] rod rows at [`MIN_SCALE_ROD_LENGTHS`] lengths
+    /// or more (with fewer, the rods are fitted as rows and the guards stay held); an
+    /// explicit well centre ([`CalibOptions::well`]) is not rescaled; the factor stays
+    /// within [`WELL_SCALE_RANGE`]; the rounds share one iteration budget, and a factor
+    /// that has not settled within them is reported as not converged
+    /// ([`Stop::WellScaleUnsettled`]).
+    ///
     /// Off by default, so that the default held parameters and the well are the spec's
     /// whatever the recording holds (`waldo calibrate --rods` sets it).
     pub rods_scale: bool,
@@ -75,6 +82,26 @@ pub struct CalibOptions {
 
 /// Rounds of (well size, then profile) at most.
 const MAX_ROUNDS: usize = 12;
+
+/// The fewest rod rows, and distinct rod lengths, that [`CalibOptions::rods_scale`]
+/// takes to fix the hand's size. With fewer, nothing stops the fit from trading the
+/// pinches against a handful of rods: a single rod row, both guards free and the well
+/// following, shrank a hand to a quarter of its size. The thesis's rod test has 300
+/// rows at five lengths (Figure 4-2).
+pub const MIN_SCALE_ROD_ROWS: usize = 20;
+pub const MIN_SCALE_ROD_LENGTHS: usize = 2;
+
+/// The range of the well's size factor (adult hands span about ±25 %).
+pub const WELL_SCALE_RANGE: (f64, f64) = (0.7, 1.4);
+
+/// Whether the rod rows among `used` are enough to fix the hand's size.
+fn rods_fix_scale(used: &[Sample]) -> bool {
+    let mut lengths: Vec<f64> = used.iter().filter(|s| s.separation > 0.0).map(|s| s.separation).collect();
+    let rows = lengths.len();
+    lengths.sort_by(f64::total_cmp);
+    lengths.dedup_by(|a, b| (*a - *b).abs() < 0.5);
+    rows >= MIN_SCALE_ROD_ROWS && lengths.len() >= MIN_SCALE_ROD_LENGTHS
+}
 
 impl Default for CalibOptions {
     fn default() -> Self {
@@ -132,7 +159,7 @@ pub fn calibrate_with_progress(
     let mut selection = Selection::for_pairs(&pairs, opts.method);
     // Rods of known length fix the hand's scale, which pinches alone cannot see: the
     // length and gain held against the trivial solutions are then free.
-    let rods = opts.rods_scale && used.iter().any(|s| s.separation > 0.0);
+    let rods = opts.rods_scale && rods_fix_scale(&used);
     if rods {
         let [gain, length] = Selection::default_fixed(&pairs);
         if opts.method.includes(waldo_hand::ParamKind::Length) {
@@ -160,29 +187,53 @@ pub fn calibrate_with_progress(
     let mut fit = Fit::new(used, ids, initial, &well);
     let mut outcome = fit.run(opts, progress)?;
     let mut well = well;
-    let scaled = rods && fit.ids.iter().any(|id| id.kind() == waldo_hand::ParamKind::Length);
+    // An explicit well centre (`--well`) is the user's and stays where it is.
+    let scaled = rods && opts.well.is_none() && fit.ids.iter().any(|id| id.kind() == waldo_hand::ParamKind::Length);
     if scaled {
         let centre = well;
+        let mut settled = false;
         for _ in 0..MAX_ROUNDS {
-            let s0 = fit.well_scale;
-            fit.well_scale = fit.best_well_scale(&centre);
-            well = scaled_well(&centre, fit.well_scale);
-            fit.p0 = fit.ids.iter().map(|id| well.param(*id)).collect();
-            if (fit.well_scale - s0).abs() <= 1e-6 {
+            // One iteration budget for all the rounds; a round that did not converge
+            // ends the rescaling.
+            let left = opts.max_iterations.saturating_sub(outcome.iterations);
+            if !outcome.stop.converged() || left == 0 {
                 break;
             }
-            // A round that finds no lower cost leaves the fit where it was.
-            let more = match fit.run(opts, progress) {
-                Err(CalibError::NoProgress { .. }) => break,
-                r => r?,
-            };
-            outcome = Outcome { iterations: outcome.iterations + more.iterations, ..more };
+            let (s0, well0) = (fit.well_scale, well);
+            fit.well_scale = fit.best_well_scale(&centre);
+            if (fit.well_scale - s0).abs() <= 1e-6 {
+                fit.well_scale = s0;
+                settled = true;
+                break;
+            }
+            well = scaled_well(&centre, fit.well_scale);
+            fit.p0 = fit.ids.iter().map(|id| well.param(*id)).collect();
+            let round = CalibOptions { max_iterations: left, ..opts.clone() };
+            match fit.run(&round, progress) {
+                Ok(more) => outcome = Outcome { iterations: outcome.iterations + more.iterations, ..more },
+                // No lower cost for the new well: the fit stays where it was, with the
+                // well it had.
+                Err(CalibError::NoProgress { .. }) => {
+                    fit.well_scale = s0;
+                    well = well0;
+                    fit.p0 = fit.ids.iter().map(|id| well.param(*id)).collect();
+                    settled = true;
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        if !settled && outcome.stop.converged() {
+            outcome.stop = Stop::WellScaleUnsettled;
         }
     }
 
     let profile = fit.profile_at(&fit.x);
     let mut report = fit.report(&profile, initial, &well, &pairs, opts, &selection, outcome, skipped);
     report.well_scale = scaled.then_some(fit.well_scale);
+    if let Some(r) = report.rods.as_mut() {
+        r.fix_scale = rods;
+    }
     Ok(Calibration { profile, report })
 }
 
@@ -696,7 +747,7 @@ impl Fit {
         }
         let s = num / den;
         if s.is_finite() && s > 0.0 {
-            s
+            s.clamp(WELL_SCALE_RANGE.0, WELL_SCALE_RANGE.1)
         } else {
             self.well_scale
         }
@@ -752,7 +803,7 @@ impl Fit {
             })
             .collect();
         let rod_points = rows.iter().filter(|r| r.separation_mm.is_some()).count();
-        let rods = (rod_points > 0).then(|| RodsReport { rms_mm: rms(&rows, None, true), points: rod_points, initial_rms_mm: rms(&start_rows, None, true) });
+        let rods = (rod_points > 0).then(|| RodsReport { rms_mm: rms(&rows, None, true), points: rod_points, initial_rms_mm: rms(&start_rows, None, true), fix_scale: false });
         let params: Vec<ParamReport> = self
             .ids
             .iter()

@@ -46,6 +46,9 @@ pub struct RodsReport {
     pub points: usize,
     /// The same under the starting profile (mm).
     pub initial_rms_mm: f64,
+    /// Whether the rods fixed the hand's size ([`crate::CalibOptions::rods_scale`] with
+    /// enough of them): the held length and gain fitted, the well scaled.
+    pub fix_scale: bool,
 }
 
 /// Closure of one row: Δd = d_thumb − d_pair (Eq. 4-2, B-11) under the fitted profile;
@@ -98,6 +101,9 @@ pub enum Stop {
     Stuck,
     /// The iteration limit was reached.
     IterationLimit,
+    /// The fit converged for each well size, but the size the rods give the well
+    /// ([`crate::CalibOptions::rods_scale`]) had not settled within its rounds.
+    WellScaleUnsettled,
 }
 
 impl Stop {

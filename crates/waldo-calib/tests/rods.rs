@@ -79,3 +79,47 @@ fn with_rods_the_perfect_data_calibration_finds_a_large_hand() {
         assert!(err.abs() < 1e-3, "{}: {} vs truth {} ({err:.2e} ρ)", p.name, p.fitted, truth.param(id));
     }
 }
+
+/// A handful of rods cannot fix the hand's size: with both guards free and the well
+/// following the fitted size, one rod row once shrank the hand to a quarter. Below
+/// MIN_SCALE_ROD_ROWS rows, or at a single length, the rods are fitted as rows and the
+/// guards stay held. An explicit well centre is not rescaled, and the rounds share one
+/// iteration budget.
+#[test]
+fn too_few_rods_leave_the_guards_held_and_the_well_where_it_is() {
+    use waldo_calib::{Stop, MIN_SCALE_ROD_ROWS};
+    let opts = SetOptions::new(1, false);
+    let w = wearer(&opts);
+    let cal = glove_recording(&w, &calibration_set(&w, &opts).unwrap().motion, opts.seed).unwrap();
+    let sep = glove_recording(&w, &separation_set(&w, &opts).unwrap().motion, opts.seed + 1).unwrap();
+    let index_l1 = ParamId::finger_length(Finger::Index, 1);
+    let rods = CalibOptions { rods_scale: true, ..Default::default() };
+    let with = |sep_rows: &[waldo_hand::GloveRow], o: &CalibOptions| {
+        let mut rows = cal.rows.clone();
+        rows.extend(sep_rows.iter().copied());
+        calibrate(&rows, &HandProfile::default(), o).unwrap()
+    };
+    for few in [1, 5, MIN_SCALE_ROD_ROWS - 1] {
+        let c = with(&sep.rows[..few], &rods);
+        assert_eq!(c.profile.param(index_l1), 88.0, "{few} rod rows");
+        assert!(c.report.fixed.iter().any(|f| f == "thumb.gain.tr"), "{few}: {:?}", c.report.fixed);
+        assert!(c.report.well_scale.is_none() && !c.report.rods.unwrap().fix_scale);
+    }
+    // Many rows at one length do not fix the size either.
+    let first_len = sep.rows[0].separation_mm.unwrap();
+    let one_length: Vec<_> = sep.rows.iter().copied().filter(|r| r.separation_mm == Some(first_len)).collect();
+    assert!(one_length.len() >= MIN_SCALE_ROD_ROWS);
+    assert!(with(&one_length, &rods).report.well_scale.is_none());
+    // Enough rods: the size is found, the scale within its range.
+    let c = with(&sep.rows, &rods);
+    assert!(c.report.rods.unwrap().fix_scale);
+    let s = c.report.well_scale.unwrap();
+    assert!(s > 1.05 && s < 1.2, "{s}");
+    // An explicit well is the user's: not rescaled, the guards still free.
+    let c = with(&sep.rows, &CalibOptions { well: Some(HandProfile::default()), ..rods.clone() });
+    assert!(c.report.well_scale.is_none() && c.report.fixed.is_empty());
+    assert!(c.report.params.iter().filter(|p| p.name.contains("lengths")).all(|p| p.well == HandProfile::default().param(ParamId::all().find(|id| id.field() == p.name).unwrap())));
+    // One iteration budget for every round.
+    let c = with(&sep.rows, &CalibOptions { max_iterations: 3, ..rods.clone() });
+    assert!(c.report.iterations <= 3 && !c.report.converged && c.report.stop == Stop::IterationLimit, "{} {:?}", c.report.iterations, c.report.stop);
+}
