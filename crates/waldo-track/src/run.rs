@@ -85,11 +85,12 @@ const START_MIN_RECORDS: usize = 5;
 /// within `window_s` seconds of the first (times as in [`track_rows`]), when the hand
 /// holds still over them; otherwise `None` (the first record's own start).
 ///
-/// Still means that no sensor's least-squares slope over the window differs from zero
-/// by more than [`START_STILL_T`] of its standard errors. A noise-free record has no
-/// scatter, so any motion at all counts: such a record, or one that moves from its
-/// start, starts as before. A slow start that passes moves its sensors by at most
-/// about two noise deviations over the window, half of which the mean then keeps. With fewer than
+/// Still means, for every sensor, that its least-squares slope over the window differs
+/// from zero by at most [`START_STILL_T`] standard errors, and that no record lies
+/// farther from the mean than [`START_STILL_T`] times the noise estimated from the
+/// successive differences. A noise-free record has no noise, so any motion at all
+/// counts: such a record, or one that moves from its start, starts as before. The
+/// window ends early where time runs backwards. With fewer than
 /// [`START_MIN_RECORDS`] records in the window, or `window_s` ≤ 0, `None`.
 pub fn start_record(rows: &[GloveRow], window_s: f64) -> Option<GloveRecord> {
     if !(window_s > 0.0) || rows.is_empty() {
@@ -97,7 +98,11 @@ pub fn start_record(rows: &[GloveRow], window_s: f64) -> Option<GloveRecord> {
     }
     let time = |k: usize| rows[k].t.unwrap_or(k as f64 / 100.0);
     let t0 = time(0);
-    let n = (0..rows.len()).take_while(|k| time(*k) - t0 <= window_s + 1e-9).count();
+    // The window: the records from the first while time runs forward and stays within it.
+    let mut n = 0;
+    while n < rows.len() && time(n) - t0 <= window_s + 1e-9 && (n == 0 || time(n) >= time(n - 1)) {
+        n += 1;
+    }
     if n < START_MIN_RECORDS {
         return None;
     }
@@ -116,6 +121,18 @@ pub fn start_record(rows: &[GloveRow], window_s: f64) -> Option<GloveRecord> {
         let sse: f64 = (0..n).map(|k| (v(k) - m - slope * (time(k) - t0 - t_mean)).powi(2)).sum();
         let se = (sse / (nf - 2.0) / stt).sqrt();
         if !(m.is_finite() && slope.is_finite() && se.is_finite()) || slope.abs() > START_STILL_T * se {
+            return None;
+        }
+        // The noise from successive differences (white noise: their mean square is 2σ²),
+        // and no record farther from the mean than START_STILL_T of it: a movement out
+        // and back, or one that begins late in the window, has a slope of nearly zero
+        // but smooth steps much smaller than its excursion.
+        let d2: f64 = (1..n).map(|k| (v(k) - v(k - 1)).powi(2)).sum();
+        let sigma = (d2 / (2.0 * (nf - 1.0))).sqrt();
+        let spread = (0..n).map(|k| (v(k) - m).abs()).fold(0.0, f64::max);
+        // (The mean of equal values may differ from them in the last place.)
+        let rounding = 8.0 * f64::EPSILON * m.abs().max(f64::MIN_POSITIVE);
+        if !sigma.is_finite() || spread > START_STILL_T * sigma + rounding {
             return None;
         }
         mean.0[s] = m;
@@ -171,6 +188,15 @@ mod tests {
         assert!(start_record(&rows(50, |k, s| level(s) + 1e-6 * (k * (s == 7) as usize) as f64), 0.2).is_none());
         // Moving under the same noise: a drift of 0.02 over the window is seen.
         assert!(start_record(&rows(200, |k, s| level(s) + 0.004 * noise(k, s) + 0.1 * k as f64 * 0.01 * (s == 5) as u8 as f64), 0.2).is_none());
+        // A movement out and back, or a late one, has no slope to speak of but is seen.
+        let bump = |k: usize| if (7..14).contains(&k) { 0.3 * (std::f64::consts::PI * (k - 6) as f64 / 8.0).sin() } else { 0.0 };
+        assert!(start_record(&rows(200, |k, s| level(s) + 0.004 * noise(k, s) + bump(k) * (s == 4) as u8 as f64), 0.2).is_none());
+        assert!(start_record(&rows(50, |k, s| level(s) + bump(k) * (s == 4) as u8 as f64), 0.2).is_none());
+        assert!(start_record(&rows(50, |k, s| level(s) + if k >= 19 { 0.01 * (k - 18) as f64 } else { 0.0 } * (s == 9) as u8 as f64), 0.2).is_none());
+        // Time that runs backwards ends the window.
+        let mut back = still.clone();
+        back[3].t = Some(-1.0);
+        assert!(start_record(&back, 0.2).is_none());
         // Too short a window, or none.
         assert!(start_record(&still[..4], 0.2).is_none());
         assert!(start_record(&still, 0.0).is_none());

@@ -407,6 +407,11 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
             commanded_hand(m, d, &start, dt)?;
             initial_contacts(m, d);
             d.initialised = true;
+            if let Err(e) = commanded_hand(m, d, record, dt) {
+                d.initialised = false; // the next step starts over
+                return Err(e);
+            }
+            return run_stages(m, d);
         }
     }
     commanded_hand(m, d, record, dt)?;
