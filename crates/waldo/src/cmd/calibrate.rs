@@ -49,8 +49,9 @@ pub struct CalibrateArgs {
     /// A rod recording (rows with `separation_mm`, Figure 4-2) to fit with the pinches:
     /// the rods give the hand its size, which pinches alone cannot, so the held length
     /// and gain are then fitted too and the well's lengths follow the hand's size (the
-    /// report's `well_scale`). Rod rows in RECORDING itself are fitted as rods, with the
-    /// default held parameters and well. The report's `rms_mm` and `pairs` cover the
+    /// report's `well_scale`; this takes 20 rod rows at two lengths or more, and leaves
+    /// an explicit --well as it is). Rod rows in RECORDING itself are fitted as rods,
+    /// with the default held parameters and well. The report's `rms_mm` and `pairs` cover the
     /// pinch rows; `rods` the rod rows (distance less rod).
     #[arg(long, value_name = "SEP.csv")]
     pub rods: Option<PathBuf>,
