@@ -304,3 +304,33 @@ pub fn held_sphere(fingers: [bool; 5]) -> (crate::TrackModel, crate::TrackState)
     step(&model, &mut state, &demo.records[0], 0.01).expect("the first record is finite");
     (model, state)
 }
+
+/// A step response's summary: one coordinate sampled every glove record (10 ms) after
+/// a step command, for the comparisons with a dynamic object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepResponse {
+    /// The largest value.
+    pub peak: f64,
+    /// Half the peak-to-peak swing over the second half of the samples.
+    pub ringing: f64,
+    /// Time until it stays within 0.1 mm of its final value (ms).
+    pub settle_ms: f64,
+    /// The last value.
+    pub final_x: f64,
+}
+
+impl StepResponse {
+    /// The summary of `xs` (at least one sample).
+    pub fn of(xs: &[f64]) -> Self {
+        let final_x = *xs.last().expect("a response has samples");
+        let late = &xs[xs.len() / 2..];
+        let (lo, hi) = late.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        let last_out = xs.iter().rposition(|x| (x - final_x).abs() >= 0.1).map_or(0, |k| k + 1);
+        StepResponse {
+            peak: xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            ringing: 0.5 * (hi - lo),
+            settle_ms: 10.0 * (last_out + 1) as f64,
+            final_x,
+        }
+    }
+}

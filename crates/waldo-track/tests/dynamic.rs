@@ -8,31 +8,7 @@ use nalgebra::{Point3, Vector3};
 use waldo_track::dynamic::{DynamicParams, DynamicState};
 use waldo_track::*;
 
-fn held(fingers: [bool; 5]) -> (TrackModel, TrackState) {
-    waldo_track::synth::held_sphere(fingers)
-}
-
-struct Response {
-    peak: f64,
-    /// Half the peak-to-peak swing over the last half second.
-    ringing: f64,
-    /// Time until it stays within 0.1 mm of its final value (ms).
-    settle_ms: f64,
-    final_x: f64,
-}
-
-fn response(xs: &[f64]) -> Response {
-    let late = &xs[50..];
-    let (lo, hi) = late.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-    let final_x = *xs.last().unwrap();
-    let last_out = xs.iter().rposition(|x| (x - final_x).abs() >= 0.1).map_or(0, |k| k + 1);
-    Response {
-        peak: xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        ringing: 0.5 * (hi - lo),
-        settle_ms: 10.0 * (last_out + 1) as f64,
-        final_x,
-    }
-}
+use waldo_track::synth::{held_sphere as held, StepResponse as Response};
 
 #[test]
 fn a_step_command_overshoots_and_rings_only_in_the_dynamic_object() {
@@ -45,7 +21,7 @@ fn a_step_command_overshoots_and_rings_only_in_the_dynamic_object() {
         step_commanded(&m, &mut d, &shifted).unwrap();
         qs.push(d.pose.translation.vector.x - x0);
     }
-    let q = response(&qs);
+    let q = Response::of(&qs);
     println!("| model | integration | peak (mm) | overshoot | settles within 0.1 mm | final (mm) |");
     println!("| quasi-static | — | {:.3} | {:.1} % | {} ms | {:.3} |", q.peak, 100.0 * (q.peak - q.final_x) / 5.0, q.settle_ms, q.final_x);
     assert!((qs[0] - q.final_x).abs() < 0.05, "the quasi-static object goes to the equilibrium at once: {qs:?}");
@@ -62,7 +38,7 @@ fn a_step_command_overshoots_and_rings_only_in_the_dynamic_object() {
             s.step(&m.scene, &p, &shifted, &[true; 5], 0.01);
             xs.push(s.pose.translation.vector.x - x0);
         }
-        let r = response(&xs);
+        let r = Response::of(&xs);
         let lost = !s.contact.iter().any(|c| *c);
         println!(
             "| dynamic, b = {} N·s/m | {} ms | {} | {} | {} | {} |",

@@ -14,26 +14,7 @@ use waldo_track::run::track_rows_with;
 use waldo_track::metrics::compare;
 use waldo_track::*;
 
-fn held(fingers: [bool; 5]) -> (TrackModel, TrackState) {
-    waldo_track::synth::held_sphere(fingers)
-}
-
-struct Response {
-    peak: f64,
-    /// Time until it stays within 0.1 mm of its final value (ms).
-    settle_ms: f64,
-    final_x: f64,
-}
-
-fn response(xs: &[f64]) -> Response {
-    let final_x = *xs.last().unwrap();
-    let last_out = xs.iter().rposition(|x| (x - final_x).abs() >= 0.1).map_or(0, |k| k + 1);
-    Response {
-        peak: xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        settle_ms: 10.0 * (last_out + 1) as f64,
-        final_x,
-    }
-}
+use waldo_track::synth::{held_sphere as held, StepResponse as Response};
 
 #[test]
 fn a_step_command_the_rapier_object_creeps_and_settles_slowly() {
@@ -47,7 +28,7 @@ fn a_step_command_the_rapier_object_creeps_and_settles_slowly() {
         step_commanded(&m, &mut d, &shifted).unwrap();
         qs.push(d.pose.translation.vector.x - c0.x);
     }
-    let q = response(&qs);
+    let q = Response::of(&qs);
     // Every commanded tip moved 5 mm along x: the intended motion is that translation.
     let target = c0 + Vector3::new(5.0, 0.0, 0.0);
     let q_off = (d.pose.translation.vector - target).norm();
@@ -77,7 +58,7 @@ fn a_step_command_the_rapier_object_creeps_and_settles_slowly() {
         }
         let name = format!("hand-written, b = {} N·s/m, {} ms", b * 1000.0, 10 / sub);
         if s.contact.iter().any(|c| *c) {
-            row(&name, rest, &response(&xs), (s.pose.translation.vector - target).norm());
+            row(&name, rest, &Response::of(&xs), (s.pose.translation.vector - target).norm());
         } else {
             println!("| {name} | diverges, object lost | | | | | |");
         }
@@ -96,7 +77,7 @@ fn a_step_command_the_rapier_object_creeps_and_settles_slowly() {
             g.step(&shifted, 0.01);
             xs.push(g.pose().translation.vector.x - c0.x);
         }
-        let r = response(&xs);
+        let r = Response::of(&xs);
         let off = (g.pose().translation.vector - target).norm();
         row(&format!("rapier, {} ms", 10 / sub), rest, &r, off);
         // Still held by all three, but it creeps while held still and settles slowly
