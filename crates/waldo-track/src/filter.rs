@@ -117,29 +117,41 @@ mod tests {
     #[test]
     fn ramp_lag_is_two_time_constants_and_steps_do_not_overshoot() {
         let f = TipFilter::Critical { tau_s: 0.010 };
-        let mut s = FilterState::default();
         let dt = 0.01;
-        let mut last = 0.0;
-        for i in 0..400 {
-            let t = i as f64 * dt;
-            let mut r = GloveRecord::default();
-            r.0[3] = t; // a ramp of 1 unit/s
-            let y = s.apply(&f, &r, dt).0[3];
-            last = t - y;
-        }
+        let last = ramp_lag(&f, 400);
         // Discrete lag: 2·e^{−Δt/τ}/(1 − e^{−Δt/τ})·Δt = 11.6 ms at τ = Δt = 10 ms
         // (the continuous 2τ = 20 ms minus the sample-and-hold's advance).
         let expect = f.ramp_lag_s(dt);
         assert!((last - expect).abs() < 1e-9 && (expect - 0.01164).abs() < 1e-5, "lag {last} vs {expect}");
+        let (peak, _) = step_peak(&f, 100);
+        assert!(peak <= 1.0 && peak > 0.999);
+    }
+
+    /// The lag behind a ramp of 1 unit/s after `records` records at 100 Hz (s).
+    fn ramp_lag(f: &TipFilter, records: usize) -> f64 {
         let mut s = FilterState::default();
-        s.apply(&f, &GloveRecord::default(), dt);
+        let mut lag = 0.0;
+        for i in 0..records {
+            let t = i as f64 * 0.01;
+            let mut r = GloveRecord::default();
+            r.0[3] = t;
+            lag = t - s.apply(f, &r, 0.01).0[3];
+        }
+        lag
+    }
+
+    /// The peak and the last output over `records` records at 100 Hz of a unit step.
+    fn step_peak(f: &TipFilter, records: usize) -> (f64, f64) {
+        let mut s = FilterState::default();
+        s.apply(f, &GloveRecord::default(), 0.01);
         let mut one = GloveRecord::default();
         one.0[0] = 1.0;
-        let mut peak: f64 = 0.0;
-        for _ in 0..100 {
-            peak = peak.max(s.apply(&f, &one, dt).0[0]);
+        let (mut peak, mut last) = (0.0f64, 0.0);
+        for _ in 0..records {
+            last = s.apply(f, &one, 0.01).0[0];
+            peak = peak.max(last);
         }
-        assert!(peak <= 1.0 && peak > 0.999);
+        (peak, last)
     }
 
     /// The standard deviation the filter keeps of uniform white noise at 100 Hz.
@@ -173,26 +185,15 @@ mod tests {
     fn zero_lag_follows_a_ramp_exactly_and_overshoots_a_step_by_e_to_the_minus_two() {
         let f = TipFilter::default();
         assert_eq!(f, TipFilter::ZeroLag { tau_s: 0.050 });
-        let mut s = FilterState::default();
         let dt = 0.01;
-        let mut lag = 1.0;
-        for i in 0..600 {
-            let t = i as f64 * dt;
-            let mut r = GloveRecord::default();
-            r.0[3] = t;
-            lag = t - s.apply(&f, &r, dt).0[3];
-        }
+        let lag = ramp_lag(&f, 600);
         // The discrete smoothers' ramp lags are (1 − α)/α·Δt each: 2·s₁ − s₂ cancels them.
         assert!(lag.abs() < 1e-9, "lag {lag}");
         assert_eq!(f.ramp_lag_s(dt), 0.0);
-        let mut s = FilterState::default();
-        s.apply(&f, &GloveRecord::default(), dt);
-        let mut one = GloveRecord::default();
-        one.0[0] = 1.0;
-        let peak = (0..200).map(|_| s.apply(&f, &one, dt).0[0]).fold(0.0, f64::max);
+        let (peak, _) = step_peak(&f, 200);
         // Continuous: 1 + e⁻² at t = 2τ; sampled at 100 Hz a little less.
         assert!(peak > 1.10 && peak < 1.0 + (-2.0f64).exp() + 1e-9, "peak {peak}");
-        let last = s.apply(&f, &one, dt).0[0];
+        let (_, last) = step_peak(&f, 201);
         assert!((last - 1.0).abs() < 1e-6);
     }
 
