@@ -395,8 +395,8 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
     if !(dt.is_finite() && dt > 0.0) {
         return Err(TrackError::BadTimeStep(dt));
     }
-    let first = !d.initialised;
-    if first {
+    let mut started = false;
+    if !d.initialised {
         d.filter.reset();
         if let Some(start) = d.start_record {
             if let Some(k) = start.0.iter().position(|v| !v.is_finite()) {
@@ -407,14 +407,15 @@ pub fn step(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -
             commanded_hand(m, d, &start, dt)?;
             initial_contacts(m, d);
             d.initialised = true;
-            if let Err(e) = commanded_hand(m, d, record, dt) {
-                d.initialised = false; // the next step starts over
-                return Err(e);
-            }
-            return run_stages(m, d);
+            started = true;
         }
     }
-    commanded_hand(m, d, record, dt)?;
+    if let Err(e) = commanded_hand(m, d, record, dt) {
+        if started {
+            d.initialised = false; // the next step starts over
+        }
+        return Err(e);
+    }
     run_stages(m, d)
 }
 
