@@ -36,6 +36,11 @@ pub struct RunError {
     pub error: TrackError,
 }
 
+/// The time of the k-th row: its own, or k / 100 s when the recording has none (spec).
+fn record_time(row: &GloveRow, k: usize) -> f64 {
+    row.t.unwrap_or(k as f64 / 100.0)
+}
+
 /// Track every row of a recording.
 pub fn track_rows(model: &TrackModel, rows: &[GloveRow]) -> Result<TrackRun, RunError> {
     track_rows_with(model, rows, &mut |_, _, _| {})
@@ -55,7 +60,7 @@ pub fn track_rows_with(
     let mut prev_t: Option<f64> = None;
     let mut busy = 0.0;
     for (k, row) in rows.iter().enumerate() {
-        let t = row.t.unwrap_or(k as f64 / 100.0);
+        let t = record_time(row, k);
         let dt = match prev_t {
             Some(p) if t - p > 0.0 && (t - p).is_finite() => t - p,
             _ => NOMINAL_DT,
@@ -96,7 +101,7 @@ pub fn start_record(rows: &[GloveRow], window_s: f64) -> Option<GloveRecord> {
     if !(window_s > 0.0) || rows.is_empty() {
         return None;
     }
-    let time = |k: usize| rows[k].t.unwrap_or(k as f64 / 100.0);
+    let time = |k: usize| record_time(&rows[k], k);
     let t0 = time(0);
     // The window: the records from the first while time runs forward and stays within it.
     let mut n = 0;
