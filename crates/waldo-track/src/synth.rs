@@ -334,3 +334,23 @@ impl StepResponse {
         }
     }
 }
+
+/// The thesis's watermelon seed (Sec. 6.3.1), set up: the [`held_sphere`] between thumb
+/// and index alone, both commanded 20 mm inside it along their line ("each two cm
+/// inside") for five records, so that the quasi-static object has settled; then the
+/// thumb's command moved 2 mm sideways. Returns the model, the settled state, the
+/// squeezed commands and the moved ones.
+pub fn watermelon_seed() -> (crate::TrackModel, crate::TrackState, [Point3<f64>; 5], [Point3<f64>; 5]) {
+    let (m, mut d) = held_sphere([true, true, false, false, false]);
+    let (t, i) = (d.virtual_tips[0], d.virtual_tips[1]);
+    let u = (i - t).normalize();
+    let mut squeezed = d.commanded;
+    squeezed[0] = t + u * 20.0;
+    squeezed[1] = i - u * 20.0;
+    for _ in 0..5 {
+        crate::step_commanded(&m, &mut d, &squeezed).expect("finite commands");
+    }
+    let mut moved = squeezed;
+    moved[0] += u.cross(&Vector3::y()).normalize() * 2.0;
+    (m, d, squeezed, moved)
+}

@@ -61,21 +61,11 @@ fn a_step_command_overshoots_and_rings_only_in_the_dynamic_object() {
 
 #[test]
 fn the_watermelon_seed_is_thrown_out_only_by_the_dynamic_object() {
-    // Thumb and index, commanded 20 mm inside the sphere along their line.
-    let (m, mut d) = held([true, true, false, false, false]);
-    let (t, i) = (d.virtual_tips[0], d.virtual_tips[1]);
-    let u = (i - t).normalize();
-    let mut cmd = d.commanded;
-    cmd[0] = t + u * 20.0;
-    cmd[1] = i - u * 20.0;
-    for _ in 0..5 {
-        step_commanded(&m, &mut d, &cmd).unwrap();
-    }
+    // Thumb and index, commanded 20 mm inside the sphere along their line; then the
+    // thumb's command moves 2 mm sideways.
+    let (m, mut d, _, cmd) = waldo_track::synth::watermelon_seed();
     let settled = d.pose;
     let start = DynamicState::at(d.pose, d.fingers.map(|f| f.contact), d.fingers.map(|f| f.tip_obj));
-    // A small change: the thumb's command moves 2 mm sideways.
-    let side = u.cross(&Vector3::y()).normalize();
-    cmd[0] += side * 2.0;
     let mut qs_move: f64 = 0.0;
     for _ in 0..50 {
         step_commanded(&m, &mut d, &cmd).unwrap();

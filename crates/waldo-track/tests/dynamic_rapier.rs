@@ -91,23 +91,12 @@ fn a_step_command_the_rapier_object_creeps_and_settles_slowly() {
 
 #[test]
 fn the_watermelon_seed_is_squeezed_out_of_the_rapier_grasp() {
-    // Thumb and index, commanded 20 mm inside the sphere along their line.
-    let (m, mut d) = held([true, true, false, false, false]);
+    // Thumb and index, commanded 20 mm inside the sphere along their line; then the
+    // thumb's command moves 2 mm sideways.
+    let (m, mut d, squeezed, cmd) = waldo_track::synth::watermelon_seed();
     let radius = m.scene.object.bounding_radius();
-    let (t, i) = (d.virtual_tips[0], d.virtual_tips[1]);
-    let u = (i - t).normalize();
-    let mut cmd = d.commanded;
-    cmd[0] = t + u * 20.0;
-    cmd[1] = i - u * 20.0;
-    for _ in 0..5 {
-        step_commanded(&m, &mut d, &cmd).unwrap();
-    }
     let settled = d.pose;
-    let squeezed = cmd;
     let hand_written = DynamicState::at(d.pose, d.fingers.map(|f| f.contact), d.fingers.map(|f| f.tip_obj));
-    // A small change: the thumb's command moves 2 mm sideways.
-    let side = u.cross(&Vector3::y()).normalize();
-    cmd[0] += side * 2.0;
     // The object centre's distance from the line through the two commanded tips.
     let off_line = |c: Vector3<f64>| {
         let a = cmd[0].coords;
