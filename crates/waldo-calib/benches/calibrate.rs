@@ -15,13 +15,18 @@ fn bench(c: &mut Criterion) {
     let opts = CalibOptions::default();
     for (name, rec) in [("realistic", &realistic), ("perfect", &perfect)] {
         let fit = calibrate(&rec.rows, &defaults, &opts).unwrap();
-        eprintln!("{name}: {} iterations, RMS {:.3} mm, converged {}", fit.report.iterations, fit.report.rms_mm, fit.report.converged);
+        eprintln!(
+            "{name}: {} iterations, RMS {:.3} mm, converged {}",
+            fit.report.iterations, fit.report.rms_mm, fit.report.converged
+        );
         c.bench_function(&format!("calibrate_four_finger_3x80_{name}"), |b| {
             b.iter(|| calibrate(std::hint::black_box(&rec.rows), &defaults, &opts).unwrap())
         });
     }
     let two = pinch_recording(&truth, &pairs[..1], &SynthOptions::realistic(23));
-    c.bench_function("calibrate_two_finger_80_realistic", |b| b.iter(|| calibrate(&two.rows, &defaults, &opts).unwrap()));
+    c.bench_function("calibrate_two_finger_80_realistic", |b| {
+        b.iter(|| calibrate(&two.rows, &defaults, &opts).unwrap())
+    });
 }
 
 criterion_group!(benches, bench);

@@ -53,7 +53,9 @@ pub enum CalibError {
 }
 
 fn degenerate_message(ratio: f64, weakest: &str, zero_length: Option<&str>) -> String {
-    let figures = format!("smallest/largest singular value of the scaled Jacobian {ratio:.1e}; weakest direction mostly {weakest}");
+    let figures = format!(
+        "smallest/largest singular value of the scaled Jacobian {ratio:.1e}; weakest direction mostly {weakest}"
+    );
     match zero_length {
         Some(field) => format!(
             "degenerate starting profile: {field} is 0, so the free parameters of that digit are not determined ({figures}); give the bone a length or fix those parameters"

@@ -250,16 +250,17 @@ fn scaled_well(centre: &HandProfile, s: f64) -> HandProfile {
 
 /// The pairs to calibrate and the rows that go with them.
 fn choose_rows(rows: &[GloveRow], asked: Option<&[Finger]>) -> Result<(Vec<Finger>, Vec<Sample>, usize), CalibError> {
-    let present: Vec<Finger> = Finger::PARALLEL
-        .into_iter()
-        .filter(|f| rows.iter().any(|r| r.pair == Some(*f)))
-        .collect();
+    let present: Vec<Finger> =
+        Finger::PARALLEL.into_iter().filter(|f| rows.iter().any(|r| r.pair == Some(*f))).collect();
     let pairs: Vec<Finger> = match asked {
         None => present.clone(),
         Some(a) => {
             for f in a {
                 if *f == Finger::Thumb {
-                    return Err(CalibError::BadParam { name: "thumb".into(), why: "the thumb is in every pair; pairs are index, middle or ring".into() });
+                    return Err(CalibError::BadParam {
+                        name: "thumb".into(),
+                        why: "the thumb is in every pair; pairs are index, middle or ring".into(),
+                    });
                 }
                 if !present.contains(f) {
                     return Err(CalibError::PairMissing { pair: *f });
@@ -291,7 +292,12 @@ fn choose_rows(rows: &[GloveRow], asked: Option<&[Finger]>) -> Result<(Vec<Finge
 /// What is not finite about the thumb–`pair` closure of one record under `model` (a
 /// fingertip, the closure, or the closure being too large to square), or `None`. Leaves
 /// the record's forward kinematics in `data`.
-pub(crate) fn non_finite_closure(model: &HandModel, data: &mut HandData, record: &GloveRecord, pair: Finger) -> Option<String> {
+pub(crate) fn non_finite_closure(
+    model: &HandModel,
+    data: &mut HandData,
+    record: &GloveRecord,
+    pair: Finger,
+) -> Option<String> {
     model.forward_record(data, record);
     for f in [Finger::Thumb, pair] {
         if !data.tip(f).iter().all(|v| v.is_finite()) {
@@ -703,7 +709,14 @@ impl Fit {
             let (d, map) = s.residual(&closure);
             let d2 = d.norm_squared();
             if !d2.is_finite() {
-                return CalibError::NonFinite { what, detail: format!("gives a thumb–{} residual too large to square {}", s.pair.name(), row_place(s.line, k)) };
+                return CalibError::NonFinite {
+                    what,
+                    detail: format!(
+                        "gives a thumb–{} residual too large to square {}",
+                        s.pair.name(),
+                        row_place(s.line, k)
+                    ),
+                };
             }
             sum += d2;
             if !matches!(largest, Some((v, _)) if v >= d2) {
@@ -717,7 +730,11 @@ impl Fit {
                 if !finite {
                     return CalibError::NonFinite {
                         what,
-                        detail: format!("gives a non-finite derivative of the thumb–{} closure {}", s.pair.name(), row_place(s.line, k)),
+                        detail: format!(
+                            "gives a non-finite derivative of the thumb–{} closure {}",
+                            s.pair.name(),
+                            row_place(s.line, k)
+                        ),
                     };
                 }
             }
@@ -762,7 +779,13 @@ impl Fit {
                 model.forward_record(&mut self.data, &s.record);
                 let (d, _) = s.residual(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
                 let separation_mm = (s.separation > 0.0).then_some(s.separation);
-                RowClosure { line: s.line, pair: s.pair, separation_mm, closure_mm: d.norm(), delta_mm: [d.x, d.y, d.z] }
+                RowClosure {
+                    line: s.line,
+                    pair: s.pair,
+                    separation_mm,
+                    closure_mm: d.norm(),
+                    delta_mm: [d.x, d.y, d.z],
+                }
             })
             .collect()
     }
@@ -798,12 +821,22 @@ impl Fit {
                 let pinch = |r: &&RowClosure| r.pair == *f && r.separation_mm.is_none();
                 let points = rows.iter().filter(pinch).count();
                 let max_mm = rows.iter().filter(pinch).map(|r| r.closure_mm).fold(0.0, f64::max);
-                let report = PairReport { rms_mm: rms(&rows, Some(*f), false), points, initial_rms_mm: rms(&start_rows, Some(*f), false), max_mm };
+                let report = PairReport {
+                    rms_mm: rms(&rows, Some(*f), false),
+                    points,
+                    initial_rms_mm: rms(&start_rows, Some(*f), false),
+                    max_mm,
+                };
                 (f.name().to_string(), report)
             })
             .collect();
         let rod_points = rows.iter().filter(|r| r.separation_mm.is_some()).count();
-        let rods = (rod_points > 0).then(|| RodsReport { rms_mm: rms(&rows, None, true), points: rod_points, initial_rms_mm: rms(&start_rows, None, true), fix_scale: false });
+        let rods = (rod_points > 0).then(|| RodsReport {
+            rms_mm: rms(&rows, None, true),
+            points: rod_points,
+            initial_rms_mm: rms(&start_rows, None, true),
+            fix_scale: false,
+        });
         let params: Vec<ParamReport> = self
             .ids
             .iter()
@@ -872,7 +905,8 @@ mod tests {
         // ERRATA (Eq. 4-17, B-16): the corrective residual per point is ((p − p0)/ρ)¹⁰ mm.
         let ids = vec![ParamId::thumb_length(2)];
         let p = HandProfile::default();
-        let samples = vec![Sample { record: GloveRecord::default(), pair: Finger::Index, line: 0, separation: 0.0 }; 25];
+        let samples =
+            vec![Sample { record: GloveRecord::default(), pair: Finger::Index, line: 0, separation: 0.0 }; 25];
         let fit = Fit::new(samples, ids, &p, &p);
         let rho = ParamId::thumb_length(2).rho();
         let p0 = p.param(ParamId::thumb_length(2));

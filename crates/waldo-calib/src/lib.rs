@@ -41,7 +41,10 @@ pub mod separation;
 pub mod synth;
 
 pub use error::CalibError;
-pub use fit::{calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress, MIN_SCALE_ROD_LENGTHS, MIN_SCALE_ROD_ROWS, WELL_SCALE_RANGE};
+pub use fit::{
+    calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress, MIN_SCALE_ROD_LENGTHS, MIN_SCALE_ROD_ROWS,
+    WELL_SCALE_RANGE,
+};
 pub use report::{Mode, PairReport, ParamReport, Report, RodsReport, RowClosure, Stop, PRESSED_RHO};
 pub use select::{parse_param, Method, Selection};
 pub use separation::{separation_test, RodReport, SeparationReport};

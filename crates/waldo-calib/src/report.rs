@@ -182,14 +182,22 @@ impl fmt::Display for Report {
             )?;
         }
         if let Some(r) = &self.rods {
-            writeln!(f, "  rods    {:>4} points  RMS {:>7.3} mm of distance less rod  (start RMS {:.3} mm)", r.points, r.rms_mm, r.initial_rms_mm)?;
+            writeln!(
+                f,
+                "  rods    {:>4} points  RMS {:>7.3} mm of distance less rod  (start RMS {:.3} mm)",
+                r.points, r.rms_mm, r.initial_rms_mm
+            )?;
         }
         if self.skipped_rows > 0 {
             writeln!(f, "  {} rows without a used pair were skipped", self.skipped_rows)?;
         }
         writeln!(f, "scaled Jacobian conditioning (σmin/σmax): {:.2e}", self.singular_ratio)?;
         writeln!(f, "fixed: {}", if self.fixed.is_empty() { "none".into() } else { self.fixed.join(", ") })?;
-        writeln!(f, "{:<24} {:>11} {:>11} {:>7} {:>9} {:>9}", "parameter", "start", "fitted", "rho", "moved/ρ", "well/ρ")?;
+        writeln!(
+            f,
+            "{:<24} {:>11} {:>11} {:>7} {:>9} {:>9}",
+            "parameter", "start", "fitted", "rho", "moved/ρ", "well/ρ"
+        )?;
         let mut order: Vec<&ParamReport> = self.params.iter().collect();
         order.sort_by(|a, b| b.moved_rho.abs().total_cmp(&a.moved_rho.abs()));
         for p in order {

@@ -101,10 +101,7 @@ impl Selection {
         let finger = if pairs.contains(&Finger::Index) {
             Finger::Index
         } else {
-            Finger::PARALLEL
-                .into_iter()
-                .find(|f| pairs.contains(f))
-                .unwrap_or(Finger::Index)
+            Finger::PARALLEL.into_iter().find(|f| pairs.contains(f)).unwrap_or(Finger::Index)
         };
         [ParamId::THUMB_GAIN_TR, ParamId::finger_length(finger, 1)]
     }

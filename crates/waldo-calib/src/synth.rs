@@ -12,8 +12,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use waldo_hand::{
-    sensors_from_joints, Finger, FingerJoints, GloveRecording, GloveRow, HandData, HandJoints, HandModel,
-    HandProfile, ParamId, ThumbJoints,
+    sensors_from_joints, Finger, FingerJoints, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile,
+    ParamId, ThumbJoints,
 };
 
 use crate::select::Selection;
@@ -170,7 +170,11 @@ mod tests {
     #[test]
     fn perfect_data_closes_under_the_truth() {
         let truth = HandProfile::default();
-        let rec = pinch_recording(&truth, &[Finger::Index, Finger::Ring], &SynthOptions { rows_per_pair: 20, ..Default::default() });
+        let rec = pinch_recording(
+            &truth,
+            &[Finger::Index, Finger::Ring],
+            &SynthOptions { rows_per_pair: 20, ..Default::default() },
+        );
         assert_eq!(rec.rows.len(), 40);
         let model = HandModel::new(truth);
         let mut d = HandData::new();

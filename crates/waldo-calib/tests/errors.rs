@@ -5,7 +5,12 @@ use waldo_calib::{calibrate, parse_param, CalibError, CalibOptions};
 use waldo_hand::{Finger, GloveRow, HandProfile};
 
 fn index_rows(n: usize) -> Vec<GloveRow> {
-    pinch_recording(&HandProfile::default(), &[Finger::Index], &SynthOptions { rows_per_pair: n, seed: 31, ..Default::default() }).rows
+    pinch_recording(
+        &HandProfile::default(),
+        &[Finger::Index],
+        &SynthOptions { rows_per_pair: n, seed: 31, ..Default::default() },
+    )
+    .rows
 }
 
 fn fit(rows: &[GloveRow], opts: &CalibOptions) -> CalibError {
@@ -101,30 +106,47 @@ fn overflowing_closures_name_what_and_the_rows_line() {
     let e = calibrate(&rows, &big, &CalibOptions::default()).expect_err("the fit must fail");
     let msg = e.to_string();
     assert!(matches!(e, CalibError::NonFinite { what: "starting", .. }), "{msg}");
-    assert!(msg.contains("thumb–index closure") && msg.contains(&format!("on line {} of the recording", rows[0].line)), "{msg}");
+    assert!(
+        msg.contains("thumb–index closure") && msg.contains(&format!("on line {} of the recording", rows[0].line)),
+        "{msg}"
+    );
     assert!(rows[0].line > 0 && !msg.contains("line 0") && !msg.contains('\n'), "{msg}");
     // Rows that were not read from a file are named by their place.
     let unlined: Vec<GloveRow> = rows.iter().map(|r| GloveRow { line: 0, ..*r }).collect();
     let msg = calibrate(&unlined, &big, &CalibOptions::default()).expect_err("the fit must fail").to_string();
-    assert!(msg.contains("thumb–index closure") && msg.contains("in row 1 of those used") && !msg.contains("line 0"), "{msg}");
+    assert!(
+        msg.contains("thumb–index closure") && msg.contains("in row 1 of those used") && !msg.contains("line 0"),
+        "{msg}"
+    );
     // A separation test under such a hand says the same.
     let mut sep = index_rows(3);
     for r in &mut sep {
         r.separation_mm = Some(20.0);
     }
     let msg = waldo_calib::separation_test(&sep, &big).expect_err("the test must fail").to_string();
-    assert!(msg.contains("thumb–index") && msg.contains(&format!("on line {}", sep[0].line)) && !msg.contains("line 0"), "{msg}");
+    assert!(
+        msg.contains("thumb–index") && msg.contains(&format!("on line {}", sep[0].line)) && !msg.contains("line 0"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn a_zero_bone_of_the_starting_profile_is_named() {
-    let rows = pinch_recording(&HandProfile::default(), &[Finger::Ring], &SynthOptions { rows_per_pair: 80, seed: 5, ..Default::default() }).rows;
+    let rows = pinch_recording(
+        &HandProfile::default(),
+        &[Finger::Ring],
+        &SynthOptions { rows_per_pair: 80, seed: 5, ..Default::default() },
+    )
+    .rows;
     let mut zero = HandProfile::default();
     zero.ring.lengths[2] = 0.0;
     let e = calibrate(&rows, &zero, &CalibOptions::default()).expect_err("the fit must fail");
     let msg = e.to_string();
     assert!(matches!(e, CalibError::Degenerate { zero_length: Some(ref f), .. } if f == "ring.lengths[2]"), "{msg}");
-    assert!(msg.contains("ring.lengths[2] is 0") && !msg.contains("record more varied poses") && !msg.contains('\n'), "{msg}");
+    assert!(
+        msg.contains("ring.lengths[2] is 0") && !msg.contains("record more varied poses") && !msg.contains('\n'),
+        "{msg}"
+    );
     // The same recording with a real bone calibrates.
     assert!(calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).is_ok());
 }

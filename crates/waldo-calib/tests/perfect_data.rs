@@ -54,7 +54,10 @@ fn perfect_case(pairs: &[Finger], seed: u64) {
     for f in pairs {
         assert_eq!(fit.report.pairs[f.name()].points, 80);
     }
-    eprintln!("{pairs:?} well at the defaults: RMS {:.1e} mm, initial {:.2} mm", fit.report.rms_mm, fit.report.initial_rms_mm);
+    eprintln!(
+        "{pairs:?} well at the defaults: RMS {:.1e} mm, initial {:.2} mm",
+        fit.report.rms_mm, fit.report.initial_rms_mm
+    );
 }
 
 #[test]

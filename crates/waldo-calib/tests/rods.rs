@@ -21,7 +21,8 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
     let pinches = calibrate(&cal.rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     let mut rows = cal.rows.clone();
     rows.extend(sep.rows.iter().copied());
-    let with_rods = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
+    let with_rods =
+        calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
     // Without the option the default held length stays held, rods or not (spec §6).
     let held = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     assert_eq!(held.profile.param(index_l1), 88.0);
@@ -39,7 +40,11 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
     assert!((s_rods - 1.0).abs() < 0.03, "with rods: slope {s_rods}");
     // The rods free the held length and it finds the wearer's size.
     let l1 = with_rods.profile.param(index_l1);
-    assert!((l1 - truth.param(index_l1)).abs() < 0.1 * truth.param(index_l1), "index L1 {l1} vs {}", truth.param(index_l1));
+    assert!(
+        (l1 - truth.param(index_l1)).abs() < 0.1 * truth.param(index_l1),
+        "index L1 {l1} vs {}",
+        truth.param(index_l1)
+    );
     // Fingertip lengths come out near the truth, not 12% short.
     let len = |p: &HandProfile, f: Finger| -> f64 { (2..=4).map(|k| p.param(ParamId::finger_length(f, k))).sum() };
     for f in [Finger::Index, Finger::Middle, Finger::Ring] {
@@ -62,7 +67,8 @@ fn with_rods_the_perfect_data_calibration_finds_a_large_hand() {
     let truth = w.profile;
     let mut rows = glove_recording(&w, &calibration_set(&w, &opts).unwrap().motion, opts.seed).unwrap().rows;
     rows.extend(glove_recording(&w, &separation_set(&w, &opts).unwrap().motion, opts.seed + 1).unwrap().rows);
-    let cal = calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
+    let cal =
+        calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
     assert!(cal.report.converged && cal.report.rms_mm < 1e-3, "{} mm", cal.report.rms_mm);
     // Both trivial-solution guards are fitted with rods.
     assert!(cal.report.fixed.is_empty(), "{:?}", cal.report.fixed);
@@ -118,8 +124,18 @@ fn too_few_rods_leave_the_guards_held_and_the_well_where_it_is() {
     // An explicit well is the user's: not rescaled, the guards still free.
     let c = with(&sep.rows, &CalibOptions { well: Some(HandProfile::default()), ..rods.clone() });
     assert!(c.report.well_scale.is_none() && c.report.fixed.is_empty());
-    assert!(c.report.params.iter().filter(|p| p.name.contains("lengths")).all(|p| p.well == HandProfile::default().param(ParamId::all().find(|id| id.field() == p.name).unwrap())));
+    assert!(c
+        .report
+        .params
+        .iter()
+        .filter(|p| p.name.contains("lengths"))
+        .all(|p| p.well == HandProfile::default().param(ParamId::all().find(|id| id.field() == p.name).unwrap())));
     // One iteration budget for every round.
     let c = with(&sep.rows, &CalibOptions { max_iterations: 3, ..rods.clone() });
-    assert!(c.report.iterations <= 3 && !c.report.converged && c.report.stop == Stop::IterationLimit, "{} {:?}", c.report.iterations, c.report.stop);
+    assert!(
+        c.report.iterations <= 3 && !c.report.converged && c.report.stop == Stop::IterationLimit,
+        "{} {:?}",
+        c.report.iterations,
+        c.report.stop
+    );
 }

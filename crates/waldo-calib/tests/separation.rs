@@ -11,7 +11,11 @@ fn rods_measured_by_the_true_hand_and_by_a_calibrated_one() {
     let defaults = HandProfile::default();
     let truth = perturbed_profile(&defaults, &Selection::for_pairs(&pairs, Method::Full), 0.4, 51);
     // Rod rows: the tips held 10–60 mm apart; the known separation is the true one.
-    let mut rods = pinch_recording(&truth, &pairs, &SynthOptions { rows_per_pair: 120, contact_rms_mm: 40.0, seed: 51, ..Default::default() });
+    let mut rods = pinch_recording(
+        &truth,
+        &pairs,
+        &SynthOptions { rows_per_pair: 120, contact_rms_mm: 40.0, seed: 51, ..Default::default() },
+    );
     let model = HandModel::new(truth);
     let mut d = HandData::new();
     for r in rods.rows.iter_mut() {

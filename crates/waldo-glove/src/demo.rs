@@ -32,9 +32,9 @@ use crate::error::GloveError;
 use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
 use crate::plan::Grasp;
 use crate::rolling::Rolling;
-use waldo_scene::{Scene, Shape, Trajectory, TrajectoryRow};
 use crate::simulated::{Motion, Posture};
 use crate::surface::{Placed, Surface};
+use waldo_scene::{Scene, Shape, Trajectory, TrajectoryRow};
 
 /// Options of a demonstration run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -295,13 +295,25 @@ impl Demo {
 /// skipped and trailing empty fields ignored, as in the project's other CSV files.
 pub fn read_true_tips(path: &std::path::Path) -> Result<Vec<[Point3<f64>; 5]>, GloveError> {
     use waldo_hand::text::{finite_field, CsvProblem, CsvRecords};
-    let bad = |p: CsvProblem| GloveError::Hand(waldo_hand::HandError::Csv { path: path.to_path_buf(), line: p.line, column: p.column, msg: p.msg });
+    let bad = |p: CsvProblem| {
+        GloveError::Hand(waldo_hand::HandError::Csv {
+            path: path.to_path_buf(),
+            line: p.line,
+            column: p.column,
+            msg: p.msg,
+        })
+    };
     let bytes = std::fs::read(path).map_err(|err| GloveError::Io { path: path.to_path_buf(), err })?;
     let mut rdr = CsvRecords::new(&bytes).map_err(bad)?;
     let names = tip_columns();
     let cols: Vec<usize> = names
         .iter()
-        .map(|c| rdr.headers().iter().position(|h| h == c).ok_or_else(|| bad(rdr.header_problem(c, "the column is missing from the header"))))
+        .map(|c| {
+            rdr.headers()
+                .iter()
+                .position(|h| h == c)
+                .ok_or_else(|| bad(rdr.header_problem(c, "the column is missing from the header")))
+        })
         .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
     while let Some((line, rec)) = rdr.next_record().map_err(bad)? {
@@ -377,7 +389,12 @@ fn check_inputs(model: &HandModel, opts: &DemoOptions) -> Result<(), GloveError>
     if model.thumb_mctwist_of(0.0, 0.0).is_none() {
         return Err(GloveError::Simulation("the hand's thumb TR/ABD gain matrix is singular".into()));
     }
-    if !(opts.rate_hz.is_finite() && opts.rate_hz > 0.0 && opts.substeps > 0 && opts.fingertip_radius.is_finite() && opts.fingertip_radius > 0.0) {
+    if !(opts.rate_hz.is_finite()
+        && opts.rate_hz > 0.0
+        && opts.substeps > 0
+        && opts.fingertip_radius.is_finite()
+        && opts.fingertip_radius > 0.0)
+    {
         return Err(GloveError::Simulation(format!("bad demonstration options {opts:?}")));
     }
     Ok(())
@@ -462,7 +479,9 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                     for ph in &c.phases {
                         if step == step_of(ph.t0) {
                             let (away_from, angle) = match ph.kind {
-                                PhaseKind::Slide { away_from, angle } | PhaseKind::Regrasp { away_from, angle, .. } => (away_from, angle),
+                                PhaseKind::Slide { away_from, angle } | PhaseKind::Regrasp { away_from, angle, .. } => {
+                                    (away_from, angle)
+                                }
                             };
                             let other = script
                                 .contacts
@@ -473,7 +492,9 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                             let axis = radials[other].cross(&n0).normalize();
                             digits[i].mode = match ph.kind {
                                 PhaseKind::Slide { .. } => Mode::Slide { n0, axis, angle, t0: ph.t0, t1: ph.t1 },
-                                PhaseKind::Regrasp { lift, .. } => Mode::Air { n0, axis, angle, lift, t0: ph.t0, t1: ph.t1 },
+                                PhaseKind::Regrasp { lift, .. } => {
+                                    Mode::Air { n0, axis, angle, lift, t0: ph.t0, t1: ph.t1 }
+                                }
                             };
                             digits[i].last = None;
                         }
@@ -486,8 +507,11 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 // The object's motion over the substep: the scripted one, except that an
                 // object held by two digits does not spin about the line through their
                 // fingertip points (see `spin_free`).
-                let held: Vec<Point3<f64>> =
-                    digits.iter().filter(|d| !matches!(d.mode, Mode::Air { .. })).map(|d| kin(model, d.finger, &d.q).tip).collect();
+                let held: Vec<Point3<f64>> = digits
+                    .iter()
+                    .filter(|d| !matches!(d.mode, Mode::Air { .. }))
+                    .map(|d| kin(model, d.finger, &d.q).tip)
+                    .collect();
                 let spin = match held[..] {
                     [a, b] => SpinFree::new(&scripted, t, h, &p0, &a, &b),
                     _ => None,
@@ -527,9 +551,16 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                         d.q = match d.finger.parallel_index() {
                             None => {
                                 let (reference, _, _) = thumb_joints(model, &d.q);
-                                thumb_q(&model.thumb_ik(&tip, &reference, &thumb_opts, &mut data).map_err(|e| sim(e.to_string()))?.joints)
+                                thumb_q(
+                                    &model
+                                        .thumb_ik(&tip, &reference, &thumb_opts, &mut data)
+                                        .map_err(|e| sim(e.to_string()))?
+                                        .joints,
+                                )
                             }
-                            Some(_) => finger_q(&model.finger_ik(d.finger, &tip, d.q[0]).map_err(|e| sim(e.to_string()))?.joints),
+                            Some(_) => finger_q(
+                                &model.finger_ik(d.finger, &tip, d.q[0]).map_err(|e| sim(e.to_string()))?.joints,
+                            ),
                         };
                     }
                 }
@@ -577,10 +608,13 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
         let mut normals = [Vector3::zeros(); 5];
         let mut touching = [false; 5];
         for d in &digits {
-            let (n, gap) = placed.normal_and_distance(&tips[d.finger.index()]).ok_or_else(|| sim("a tip at the centre".into()))?;
+            let (n, gap) =
+                placed.normal_and_distance(&tips[d.finger.index()]).ok_or_else(|| sim("a tip at the centre".into()))?;
             normals[d.finger.index()] = n;
             touching[d.finger.index()] = (gap - r).abs() < 1e-6;
-            if touching[d.finger.index()] && !surface.in_contact_band(&p.inverse_transform_point(&(tips[d.finger.index()] - n * r))) {
+            if touching[d.finger.index()]
+                && !surface.in_contact_band(&p.inverse_transform_point(&(tips[d.finger.index()] - n * r)))
+            {
                 return Err(sim(format!("the {} contact left the object's surface at t = {t:.2} s", d.finger)));
             }
         }
@@ -590,23 +624,22 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                     report.min_free_clearance_mm = report.min_free_clearance_mm.min(gap);
                     let scripted = script.contacts.iter().any(|c| c.finger == f);
                     if !scripted && gap <= 2.0 * r {
-                        return Err(sim(format!("the resting {f} comes within {gap:.1} mm of the object at t = {t:.2} s")));
+                        return Err(sim(format!(
+                            "the resting {f} comes within {gap:.1} mm of the object at t = {t:.2} s"
+                        )));
                     }
                 }
             }
             for g in Finger::ALL {
                 if g > f && touching[f.index()] && touching[g.index()] {
-                    report.min_tip_separation_mm = report.min_tip_separation_mm.min((tips[f.index()] - tips[g.index()]).norm());
+                    report.min_tip_separation_mm =
+                        report.min_tip_separation_mm.min((tips[f.index()] - tips[g.index()]).norm());
                 }
             }
         }
         // The grip squeeze (only touching fingers can carry it).
-        let chords: Vec<Chord> = script
-            .chords
-            .iter()
-            .map(|c| Chord { a: c.a, b: c.b, mm: c.value(t) })
-            .filter(|c| c.mm > 0.0)
-            .collect();
+        let chords: Vec<Chord> =
+            script.chords.iter().map(|c| Chord { a: c.a, b: c.b, mm: c.value(t) }).filter(|c| c.mm > 0.0).collect();
         for c in &chords {
             if !(touching[c.a.index()] && touching[c.b.index()]) {
                 return Err(sim(format!(
@@ -615,7 +648,8 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 )));
             }
         }
-        let w = squeeze(&tips, &normals, &chords, script.push, drag(script, t, &normals)).map_err(|m| sim(format!("{m} at t = {t:.2} s")))?;
+        let w = squeeze(&tips, &normals, &chords, script.push, drag(script, t, &normals))
+            .map_err(|m| sim(format!("{m} at t = {t:.2} s")))?;
         for f in Finger::ALL {
             let wi = w[f.index()];
             if wi.norm() > 0.0 {
@@ -691,7 +725,16 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
         stiffness: 1.0,
         contacts: Some(start),
     };
-    Ok(Demo { name: script.name.into(), description: script.description.into(), scene, motion, truth, true_tips, true_joints, report })
+    Ok(Demo {
+        name: script.name.into(),
+        description: script.description.into(),
+        scene,
+        motion,
+        truth,
+        true_tips,
+        true_joints,
+        report,
+    })
 }
 
 /// The motion over one integration substep [t, t + h] of an object held by two digits.
@@ -714,7 +757,14 @@ struct SpinFree {
 impl SpinFree {
     /// For fingertip points `a`, `b` and the pose `p0` at t; `None` when the scripted
     /// motion over the substep has no spin about their line to remove.
-    fn new(scripted: &dyn Fn(f64) -> Isometry3<f64>, t: f64, h: f64, p0: &Isometry3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> Option<Self> {
+    fn new(
+        scripted: &dyn Fn(f64) -> Isometry3<f64>,
+        t: f64,
+        h: f64,
+        p0: &Isometry3<f64>,
+        a: &Point3<f64>,
+        b: &Point3<f64>,
+    ) -> Option<Self> {
         let u = (b - a).try_normalize(1e-12)?;
         let s0_inv = scripted(t).inverse();
         if (scripted(t + h) * s0_inv).rotation.scaled_axis().dot(&u) == 0.0 {
@@ -783,7 +833,6 @@ fn radial(surface: &Surface, p: &Point3<f64>) -> Vector3<f64> {
     }
 }
 
-
 /// The names of the scripted demonstrations, in file order.
 pub const DEMO_NAMES: [&str; 4] = ["sphere", "pencil", "regrasp", "slide"];
 
@@ -826,7 +875,8 @@ mod tests {
         head.extend(tip_columns());
         let mut lines = vec![head.join(",")];
         for r in 0..rows {
-            let mut v: Vec<String> = ["0", "0", "0", "0", "1", "0", "0", "0", "0", "0", "0", "0", "0"].map(String::from).to_vec();
+            let mut v: Vec<String> =
+                ["0", "0", "0", "0", "1", "0", "0", "0", "0", "0", "0", "0", "0"].map(String::from).to_vec();
             v.extend((0..15).map(|k| (r * 15 + k).to_string()));
             lines.push(v.join(","));
         }
@@ -843,7 +893,10 @@ mod tests {
             lines[3] = lines[3].replacen(",33,", ",x,", 1);
             std::fs::write(&path, lines.join(eol) + eol).unwrap();
             let e = read_true_tips(&path).unwrap_err().to_string();
-            assert!(e.contains("truth.csv") && e.contains("line 4,") && e.contains("tip_index_x") && e.contains("`x`"), "{eol:?}: {e}");
+            assert!(
+                e.contains("truth.csv") && e.contains("line 4,") && e.contains("tip_index_x") && e.contains("`x`"),
+                "{eol:?}: {e}"
+            );
             // A short row on line 5, after a blank (whitespace-only) line 3.
             let mut lines = truth_lines(3);
             lines.insert(2, "  \t".into());

@@ -37,9 +37,8 @@ pub(crate) fn q_len(f: Finger) -> usize {
 
 /// The thumb joints of q (MCtwist from the sensor model), with ∂MCtwist/∂TR, ∂/∂ABD.
 pub(crate) fn thumb_joints(model: &HandModel, q: &Vector4<f64>) -> (ThumbJoints, f64, f64) {
-    let (tw, dtr, dabd) = model
-        .thumb_mctwist_of(q[0], q[1])
-        .expect("validated profiles have a regular thumb gain matrix");
+    let (tw, dtr, dabd) =
+        model.thumb_mctwist_of(q[0], q[1]).expect("validated profiles have a regular thumb gain matrix");
     (ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd)
 }
 
@@ -57,8 +56,6 @@ pub(crate) fn thumb_q(j: &ThumbJoints) -> Vector4<f64> {
 pub(crate) fn finger_q(j: &FingerJoints) -> Vector4<f64> {
     Vector4::new(j.abd, j.mpj, j.pij, 0.0)
 }
-
-
 
 #[inline]
 fn col(axis: Vector3<f64>, origin: &Frame, tip: &Point3<f64>) -> Vector3<f64> {
@@ -110,7 +107,12 @@ pub(crate) fn kin(model: &HandModel, f: Finger, q: &Vector4<f64>) -> DigitKin {
 /// Solve A q̇ = b for a digit: exactly for a finger (3 × 3), and for the thumb the
 /// minimum-norm solution plus `null` projected on the null space of A (the thumb's
 /// one-dimensional redundancy). `None` at a singular A.
-pub(crate) fn solve_rates(f: Finger, a: &Matrix3x4<f64>, b: &Vector3<f64>, null: &Vector4<f64>) -> Option<Vector4<f64>> {
+pub(crate) fn solve_rates(
+    f: Finger,
+    a: &Matrix3x4<f64>,
+    b: &Vector3<f64>,
+    null: &Vector4<f64>,
+) -> Option<Vector4<f64>> {
     if f == Finger::Thumb {
         let aat = a * a.transpose();
         let inv = aat.try_inverse()?;

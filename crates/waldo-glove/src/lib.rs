@@ -32,11 +32,6 @@
 //! Units: mm and rad; poses in the hand's base frame (x along the index metacarpal, y out
 //! of the palm, z toward the thumb).
 
-// `!(x > 0.0)` refuses a NaN with the out-of-range; index loops follow the equations'
-// subscripts; `map_or(true, ..)` stands for `is_none_or` (Rust 1.82, newer than the
-// workspace's 1.80).
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop, clippy::unnecessary_map_or)]
-
 pub mod demo;
 pub mod error;
 pub mod pinch;
@@ -54,7 +49,7 @@ pub(crate) mod surface;
 
 pub use demo::{Demo, DemoOptions, DemoReport, RollingPath};
 pub use error::GloveError;
-pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
 pub use simulated::{Motion, Posture, SimulatedSource};
 pub use source::{record, record_to_csv, GloveSource, Pacing, RecordSummary, ReplaySource, SourceError, TimedRecord};
+pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
 pub use wearer::{draw_true_profile, Imperfections, ProfileDraw, SensorModel, Wearer};

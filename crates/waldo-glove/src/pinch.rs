@@ -82,7 +82,12 @@ fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> f64 {
 /// A relaxed posture for the fingers that are not pinching.
 fn relaxed(rng: &mut ChaCha8Rng) -> FingerJoints {
     let pij = uniform(rng, (0.3, 1.4));
-    FingerJoints { abd: uniform(rng, (-0.1, 0.1)), mpj: uniform(rng, (0.3, 1.2)), pij, dij: pij * uniform(rng, (0.55, 0.8)) }
+    FingerJoints {
+        abd: uniform(rng, (-0.1, 0.1)),
+        mpj: uniform(rng, (0.3, 1.2)),
+        pij,
+        dij: pij * uniform(rng, (0.55, 0.8)),
+    }
 }
 
 /// The thumb posture range the pinches draw from (inside [`THUMB_RANGES`]).
@@ -121,12 +126,18 @@ fn draw_candidates(
         // Fresh draws explore; once some poses are found, most draws perturb one of them
         // (the pinchable region of a small finger is small), which the diversity
         // selection below spreads out again.
-        let seed_pose = if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
+        let seed_pose =
+            if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
         let (fj, ratio, reference) = match seed_pose {
             None => {
                 let ratio = uniform(rng, (0.55, 0.8));
                 let pij = uniform(rng, (0.2, limits.pij.1));
-                let fj = FingerJoints { abd: uniform(rng, limits.abd), mpj: uniform(rng, (0.0, limits.mpj.1)), pij, dij: ratio * pij };
+                let fj = FingerJoints {
+                    abd: uniform(rng, limits.abd),
+                    mpj: uniform(rng, (0.0, limits.mpj.1)),
+                    pij,
+                    dij: ratio * pij,
+                };
                 let reference = ThumbJoints {
                     tr: uniform(rng, THUMB_DRAW[0]),
                     abd: uniform(rng, THUMB_DRAW[1]),
@@ -148,11 +159,20 @@ fn draw_candidates(
                     dij: ratio * pij,
                 };
                 let t0 = c.joints.thumb;
-                let reference = ThumbJoints { tr: t0.tr + g(rng, 0.3), abd: t0.abd + g(rng, 0.3), mctwist: 0.0, mpj: t0.mpj + g(rng, 0.3), ij: t0.ij + g(rng, 0.3) };
+                let reference = ThumbJoints {
+                    tr: t0.tr + g(rng, 0.3),
+                    abd: t0.abd + g(rng, 0.3),
+                    mctwist: 0.0,
+                    mpj: t0.mpj + g(rng, 0.3),
+                    ij: t0.ij + g(rng, 0.3),
+                };
                 (fj, ratio, reference)
             }
         };
-        let mut joints = HandJoints { thumb: ThumbJoints::default(), fingers: [relaxed(rng), relaxed(rng), relaxed(rng), relaxed(rng)] };
+        let mut joints = HandJoints {
+            thumb: ThumbJoints::default(),
+            fingers: [relaxed(rng), relaxed(rng), relaxed(rng), relaxed(rng)],
+        };
         joints.fingers[k] = fj;
         if !limits.violations(&fj).is_empty() {
             continue;
@@ -166,7 +186,8 @@ fn draw_candidates(
         let (dir, length) = match rod {
             None => (finger_pad, 0.0),
             Some(l) => {
-                let jitter = Vector3::new(rng.gen_range(-0.4..=0.4), rng.gen_range(-0.4..=0.4), rng.gen_range(-0.4..=0.4));
+                let jitter =
+                    Vector3::new(rng.gen_range(-0.4..=0.4), rng.gen_range(-0.4..=0.4), rng.gen_range(-0.4..=0.4));
                 ((finger_pad + jitter).normalize(), l)
             }
         };
@@ -239,7 +260,9 @@ fn diverse(cands: Vec<Candidate>, n: usize) -> Vec<Candidate> {
         let (k, _) = left
             .iter()
             .enumerate()
-            .min_by(|a, b| dist2(&cands[*a.1].key, &cands[last].key).total_cmp(&dist2(&cands[*b.1].key, &cands[last].key)))
+            .min_by(|a, b| {
+                dist2(&cands[*a.1].key, &cands[last].key).total_cmp(&dist2(&cands[*b.1].key, &cands[last].key))
+            })
             .expect("non-empty");
         tour.push(left.remove(k));
     }
@@ -256,8 +279,12 @@ pub fn calibration(wearer: &Wearer, opts: &PinchOptions, rng: &mut ChaCha8Rng) -
         if pair == Finger::Thumb {
             return Err(GloveError::Simulation("the thumb cannot pinch itself".into()));
         }
-        add_poses(&mut set, wearer, &model, pair, None, opts.poses_per_pair, opts, rng)
-            .map_err(|n| GloveError::Simulation(format!("only {n} of {} thumb–{pair} pinch poses are reachable by this hand", opts.poses_per_pair)))?;
+        add_poses(&mut set, wearer, &model, pair, None, opts.poses_per_pair, opts, rng).map_err(|n| {
+            GloveError::Simulation(format!(
+                "only {n} of {} thumb–{pair} pinch poses are reachable by this hand",
+                opts.poses_per_pair
+            ))
+        })?;
     }
     Ok(set)
 }

@@ -92,7 +92,8 @@ impl Planner<'_> {
                     Surface::Cylinder { .. } => Vector3::new(n_obj.x, n_obj.y, 0.0).normalize(),
                     Surface::Sphere { .. } => n_obj,
                 };
-            let p = if c.finger == Finger::Thumb { self.place_thumb(c, &tip, &n) } else { self.place_finger(c, &tip, &n) };
+            let p =
+                if c.finger == Finger::Thumb { self.place_thumb(c, &tip, &n) } else { self.place_finger(c, &tip, &n) };
             out.extend(p);
         }
         out.sort_by(|a, b| b.score.total_cmp(&a.score));
@@ -105,7 +106,17 @@ impl Planner<'_> {
         let (model, opts, script) = (self.model, self.opts, self.script);
         let r0 = script.thumb_reference;
         let mut best: Option<Placement> = None;
-        for (dtr, dabd) in [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3), (0.3, 0.3), (-0.3, -0.3), (0.3, -0.3), (-0.3, 0.3)] {
+        for (dtr, dabd) in [
+            (0.0, 0.0),
+            (0.3, 0.0),
+            (-0.3, 0.0),
+            (0.0, 0.3),
+            (0.0, -0.3),
+            (0.3, 0.3),
+            (-0.3, -0.3),
+            (0.3, -0.3),
+            (-0.3, 0.3),
+        ] {
             let reference = ThumbJoints { tr: r0.tr + dtr, abd: r0.abd + dabd, ..r0 };
             let Ok(ik) = model.thumb_ik(tip, &reference, &opts, &mut self.data) else { continue };
             let j = ik.joints;
@@ -122,7 +133,9 @@ impl Planner<'_> {
             // along +x (the object's translations).
             let res = script.reserve_mm;
             if model.thumb_ik(&(tip - n * res), &j, &opts, &mut self.data).is_err()
-                || model.thumb_ik(&(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data).is_err()
+                || model
+                    .thumb_ik(&(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data)
+                    .is_err()
             {
                 continue;
             }
@@ -150,7 +163,9 @@ impl Planner<'_> {
         if m < 0.15 || j.abd.abs() > 0.3 {
             return None;
         }
-        if model.finger_ik(c.finger, &(tip - n * (0.8 * res)), j.abd).is_err() || model.finger_ik(c.finger, &(tip + n * (0.5 * res)), j.abd).is_err() {
+        if model.finger_ik(c.finger, &(tip - n * (0.8 * res)), j.abd).is_err()
+            || model.finger_ik(c.finger, &(tip + n * (0.5 * res)), j.abd).is_err()
+        {
             return None;
         }
         // The lever of the abduction: how far the tip is from the knuckle's y line; a

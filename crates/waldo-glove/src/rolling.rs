@@ -70,11 +70,14 @@ impl Rolling<'_> {
     pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> Result<ContactPoint, String> {
         let k = kin(self.model, f, q);
         let placed = Placed { surface: &self.surface, pose };
-        let (n, d) = placed
-            .normal_and_distance(&k.tip)
-            .ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
+        let (n, d) =
+            placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
         let c = k.tip - n * self.r;
-        Ok(ContactPoint { on_object: pose.inverse_transform_point(&c), on_tip: k.rot.transpose() * (c - k.tip), gap: d - self.r })
+        Ok(ContactPoint {
+            on_object: pose.inverse_transform_point(&c),
+            on_tip: k.rot.transpose() * (c - k.tip),
+            gap: d - self.r,
+        })
     }
 
     /// q̇ of a rolling digit at time t (the no-slip constraint above).
@@ -87,9 +90,8 @@ impl Rolling<'_> {
     ) -> Result<Vector4<f64>, String> {
         let k = kin(self.model, f, q);
         let placed = Placed { surface: &self.surface, pose };
-        let (n, d) = placed
-            .normal_and_distance(&k.tip)
-            .ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
+        let (n, d) =
+            placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
         let lever = -n * self.r; // c − p
         let c = k.tip + lever;
         let (v, w) = tw;
@@ -111,7 +113,9 @@ impl Rolling<'_> {
         digits: &[Finger],
         qs: &mut [Vector4<f64>],
     ) -> Result<(), String> {
-        let eval = |q: &Vector4<f64>, f: Finger, ps: &Isometry3<f64>, tw: &(Vector3<f64>, Vector3<f64>)| self.rates(f, q, ps, tw);
+        let eval = |q: &Vector4<f64>, f: Finger, ps: &Isometry3<f64>, tw: &(Vector3<f64>, Vector3<f64>)| {
+            self.rates(f, q, ps, tw)
+        };
         let (p0, p1, p2) = (pose(t), pose(t + 0.5 * h), pose(t + h));
         let (w0, w1, w2) = (twist(pose, t), twist(pose, t + 0.5 * h), twist(pose, t + h));
         for (i, &f) in digits.iter().enumerate() {
@@ -155,7 +159,14 @@ mod tests {
             Isometry3::from_parts(Translation3::from(centre.coords + Vector3::new(3.0 * t, 0.0, -2.0 * t)), rot)
         };
         let run = |n: usize| -> (Vector4<f64>, f64, f64, f64) {
-            let roll = Rolling { model: &model, surface: Surface::Sphere { radius: 25.0 }, r: 8.0, thumb_ref: Vector4::zeros(), thumb_pull: 0.0, stab: 20.0 };
+            let roll = Rolling {
+                model: &model,
+                surface: Surface::Sphere { radius: 25.0 },
+                r: 8.0,
+                thumb_ref: Vector4::zeros(),
+                thumb_pull: 0.0,
+                stab: 20.0,
+            };
             let mut qs = [q0];
             let h = 1.0 / n as f64;
             let mut prev = roll.contact(f, &qs[0], &pose(0.0)).unwrap();

@@ -120,7 +120,11 @@ pub(crate) fn pencil() -> Script {
 /// and index hold the sphere.
 pub(crate) fn regrasp() -> Script {
     let mut contacts = tripod_contacts();
-    contacts[2].phases.push(Phase { t0: 4.0, t1: 6.0, kind: PhaseKind::Regrasp { away_from: Finger::Index, angle: 0.25, lift: 14.0 } });
+    contacts[2].phases.push(Phase {
+        t0: 4.0,
+        t1: 6.0,
+        kind: PhaseKind::Regrasp { away_from: Finger::Index, angle: 0.25, lift: 14.0 },
+    });
     let mut tm = chord(Finger::Thumb, Finger::Middle, 3.0);
     tm.released.push((4.0, 6.0));
     Script {
@@ -153,8 +157,16 @@ pub(crate) fn regrasp() -> Script {
 /// three forces can balance.
 pub(crate) fn slide() -> Script {
     let mut contacts = tripod_contacts();
-    contacts[2].phases.push(Phase { t0: 1.0, t1: 3.0, kind: PhaseKind::Slide { away_from: Finger::Index, angle: 0.3 } });
-    contacts[2].phases.push(Phase { t0: 4.0, t1: 6.0, kind: PhaseKind::Slide { away_from: Finger::Index, angle: -0.3 } });
+    contacts[2].phases.push(Phase {
+        t0: 1.0,
+        t1: 3.0,
+        kind: PhaseKind::Slide { away_from: Finger::Index, angle: 0.3 },
+    });
+    contacts[2].phases.push(Phase {
+        t0: 4.0,
+        t1: 6.0,
+        kind: PhaseKind::Slide { away_from: Finger::Index, angle: -0.3 },
+    });
     Script {
         name: "slide",
         description: "the sphere held still by thumb and index; the middle slides along its surface and back",

@@ -172,8 +172,17 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         d.scene.write(&dir.join(format!("{base}_scene.json")))?;
         d.write_truth(&dir.join(format!("{base}_truth.csv")))?;
         let secs = d.truth.rows.last().map_or(0.0, |r| r.t);
-        files.push(SetFile { name: format!("{base}.csv"), about: format!("glove recording of the demonstration: {} ({secs} s at {} Hz)", d.description, opts.demo.rate_hz) });
-        files.push(SetFile { name: format!("{base}_scene.json"), about: format!("its scene (waldo-scene/1): the {} at its true initial pose", d.scene.object.name()) });
+        files.push(SetFile {
+            name: format!("{base}.csv"),
+            about: format!(
+                "glove recording of the demonstration: {} ({secs} s at {} Hz)",
+                d.description, opts.demo.rate_hz
+            ),
+        });
+        files.push(SetFile {
+            name: format!("{base}_scene.json"),
+            about: format!("its scene (waldo-scene/1): the {} at its true initial pose", d.scene.object.name()),
+        });
         let worst = d.report.rolling.iter().filter(|p| p.on_object_mm >= 1.0).map(|p| p.mismatch()).fold(0.0, f64::max);
         files.push(SetFile {
             name: format!("{base}_truth.csv"),

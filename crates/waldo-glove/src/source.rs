@@ -142,7 +142,12 @@ impl ReplaySource {
     /// Replay rows already read (e.g. by `GloveRecording::read`, which refuses a whole
     /// file with a bad row).
     pub fn from_recording(recording: GloveRecording, name: &str, pacing: Pacing) -> Self {
-        ReplaySource { name: name.to_string(), rows: Rows::Memory { rows: recording.rows, next: 0 }, pacer: Pacer::new(pacing), index: 0 }
+        ReplaySource {
+            name: name.to_string(),
+            rows: Rows::Memory { rows: recording.rows, next: 0 },
+            pacer: Pacer::new(pacing),
+            index: 0,
+        }
     }
 
     /// Stream a glove CSV file row by row. The header is checked now (a missing sensor
@@ -159,7 +164,12 @@ impl ReplaySource {
             HandError::Csv { line, column, msg, .. } => failed(format!("line {line}, column `{column}`: {msg}")),
             other => failed(other.to_string()),
         })?;
-        Ok(ReplaySource { name, rows: Rows::File(Box::new(FileRows { reader, failed: false })), pacer: Pacer::new(pacing), index: 0 })
+        Ok(ReplaySource {
+            name,
+            rows: Rows::File(Box::new(FileRows { reader, failed: false })),
+            pacer: Pacer::new(pacing),
+            index: 0,
+        })
     }
 }
 
@@ -225,7 +235,10 @@ pub struct RecordSummary {
 
 /// Read a source to its end (or `limit` records), skipping dropped and corrupt records
 /// and counting them; a failed source is an error.
-pub fn record(source: &mut dyn GloveSource, limit: Option<usize>) -> Result<(GloveRecording, RecordSummary), SourceError> {
+pub fn record(
+    source: &mut dyn GloveSource,
+    limit: Option<usize>,
+) -> Result<(GloveRecording, RecordSummary), SourceError> {
     let mut rec = GloveRecording::default();
     let mut sum = RecordSummary::default();
     while limit.map_or(true, |l| rec.rows.len() < l) {
@@ -249,7 +262,11 @@ pub fn record(source: &mut dyn GloveSource, limit: Option<usize>) -> Result<(Glo
 /// Record a source to a glove CSV file (spec §4), written atomically: `t` when the
 /// records have times, the 22 sensors, `pair` and `separation_mm` when present, every
 /// number in shortest round-trip form. Replaying the file reproduces it byte for byte.
-pub fn record_to_csv(source: &mut dyn GloveSource, path: &Path, limit: Option<usize>) -> Result<RecordSummary, crate::GloveError> {
+pub fn record_to_csv(
+    source: &mut dyn GloveSource,
+    path: &Path,
+    limit: Option<usize>,
+) -> Result<RecordSummary, crate::GloveError> {
     let (rec, sum) = record(source, limit)?;
     rec.write(path)?;
     Ok(sum)
@@ -373,7 +390,10 @@ mod tests {
             std::fs::write(&a, lines.join(eol) + eol).unwrap();
             let (n, errs) = replay_all(&a);
             assert_eq!(n, 2, "{eol:?}");
-            assert!(errs.len() == 1 && errs[0].contains("line 3,") && errs[0].contains("more than the header"), "{eol:?}: {errs:?}");
+            assert!(
+                errs.len() == 1 && errs[0].contains("line 3,") && errs[0].contains("more than the header"),
+                "{eol:?}: {errs:?}"
+            );
         }
         // A header problem is named on the header's line, after a leading BOM too.
         std::fs::write(&a, format!("\u{feff}{}\r\n", SENSOR_NAMES[1..].join(","))).unwrap();

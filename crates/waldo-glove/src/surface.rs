@@ -9,9 +9,14 @@ use waldo_scene::Shape;
 /// A surface the simulated fingertips touch, in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Surface {
-    Sphere { radius: f64 },
+    Sphere {
+        radius: f64,
+    },
     /// Axis along the object's z; only the lateral surface is used for contacts.
-    Cylinder { radius: f64, half_length: f64 },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
 }
 
 impl Surface {
@@ -96,7 +101,8 @@ mod tests {
         assert!((d - 8.0).abs() < 1e-12 && (n + Vector3::x()).norm() < 1e-12);
         let p = c.offset_point(&Vector3::new(0.0, 1.0, 0.0), 7.0, 8.0);
         assert_eq!(p, Point3::new(0.0, 11.5, 7.0));
-        let pose = Isometry3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1));
+        let pose =
+            Isometry3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1));
         let placed = Placed { surface: &s, pose: &pose };
         let q = pose * Point3::new(0.0, 0.0, 30.0);
         let (n, d) = placed.normal_and_distance(&q).unwrap();

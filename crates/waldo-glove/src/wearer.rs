@@ -69,7 +69,9 @@ pub fn draw_true_profile(draw: &ProfileDraw, rng: &mut ChaCha8Rng) -> HandProfil
             ParamKind::Length => d * s * (1.0 + draw.per_bone * u),
             ParamKind::BaseZ if id.is_definitional() => 0.0,
             ParamKind::BaseZ => d * s + draw.rho_fraction * id.rho() * u,
-            ParamKind::CrossGain if id.0 == MCTWIST_ABD || id.0 == MCTWIST_TR => d + 0.5 * draw.rho_fraction * id.rho() * u,
+            ParamKind::CrossGain if id.0 == MCTWIST_ABD || id.0 == MCTWIST_TR => {
+                d + 0.5 * draw.rho_fraction * id.rho() * u
+            }
             _ => d + draw.rho_fraction * id.rho() * u,
         };
         p.set_param(id, v);
@@ -309,7 +311,10 @@ mod tests {
         let p = draw_true_profile(&ProfileDraw::default(), &mut ChaCha8Rng::seed_from_u64(3));
         let mut w = Wearer::new(p);
         w.imperfections = Imperfections::none();
-        let mut j = HandJoints { thumb: waldo_hand::ThumbJoints { tr: 0.9, abd: 0.5, mctwist: 0.0, mpj: 0.3, ij: 0.4 }, ..Default::default() };
+        let mut j = HandJoints {
+            thumb: waldo_hand::ThumbJoints { tr: 0.9, abd: 0.5, mctwist: 0.0, mpj: 0.3, ij: 0.4 },
+            ..Default::default()
+        };
         j.fingers[0] = waldo_hand::FingerJoints { abd: 0.05, mpj: 0.7, pij: 0.9, dij: 0.6 };
         let rng = &mut ChaCha8Rng::seed_from_u64(1);
         let back = joints_from_sensors(&p, &w.record(&j, rng).unwrap());

@@ -15,7 +15,6 @@ fn model(seed: u64) -> (waldo_glove::Wearer, HandModel) {
     (w, m)
 }
 
-
 type Build = fn(&HandModel, &DemoOptions) -> Result<Demo, waldo_glove::GloveError>;
 
 fn each() -> [(&'static str, Build); 4] {
@@ -37,7 +36,13 @@ fn true_fingertips_stay_on_the_surface_and_roll_without_slipping() {
             );
             assert!(r.max_gap_mm <= 0.01, "{name}: gap {}", r.max_gap_mm);
             for p in &r.rolling {
-                eprintln!("    {}: on the object {:.3} mm, on the fingertip {:.3} mm, ratio − 1 = {:.1e}", p.finger, p.on_object_mm, p.on_tip_mm, p.mismatch());
+                eprintln!(
+                    "    {}: on the object {:.3} mm, on the fingertip {:.3} mm, ratio − 1 = {:.1e}",
+                    p.finger,
+                    p.on_object_mm,
+                    p.on_tip_mm,
+                    p.mismatch()
+                );
                 if p.on_object_mm.max(p.on_tip_mm) >= 0.1 {
                     assert!(p.mismatch() <= 0.01, "{name} {}: {p:?}", p.finger);
                 }
@@ -84,7 +89,9 @@ fn the_grip_squeeze_balances_and_noise_free_records_decode_to_it() {
         assert_eq!(rec.rows.len(), d.truth.rows.len());
         let (mut worst_f, mut worst_m, mut worst_decode): (f64, f64, f64) = (0.0, 0.0, 0.0);
         let mut squeezed = 0;
-        for (((row, truth), posture), glove) in d.truth.rows.iter().zip(&d.true_tips).zip(&d.motion.postures).zip(&rec.rows) {
+        for (((row, truth), posture), glove) in
+            d.truth.rows.iter().zip(&d.true_tips).zip(&d.motion.postures).zip(&rec.rows)
+        {
             m.forward(&mut data, &posture.joints);
             let commanded = data.tips();
             m.forward(&mut data, &joints_from_sensors(&w.profile, &glove.record));
@@ -103,7 +110,9 @@ fn the_grip_squeeze_balances_and_noise_free_records_decode_to_it() {
             worst_f = worst_f.max(f.norm());
             worst_m = worst_m.max(mo.norm());
         }
-        eprintln!("{name}: |ΣF| ≤ {worst_f:.1e} mm, |ΣM| ≤ {worst_m:.1e} mm², noise-free decode ≤ {worst_decode:.1e} mm");
+        eprintln!(
+            "{name}: |ΣF| ≤ {worst_f:.1e} mm, |ΣM| ≤ {worst_m:.1e} mm², noise-free decode ≤ {worst_decode:.1e} mm"
+        );
         assert!(squeezed > 0);
         assert!(worst_f < 1e-6 && worst_m < 1e-4, "{name}: {worst_f} {worst_m}");
         assert!(worst_decode < 1e-6, "{name}: {worst_decode}");

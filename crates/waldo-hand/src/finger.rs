@@ -18,13 +18,7 @@ pub enum Finger {
 
 impl Finger {
     /// All five digits, thumb first (the order of every per-digit array in waldo).
-    pub const ALL: [Finger; 5] = [
-        Finger::Thumb,
-        Finger::Index,
-        Finger::Middle,
-        Finger::Ring,
-        Finger::Pinky,
-    ];
+    pub const ALL: [Finger; 5] = [Finger::Thumb, Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky];
     /// The four parallel fingers, index first.
     pub const PARALLEL: [Finger; 4] = [Finger::Index, Finger::Middle, Finger::Ring, Finger::Pinky];
 
@@ -68,9 +62,7 @@ impl FromStr for Finger {
             "middle" => Ok(Finger::Middle),
             "ring" => Ok(Finger::Ring),
             "pinky" | "little" => Ok(Finger::Pinky),
-            other => Err(format!(
-                "`{other}` names no finger (expected thumb, index, middle, ring or pinky)"
-            )),
+            other => Err(format!("`{other}` names no finger (expected thumb, index, middle, ring or pinky)")),
         }
     }
 }

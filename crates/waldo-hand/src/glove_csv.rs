@@ -37,8 +37,7 @@ pub struct GloveRecording {
 impl GloveRecording {
     /// Read a glove CSV file.
     pub fn read(path: &Path) -> Result<Self, HandError> {
-        let file = std::fs::File::open(path)
-            .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        let file = std::fs::File::open(path).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
         Self::from_reader(file, path)
     }
 
@@ -49,9 +48,7 @@ impl GloveRecording {
     /// empty fields beyond the header's columns (a trailing comma) are ignored.
     pub fn from_reader<R: Read>(mut reader: R, path: &Path) -> Result<Self, HandError> {
         let mut buf = Vec::new();
-        reader
-            .read_to_end(&mut buf)
-            .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        reader.read_to_end(&mut buf).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
         let mut rows = GloveCsvReader::new(&buf, path)?;
         let mut out = Vec::new();
         while let Some(row) = rows.next_row()? {
@@ -136,7 +133,12 @@ impl GloveCsvReader {
     /// Start reading glove CSV text (the whole file) and check its header; `path` only
     /// names the source in errors.
     pub fn new(bytes: &[u8], path: &Path) -> Result<Self, HandError> {
-        let err = |p: text::CsvProblem| HandError::Csv { path: path.to_path_buf(), line: p.line, column: p.column, msg: p.msg };
+        let err = |p: text::CsvProblem| HandError::Csv {
+            path: path.to_path_buf(),
+            line: p.line,
+            column: p.column,
+            msg: p.msg,
+        };
         let csv = text::CsvRecords::new(bytes).map_err(err)?;
         let mut sensor_col = [usize::MAX; SENSOR_COUNT];
         let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
@@ -170,7 +172,12 @@ impl GloveCsvReader {
     /// The next row (`Ok(None)` at the end of the file), or the error of that row.
     pub fn next_row(&mut self) -> Result<Option<GloveRow>, HandError> {
         let path = &self.path;
-        let err = |line: u64, column: &str, msg: String| HandError::Csv { path: path.clone(), line, column: column.to_string(), msg };
+        let err = |line: u64, column: &str, msg: String| HandError::Csv {
+            path: path.clone(),
+            line,
+            column: column.to_string(),
+            msg,
+        };
         let (line, rec) = match self.csv.next_record() {
             Ok(Some(r)) => r,
             Ok(None) => return Ok(None),
@@ -201,7 +208,9 @@ impl GloveCsvReader {
                         return Err(err(
                             line,
                             "pair",
-                            format!("`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"),
+                            format!(
+                            "`{s}` names no finger that pairs with the thumb (expected index, middle, ring or pinky)"
+                        ),
                         ))
                     }
                     Ok(f) => row.pair = Some(f),
@@ -296,7 +305,8 @@ mod tests {
             let text = [header(), zeros(), ["0"; 10].join(",")].join(eol);
             let e = read(&text).unwrap_err().to_string();
             assert!(e.contains("line 3,"), "{eol:?}: {e}");
-            let text = [format!("{},pair", header()), format!("{},index", zeros()), format!("{},elbow", zeros())].join(eol);
+            let text =
+                [format!("{},pair", header()), format!("{},index", zeros()), format!("{},elbow", zeros())].join(eol);
             let e = read(&text).unwrap_err().to_string();
             assert!(e.contains("line 3,") && e.contains("elbow"), "{eol:?}: {e}");
         }

@@ -96,7 +96,9 @@ impl FingerIk {
 /// The squared planar reach of the three phalanges with PIJ = 3γ, DIJ = 2γ (Eq. 4-31).
 #[inline]
 fn reach_sq(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
-    l1 * l1 + l2 * l2 + l3 * l3
+    l1 * l1
+        + l2 * l2
+        + l3 * l3
         + 2.0 * l1 * l2 * (3.0 * g).cos()
         + 2.0 * l1 * l3 * (5.0 * g).cos()
         + 2.0 * l2 * l3 * (2.0 * g).cos()
@@ -182,8 +184,8 @@ impl HandModel {
         }
         let g = solve_gamma(l1, l2, l3, r2, gmax);
         let (pij, dij) = (3.0 * g, 2.0 * g); // Eq. 4-34
-        // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
-        // taken here as the argument of the planar chain so that no acos loses precision.
+                                             // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
+                                             // taken here as the argument of the planar chain so that no acos loses precision.
         let cx = l1 + l2 * pij.cos() + l3 * (pij + dij).cos();
         let cy = l2 * pij.sin() + l3 * (pij + dij).sin();
         let mut mpj = alpha - cy.atan2(cx);

@@ -63,11 +63,7 @@ pub struct HandData {
 
 impl Default for HandData {
     fn default() -> Self {
-        HandData {
-            joints: HandJoints::default(),
-            thumb: [Frame::identity(); 5],
-            fingers: [[Frame::identity(); 5]; 4],
-        }
+        HandData { joints: HandJoints::default(), thumb: [Frame::identity(); 5], fingers: [[Frame::identity(); 5]; 4] }
     }
 }
 
@@ -167,10 +163,8 @@ impl HandModel {
         let (s_tw, c_tw) = j.mctwist.sin_cos();
         let (s_m, c_m) = j.mpj.sin_cos();
         // T(L2 x) · Rx(mctwist) · Rz(mpj)
-        let abd_mpj = along_x(
-            l[1],
-            Matrix3::new(c_m, -s_m, 0.0, s_m * c_tw, c_m * c_tw, -s_tw, s_m * s_tw, c_m * s_tw, c_tw),
-        );
+        let abd_mpj =
+            along_x(l[1], Matrix3::new(c_m, -s_m, 0.0, s_m * c_tw, c_m * c_tw, -s_tw, s_m * s_tw, c_m * s_tw, c_tw));
         let (s_i, c_i) = j.ij.sin_cos();
         let mpj_ij = along_x(l[2], rz(c_i, s_i));
         frames[0] = tr;
@@ -265,8 +259,13 @@ impl HandModel {
             None => {
                 use Sensor::*;
                 let j = self.thumb_joint_jacobian(data);
-                let (jtr, jabd, jtw, jmpj, jij) =
-                    (j.column(0).into_owned(), j.column(1).into_owned(), j.column(2).into_owned(), j.column(3).into_owned(), j.column(4).into_owned());
+                let (jtr, jabd, jtw, jmpj, jij) = (
+                    j.column(0).into_owned(),
+                    j.column(1).into_owned(),
+                    j.column(2).into_owned(),
+                    j.column(3).into_owned(),
+                    j.column(4).into_owned(),
+                );
                 let s_tr = record.get(ThumbRotation);
                 let s_abd = record.get(ThumbIndexAbduction);
                 let id = ParamId::thumb;

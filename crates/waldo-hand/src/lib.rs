@@ -26,10 +26,6 @@
 //! assert!((tip.x - (88.0 + 43.5 + 24.7 + 19.7)).abs() < 1e-12);
 //! ```
 
-// `!(x > 0.0)` is how a NaN is refused along with the out-of-range; index loops follow
-// the equations' subscripts.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
-
 pub mod error;
 pub mod finger;
 pub mod glove_csv;
@@ -46,6 +42,6 @@ pub use ik::{FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
 pub use kinematics::{pair_distances, Frame, HandData, HandModel, ParamColumns};
 pub use profile::{HandProfile, ParamId, ParamKind, PROFILE_FORMAT};
 pub use sensors::{
-    joints_from_sensors, sensors_from_joints, FingerJoints, GloveRecord, HandJoints, Sensor,
-    ThumbJoints, SENSOR_COUNT, SENSOR_NAMES,
+    joints_from_sensors, sensors_from_joints, FingerJoints, GloveRecord, HandJoints, Sensor, ThumbJoints, SENSOR_COUNT,
+    SENSOR_NAMES,
 };

@@ -235,8 +235,7 @@ impl HandProfile {
                 if v.is_null() {
                     continue;
                 }
-                check_shape(v, m.get(f.name()).expect("default finger"), f.name())
-                    .map_err(|e| e.in_file(path))?;
+                check_shape(v, m.get(f.name()).expect("default finger"), f.name()).map_err(|e| e.in_file(path))?;
                 merge(m.get_mut(f.name()).expect("default finger"), v);
             }
         }
@@ -256,8 +255,8 @@ impl HandProfile {
 
     /// Read and validate a profile file.
     pub fn read(path: &Path) -> Result<Self, HandError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
         Self::parse(&text, path)
     }
 
@@ -265,9 +264,7 @@ impl HandProfile {
     pub fn to_json_string(&self) -> String {
         let mut obj = serde_json::Map::new();
         obj.insert("format".into(), Value::String(PROFILE_FORMAT.into()));
-        let Value::Object(body) = serde_json::to_value(self).expect("profile serialises") else {
-            unreachable!()
-        };
+        let Value::Object(body) = serde_json::to_value(self).expect("profile serialises") else { unreachable!() };
         obj.extend(body);
         let mut s = serde_json::to_string_pretty(&Value::Object(obj)).expect("json");
         s.push('\n');
@@ -365,10 +362,7 @@ fn check_shape(v: &Value, default: &Value, field: &str) -> Result<(), HandError>
         }
         (Value::Array(d), Value::Array(a)) => {
             if a.len() != d.len() {
-                return Err(profile_err(
-                    field.into(),
-                    format!("must have {} entries, got {}", d.len(), a.len()),
-                ));
+                return Err(profile_err(field.into(), format!("must have {} entries, got {}", d.len(), a.len())));
             }
             for (i, (sub, dsub)) in a.iter().zip(d).enumerate() {
                 check_shape(sub, dsub, &format!("{field}[{i}]"))?;
@@ -550,21 +544,40 @@ impl ParamId {
     /// `thumb.cross.mctwist_tr` or `ring.lengths[2]`.
     pub fn field(self) -> String {
         const THUMB: [&str; THUMB_COUNT] = [
-            "offset.tr", "offset.mpj", "offset.ij", "offset.abd", "offset.mctwist",
-            "gain.tr", "gain.mpj", "gain.ij", "gain.abd",
-            "lengths[0]", "lengths[1]", "lengths[2]", "lengths[3]",
-            "cross.tr_abd", "cross.abd_tr", "cross.mctwist_abd", "cross.mctwist_tr",
+            "offset.tr",
+            "offset.mpj",
+            "offset.ij",
+            "offset.abd",
+            "offset.mctwist",
+            "gain.tr",
+            "gain.mpj",
+            "gain.ij",
+            "gain.abd",
+            "lengths[0]",
+            "lengths[1]",
+            "lengths[2]",
+            "lengths[3]",
+            "cross.tr_abd",
+            "cross.abd_tr",
+            "cross.mctwist_abd",
+            "cross.mctwist_tr",
         ];
         const FINGER: [&str; FINGER_COUNT] = [
-            "offset.mpj", "offset.pij", "offset.dij", "offset.abd",
-            "gain.mpj", "gain.pij", "gain.dij", "gain.abd",
-            "lengths[0]", "lengths[1]", "lengths[2]", "lengths[3]", "base_z",
+            "offset.mpj",
+            "offset.pij",
+            "offset.dij",
+            "offset.abd",
+            "gain.mpj",
+            "gain.pij",
+            "gain.dij",
+            "gain.abd",
+            "lengths[0]",
+            "lengths[1]",
+            "lengths[2]",
+            "lengths[3]",
+            "base_z",
         ];
-        let local = if self.0 < THUMB_COUNT {
-            THUMB[self.0]
-        } else {
-            FINGER[(self.0 - THUMB_COUNT) % FINGER_COUNT]
-        };
+        let local = if self.0 < THUMB_COUNT { THUMB[self.0] } else { FINGER[(self.0 - THUMB_COUNT) % FINGER_COUNT] };
         format!("{}.{}", self.digit().name(), local)
     }
 
@@ -623,10 +636,7 @@ mod tests {
 
     #[test]
     fn missing_fields_take_defaults() {
-        let p = HandProfile::from_json_str(
-            r#"{"format":"waldo-hand/1","middle":{"offset":{"pij":0.3}}}"#,
-        )
-        .unwrap();
+        let p = HandProfile::from_json_str(r#"{"format":"waldo-hand/1","middle":{"offset":{"pij":0.3}}}"#).unwrap();
         let mut want = HandProfile::default();
         want.middle.offset.pij = 0.3;
         assert_eq!(p, want);
@@ -676,8 +686,10 @@ mod tests {
     fn zero_lengths_are_allowed_negative_ones_refused() {
         // Spec §5 refuses only negative lengths: 0 and -0.0 are lengths of nothing.
         for zero in ["0", "-0.0", "0e0"] {
-            let p = HandProfile::from_json_str(&format!(r#"{{"format":"waldo-hand/1","ring":{{"lengths":[88,43.5,{zero},19.7]}}}}"#))
-                .unwrap();
+            let p = HandProfile::from_json_str(&format!(
+                r#"{{"format":"waldo-hand/1","ring":{{"lengths":[88,43.5,{zero},19.7]}}}}"#
+            ))
+            .unwrap();
             assert_eq!(p.ring.lengths[2], 0.0);
             assert!(p.ring.lengths[2].is_sign_positive(), "-0.0 reads as 0");
             assert_eq!(HandProfile::from_json_str(&p.to_json_string()).unwrap(), p);

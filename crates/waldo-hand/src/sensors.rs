@@ -273,14 +273,8 @@ pub fn sensors_from_joints(
     let middle_abd = j.fingers[1].abd;
     let index_abd = j.fingers[0].abd;
     s.set(PinkyRingAbduction, inv(ring_abd, p.ring.offset.abd, p.ring.gain.abd, NAMES[2][3])?);
-    s.set(
-        RingMiddleAbduction,
-        inv(middle_abd - ring_abd, p.middle.offset.abd, p.middle.gain.abd, NAMES[1][3])?,
-    );
-    s.set(
-        MiddleIndexAbduction,
-        inv(index_abd - middle_abd, p.index.offset.abd, p.index.gain.abd, NAMES[0][3])?,
-    );
+    s.set(RingMiddleAbduction, inv(middle_abd - ring_abd, p.middle.offset.abd, p.middle.gain.abd, NAMES[1][3])?);
+    s.set(MiddleIndexAbduction, inv(index_abd - middle_abd, p.index.offset.abd, p.index.gain.abd, NAMES[0][3])?);
     s.set(PalmArch, unused[0]);
     s.set(WristPitch, unused[1]);
     s.set(WristYaw, unused[2]);
@@ -293,12 +287,7 @@ mod tests {
 
     fn some_profile() -> HandProfile {
         let mut p = HandProfile::default();
-        p.thumb.cross = crate::profile::ThumbCross {
-            tr_abd: 0.11,
-            abd_tr: -0.07,
-            mctwist_abd: 0.3,
-            mctwist_tr: -0.2,
-        };
+        p.thumb.cross = crate::profile::ThumbCross { tr_abd: 0.11, abd_tr: -0.07, mctwist_abd: 0.3, mctwist_tr: -0.2 };
         p.middle.offset.abd = -0.05;
         p.ring.gain.abd = 0.9;
         p

@@ -125,7 +125,11 @@ impl CsvRecords {
             Ok(h) => h.clone(),
             Err(e) => {
                 let line = e.position().map_or(1, |p| lines.record_line(&bytes, p.byte())).max(1);
-                return Err(CsvProblem { line, column: "(header)".into(), msg: format!("cannot read the header: {}", csv_error_message(&e)) });
+                return Err(CsvProblem {
+                    line,
+                    column: "(header)".into(),
+                    msg: format!("cannot read the header: {}", csv_error_message(&e)),
+                });
             }
         };
         let header_line = headers.position().map_or(1, |p| lines.record_line(&bytes, p.byte())).max(1);
@@ -159,7 +163,11 @@ impl CsvRecords {
                 Err(e) => {
                     let at = e.position().map_or_else(|| self.reader.position().byte(), |p| p.byte());
                     let line = self.lines.record_line(&self.bytes, at);
-                    return Err(CsvProblem { line, column: "(row)".into(), msg: format!("malformed CSV: {}", csv_error_message(&e)) });
+                    return Err(CsvProblem {
+                        line,
+                        column: "(row)".into(),
+                        msg: format!("malformed CSV: {}", csv_error_message(&e)),
+                    });
                 }
             }
             let at = self.record.position().map_or_else(|| self.reader.position().byte(), |p| p.byte());
@@ -170,10 +178,18 @@ impl CsvRecords {
             let (n, n_cols) = (self.record.len(), self.headers.len());
             if n < n_cols {
                 let missing = self.headers.get(n).unwrap_or("?");
-                return Err(CsvProblem { line, column: missing.to_string(), msg: format!("the row has {n} fields, the header {n_cols}") });
+                return Err(CsvProblem {
+                    line,
+                    column: missing.to_string(),
+                    msg: format!("the row has {n} fields, the header {n_cols}"),
+                });
             }
             if n > n_cols && self.record.iter().skip(n_cols).any(|f| !f.is_empty()) {
-                return Err(CsvProblem { line, column: "(row)".into(), msg: format!("the row has {n} fields, more than the header's {n_cols}") });
+                return Err(CsvProblem {
+                    line,
+                    column: "(row)".into(),
+                    msg: format!("the row has {n} fields, more than the header's {n_cols}"),
+                });
             }
             return Ok(Some((line, &self.record)));
         }
@@ -279,12 +295,9 @@ mod tests {
 
     #[test]
     fn lines_under_every_ending() {
-        for (text, want) in [
-            ("a\nb\nc", [1, 2, 3]),
-            ("a\r\nb\r\nc", [1, 2, 3]),
-            ("a\rb\rc", [1, 2, 3]),
-            ("a\r\nb\rc\n", [1, 2, 3]),
-        ] {
+        for (text, want) in
+            [("a\nb\nc", [1, 2, 3]), ("a\r\nb\r\nc", [1, 2, 3]), ("a\rb\rc", [1, 2, 3]), ("a\r\nb\rc\n", [1, 2, 3])]
+        {
             let b = text.as_bytes();
             let idx = LineIndex::new(b);
             for (k, ch) in ["a", "b", "c"].iter().enumerate() {

@@ -1,12 +1,11 @@
-#![allow(clippy::needless_range_loop)]
 //! Forward kinematics, Jacobians and inverse kinematics against independent references:
 //! closed-form poses, central finite differences, and FK(IK(x)) = x.
 
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use waldo_hand::{
-    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId,
-    ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
+    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions,
+    ThumbJoints, SENSOR_COUNT,
 };
 
 /// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
@@ -260,7 +259,9 @@ fn unreachable_and_degenerate_targets() {
     assert!(sol.degenerate);
     assert_eq!(sol.joints.abd, 0.25);
     assert!(m.finger_ik(Finger::Index, &Point3::new(f64::NAN, 0.0, 0.0), 0.0).is_err());
-    assert!(m.thumb_ik(&Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d).is_err());
+    assert!(m
+        .thumb_ik(&Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d)
+        .is_err());
 }
 
 /// A case the property above once drew: the middle finger, its phalanges lengthened,

@@ -129,7 +129,10 @@ impl RobotTipFrames {
             let m = f.mid_range();
             [m[0], m[1]]
         };
-        Ok(RobotTipFrames { mid: [mid(&robot.fingers[0]), mid(&robot.fingers[1])], fingers: [robot.fingers[0].clone(), robot.fingers[1].clone()] })
+        Ok(RobotTipFrames {
+            mid: [mid(&robot.fingers[0]), mid(&robot.fingers[1])],
+            fingers: [robot.fingers[0].clone(), robot.fingers[1].clone()],
+        })
     }
 }
 
@@ -158,7 +161,13 @@ pub fn execute(program: &Program, robot: &RobotModel, radius: f64, start: Pose2)
 }
 
 /// [`execute`] with the physical figures given.
-pub fn execute_with(program: &Program, robot: &RobotModel, radius: f64, start: Pose2, opts: &ExecuteOptions) -> Result<Execution, ExecuteError> {
+pub fn execute_with(
+    program: &Program,
+    robot: &RobotModel,
+    radius: f64,
+    start: Pose2,
+    opts: &ExecuteOptions,
+) -> Result<Execution, ExecuteError> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(ExecuteError::Radius(radius));
     }
@@ -176,7 +185,11 @@ pub fn execute_with(program: &Program, robot: &RobotModel, radius: f64, start: P
     };
     // The robot's fingertips are where its joints put them: no glove filter, and no
     // first-record offsets to remove (those are a calibrated human hand's).
-    let options = TrackOptions { fingers: [true, true, false, false, false], compensate_offsets: false, ..TrackOptions::default() };
+    let options = TrackOptions {
+        fingers: [true, true, false, false, false],
+        compensate_offsets: false,
+        ..TrackOptions::default()
+    };
     let model = TrackModel::with_tip_frames(scene, options, Arc::new(frames));
     let mut state = TrackState::new(&model);
     // The digits that take no part stay far from the object.
@@ -198,7 +211,11 @@ pub fn execute_with(program: &Program, robot: &RobotModel, radius: f64, start: P
             tips[k] = Point3::new(p.x, p.y, 0.0);
             off += f.dof();
         }
-        step_commanded(&model, &mut state, &tips).map_err(|e| ExecuteError::Step { sample: i, t: s.t, why: e.to_string() })?;
+        step_commanded(&model, &mut state, &tips).map_err(|e| ExecuteError::Step {
+            sample: i,
+            t: s.t,
+            why: e.to_string(),
+        })?;
         let rec = state.record();
         if !(rec.pushing[0] && rec.pushing[1]) {
             run.dropped_at = Some(s.t);

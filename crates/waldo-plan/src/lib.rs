@@ -13,14 +13,12 @@
 //!   (`waldo_track`, driven by the robot's fingertips), compared with the
 //!   demonstration; dropped grasps and slides are noticed.
 
-// `!(x > 0.0)` is how a NaN is refused along with the out-of-range; index loops follow
-// the equations' subscripts.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
-
 pub mod execute;
 pub mod planner;
 pub mod program;
 
-pub use execute::{compare, execute, execute_with, ExecuteError, ExecuteOptions, Execution, Reproduction, RobotTipFrames};
+pub use execute::{
+    compare, execute, execute_with, ExecuteError, ExecuteOptions, Execution, Reproduction, RobotTipFrames,
+};
 pub use planner::{plan, Demonstration, Deviation, Plan, PlanError, PlanOptions, PlaneMapping, Pose2, Priority};
 pub use program::{Event, EventKind, Program, ProgramError, ProgramObject, Sample, PROGRAM_FORMAT};

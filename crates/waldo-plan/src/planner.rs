@@ -293,7 +293,10 @@ pub fn plan(demo: &Demonstration, robot: &RobotModel, opts: &PlanOptions) -> Res
     }
     if robot.fingers.iter().any(|f| f.dof() != 2) {
         // The three-joint explorer needs the fixed-contact mode; not in this first planner.
-        return Err(PlanError::FingerCount(format!("{} (two joints per finger expected)", robot.name), robot.fingers.len()));
+        return Err(PlanError::FingerCount(
+            format!("{} (two joints per finger expected)", robot.name),
+            robot.fingers.len(),
+        ));
     }
 
     // Step 2: the plane.
@@ -305,7 +308,8 @@ pub fn plan(demo: &Demonstration, robot: &RobotModel, opts: &PlanOptions) -> Res
         Some(s) => s,
         None => place(&hand, &demo2)?,
     };
-    let demo_pose: Vec<Pose2> = demo2.iter().map(|p| Pose2 { x: start.x + p.x, y: start.y + p.y, theta: p.theta }).collect();
+    let demo_pose: Vec<Pose2> =
+        demo2.iter().map(|p| Pose2 { x: start.x + p.x, y: start.y + p.y, theta: p.theta }).collect();
 
     // Initial contacts: the first finger on the object's −x side, the second on +x.
     let mut prev_q: [Vec<f64>; 2] = [hand.fingers[0].mid_range(), hand.fingers[1].mid_range()];
@@ -341,7 +345,8 @@ pub fn plan(demo: &Demonstration, robot: &RobotModel, opts: &PlanOptions) -> Res
             }
             Some((cons, out))
         };
-        let feasible = |pose: Pose2| matches!(eval(pose, &states, &prev_q), Some((c, _)) if c.iter().all(|v| *v <= -SAFE));
+        let feasible =
+            |pose: Pose2| matches!(eval(pose, &states, &prev_q), Some((c, _)) if c.iter().all(|v| *v <= -SAFE));
         let mut pose = *want;
         if !feasible(pose) {
             // `last` is feasible (it was planned so, and rolling is holonomic), so the
@@ -437,7 +442,8 @@ fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
     }
     let normal = if cov.trace() > 1e-10 {
         let eig = SymmetricEigen::new(cov);
-        let (imax, _) = eig.eigenvalues.iter().enumerate().fold((0, f64::MIN), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
+        let (imax, _) =
+            eig.eigenvalues.iter().enumerate().fold((0, f64::MIN), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
         eig.eigenvectors.column(imax).into_owned()
     } else {
         // No rotation: the plane of the translation (smallest spread is the normal), or
@@ -450,7 +456,8 @@ fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
         }
         if c.trace() > 1e-10 {
             let eig = SymmetricEigen::new(c);
-            let (imin, _) = eig.eigenvalues.iter().enumerate().fold((0, f64::MAX), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
+            let (imin, _) =
+                eig.eigenvalues.iter().enumerate().fold((0, f64::MAX), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
             eig.eigenvectors.column(imin).into_owned()
         } else {
             Vector3::y()
@@ -494,12 +501,7 @@ fn place(hand: &Hand, demo: &[Pose2]) -> Result<Point2<f64>, PlanError> {
     let reach = f[0].links.iter().sum::<f64>().max(f[1].links.iter().sum());
     let stride = (demo.len() / 60).max(1);
     let margin_of = |k: usize, q: &[f64]| -> f64 {
-        hand.fingers[k]
-            .joints
-            .iter()
-            .zip(q)
-            .map(|(j, v)| (v - j.min).min(j.max - v))
-            .fold(f64::INFINITY, f64::min)
+        hand.fingers[k].joints.iter().zip(q).map(|(j, v)| (v - j.min).min(j.max - v)).fold(f64::INFINITY, f64::min)
     };
     // The start itself must be feasible, even where the motion later is not.
     let first_ok = |s: Point2<f64>| {
@@ -567,7 +569,13 @@ const SAFE: f64 = 1e-6;
 /// distance subject to the margins linearised by finite differences (the QP solved by
 /// enumerating active sets of up to three margins, as there are three unknowns), then
 /// backtracks until the true margins hold.
-fn nearest_feasible(want: Pose2, last: Pose2, w: &Priority, radius: f64, cons: &dyn Fn(Pose2) -> Option<[f64; CONS]>) -> Pose2 {
+fn nearest_feasible(
+    want: Pose2,
+    last: Pose2,
+    w: &Priority,
+    radius: f64,
+    cons: &dyn Fn(Pose2) -> Option<[f64; CONS]>,
+) -> Pose2 {
     let wd = Vector3::new(w.x.max(0.0), w.y.max(0.0), w.rot.max(0.0) * radius * radius).map(|v| v + 1e-9);
     let objective = |p: Pose2| {
         wd[0] * (p.x - want.x).powi(2) + wd[1] * (p.y - want.y).powi(2) + wd[2] * wrap(p.theta - want.theta).powi(2)
@@ -661,7 +669,8 @@ fn sqp_from(
             if (0..m).any(|r| sol[3 + r] < -1e-12) {
                 return; // a multiplier of the wrong sign: not this active set
             }
-            let lin_ok = (0..CONS).all(|j| g[j] + a[j][0] * d[0] + a[j][1] * d[1] + a[j][2] * d[2] <= 1e-9 || !near.contains(&j));
+            let lin_ok = (0..CONS)
+                .all(|j| g[j] + a[j][0] * d[0] + a[j][1] * d[1] + a[j][2] * d[2] <= 1e-9 || !near.contains(&j));
             if !lin_ok {
                 return;
             }

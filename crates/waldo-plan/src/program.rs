@@ -135,7 +135,11 @@ impl Program {
             }
             for (name, path) in [("planned", &o.planned), ("demonstrated", &o.demonstrated)] {
                 if path.len() != self.samples.len() {
-                    return bad(format!("field `object.{name}`: {} poses for {} samples", path.len(), self.samples.len()));
+                    return bad(format!(
+                        "field `object.{name}`: {} poses for {} samples",
+                        path.len(),
+                        self.samples.len()
+                    ));
                 }
                 if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
                     return bad(format!("object.{name}[{i}]: not finite"));
@@ -157,8 +161,10 @@ impl Program {
     /// Read and validate a program file against a robot model.
     pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
-        let p: Program = serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
+        let p: Program = serde_json::from_str(waldo_hand::text::strip_bom(&text))
+            .map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
         p.validate(robot, &file)?;
         Ok(p)
     }

@@ -56,8 +56,12 @@ fn priority_weights_choose_which_axes_are_kept() {
     let robot = RobotModel::dexter();
     // Far more rotation than the fingers can roll through, with a translation.
     let demo = sphere_demo(1.4, 15.0, 4.0);
-    let keep_rot = plan(&demo, &robot, &PlanOptions { priority: Priority { x: 1.0, y: 1.0, rot: 100.0 }, ..Default::default() }).unwrap();
-    let keep_pos = plan(&demo, &robot, &PlanOptions { priority: Priority { x: 100.0, y: 100.0, rot: 1.0 }, ..Default::default() }).unwrap();
+    let keep_rot =
+        plan(&demo, &robot, &PlanOptions { priority: Priority { x: 1.0, y: 1.0, rot: 100.0 }, ..Default::default() })
+            .unwrap();
+    let keep_pos =
+        plan(&demo, &robot, &PlanOptions { priority: Priority { x: 100.0, y: 100.0, rot: 1.0 }, ..Default::default() })
+            .unwrap();
     for p in [&keep_rot, &keep_pos] {
         assert!(p.deviation.frames_deviating > 0, "the demonstration must leave the workspace");
         p.program.validate(&robot, "plan").unwrap();
@@ -108,9 +112,18 @@ fn the_run_is_the_trackers_object_model_and_notices_slides() {
     // the grip force is the impedance times the squeeze, inside Dexter's 5 N.
     let run = execute(&p.program, &robot, demo.radius, p.planned[0]).unwrap();
     assert_eq!(run.slides, 0);
-    assert!(run.max_out_of_plane_mm < 1e-9 && run.max_tilt_rad < 1e-9, "{} mm, {} rad", run.max_out_of_plane_mm, run.max_tilt_rad);
+    assert!(
+        run.max_out_of_plane_mm < 1e-9 && run.max_tilt_rad < 1e-9,
+        "{} mm, {} rad",
+        run.max_out_of_plane_mm,
+        run.max_tilt_rad
+    );
     let k = waldo_plan::ExecuteOptions::default().stiffness;
-    assert!((run.max_force_n - k * p.program.squeeze_mm).abs() < 0.05 * k * p.program.squeeze_mm, "{}", run.max_force_n);
+    assert!(
+        (run.max_force_n - k * p.program.squeeze_mm).abs() < 0.05 * k * p.program.squeeze_mm,
+        "{}",
+        run.max_force_n
+    );
     assert!(run.max_force_n <= robot.force_max_n);
     // Nearly frictionless pads: the contacts leave the friction cone once the rolling
     // turns them off the line through the centre, and the run says so.

@@ -161,7 +161,8 @@ mod tests {
 
     #[test]
     fn ticks_cover_and_are_nice() {
-        for (lo, hi) in [(0.0, 1.0), (-3.2, 17.9), (0.001, 0.0047), (1e6, 3.3e6), (-0.2, -0.1), (5.0, 5.0), (0.0, 0.0)] {
+        for (lo, hi) in [(0.0, 1.0), (-3.2, 17.9), (0.001, 0.0047), (1e6, 3.3e6), (-0.2, -0.1), (5.0, 5.0), (0.0, 0.0)]
+        {
             let t = cover(lo, hi);
             assert!(t.lo() <= lo && t.hi() >= hi, "{lo}..{hi}: {:?}", t);
             assert!(t.values.len() >= 2 && t.values.len() <= 10, "{lo}..{hi}: {:?}", t);

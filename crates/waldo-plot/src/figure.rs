@@ -13,10 +13,8 @@ use crate::axis::{ticks, Range, Scale, Ticks};
 use crate::svg::{escape, Anchor, Canvas, Svg};
 
 /// Ten distinguishable colours (the common "tab10" set); [`Style::color`] picks by index.
-pub const PALETTE: [&str; 10] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
-    "#17becf",
-];
+pub const PALETTE: [&str; 10] =
+    ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
 
 /// How a series is drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,7 +50,11 @@ impl Style {
 
     fn stroke(&self) -> String {
         let dash = if self.dashed { r#" stroke-dasharray="6 4""# } else { "" };
-        format!(r#"stroke="{}" stroke-width="{}"{dash} stroke-linejoin="round""#, escape(&self.color), crate::svg::px(self.width))
+        format!(
+            r#"stroke="{}" stroke-width="{}"{dash} stroke-linejoin="round""#,
+            escape(&self.color),
+            crate::svg::px(self.width)
+        )
     }
 }
 
@@ -83,7 +85,9 @@ impl Series {
     /// Whether the series has anything to draw (legends list only those).
     pub fn has_data(&self) -> bool {
         match self {
-            Series::Line { points, .. } => points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).nth(1).is_some(),
+            Series::Line { points, .. } => {
+                points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).nth(1).is_some()
+            }
             Series::Points { points, .. } => points.iter().any(|(x, y)| x.is_finite() && y.is_finite()),
             Series::Bars { values, .. } => values.iter().any(|v| v.is_finite()),
         }
@@ -259,7 +263,8 @@ fn data_ranges(p: &Panel) -> (Range, Range) {
                         continue;
                     }
                     xr.add(x);
-                    let e = y_err.as_ref().and_then(|e| e.get(i)).copied().filter(|e| e.is_finite()).unwrap_or(0.0).abs();
+                    let e =
+                        y_err.as_ref().and_then(|e| e.get(i)).copied().filter(|e| e.is_finite()).unwrap_or(0.0).abs();
                     yr.add(y - e);
                     yr.add(y + e);
                 }
@@ -369,7 +374,15 @@ fn draw_panel(c: &mut Canvas, p: &Panel, k: usize, x0: f64, y0: f64, w: f64, h: 
         let y = sy.map(rf.y);
         c.line(l, y, r, y, &rf.style.stroke());
         if !rf.label.is_empty() {
-            c.text(l + 4.0, y - 3.0, &rf.label, FONT - 3.0, Anchor::Start, 0.0, &format!(r#"fill="{}""#, escape(&rf.style.color)));
+            c.text(
+                l + 4.0,
+                y - 3.0,
+                &rf.label,
+                FONT - 3.0,
+                Anchor::Start,
+                0.0,
+                &format!(r#"fill="{}""#, escape(&rf.style.color)),
+            );
         }
     }
     let bar_series: Vec<usize> =
@@ -394,14 +407,21 @@ fn draw_panel(c: &mut Canvas, p: &Panel, k: usize, x0: f64, y0: f64, w: f64, h: 
                         continue;
                     }
                     let (px_, py_) = (sx.map(x), sy.map(y));
-                    if let Some(e) = y_err.as_ref().and_then(|e| e.get(i)).copied().filter(|e| e.is_finite() && *e != 0.0) {
+                    if let Some(e) =
+                        y_err.as_ref().and_then(|e| e.get(i)).copied().filter(|e| e.is_finite() && *e != 0.0)
+                    {
                         let (ya, yb) = (sy.map(y - e.abs()), sy.map(y + e.abs()));
                         let st = format!(r#"stroke="{}" stroke-width="1.2""#, escape(&style.color));
                         c.line(px_, ya, px_, yb, &st);
                         c.line(px_ - 4.0, ya, px_ + 4.0, ya, &st);
                         c.line(px_ - 4.0, yb, px_ + 4.0, yb, &st);
                     }
-                    c.circle(px_, py_, style.marker, &format!(r#"fill="{}" stroke="white" stroke-width="0.6""#, escape(&style.color)));
+                    c.circle(
+                        px_,
+                        py_,
+                        style.marker,
+                        &format!(r#"fill="{}" stroke="white" stroke-width="0.6""#, escape(&style.color)),
+                    );
                 }
             }
             Series::Bars { values, style, .. } => {
@@ -442,7 +462,9 @@ fn draw_panel(c: &mut Canvas, p: &Panel, k: usize, x0: f64, y0: f64, w: f64, h: 
         let st = s.style();
         match s {
             Series::Line { .. } => c.line(lx + 6.0, y - 4.0, lx + 26.0, y - 4.0, &st.stroke()),
-            Series::Points { .. } => c.circle(lx + 16.0, y - 4.0, st.marker, &format!(r#"fill="{}""#, escape(&st.color))),
+            Series::Points { .. } => {
+                c.circle(lx + 16.0, y - 4.0, st.marker, &format!(r#"fill="{}""#, escape(&st.color)))
+            }
             Series::Bars { .. } => c.rect(lx + 8.0, y - 9.0, 16.0, 9.0, &format!(r#"fill="{}""#, escape(&st.color))),
         }
         c.text(lx + 31.0, y, s.label(), FONT - 1.0, Anchor::Start, 0.0, r##"fill="#222""##);

@@ -24,10 +24,6 @@
 //! assert!(svg.as_str().starts_with("<?xml"));
 //! ```
 
-// `!(x > 0.0)` is how a NaN is refused along with the out-of-range; index loops follow
-// the equations' subscripts.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
-
 pub mod axis;
 pub mod error;
 pub mod figure;
@@ -37,7 +33,8 @@ pub mod svg;
 pub use error::PlotError;
 pub use figure::{Figure, LegendAt, Panel, Reference, Series, Style, PALETTE};
 pub use stages::{
-    calibration_plot, robot_reproduction_plot, rotation_angle_between, rotation_vector, separation_plot, trajectory_errors,
-    trajectory_plot, Channel, ClosureRow, Deviations, FingerPath, PoseSample, RodPoint, SeparationSeries, TrajectoryErrors,
+    calibration_plot, robot_reproduction_plot, rotation_angle_between, rotation_vector, separation_plot,
+    trajectory_errors, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath, PoseSample, RodPoint,
+    SeparationSeries, TrajectoryErrors,
 };
 pub use svg::Svg;

@@ -135,10 +135,15 @@ pub fn trajectory_plot(title: &str, tracked: &[PoseSample], truth: &[PoseSample]
     let mut fig = Figure::new(title, 2).panel_size(470.0, 230.0);
     for k in 0..6 {
         let (pos, a) = (k % 2 == 0, k / 2);
-        let (name, unit) = if pos { (format!("centre {}", axes[a]), "mm") } else { (format!("rotation about {}", axes[a]), "rad") };
+        let (name, unit) =
+            if pos { (format!("centre {}", axes[a]), "mm") } else { (format!("rotation about {}", axes[a]), "rad") };
         let err = errors.map(|e| if pos { e.rms_mm[a] } else { f64::NAN }).unwrap_or(f64::NAN);
         let ptitle = if err.is_finite() { format!("{name}: {}", fmt_err(err, unit)) } else { name.clone() };
-        let mut p = Panel::new(&ptitle, "t (s)", &format!("{} ({unit})", if pos { axes[a].to_string() } else { format!("r{}", axes[a]) }));
+        let mut p = Panel::new(
+            &ptitle,
+            "t (s)",
+            &format!("{} ({unit})", if pos { axes[a].to_string() } else { format!("r{}", axes[a]) }),
+        );
         let series = |samples: &[PoseSample]| -> Vec<(f64, f64)> {
             samples.iter().map(|s| (s.t, if pos { s.position[a] } else { rotvec(s)[a] })).collect()
         };
@@ -246,10 +251,16 @@ pub struct SeparationSeries {
 /// series per calibration (e.g. full and offsets-only), error bars of one standard
 /// deviation, each series' regression line through the origin, and the ideal y = x.
 pub fn separation_plot(title: &str, series: &[SeparationSeries]) -> Svg {
-    let mut p = Panel::new("calculated vs actual finger separation", "actual separation (mm)", "calculated separation (mm)");
-    let max_known = series.iter().flat_map(|s| s.rods.iter().map(|r| r.known_mm)).filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+    let mut p =
+        Panel::new("calculated vs actual finger separation", "actual separation (mm)", "calculated separation (mm)");
+    let max_known =
+        series.iter().flat_map(|s| s.rods.iter().map(|r| r.known_mm)).filter(|v| v.is_finite()).fold(0.0f64, f64::max);
     let top = if max_known > 0.0 { max_known * 1.1 } else { 1.0 };
-    p.series.push(Series::line("ideal (calculated = actual)", vec![(0.0, 0.0), (top, top)], Style::named("#999").dashed().width(1.0)));
+    p.series.push(Series::line(
+        "ideal (calculated = actual)",
+        vec![(0.0, 0.0), (top, top)],
+        Style::named("#999").dashed().width(1.0),
+    ));
     for (k, s) in series.iter().enumerate() {
         let pts = s.rods.iter().map(|r| (r.known_mm, r.mean_mm)).collect();
         let err = s.rods.iter().map(|r| r.sd_mm).collect();
@@ -257,7 +268,11 @@ pub fn separation_plot(title: &str, series: &[SeparationSeries]) -> Svg {
         st.marker = 3.5;
         p.series.push(Series::points_with_errors(&s.label, pts, err, st));
         if let Some(slope) = s.slope.filter(|v| v.is_finite()) {
-            p.series.push(Series::line(&format!("fit: {slope:.3} × actual"), vec![(0.0, 0.0), (top, slope * top)], Style::color(k).width(1.2)));
+            p.series.push(Series::line(
+                &format!("fit: {slope:.3} × actual"),
+                vec![(0.0, 0.0), (top, slope * top)],
+                Style::color(k).width(1.2),
+            ));
         }
     }
     p.x_include = vec![0.0];
@@ -291,7 +306,9 @@ pub struct Channel {
 }
 
 fn rms_between(a: &[(f64, f64)], b: &[(f64, f64)]) -> Option<f64> {
-    (a.len() == b.len() && !a.is_empty()).then(|| rms(a.iter().zip(b).map(|(x, y)| x.1 - y.1))).filter(|v| v.is_finite())
+    (a.len() == b.len() && !a.is_empty())
+        .then(|| rms(a.iter().zip(b).map(|(x, y)| x.1 - y.1)))
+        .filter(|v| v.is_finite())
 }
 
 /// The robot's reproduction: fingertip paths in its plane (equal scales), then one
@@ -303,7 +320,11 @@ pub fn robot_reproduction_plot(title: &str, paths: &[FingerPath], channels: &[Ch
     let mut p = Panel::new("fingertip paths", "x (mm)", "y (mm)");
     p.equal_aspect = true;
     for (k, f) in paths.iter().enumerate() {
-        p.series.push(Series::line(&format!("{} planned", f.finger), f.planned.clone(), Style::color(k).width(1.2).dashed()));
+        p.series.push(Series::line(
+            &format!("{} planned", f.finger),
+            f.planned.clone(),
+            Style::color(k).width(1.2).dashed(),
+        ));
         p.series.push(Series::line(&format!("{} executed", f.finger), f.executed.clone(), Style::color(k).width(1.8)));
     }
     fig.panels.push(p);
@@ -352,8 +373,9 @@ mod tests {
 
     #[test]
     fn errors_of_identical_trajectories_are_zero() {
-        let s: Vec<PoseSample> =
-            (0..10).map(|i| PoseSample { t: i as f64, position: [i as f64, 0.0, 1.0], quaternion: [1.0, 0.0, 0.0, 0.0] }).collect();
+        let s: Vec<PoseSample> = (0..10)
+            .map(|i| PoseSample { t: i as f64, position: [i as f64, 0.0, 1.0], quaternion: [1.0, 0.0, 0.0, 0.0] })
+            .collect();
         let e = trajectory_errors(&s, &s).unwrap();
         assert_eq!(e.rms_all_mm, 0.0);
         assert!(e.rms_rad.abs() < 1e-12);

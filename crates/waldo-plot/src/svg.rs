@@ -125,14 +125,8 @@ impl Canvas {
     }
 
     pub fn line(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, style: &str) {
-        let _ = writeln!(
-            self.body,
-            r#"<line x1="{}" y1="{}" x2="{}" y2="{}" {style}/>"#,
-            px(x0),
-            px(y0),
-            px(x1),
-            px(y1)
-        );
+        let _ =
+            writeln!(self.body, r#"<line x1="{}" y1="{}" x2="{}" y2="{}" {style}/>"#, px(x0), px(y0), px(x1), px(y1));
     }
 
     /// A polyline through pixel points (nothing for fewer than two).
@@ -202,7 +196,8 @@ impl Canvas {
             h = px(self.height)
         );
         let _ = writeln!(s, "<title>{}</title>", escape(title));
-        let _ = writeln!(s, r#"<rect x="0" y="0" width="{}" height="{}" fill="white"/>"#, px(self.width), px(self.height));
+        let _ =
+            writeln!(s, r#"<rect x="0" y="0" width="{}" height="{}" fill="white"/>"#, px(self.width), px(self.height));
         s.push_str(&self.body);
         s.push_str("</svg>\n");
         Svg(s)

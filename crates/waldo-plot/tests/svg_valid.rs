@@ -26,12 +26,18 @@ fn check(svg: &Svg) -> Checked {
     for n in doc.descendants().filter(|n| n.has_tag_name("clipPath")) {
         let r = n.children().find(|c| c.has_tag_name("rect")).expect("clip rect");
         let g = |a: &str| r.attribute(a).unwrap().parse::<f64>().unwrap();
-        clips.insert(n.attribute("id").unwrap().to_string(), (g("x"), g("y"), g("x") + g("width"), g("y") + g("height")));
+        clips.insert(
+            n.attribute("id").unwrap().to_string(),
+            (g("x"), g("y"), g("x") + g("width"), g("y") + g("height")),
+        );
     }
     // Every numeric attribute is finite.
     for n in doc.descendants().filter(|n| n.is_element()) {
         for a in n.attributes() {
-            if matches!(a.name(), "x" | "y" | "x1" | "y1" | "x2" | "y2" | "cx" | "cy" | "r" | "width" | "height" | "points") {
+            if matches!(
+                a.name(),
+                "x" | "y" | "x1" | "y1" | "x2" | "y2" | "cx" | "cy" | "r" | "width" | "height" | "points"
+            ) {
                 for v in numbers(a.value()) {
                     assert!(v.is_finite(), "{}={}", a.name(), a.value());
                 }
@@ -54,7 +60,8 @@ fn check(svg: &Svg) -> Checked {
                     marks += 1;
                 }
                 "circle" => {
-                    let (x, y) = (m.attribute("cx").unwrap().parse().unwrap(), m.attribute("cy").unwrap().parse().unwrap());
+                    let (x, y) =
+                        (m.attribute("cx").unwrap().parse().unwrap(), m.attribute("cy").unwrap().parse().unwrap());
                     assert!(inside(x, y), "marker ({x}, {y}) outside");
                     marks += 1;
                 }
@@ -67,18 +74,24 @@ fn check(svg: &Svg) -> Checked {
             }
         }
     }
-    let texts = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).map(str::to_string).collect();
+    let texts =
+        doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).map(str::to_string).collect();
     Checked { marks, texts }
 }
 
 fn pose(t: f64, x: f64, ry: f64) -> PoseSample {
     let h = ry / 2.0;
-    PoseSample { t, position: [x, 45.0 + 0.1 * t, -10.0 + 5.0 * (t * 0.7).sin()], quaternion: [h.cos(), 0.0, h.sin(), 0.0] }
+    PoseSample {
+        t,
+        position: [x, 45.0 + 0.1 * t, -10.0 + 5.0 * (t * 0.7).sin()],
+        quaternion: [h.cos(), 0.0, h.sin(), 0.0],
+    }
 }
 
 #[test]
 fn trajectory_plot_is_valid_and_reports_errors() {
-    let truth: Vec<_> = (0..300).map(|i| i as f64 / 100.0).map(|t| pose(t, 60.0 + 10.0 * t.sin(), 0.3 * t.sin())).collect();
+    let truth: Vec<_> =
+        (0..300).map(|i| i as f64 / 100.0).map(|t| pose(t, 60.0 + 10.0 * t.sin(), 0.3 * t.sin())).collect();
     let tracked: Vec<_> = truth.iter().map(|s| pose(s.t, s.position[0] + 1.0, 0.3 * s.t.sin() + 0.02)).collect();
     let c = check(&trajectory_plot("Figure 6-7", &tracked, &truth));
     assert_eq!(c.marks, 12, "two lines in each of six panels");
@@ -92,12 +105,21 @@ fn trajectory_plot_is_valid_and_reports_errors() {
 #[test]
 fn calibration_plot_is_valid() {
     let rows: Vec<ClosureRow> = (0..240)
-        .map(|i| ClosureRow { pair: ["index", "middle", "ring"][i / 80].into(), closure_mm: 2.0 + (i as f64 * 0.37).sin() })
+        .map(|i| ClosureRow {
+            pair: ["index", "middle", "ring"][i / 80].into(),
+            closure_mm: 2.0 + (i as f64 * 0.37).sin(),
+        })
         .collect();
     let params: Vec<String> = (0..40).map(|i| format!("thumb.gain.p{i}")).collect();
     let devs = vec![
-        Deviations { label: "fitted − start".into(), values_rho: (0..40).map(|i| (i as f64 * 0.3).sin() * 1.2).collect() },
-        Deviations { label: "fitted − truth".into(), values_rho: (0..40).map(|i| (i as f64 * 0.2).cos() * 0.3).collect() },
+        Deviations {
+            label: "fitted − start".into(),
+            values_rho: (0..40).map(|i| (i as f64 * 0.3).sin() * 1.2).collect(),
+        },
+        Deviations {
+            label: "fitted − truth".into(),
+            values_rho: (0..40).map(|i| (i as f64 * 0.2).cos() * 0.3).collect(),
+        },
     ];
     let c = check(&calibration_plot("calibration", &rows, &params, &devs));
     assert_eq!(c.marks, 240 + 80, "one marker per row and one bar per parameter and series");
@@ -109,7 +131,10 @@ fn calibration_plot_is_valid() {
 fn separation_plot_is_valid_and_includes_the_origin() {
     let full = SeparationSeries {
         label: "full calibration".into(),
-        rods: [12.5, 25.5, 40.5, 50.0, 64.0].iter().map(|&k| RodPoint { known_mm: k, mean_mm: k * 1.02 + 0.5, sd_mm: 1.5 }).collect(),
+        rods: [12.5, 25.5, 40.5, 50.0, 64.0]
+            .iter()
+            .map(|&k| RodPoint { known_mm: k, mean_mm: k * 1.02 + 0.5, sd_mm: 1.5 })
+            .collect(),
         slope: Some(1.03),
     };
     let offsets = SeparationSeries { label: "offsets only".into(), slope: Some(0.8), ..full.clone() };
@@ -123,7 +148,11 @@ fn separation_plot_is_valid_and_includes_the_origin() {
 
 #[test]
 fn robot_plot_is_valid() {
-    let path = |dx: f64| (0..100).map(|i| (dx + (i as f64 * 0.05).cos() * 20.0, 150.0 + (i as f64 * 0.05).sin() * 10.0)).collect::<Vec<_>>();
+    let path = |dx: f64| {
+        (0..100)
+            .map(|i| (dx + (i as f64 * 0.05).cos() * 20.0, 150.0 + (i as f64 * 0.05).sin() * 10.0))
+            .collect::<Vec<_>>()
+    };
     let paths = vec![
         FingerPath { finger: "left".into(), planned: path(-40.0), executed: path(-39.0) },
         FingerPath { finger: "right".into(), planned: path(40.0), executed: path(41.0) },
@@ -143,8 +172,17 @@ fn robot_plot_is_valid() {
 #[test]
 fn non_finite_input_is_skipped_not_written() {
     let mut p = Panel::new("gaps", "x", "y");
-    p.series.push(Series::line("l", vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0), (f64::INFINITY, 1.0)], Style::color(0)));
-    p.series.push(Series::points_with_errors("p", vec![(0.0, f64::NAN), (1.0, 2.0)], vec![f64::NAN, 0.5], Style::color(1)));
+    p.series.push(Series::line(
+        "l",
+        vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (3.0, 4.0), (f64::INFINITY, 1.0)],
+        Style::color(0),
+    ));
+    p.series.push(Series::points_with_errors(
+        "p",
+        vec![(0.0, f64::NAN), (1.0, 2.0)],
+        vec![f64::NAN, 0.5],
+        Style::color(1),
+    ));
     p.series.push(Series::line("empty", vec![], Style::color(2)));
     let c = check(&Figure::new("gaps", 1).panel(p).render());
     // One line piece has two points (the others one); one marker.
@@ -170,7 +208,8 @@ fn labels_are_escaped_and_write_is_atomic() {
 fn long_series_are_thinned_to_what_shows() {
     // 30 000 noisy samples across one panel: a few points per pixel column are left,
     // and the extremes stay.
-    let pts: Vec<(f64, f64)> = (0..30_000).map(|i| (i as f64, ((i as f64) * 0.37).sin() + if i == 12_345 { 5.0 } else { 0.0 })).collect();
+    let pts: Vec<(f64, f64)> =
+        (0..30_000).map(|i| (i as f64, ((i as f64) * 0.37).sin() + if i == 12_345 { 5.0 } else { 0.0 })).collect();
     let mut p = Panel::new("long", "x", "y");
     p.series.push(Series::line("l", pts.clone(), Style::color(0)));
     let svg = Figure::new("long", 1).panel(p).render();

@@ -153,8 +153,8 @@ impl RobotModel {
     /// Read a description file.
     pub fn read(path: &Path) -> Result<Self, RobotError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| RobotError::File { file: file.clone(), msg: e.to_string() })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| RobotError::File { file: file.clone(), msg: e.to_string() })?;
         Self::from_json_str(&text, &file)
     }
 
@@ -180,10 +180,16 @@ impl RobotModel {
         for (i, ff) in f.fingers.iter().enumerate() {
             let at = |s: &str| format!("fingers[{i}].{s}");
             if ff.links.is_empty() || ff.links.len() > MAX_JOINTS {
-                return Err(field(at("links"), format!("a finger has 1 to {MAX_JOINTS} links, got {}", ff.links.len())));
+                return Err(field(
+                    at("links"),
+                    format!("a finger has 1 to {MAX_JOINTS} links, got {}", ff.links.len()),
+                ));
             }
             if ff.joints.len() != ff.links.len() {
-                return Err(field(at("joints"), format!("one joint per link: {} links, {} joints", ff.links.len(), ff.joints.len())));
+                return Err(field(
+                    at("joints"),
+                    format!("one joint per link: {} links, {} joints", ff.links.len(), ff.joints.len()),
+                ));
             }
             for (k, l) in ff.links.iter().enumerate() {
                 if !(l.is_finite() && *l > 0.0) {
@@ -367,11 +373,8 @@ impl RobotFinger {
         let r = (target - self.base).norm();
         let (lo, hi) = ((l1 - l2).abs(), l1 + l2);
         let excess = (r - hi).max(lo - r).max(0.0);
-        let reachable = if excess > 0.0 && r > 0.0 {
-            self.base + (target - self.base) * (r.clamp(lo, hi) / r)
-        } else {
-            target
-        };
+        let reachable =
+            if excess > 0.0 && r > 0.0 { self.base + (target - self.base) * (r.clamp(lo, hi) / r) } else { target };
         let sols = self.two_link(0, self.base, self.base_angle, reachable)?;
         let d = |c: &(f64, f64)| wrap(c.0 - prev[0]).powi(2) + wrap(c.1 - prev[1]).powi(2);
         let best = if d(&sols[0]) <= d(&sols[1]) { sols[0] } else { sols[1] };
@@ -388,13 +391,17 @@ impl RobotFinger {
     /// `prev` had, searched outward from it). Writes `q`; errors when no solution inside
     /// the limits exists.
     pub fn ik(&self, target: Point2<f64>, prev: &[f64], q: &mut [f64]) -> Result<(), RobotError> {
-        let unreachable = |why: String| RobotError::Unreachable { finger: self.name.clone(), x: target.x, y: target.y, why };
+        let unreachable =
+            |why: String| RobotError::Unreachable { finger: self.name.clone(), x: target.x, y: target.y, why };
         if !(target.x.is_finite() && target.y.is_finite()) {
             return Err(unreachable("the target is not finite".into()));
         }
         let reach: f64 = self.links.iter().sum();
         if (target - self.base).norm() > reach + 1e-9 {
-            return Err(unreachable(format!("{:.2} mm from the base, beyond the reach of {reach:.2} mm", (target - self.base).norm())));
+            return Err(unreachable(format!(
+                "{:.2} mm from the base, beyond the reach of {reach:.2} mm",
+                (target - self.base).norm()
+            )));
         }
         match self.dof() {
             1 => {
@@ -409,7 +416,9 @@ impl RobotFinger {
                 Ok(())
             }
             2 => {
-                let sols = self.two_link(0, self.base, self.base_angle, target).ok_or_else(|| unreachable("outside the annulus of the two links".into()))?;
+                let sols = self
+                    .two_link(0, self.base, self.base_angle, target)
+                    .ok_or_else(|| unreachable("outside the annulus of the two links".into()))?;
                 let mut best: Option<(f64, [f64; 2])> = None;
                 for (a, b) in sols {
                     let cand = [a, b];
@@ -448,7 +457,8 @@ impl RobotFinger {
     /// three keep `prev`.
     pub fn ik_pose(&self, target: Point2<f64>, tip_dir: f64, prev: &[f64], q: &mut [f64]) -> Result<(), RobotError> {
         let n = self.dof();
-        let unreachable = |why: String| RobotError::Unreachable { finger: self.name.clone(), x: target.x, y: target.y, why };
+        let unreachable =
+            |why: String| RobotError::Unreachable { finger: self.name.clone(), x: target.x, y: target.y, why };
         if n < 3 {
             return Err(unreachable("a tip orientation needs three joints".into()));
         }
@@ -461,7 +471,9 @@ impl RobotFinger {
             q[k] = prev[k];
         }
         let wrist = target - dir(tip_dir) * self.links[n - 1];
-        let sols = self.two_link(fixed, origin, a, wrist).ok_or_else(|| unreachable("the wrist point is out of reach".into()))?;
+        let sols = self
+            .two_link(fixed, origin, a, wrist)
+            .ok_or_else(|| unreachable("the wrist point is out of reach".into()))?;
         let mut best: Option<(f64, [f64; 3])> = None;
         for (qa, qb) in sols {
             let cand = [qa, qb, wrap(tip_dir - a - qa - qb)];
@@ -519,11 +531,14 @@ mod tests {
     #[test]
     fn bad_descriptions_name_the_field() {
         let text = include_str!("../robots/dexter.json");
-        let e = RobotModel::from_json_str(&text.replace("\"links\": [100.0, 100.0]", "\"links\": [100.0, -1.0]"), "d.json").unwrap_err();
+        let e =
+            RobotModel::from_json_str(&text.replace("\"links\": [100.0, 100.0]", "\"links\": [100.0, -1.0]"), "d.json")
+                .unwrap_err();
         assert!(e.to_string().contains("fingers[0].links[1]"), "{e}");
         let e = RobotModel::from_json_str(&text.replace("waldo-robot/1", "waldo-robot/9"), "d.json").unwrap_err();
         assert!(e.to_string().contains("format"), "{e}");
-        let e = RobotModel::from_json_str(&text.replace("\"min_deg\": -80.0", "\"min_deg\": 80.0"), "d.json").unwrap_err();
+        let e =
+            RobotModel::from_json_str(&text.replace("\"min_deg\": -80.0", "\"min_deg\": 80.0"), "d.json").unwrap_err();
         assert!(e.to_string().contains("fingers[0].joints[0]"), "{e}");
         assert!(RobotModel::from_json_str("{", "d.json").unwrap_err().to_string().starts_with("d.json"));
     }

@@ -24,11 +24,6 @@
 //! assert_eq!(ball.curvature(&at).k, [0.04, 0.04]);
 //! ```
 
-
-// NaN-aware comparisons (`!(x > 0.0)` is true for NaN) are deliberate at every input
-// check; per-finger loops index several fixed-size arrays in step.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
-
 pub mod error;
 pub mod quaternion;
 pub mod scene;

@@ -87,7 +87,9 @@ impl Scene {
         };
         match top.get("format") {
             Some(Value::String(s)) if s == SCENE_FORMAT => {}
-            Some(Value::String(s)) => return Err(fe("format", format!("unknown format `{s}` (expected `{SCENE_FORMAT}`)"))),
+            Some(Value::String(s)) => {
+                return Err(fe("format", format!("unknown format `{s}` (expected `{SCENE_FORMAT}`)")))
+            }
             Some(v) => return Err(fe("format", format!("must be the string `{SCENE_FORMAT}`, got {v}"))),
             None => return Err(fe("format", format!("missing (expected `{SCENE_FORMAT}`)"))),
         }
@@ -140,7 +142,9 @@ impl Scene {
             Some(v) => return Err(fe("object.shape", format!("must be a string, got {v}"))),
         };
         let shape = match shape_name {
-            "sphere" => Shape::Sphere(Sphere { radius: positive(number(object, "radius", "object.radius")?, "object.radius")? }),
+            "sphere" => {
+                Shape::Sphere(Sphere { radius: positive(number(object, "radius", "object.radius")?, "object.radius")? })
+            }
             "ellipsoid" => {
                 let r = array(object, "radii", "object.radii", 3)?;
                 for (i, v) in r.iter().enumerate() {
@@ -160,12 +164,18 @@ impl Scene {
                 let r = number(object, "corner_radius", "object.corner_radius")?;
                 let hmin = h.iter().fold(f64::INFINITY, |m, v| m.min(*v));
                 if !(0.0..=hmin).contains(&r) {
-                    return Err(fe("object.corner_radius", format!("must be between 0 and the smallest half extent {hmin}, got {r}")));
+                    return Err(fe(
+                        "object.corner_radius",
+                        format!("must be between 0 and the smallest half extent {hmin}, got {r}"),
+                    ));
                 }
                 Shape::Box(RoundedBox { half_extents: [h[0], h[1], h[2]], corner_radius: r })
             }
             other => {
-                return Err(fe("object.shape", format!("unknown shape `{other}` (expected sphere, ellipsoid, cylinder or box)")))
+                return Err(fe(
+                    "object.shape",
+                    format!("unknown shape `{other}` (expected sphere, ellipsoid, cylinder or box)"),
+                ))
             }
         };
         let pose = match top.get("pose") {
@@ -182,8 +192,9 @@ impl Scene {
         let q = array(pose, "quaternion", "pose.quaternion", 4)?;
         // Normalised whatever its scale; already unit (e.g. a file this crate wrote): kept
         // bit for bit. The components are finite here, so only all-zero is refused.
-        let rotation = unit_quaternion([q[0], q[1], q[2], q[3]])
-            .map_err(|_| fe("pose.quaternion", "is zero: a rotation needs a non-zero quaternion [w, x, y, z]".into()))?;
+        let rotation = unit_quaternion([q[0], q[1], q[2], q[3]]).map_err(|_| {
+            fe("pose.quaternion", "is zero: a rotation needs a non-zero quaternion [w, x, y, z]".into())
+        })?;
         let r = positive(number(top, "fingertip_radius", "fingertip_radius")?, "fingertip_radius")?;
         let mu = number(top, "friction", "friction")?;
         if mu < 0.0 {
@@ -224,7 +235,8 @@ impl Scene {
 
     /// Read and validate a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
         Self::from_json_str(&text, path)
     }
 
@@ -322,7 +334,10 @@ mod tests {
             (EXAMPLE.replace("waldo-scene/1", "waldo-scene/9"), "format"),
             (EXAMPLE.replace("[60.0, 45.0, -10.0]", "[60.0, null, -10.0]"), "pose.position[1]"),
             (
-                EXAMPLE.replace(r#"{"shape": "sphere", "radius": 25.0}"#, r#"{"shape": "box", "half_extents": [5, 5, 5], "corner_radius": 6}"#),
+                EXAMPLE.replace(
+                    r#"{"shape": "sphere", "radius": 25.0}"#,
+                    r#"{"shape": "box", "half_extents": [5, 5, 5], "corner_radius": 6}"#,
+                ),
                 "object.corner_radius",
             ),
             (EXAMPLE.replace("\"stiffness\": 1.0", "\"stiffness\": 1.0, \"contacts\": [\"elbow\"]"), "contacts[0]"),
@@ -390,7 +405,10 @@ mod tests {
             (EXAMPLE.replace("\"radius\": 25.0", "\"radius\": Infinity"), "object.radius"),
         ] {
             let e = parse(&bad).unwrap_err().to_string();
-            assert!(e.contains("scene.json") && e.contains("line ") && e.contains(&format!("`{field}`")), "{field}: {e}");
+            assert!(
+                e.contains("scene.json") && e.contains("line ") && e.contains(&format!("`{field}`")),
+                "{field}: {e}"
+            );
         }
         let s = parse(&format!("\u{feff}{EXAMPLE}")).unwrap();
         assert_eq!(s, parse(EXAMPLE).unwrap());

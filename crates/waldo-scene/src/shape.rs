@@ -570,7 +570,13 @@ mod tests {
             let s = sh.bounding_radius() * 1.6;
             for p in points(3000, s) {
                 let c = sh.closest(&p);
-                assert!(sh.sdf(&c.point).abs() < 1e-9, "{}: {:?} foot off the surface by {}", sh.name(), p, sh.sdf(&c.point));
+                assert!(
+                    sh.sdf(&c.point).abs() < 1e-9,
+                    "{}: {:?} foot off the surface by {}",
+                    sh.name(),
+                    p,
+                    sh.sdf(&c.point)
+                );
                 assert!((c.distance - sh.sdf(&p)).abs() < 1e-9, "{}: {} vs {}", sh.name(), c.distance, sh.sdf(&p));
                 assert!(((p - c.point).norm() - c.distance.abs()).abs() < 1e-8, "{}: {:?}", sh.name(), p);
                 assert!((c.normal.norm() - 1.0).abs() < 1e-12);
@@ -638,7 +644,15 @@ mod tests {
             let np = sh.closest(&(at.point + d * h)).normal;
             let nm = sh.closest(&(at.point - d * h)).normal;
             let dn = (np - nm) / (2.0 * h);
-            assert!((dn - d * c.k[i]).norm() < 1e-5 * (1.0 + c.k[i]), "{}: at {:?} dir {i}: dn/ds {:?} vs k {} · {:?}", sh.name(), at.point, dn, c.k[i], d);
+            assert!(
+                (dn - d * c.k[i]).norm() < 1e-5 * (1.0 + c.k[i]),
+                "{}: at {:?} dir {i}: dn/ds {:?} vs k {} · {:?}",
+                sh.name(),
+                at.point,
+                dn,
+                c.k[i],
+                d
+            );
         }
         assert!(c.k[0] >= c.k[1] || c.k[0].is_infinite());
         assert!(c.dirs[0].cross(&c.dirs[1]).dot(&at.normal) > 0.999);
@@ -660,7 +674,11 @@ mod tests {
                     Shape::Box(b) => {
                         let inner = b.inner();
                         let near = (0..3).filter(|&k| (at.point[k].abs() - inner[k]).abs() < 1e-3).count();
-                        if b.corner_radius > 0.0 { near > 0 } else { near > 1 }
+                        if b.corner_radius > 0.0 {
+                            near > 0
+                        } else {
+                            near > 1
+                        }
                     }
                     _ => false,
                 };

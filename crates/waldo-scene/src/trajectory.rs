@@ -104,7 +104,9 @@ impl Trajectory {
                 contacts[f] = match v[8 + f] {
                     0.0 => false,
                     1.0 => true,
-                    x => return Err(err(line, TRAJECTORY_COLUMNS[8 + f], format!("a contact flag is 0 or 1, got {x}"))),
+                    x => {
+                        return Err(err(line, TRAJECTORY_COLUMNS[8 + f], format!("a contact flag is 0 or 1, got {x}")))
+                    }
                 };
             }
             rows.push(TrajectoryRow {
@@ -184,7 +186,8 @@ mod tests {
 
     #[test]
     fn extra_columns_any_order_and_normalised_quaternions() {
-        let t = "note,qz,qy,qx,qw,contact_pinky,contact_ring,contact_middle,contact_index,contact_thumb,z,y,x,t,extra\n\
+        let t =
+            "note,qz,qy,qx,qw,contact_pinky,contact_ring,contact_middle,contact_index,contact_thumb,z,y,x,t,extra\n\
                  a,0,0,0,2,0,0,1,1,1,3,2,1,0.5,9\n";
         let tr = read(t).unwrap();
         let r = tr.rows[0];
@@ -253,7 +256,10 @@ mod tests {
         ];
         for (text, col, line) in cases {
             let e = read(&text).unwrap_err().to_string();
-            assert!(e.contains("traj.csv") && e.contains(&format!("line {line}")) && e.contains(&format!("`{col}`")), "{col}: {e}");
+            assert!(
+                e.contains("traj.csv") && e.contains(&format!("line {line}")) && e.contains(&format!("`{col}`")),
+                "{col}: {e}"
+            );
         }
     }
 }

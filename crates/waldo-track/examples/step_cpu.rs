@@ -15,7 +15,11 @@ fn main() {
         for passes in [1usize, 2, 3] {
             let grasp = sphere_grasp(ring);
             let demo = make_demo(&grasp, &SynthOptions { seconds: 2.0, ..SynthOptions::default() }).unwrap();
-            let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions { roll_passes: passes, ..TrackOptions::default() });
+            let model = TrackModel::new(
+                demo.scene.clone(),
+                grasp.profile,
+                TrackOptions { roll_passes: passes, ..TrackOptions::default() },
+            );
             let mut state = TrackState::new(&model);
             let mut n = 0u64;
             let t0 = cpu_ns();

@@ -130,7 +130,14 @@ impl DynamicState {
     }
 
     /// One glove record's worth of time `dt` (s) under the commanded tips.
-    pub fn step(&mut self, scene: &Scene, p: &DynamicParams, commanded: &[Point3<f64>; 5], fingers: &[bool; 5], dt: f64) {
+    pub fn step(
+        &mut self,
+        scene: &Scene,
+        p: &DynamicParams,
+        commanded: &[Point3<f64>; 5],
+        fingers: &[bool; 5],
+        dt: f64,
+    ) {
         let r = scene.fingertip_radius;
         let inertia_body = inertia(&scene.object, p.mass_kg);
         let n = p.substeps.max(1);

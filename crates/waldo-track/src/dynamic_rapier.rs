@@ -27,7 +27,9 @@
 //! comparison, tabulated in `docs/dynamic.md`.
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rapier3d_f64::dynamics::{CoefficientCombineRule, IntegrationParameters, MassProperties, RigidBodyBuilder, RigidBodyHandle};
+use rapier3d_f64::dynamics::{
+    CoefficientCombineRule, IntegrationParameters, MassProperties, RigidBodyBuilder, RigidBodyHandle,
+};
 use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::pipeline::PhysicsWorld;
@@ -62,7 +64,14 @@ impl Default for RapierParams {
     /// 50 g, 10 physics steps per record (1 ms at the glove's 100 Hz), rapier's 4 solver
     /// iterations, the scene's friction, no gravity.
     fn default() -> Self {
-        RapierParams { mass_kg: 0.05, substeps: 10, solver_iterations: 4, friction: None, gravity: Vector3::zeros(), length_unit_mm: None }
+        RapierParams {
+            mass_kg: 0.05,
+            substeps: 10,
+            solver_iterations: 4,
+            friction: None,
+            gravity: Vector3::zeros(),
+            length_unit_mm: None,
+        }
     }
 }
 
@@ -154,7 +163,11 @@ impl RapierGrasp {
         let mut world = PhysicsWorld::new();
         world.gravity = vec_in(&params.gravity);
         let lu = params.length_unit_mm.unwrap_or(2.0 * scene.object.bounding_radius());
-        world.integration_parameters = IntegrationParameters { length_unit: lu, num_solver_iterations: params.solver_iterations.max(1), ..IntegrationParameters::default() };
+        world.integration_parameters = IntegrationParameters {
+            length_unit: lu,
+            num_solver_iterations: params.solver_iterations.max(1),
+            ..IntegrationParameters::default()
+        };
         let mu = params.friction.unwrap_or(scene.friction);
         let i = inertia(&scene.object, params.mass_kg);
         let body = RigidBodyBuilder::dynamic()
@@ -176,7 +189,17 @@ impl RapierGrasp {
             let ball = ColliderBuilder::ball(scene.fingertip_radius).friction(mu).restitution(0.0);
             tips[f] = Some(world.insert(body, ball));
         }
-        Ok(RapierGrasp { world, object, object_collider, tips, last: *commanded, substeps: params.substeps.max(1), quarantined: false, shape: scene.object, radius: scene.fingertip_radius })
+        Ok(RapierGrasp {
+            world,
+            object,
+            object_collider,
+            tips,
+            last: *commanded,
+            substeps: params.substeps.max(1),
+            quarantined: false,
+            shape: scene.object,
+            radius: scene.fingertip_radius,
+        })
     }
 
     /// One glove record's worth of time `dt` (s): the fingertips move linearly from the
@@ -275,7 +298,15 @@ pub fn follow(model: &TrackModel, rows: &[GloveRow], params: &RapierParams) -> R
         };
         prev_t = Some(t);
         match &mut grasp {
-            None => grasp = Some(RapierGrasp::new(&model.scene, params, model.scene.pose, &state.commanded, &model.options.fingers)),
+            None => {
+                grasp = Some(RapierGrasp::new(
+                    &model.scene,
+                    params,
+                    model.scene.pose,
+                    &state.commanded,
+                    &model.options.fingers,
+                ))
+            }
             Some(Ok(g)) => g.step(&state.commanded, dt),
             Some(Err(_)) => return,
         }
@@ -294,5 +325,10 @@ pub fn follow(model: &TrackModel, rows: &[GloveRow], params: &RapierParams) -> R
 /// `pose` (the tracker's release distance): fewer than two, and the object is out of
 /// the grasp.
 pub fn within_reach(scene: &Scene, pose: &Isometry3<f64>, commanded: &[Point3<f64>; 5], fingers: &[bool; 5]) -> usize {
-    (0..5).filter(|f| fingers[*f] && scene.object.sdf(&pose.inverse_transform_point(&commanded[*f])) <= 2.0 * scene.fingertip_radius).count()
+    (0..5)
+        .filter(|f| {
+            fingers[*f]
+                && scene.object.sdf(&pose.inverse_transform_point(&commanded[*f])) <= 2.0 * scene.fingertip_radius
+        })
+        .count()
 }

@@ -102,7 +102,8 @@ pub fn cylispheres(model: &HandModel, joints: &HandJoints, r: f64, data: &mut Ha
     for k in 0..4 {
         let fr = &data.fingers[k];
         let base = Point3::new(0.0, 0.0, fr[0].translation.vector.z);
-        out[k + 1] = [cap(base, o(&fr[0])), cap(o(&fr[1]), o(&fr[2])), cap(o(&fr[2]), o(&fr[3])), cap(o(&fr[3]), o(&fr[4]))];
+        out[k + 1] =
+            [cap(base, o(&fr[0])), cap(o(&fr[1]), o(&fr[2])), cap(o(&fr[2]), o(&fr[3])), cap(o(&fr[3]), o(&fr[4]))];
     }
     out
 }
@@ -121,7 +122,12 @@ mod tests {
         for f in Finger::PARALLEL {
             for i in 0..400 {
                 let t = i as f64 * 0.61803398875;
-                let j = FingerJoints { abd: 0.5 * (t * 1.3).sin(), mpj: 0.7 + 0.8 * (t * 0.7).sin(), pij: 0.9 + 0.8 * (t * 1.1).cos(), dij: 0.0 };
+                let j = FingerJoints {
+                    abd: 0.5 * (t * 1.3).sin(),
+                    mpj: 0.7 + 0.8 * (t * 0.7).sin(),
+                    pij: 0.9 + 0.8 * (t * 1.1).cos(),
+                    dij: 0.0,
+                };
                 let j = FingerJoints { dij: j.pij * 2.0 / 3.0, pij: j.pij.max(0.0), ..j };
                 let mut hj = HandJoints::default();
                 hj.fingers[f.parallel_index().unwrap()] = j;

@@ -80,11 +80,6 @@
 //! One step (two passes) costs about 28 µs of CPU with 3 fingers in contact and 29 µs
 //! with 4 (3 passes: 39 / 40 µs); `benches/step.rs` measures wall time.
 
-
-// NaN-aware comparisons (`!(x > 0.0)` is true for NaN) are deliberate at every input
-// check; per-finger loops index several fixed-size arrays in step.
-#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
-
 pub mod dynamic;
 #[cfg(feature = "rapier")]
 pub mod dynamic_rapier;
@@ -101,6 +96,6 @@ pub mod tracker;
 pub use error::TrackError;
 pub use filter::{FilterState, TipFilter};
 pub use tracker::{
-    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, step_commanded, update_contacts, FingerState, StepRecord, TrackModel,
-    ThumbReference, TipFrames, TrackOptions, TrackState, TrackStats,
+    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, step_commanded, update_contacts, FingerState,
+    StepRecord, ThumbReference, TipFrames, TrackModel, TrackOptions, TrackState, TrackStats,
 };

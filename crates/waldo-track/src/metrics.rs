@@ -72,7 +72,9 @@ mod tests {
 
     #[test]
     fn a_constant_offset_is_removed_from_the_motion_error() {
-        let truth: Vec<_> = (0..10).map(|k| Isometry3::new(Vector3::new(k as f64, 0.0, 0.0), Vector3::new(0.0, 0.01 * k as f64, 0.0))).collect();
+        let truth: Vec<_> = (0..10)
+            .map(|k| Isometry3::new(Vector3::new(k as f64, 0.0, 0.0), Vector3::new(0.0, 0.01 * k as f64, 0.0)))
+            .collect();
         let offset = Isometry3::new(Vector3::new(3.0, 4.0, 0.0), Vector3::zeros());
         let est: Vec<_> = truth.iter().map(|t| offset * t).collect();
         let e = compare(&est, &truth);

@@ -189,8 +189,20 @@ mod tests {
 
     #[test]
     fn overflowing_tips_give_no_turn_instead_of_an_endless_svd() {
-        let p = [Point3::new(1e300, 0.0, 0.0), Point3::new(-1e300, 1.0, 0.0), Point3::new(0.0, 1e300, 0.0), Point3::origin(), Point3::origin()];
-        let c = [Point3::new(f64::NAN, 0.0, 0.0), Point3::new(-1e300, 1.0, 0.0), Point3::new(0.0, 1e300, 1.0), Point3::origin(), Point3::origin()];
+        let p = [
+            Point3::new(1e300, 0.0, 0.0),
+            Point3::new(-1e300, 1.0, 0.0),
+            Point3::new(0.0, 1e300, 0.0),
+            Point3::origin(),
+            Point3::origin(),
+        ];
+        let c = [
+            Point3::new(f64::NAN, 0.0, 0.0),
+            Point3::new(-1e300, 1.0, 0.0),
+            Point3::new(0.0, 1e300, 1.0),
+            Point3::origin(),
+            Point3::origin(),
+        ];
         let m = equilibrium_motion(&p, &c, &[true, true, true, false, false]);
         assert_eq!(m.rotation, UnitQuaternion::identity());
     }

@@ -276,14 +276,28 @@ mod tests {
                 for &theta0 in &[0.0, 0.7, -1.2] {
                     let refc = reference(&shape, r, theta0, lambda);
                     let turn = Rotation3::from_axis_angle(&Vector3::y_axis(), delta);
-                    let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), planar_orient(lambda, turn)).unwrap();
+                    let out = roll_contact(
+                        &shape,
+                        r,
+                        &refc,
+                        Vector2::zeros(),
+                        &mut -Matrix2::identity(),
+                        &RollOptions::default(),
+                        planar_orient(lambda, turn),
+                    )
+                    .unwrap();
                     assert!(out.converged, "λ={lambda} Δ={delta}: residual {}", out.residual);
                     let u = big_r * delta / (big_r + r * (1.0 - lambda));
                     let w = turn * out.contact;
                     let got = w.x.atan2(w.z) - theta0;
                     assert!((got - u).abs() < 1e-9, "λ={lambda} Δ={delta}: {got} vs {u}");
                     let s = big_r * (u - delta).abs();
-                    assert!((out.s_obj - s).abs() < 1e-9 && (out.s_tip - s).abs() < 1e-9, "{} {} {s}", out.s_obj, out.s_tip);
+                    assert!(
+                        (out.s_obj - s).abs() < 1e-9 && (out.s_tip - s).abs() < 1e-9,
+                        "{} {} {s}",
+                        out.s_obj,
+                        out.s_tip
+                    );
                     // The arc on the object really is s: the angle between the contacts.
                     let (a, b) = (refc.contact.coords, out.contact.coords);
                     let arc = big_r * a.cross(&b).norm().atan2(a.dot(&b));
@@ -302,12 +316,19 @@ mod tests {
         let (big_r, r) = (25.0, 8.0);
         let shape = Shape::Sphere(Sphere { radius: big_r });
         let n0 = Vector3::new(0.3, -0.5, 0.8).normalize();
-        let refc = RollReference { tip: Point3::from(n0 * (big_r + r)), contact: Point3::from(n0 * big_r), normal: n0, tip_rot: Matrix3::identity() };
+        let refc = RollReference {
+            tip: Point3::from(n0 * (big_r + r)),
+            contact: Point3::from(n0 * big_r),
+            normal: n0,
+            tip_rot: Matrix3::identity(),
+        };
         let axis = Unit::new_normalize(Vector3::new(1.0, 2.0, 0.5).cross(&n0));
         let delta = 0.15;
         let turn = Rotation3::from_axis_angle(&axis, delta);
         let fixed = move |_: &Point3<f64>| Some(turn.inverse().into_inner());
-        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed).unwrap();
+        let out =
+            roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed)
+                .unwrap();
         assert!(out.converged);
         let world_angle = (turn * out.tip).coords.angle(&refc.tip.coords);
         assert!((world_angle - big_r * delta / (big_r + r)).abs() < 1e-9, "{world_angle}");
@@ -321,11 +342,18 @@ mod tests {
         let shape = Shape::Cylinder(Cylinder { radius: rc, half_length: 70.0 });
         // Roll about the pencil's own axis (z), fingertip fixed in the world.
         let n0 = Vector3::x();
-        let refc = RollReference { tip: Point3::from(n0 * (rc + r)), contact: Point3::from(n0 * rc), normal: n0, tip_rot: Matrix3::identity() };
+        let refc = RollReference {
+            tip: Point3::from(n0 * (rc + r)),
+            contact: Point3::from(n0 * rc),
+            normal: n0,
+            tip_rot: Matrix3::identity(),
+        };
         let delta = 0.3;
         let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), delta);
         let fixed = move |_: &Point3<f64>| Some(turn.inverse().into_inner());
-        let out = roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed).unwrap();
+        let out =
+            roll_contact(&shape, r, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), fixed)
+                .unwrap();
         assert!(out.converged, "residual {}", out.residual);
         // In the cross-section it is a circle of radius rc: world angle rc·Δ/(rc + r).
         let w = turn * out.contact;
@@ -337,7 +365,16 @@ mod tests {
     fn no_motion_no_roll() {
         let shape = Shape::Sphere(Sphere { radius: 25.0 });
         let refc = reference(&shape, 8.0, 0.4, 0.7);
-        let out = roll_contact(&shape, 8.0, &refc, Vector2::zeros(), &mut -Matrix2::identity(), &RollOptions::default(), planar_orient(0.7, Rotation3::identity())).unwrap();
+        let out = roll_contact(
+            &shape,
+            8.0,
+            &refc,
+            Vector2::zeros(),
+            &mut -Matrix2::identity(),
+            &RollOptions::default(),
+            planar_orient(0.7, Rotation3::identity()),
+        )
+        .unwrap();
         assert_eq!(out.iterations, 0);
         assert!((out.tip - refc.tip).norm() < 1e-12);
     }

@@ -164,7 +164,8 @@ mod tests {
 
     /// Zero-mean noise of unit variance, deterministic in (k, s): a sum of 12 uniforms.
     fn noise(k: usize, s: usize) -> f64 {
-        let mut x = (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (s as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        let mut x =
+            (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (s as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         let mut sum = 0.0;
         for _ in 0..12 {
             x ^= x << 13;
@@ -192,12 +193,27 @@ mod tests {
         // Noise-free and moving, however slowly: the first record's own start.
         assert!(start_record(&rows(50, |k, s| level(s) + 1e-6 * (k * (s == 7) as usize) as f64), 0.2).is_none());
         // Moving under the same noise: a drift of 0.02 over the window is seen.
-        assert!(start_record(&rows(200, |k, s| level(s) + 0.004 * noise(k, s) + 0.1 * k as f64 * 0.01 * (s == 5) as u8 as f64), 0.2).is_none());
+        assert!(start_record(
+            &rows(200, |k, s| level(s) + 0.004 * noise(k, s) + 0.1 * k as f64 * 0.01 * (s == 5) as u8 as f64),
+            0.2
+        )
+        .is_none());
         // A movement out and back, or a late one, has no slope to speak of but is seen.
-        let bump = |k: usize| if (7..14).contains(&k) { 0.3 * (std::f64::consts::PI * (k - 6) as f64 / 8.0).sin() } else { 0.0 };
-        assert!(start_record(&rows(200, |k, s| level(s) + 0.004 * noise(k, s) + bump(k) * (s == 4) as u8 as f64), 0.2).is_none());
+        let bump = |k: usize| {
+            if (7..14).contains(&k) {
+                0.3 * (std::f64::consts::PI * (k - 6) as f64 / 8.0).sin()
+            } else {
+                0.0
+            }
+        };
+        assert!(start_record(&rows(200, |k, s| level(s) + 0.004 * noise(k, s) + bump(k) * (s == 4) as u8 as f64), 0.2)
+            .is_none());
         assert!(start_record(&rows(50, |k, s| level(s) + bump(k) * (s == 4) as u8 as f64), 0.2).is_none());
-        assert!(start_record(&rows(50, |k, s| level(s) + if k >= 19 { 0.01 * (k - 18) as f64 } else { 0.0 } * (s == 9) as u8 as f64), 0.2).is_none());
+        assert!(start_record(
+            &rows(50, |k, s| level(s) + if k >= 19 { 0.01 * (k - 18) as f64 } else { 0.0 } * (s == 9) as u8 as f64),
+            0.2
+        )
+        .is_none());
         // Time that runs backwards ends the window.
         let mut back = still.clone();
         back[3].t = Some(-1.0);

@@ -13,8 +13,8 @@
 
 use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use waldo_hand::{
-    sensors_from_joints, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions,
-    ThumbJoints,
+    sensors_from_joints, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile,
+    ThumbIkOptions, ThumbJoints,
 };
 use waldo_scene::{Scene, Shape, Sphere, Surface};
 
@@ -193,7 +193,12 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
             .ok_or_else(|| format!("the {f} cannot reach its initial contact"))?;
         posture.store(f, &mut joints);
         fingers[i] = Some(TrueFinger {
-            reference: RollReference { tip, contact: sp.point, normal: sp.normal, tip_rot: rot_of(&pose0).transpose() * rot_w },
+            reference: RollReference {
+                tip,
+                contact: sp.point,
+                normal: sp.normal,
+                tip_rot: rot_of(&pose0).transpose() * rot_w,
+            },
         });
     }
     let n = (opts.seconds * opts.rate_hz).round() as usize;
@@ -226,12 +231,25 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
                     let (rw, _) = place_tip(&model, &solver, f, &(pose * a), &refj, &thumb_opts, &mut scratch)?;
                     Some(rot_t.transpose() * rw)
                 };
-                let out = roll_contact(&shape, r, &tf.reference, Vector2::zeros(), &mut -Matrix2::identity(), &roll_opts, orient)
-                    .ok_or_else(|| format!("the true {f} cannot follow the object at t = {ts:.3} s"))?;
+                let out = roll_contact(
+                    &shape,
+                    r,
+                    &tf.reference,
+                    Vector2::zeros(),
+                    &mut -Matrix2::identity(),
+                    &roll_opts,
+                    orient,
+                )
+                .ok_or_else(|| format!("the true {f} cannot follow the object at t = {ts:.3} s"))?;
                 let (rw, posture) = place_tip(&model, &solver, f, &(pose * out.tip), &refj, &thumb_opts, &mut scratch)
                     .ok_or_else(|| format!("the true {f} cannot reach its contact at t = {ts:.3} s"))?;
                 posture.store(f, &mut joints);
-                tf.reference = RollReference { tip: out.tip, contact: out.contact, normal: out.normal, tip_rot: rot_t.transpose() * rw };
+                tf.reference = RollReference {
+                    tip: out.tip,
+                    contact: out.contact,
+                    normal: out.normal,
+                    tip_rot: rot_t.transpose() * rw,
+                };
             }
         }
         prev_t = t;
@@ -253,7 +271,9 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
         model.forward(&mut rest_data, &joints);
         if count > 0.0 {
             centroid /= count;
-            let spread: f64 = (0..5).filter(|i| fingers[*i].is_some()).map(|i| (centroid - tips[i].coords).norm()).sum::<f64>() / count;
+            let spread: f64 =
+                (0..5).filter(|i| fingers[*i].is_some()).map(|i| (centroid - tips[i].coords).norm()).sum::<f64>()
+                    / count;
             let lambda = if spread > 0.0 { opts.squeeze_mm / spread } else { 0.0 };
             for f in Finger::ALL {
                 let i = f.index();
@@ -297,7 +317,8 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
 pub fn held_sphere(fingers: [bool; 5]) -> (crate::TrackModel, crate::TrackState) {
     use crate::{step, TipFilter, TrackModel, TrackOptions, TrackState};
     let grasp = sphere_grasp(false);
-    let demo = make_demo(&grasp, &SynthOptions { seconds: 0.01, ..SynthOptions::default() }).expect("the sphere grasp is reachable");
+    let demo = make_demo(&grasp, &SynthOptions { seconds: 0.01, ..SynthOptions::default() })
+        .expect("the sphere grasp is reachable");
     let opts = TrackOptions { filter: TipFilter::None, fingers, ..TrackOptions::default() };
     let model = TrackModel::new(demo.scene.clone(), grasp.profile, opts);
     let mut state = TrackState::new(&model);

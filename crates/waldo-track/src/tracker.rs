@@ -995,7 +995,8 @@ fn roll_with(m: &TrackModel, d: &mut TrackState, roll_opts: &RollOptions) {
         if !(s0.contact && st.contact && !st.slid && !st.acquired && !st.released) {
             continue;
         }
-        let reference = RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
+        let reference =
+            RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
         let refj = &ik_reference(m, d);
         let (hand, solver, opts) = (&m.hand, &m.fingers_ik, &m.options.thumb_ik);
         let scratch = &mut d.scratch;
@@ -1058,10 +1059,14 @@ fn place_virtual_fingers(m: &TrackModel, d: &mut TrackState, initial: bool) {
             let reference = if initial { d.commanded_joints } else { ik_reference(m, d) };
             // The rolling search's last IK is usually for this very point.
             let cached = match d.ik_cache[i] {
-                Some((tip, rot_w, posture)) if !initial && d.fingers[i].rolled && tip == world => Some((rot_w, posture)),
+                Some((tip, rot_w, posture)) if !initial && d.fingers[i].rolled && tip == world => {
+                    Some((rot_w, posture))
+                }
                 _ => None,
             };
-            let placed = cached.or_else(|| place_tip(&m.hand, &m.fingers_ik, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch));
+            let placed = cached.or_else(|| {
+                place_tip(&m.hand, &m.fingers_ik, f, &world, &reference, &m.options.thumb_ik, &mut d.scratch)
+            });
             d.ik_cache[i] = None;
             match placed {
                 Some((rot_w, posture)) => {

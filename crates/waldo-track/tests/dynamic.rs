@@ -23,7 +23,13 @@ fn a_step_command_overshoots_and_rings_only_in_the_dynamic_object() {
     }
     let q = Response::of(&qs);
     println!("| model | integration | peak (mm) | overshoot | settles within 0.1 mm | final (mm) |");
-    println!("| quasi-static | — | {:.3} | {:.1} % | {} ms | {:.3} |", q.peak, 100.0 * (q.peak - q.final_x) / 5.0, q.settle_ms, q.final_x);
+    println!(
+        "| quasi-static | — | {:.3} | {:.1} % | {} ms | {:.3} |",
+        q.peak,
+        100.0 * (q.peak - q.final_x) / 5.0,
+        q.settle_ms,
+        q.final_x
+    );
     assert!((qs[0] - q.final_x).abs() < 0.05, "the quasi-static object goes to the equilibrium at once: {qs:?}");
     // Rolling (the fingers' orientations change as their tips translate) settles the
     // last few hundredths of a millimetre over the next records, without overshoot.

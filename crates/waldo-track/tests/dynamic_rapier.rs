@@ -10,8 +10,8 @@ use waldo_hand::{GloveRecording, HandProfile};
 use waldo_scene::{Cylinder, Ellipsoid, RoundedBox, Scene, Shape, Sphere, Surface, Trajectory};
 use waldo_track::dynamic::{DynamicParams, DynamicState};
 use waldo_track::dynamic_rapier::{follow, within_reach, RapierGrasp, RapierParams};
-use waldo_track::run::track_rows_with;
 use waldo_track::metrics::compare;
+use waldo_track::run::track_rows_with;
 use waldo_track::*;
 
 use waldo_track::synth::{held_sphere as held, StepResponse as Response};
@@ -128,7 +128,11 @@ fn the_watermelon_seed_is_squeezed_out_of_the_rapier_grasp() {
         }
         let name = format!("hand-written, b = 2 N·s/m, {} ms", 10 / sub);
         if worst < 1e5 {
-            println!("| {name} | {worst:.2} | {:.2} | {} |", off_line(s.pose.translation.vector), s.contact[0] && s.contact[1]);
+            println!(
+                "| {name} | {worst:.2} | {:.2} | {} |",
+                off_line(s.pose.translation.vector),
+                s.contact[0] && s.contact[1]
+            );
         } else {
             println!("| {name} | diverges, thrown out | | {} |", s.contact[0] && s.contact[1]);
         }
@@ -152,7 +156,10 @@ fn the_watermelon_seed_is_squeezed_out_of_the_rapier_grasp() {
         // where the fingers hold it, the line through it).
         assert!(!g.quarantined());
         assert!(worst > 5.0 * qs_move, "{worst:.2} mm against {qs_move:.2}");
-        assert!(qs_line < radius && line > radius, "{line:.2} mm off the line (quasi-static {qs_line:.2}, radius {radius})");
+        assert!(
+            qs_line < radius && line > radius,
+            "{line:.2} mm off the line (quasi-static {qs_line:.2}, radius {radius})"
+        );
     }
 }
 
@@ -183,7 +190,14 @@ fn demo_rows(noise_free: bool) -> (Vec<DemoRow>, usize) {
     let row = |name: String, est: &[Isometry3<f64>], contacts: &[[bool; 5]]| {
         let e = compare(est, &truth);
         let first_loose_s = contacts.iter().position(|c| c.iter().filter(|x| **x).count() < 2).map(|k| k as f64 * 0.01);
-        DemoRow { model: name, rms_mm: e.rms_all_mm, rms_rad: e.rms_rad, max_mm: e.max_mm, loose: loose(contacts), first_loose_s }
+        DemoRow {
+            model: name,
+            rms_mm: e.rms_all_mm,
+            rms_rad: e.rms_rad,
+            max_mm: e.max_mm,
+            loose: loose(contacts),
+            first_loose_s,
+        }
     };
     let mut rows = Vec::new();
     // The quasi-static tracker and, on its commanded hand, the rapier object.
@@ -199,7 +213,8 @@ fn demo_rows(noise_free: bool) -> (Vec<DemoRow>, usize) {
     }
     // The hand-written integrator on the same commanded hand.
     for (b, sub) in [(0.002, 10usize), (0.005, 10), (0.002, 1)] {
-        let p = DynamicParams { mass_kg: 0.05, stiffness_n_per_mm: scene.stiffness, damping_ns_per_mm: b, substeps: sub };
+        let p =
+            DynamicParams { mass_kg: 0.05, stiffness_n_per_mm: scene.stiffness, damping_ns_per_mm: b, substeps: sub };
         let fingers = model.options.fingers;
         let mut s: Option<DynamicState> = None;
         let (mut est, mut contacts) = (Vec::new(), Vec::new());
@@ -222,7 +237,10 @@ fn demo_rows(noise_free: bool) -> (Vec<DemoRow>, usize) {
 fn the_simulated_wearers_sphere_moves_unintendedly_only_in_the_dynamic_objects() {
     for noise_free in [true, false] {
         let (rows, n) = demo_rows(noise_free);
-        println!("sphere demonstration, {}, {n} records:", if noise_free { "noise-free" } else { "with the glove's imperfections" });
+        println!(
+            "sphere demonstration, {}, {n} records:",
+            if noise_free { "noise-free" } else { "with the glove's imperfections" }
+        );
         println!("| model | RMS centre error (mm) | RMS rotation error (rad) | largest centre error (mm) | records with < 2 contacts | first (s) |");
         for r in &rows {
             let first = r.first_loose_s.map_or("—".to_string(), |t| format!("{t:.2}"));
@@ -239,7 +257,13 @@ fn the_simulated_wearers_sphere_moves_unintendedly_only_in_the_dynamic_objects()
         // On the same commanded hand the rapier object wanders: over ten times the
         // quasi-static error in position and rotation, at either step.
         for r in [r1, r10] {
-            assert!(r.rms_mm > 10.0 * q.rms_mm && r.rms_rad > 10.0 * q.rms_rad, "{}: {:.3} mm, {:.4} rad", r.model, r.rms_mm, r.rms_rad);
+            assert!(
+                r.rms_mm > 10.0 * q.rms_mm && r.rms_rad > 10.0 * q.rms_rad,
+                "{}: {:.3} mm, {:.4} rad",
+                r.model,
+                r.rms_mm,
+                r.rms_rad
+            );
         }
         if !noise_free {
             // With the glove's noise, at 1 ms steps it is lost out of the hand.

@@ -30,7 +30,8 @@ fn a_tracking_step_allocates_nothing() {
     use waldo_track::{step, TrackModel, TrackOptions, TrackState};
     for ring in [false, true] {
         let grasp = sphere_grasp(ring);
-        let demo = make_demo(&grasp, &SynthOptions { seconds: 1.0, noise_deg: 0.5, ..SynthOptions::default() }).unwrap();
+        let demo =
+            make_demo(&grasp, &SynthOptions { seconds: 1.0, noise_deg: 0.5, ..SynthOptions::default() }).unwrap();
         let model = TrackModel::new(demo.scene.clone(), grasp.profile, TrackOptions::default());
         let mut state = TrackState::new(&model);
         step(&model, &mut state, &demo.records[0], 0.01).unwrap();

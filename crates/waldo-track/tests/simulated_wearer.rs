@@ -39,14 +39,27 @@ fn noise_free_demonstrations_under_the_true_hand() {
     for name in NAMES {
         let (run, truth) = track(dir.path(), name, unfiltered);
         let e = errors(&run, &truth);
-        eprintln!("{name}: {:.3} mm, {:.4} rad; from the start {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad, e.motion_rms_all_mm, e.motion_rms_rad);
+        eprintln!(
+            "{name}: {:.3} mm, {:.4} rad; from the start {:.3} mm, {:.4} rad",
+            e.rms_all_mm, e.rms_rad, e.motion_rms_all_mm, e.motion_rms_rad
+        );
         assert!(e.rms_all_mm <= 0.5 && e.rms_rad <= 0.01, "{name}: {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
-        assert!(e.motion_rms_all_mm <= 0.5 && e.motion_rms_rad <= 0.01, "{name}: {:.3} mm, {:.4} rad from the start", e.motion_rms_all_mm, e.motion_rms_rad);
+        assert!(
+            e.motion_rms_all_mm <= 0.5 && e.motion_rms_rad <= 0.01,
+            "{name}: {:.3} mm, {:.4} rad from the start",
+            e.motion_rms_all_mm,
+            e.motion_rms_rad
+        );
         // With the default filter.
         let (run, truth) = track(dir.path(), name, TrackOptions::default());
         let e = errors(&run, &truth);
         eprintln!("{name}, filtered: {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
-        assert!(e.rms_all_mm <= 0.5 && e.rms_rad <= 0.01, "{name} (filtered): {:.3} mm, {:.4} rad", e.rms_all_mm, e.rms_rad);
+        assert!(
+            e.rms_all_mm <= 0.5 && e.rms_rad <= 0.01,
+            "{name} (filtered): {:.3} mm, {:.4} rad",
+            e.rms_all_mm,
+            e.rms_rad
+        );
     }
     // The regrasp: while the middle finger is away, the object stays where it was.
     let (run, truth) = track(dir.path(), "regrasp", TrackOptions::default());
@@ -114,11 +127,21 @@ fn noisy_demonstrations_under_the_true_hand() {
     for name in ["sphere", "regrasp", "slide"] {
         let (run, truth) = track(dir.path(), name, TrackOptions::default());
         let e = errors(&run, &truth);
-        assert!(e.motion_rms_all_mm <= 2.0 && e.motion_rms_rad <= 0.05, "{name}: {:.3} mm, {:.4} rad", e.motion_rms_all_mm, e.motion_rms_rad);
+        assert!(
+            e.motion_rms_all_mm <= 2.0 && e.motion_rms_rad <= 0.05,
+            "{name}: {:.3} mm, {:.4} rad",
+            e.motion_rms_all_mm,
+            e.motion_rms_rad
+        );
         let (run0, _) = track(dir.path(), name, TrackOptions { start_window_s: 0.0, ..TrackOptions::default() });
         let e0 = errors(&run0, &truth);
         if name != "sphere" {
-            assert!(e.motion_rms_all_mm < 0.7 * e0.motion_rms_all_mm, "{name}: {:.3} mm with the averaged start, {:.3} without", e.motion_rms_all_mm, e0.motion_rms_all_mm);
+            assert!(
+                e.motion_rms_all_mm < 0.7 * e0.motion_rms_all_mm,
+                "{name}: {:.3} mm with the averaged start, {:.3} without",
+                e.motion_rms_all_mm,
+                e0.motion_rms_all_mm
+            );
         }
     }
 }

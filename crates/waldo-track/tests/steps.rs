@@ -37,7 +37,8 @@ fn a_rigid_motion_of_the_commanded_tips_moves_the_object_by_exactly_that_motion(
     assert!((d.pose.translation.vector - (start.translation.vector + v)).norm() < 1e-9);
     assert!(d.pose.rotation.angle_to(&start.rotation) < 1e-12);
     // With three contacts a rotation is determined too, and recovered exactly.
-    let motion = Isometry3::from_parts(Translation3::new(-0.4, 0.9, 0.3), UnitQuaternion::from_euler_angles(0.05, -0.1, 0.08));
+    let motion =
+        Isometry3::from_parts(Translation3::new(-0.4, 0.9, 0.3), UnitQuaternion::from_euler_angles(0.05, -0.1, 0.08));
     let (m, mut d) = held();
     let start = d.pose;
     for c in d.commanded.iter_mut() {

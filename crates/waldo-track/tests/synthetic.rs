@@ -5,7 +5,11 @@ use waldo_track::metrics::compare;
 use waldo_track::synth::{make_demo, pencil_grasp, sphere_grasp, SynthOptions};
 use waldo_track::{step, TipFilter, TrackModel, TrackOptions, TrackState};
 
-fn track(demo: &waldo_track::synth::SynthDemo, profile: waldo_hand::HandProfile, options: TrackOptions) -> (Vec<nalgebra::Isometry3<f64>>, TrackState) {
+fn track(
+    demo: &waldo_track::synth::SynthDemo,
+    profile: waldo_hand::HandProfile,
+    options: TrackOptions,
+) -> (Vec<nalgebra::Isometry3<f64>>, TrackState) {
     let model = TrackModel::new(demo.scene.clone(), profile, options);
     let mut state = TrackState::new(&model);
     let mut poses = Vec::new();
@@ -43,15 +47,26 @@ fn noise_free_tracking_follows_the_truth() {
 fn glove_noise_neither_drops_the_grasp_nor_slides_a_finger() {
     // 0.5° of joint noise (about 1 mm of fingertip jitter), the true profile.
     let grasp = sphere_grasp(false);
-    let demo = make_demo(&grasp, &SynthOptions { noise_deg: 0.5, seconds: 6.0, seed: 7, ..SynthOptions::default() }).unwrap();
+    let demo =
+        make_demo(&grasp, &SynthOptions { noise_deg: 0.5, seconds: 6.0, seed: 7, ..SynthOptions::default() }).unwrap();
     let mut figures = Vec::new();
-    for (name, filter) in [("unfiltered", TipFilter::None), ("filtered (default)", TipFilter::default()), ("filtered (critical, τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 })] {
+    for (name, filter) in [
+        ("unfiltered", TipFilter::None),
+        ("filtered (default)", TipFilter::default()),
+        ("filtered (critical, τ = 20 ms)", TipFilter::Critical { tau_s: 0.020 }),
+    ] {
         let opts = TrackOptions { filter, ..TrackOptions::default() };
         let (poses, state) = track(&demo, grasp.profile, opts);
         let e = compare(&poses, &demo.truth);
         println!(
             "{name}: rms {:.3} mm {:.4} rad; motion from start {:.3} mm {:.4} rad; max {:.3} mm; slides {} releases {}",
-            e.rms_all_mm, e.rms_rad, e.motion_rms_all_mm, e.motion_rms_rad, e.max_mm, state.stats.slides, state.stats.releases
+            e.rms_all_mm,
+            e.rms_rad,
+            e.motion_rms_all_mm,
+            e.motion_rms_rad,
+            e.max_mm,
+            state.stats.slides,
+            state.stats.releases
         );
         assert_eq!(state.stats.releases, 0, "{name}");
         assert_eq!(state.fingers.map(|f| f.contact), [true, true, true, false, false], "{name}");
@@ -73,7 +88,10 @@ fn a_pencil_rolled_between_thumb_and_index() {
         let o = TrackOptions { filter: TipFilter::None, roll_passes: passes, ..TrackOptions::default() };
         let (poses, state) = track(&demo, grasp.profile, o);
         let e = compare(&poses, &demo.truth);
-        println!("pencil, {passes} pass(es): rms {:.4} mm, {:.4} rad; max {:.4} rad; {:?}", e.rms_all_mm, e.rms_rad, e.max_rad, state.stats);
+        println!(
+            "pencil, {passes} pass(es): rms {:.4} mm, {:.4} rad; max {:.4} rad; {:?}",
+            e.rms_all_mm, e.rms_rad, e.max_rad, state.stats
+        );
         assert_eq!(state.fingers.map(|f| f.contact), [true, true, false, false, false]);
         assert!(e.rms_all_mm <= mm && e.rms_rad <= rad, "{passes}: {e:?}");
     }

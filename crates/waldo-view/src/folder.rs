@@ -93,8 +93,10 @@ pub fn folder_profile(dir: &Path, explicit: Option<&Path>) -> Result<(HandProfil
     if let Some(p) = explicit {
         return Ok((HandProfile::read(p)?, file_name(p)));
     }
-    let names: Vec<String> =
-        ["hand.json", "calibrated_hand.json", "hand_calibrated.json", "truth_hand.json"].iter().map(|s| s.to_string()).collect();
+    let names: Vec<String> = ["hand.json", "calibrated_hand.json", "hand_calibrated.json", "truth_hand.json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     match first_existing(dir, &names) {
         Some(p) => Ok((HandProfile::read(&p)?, file_name(&p))),
         None => Ok((HandProfile::default(), "the default profile".into())),
@@ -103,10 +105,8 @@ pub fn folder_profile(dir: &Path, explicit: Option<&Path>) -> Result<(HandProfil
 
 /// The tracked and true trajectory files of a demonstration, when present.
 pub fn trajectory_files(dir: &Path, name: &str) -> (Option<PathBuf>, Option<PathBuf>) {
-    let tracked = first_existing(
-        dir,
-        &["tracked", "track", "traj", "trajectory"].map(|s| format!("demo_{name}_{s}.csv")),
-    );
+    let tracked =
+        first_existing(dir, &["tracked", "track", "traj", "trajectory"].map(|s| format!("demo_{name}_{s}.csv")));
     let truth = first_existing(dir, &[format!("demo_{name}_truth.csv")]);
     (tracked, truth)
 }
@@ -208,7 +208,8 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
         let which = if tracked.is_some() { tracked_path.as_deref() } else { truth_path.as_deref() };
         h.sources.push(format!("object pose and contacts: {}", which.map(file_name).unwrap_or_default()));
         if ghost.is_some() {
-            h.sources.push(format!("true object (ghost): {}", truth_path.as_deref().map(file_name).unwrap_or_default()));
+            h.sources
+                .push(format!("true object (ghost): {}", truth_path.as_deref().map(file_name).unwrap_or_default()));
         }
         if session.frames.is_empty() {
             session.frames = traj.rows.iter().map(|r| Frame::new(r.t)).collect();
@@ -265,7 +266,13 @@ fn list_or_none(v: &[String]) -> String {
 /// Contacts of the fingers a trajectory row flags, at the surface point nearest each
 /// commanded fingertip, with the virtual spring's push when the tip is closer than r.
 /// Returns whether any force was added.
-fn add_derived_contacts(frame: &mut Frame, scene: &Scene, pose: &Isometry3<f64>, flags: &[bool; 5], data: &HandData) -> bool {
+fn add_derived_contacts(
+    frame: &mut Frame,
+    scene: &Scene,
+    pose: &Isometry3<f64>,
+    flags: &[bool; 5],
+    data: &HandData,
+) -> bool {
     let mut any = false;
     for (i, f) in Finger::ALL.iter().enumerate() {
         if !flags[i] {
@@ -305,11 +312,15 @@ fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
 /// The robot program a folder names and the robot model it is for (a shipped model by
 /// name, else the folder's `robot.json`).
 pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
-    let text = std::fs::read_to_string(pp).map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: e.to_string() })?;
+    let text =
+        std::fs::read_to_string(pp).map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: e.to_string() })?;
     let name = serde_json::from_str::<serde_json::Value>(waldo_hand::text::strip_bom(&text))
         .ok()
         .and_then(|v| v.get("robot").and_then(|r| r.as_str()).map(str::to_string))
-        .ok_or_else(|| ViewError::Folder { path: pp.to_path_buf(), msg: "field `robot`: missing (a waldo-program/1 file names its robot)".into() })?;
+        .ok_or_else(|| ViewError::Folder {
+            path: pp.to_path_buf(),
+            msg: "field `robot`: missing (a waldo-program/1 file names its robot)".into(),
+        })?;
     let robot = match RobotModel::builtin(&name) {
         Some(r) => r,
         None => {
@@ -364,7 +375,9 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
     let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
     let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
     if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
-        notes.push(format!("the robot program ends at {t_end:.2} s, before the demonstration; the robot holds its last pose"));
+        notes.push(format!(
+            "the robot program ends at {t_end:.2} s, before the demonstration; the robot holds its last pose"
+        ));
     }
     let mut q = Vec::new();
     let mut pts: Vec<Point2<f64>> = Vec::new();
@@ -394,7 +407,14 @@ mod tests {
     #[test]
     fn demos_are_stems_that_extend_no_other() {
         let dir = tempfile::tempdir().unwrap();
-        for n in ["demo_roll.csv", "demo_roll_truth.csv", "demo_roll_tracked.csv", "demo_pinch_roll.csv", "demo_pinch_roll_truth.csv", "notes.csv"] {
+        for n in [
+            "demo_roll.csv",
+            "demo_roll_truth.csv",
+            "demo_roll_tracked.csv",
+            "demo_pinch_roll.csv",
+            "demo_pinch_roll_truth.csv",
+            "notes.csv",
+        ] {
             std::fs::write(dir.path().join(n), "").unwrap();
         }
         // pinch_roll extends neither `pinch` (absent) nor `roll`'s prefix `roll_`.

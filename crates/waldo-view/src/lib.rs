@@ -95,6 +95,6 @@ pub use live::LiveSession;
 pub use plots::write_folder_plots;
 pub use server::{serve, ServeOptions, ViewServer, DEFAULT_PORT};
 pub use session::{
-    commanded_polylines, default_placement, pose7, segment_count, Contact, Frame, Header, ObjectShape, RobotInfo, Session,
-    SESSION_FORMAT,
+    commanded_polylines, default_placement, pose7, segment_count, Contact, Frame, Header, ObjectShape, RobotInfo,
+    Session, SESSION_FORMAT,
 };

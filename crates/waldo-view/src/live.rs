@@ -51,7 +51,11 @@ impl LiveSession {
     /// A session that is still being made: frames come with [`push`](Self::push).
     pub fn new(header: Header) -> LiveSession {
         LiveSession {
-            inner: Arc::new(Mutex::new(Inner { session: Session { header, frames: vec![] }, done: false, cache: None })),
+            inner: Arc::new(Mutex::new(Inner {
+                session: Session { header, frames: vec![] },
+                done: false,
+                cache: None,
+            })),
             reads: Arc::default(),
         }
     }
@@ -133,7 +137,8 @@ impl LiveSession {
         }
         let frames = &g.session.frames;
         let first = since.min(frames.len());
-        let slice = Slice { header: &g.session.header, first, total: frames.len(), done: g.done, frames: &frames[first..] };
+        let slice =
+            Slice { header: &g.session.header, first, total: frames.len(), done: g.done, frames: &frames[first..] };
         let bytes = Arc::new(serde_json::to_vec(&slice).expect("a session serialises (its numbers are finite)"));
         if since == 0 && g.done {
             g.cache = Some(bytes.clone());

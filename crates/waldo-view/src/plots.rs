@@ -15,11 +15,11 @@ use std::path::{Path, PathBuf};
 
 use waldo_calib::separation::separation_test;
 use waldo_hand::{Finger, GloveRecording, HandProfile, ParamId};
-use waldo_plot::{
-    calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath,
-    PoseSample, RodPoint, SeparationSeries,
-};
 use waldo_plan::Program;
+use waldo_plot::{
+    calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations,
+    FingerPath, PoseSample, RodPoint, SeparationSeries,
+};
 use waldo_robot::RobotModel;
 use waldo_scene::{Trajectory, TrajectoryRow};
 
@@ -45,11 +45,21 @@ fn pair_distances(rec: &GloveRecording, profile: &HandProfile) -> Vec<(Finger, f
 /// The separation test (`waldo_calib::separation::separation_test`) of a rod recording
 /// under a profile, as a plot series.
 /// `path` names the recording in errors.
-pub fn separation_series(rec: &GloveRecording, path: &Path, profile: &HandProfile, label: &str) -> Result<SeparationSeries, ViewError> {
-    let r = separation_test(&rec.rows, profile).map_err(|e| ViewError::Folder { path: path.to_path_buf(), msg: e.to_string() })?;
+pub fn separation_series(
+    rec: &GloveRecording,
+    path: &Path,
+    profile: &HandProfile,
+    label: &str,
+) -> Result<SeparationSeries, ViewError> {
+    let r = separation_test(&rec.rows, profile)
+        .map_err(|e| ViewError::Folder { path: path.to_path_buf(), msg: e.to_string() })?;
     Ok(SeparationSeries {
         label: label.into(),
-        rods: r.rods.iter().map(|r| RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm }).collect(),
+        rods: r
+            .rods
+            .iter()
+            .map(|r| RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm })
+            .collect(),
         slope: r.slope,
     })
 }
@@ -83,11 +93,15 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
             }
         }
         let ids: Vec<ParamId> = digits.iter().flat_map(|f| ParamId::of(*f)).filter(|p| !p.is_definitional()).collect();
-        let dev = |a: &HandProfile, b: &HandProfile| ids.iter().map(|id| (a.param(*id) - b.param(*id)) / id.rho()).collect::<Vec<_>>();
+        let dev = |a: &HandProfile, b: &HandProfile| {
+            ids.iter().map(|id| (a.param(*id) - b.param(*id)) / id.rho()).collect::<Vec<_>>()
+        };
         let defaults = HandProfile::default();
         let mut devs = Vec::new();
         if calibrated {
-            devs.push(Deviations { label: format!("{profile_from} − defaults"), values_rho: dev(&profile, &defaults) });
+            devs.push(Deviations {
+                label: format!("{profile_from} − defaults"), values_rho: dev(&profile, &defaults)
+            });
             if let Some(t) = &truth {
                 devs.push(Deviations { label: format!("{profile_from} − truth"), values_rho: dev(&profile, t) });
             }
@@ -159,7 +173,8 @@ fn robot_plot(robot: &RobotModel, program: &Program, name: &str) -> waldo_plot::
             .fingers
             .iter()
             .map(|f| {
-                let planned = program.samples.iter().map(|s| f.tip(&s.q[k..k + f.dof()]).0).map(|p| (p.x, p.y)).collect();
+                let planned =
+                    program.samples.iter().map(|s| f.tip(&s.q[k..k + f.dof()]).0).map(|p| (p.x, p.y)).collect();
                 k += f.dof();
                 FingerPath { finger: f.name.clone(), planned, executed: vec![] }
             })

@@ -76,7 +76,10 @@ impl ViewServer {
         self.stop.store(true, Ordering::SeqCst);
         // Wake the blocking accept.
         let wake = if self.addr.ip().is_unspecified() {
-            SocketAddr::new(if self.addr.is_ipv4() { IpAddr::V4(Ipv4Addr::LOCALHOST) } else { "::1".parse().unwrap() }, self.addr.port())
+            SocketAddr::new(
+                if self.addr.is_ipv4() { IpAddr::V4(Ipv4Addr::LOCALHOST) } else { "::1".parse().unwrap() },
+                self.addr.port(),
+            )
         } else {
             self.addr
         };
@@ -189,10 +192,18 @@ fn handle(mut stream: TcpStream, session: &LiveSession, loopback: bool, port: u1
     }
     let (path, query) = target.split_once('?').unwrap_or((target, ""));
     let _ = match path {
-        "/" | "/index.html" => respond(&mut stream, 200, "text/html; charset=utf-8", assets::INDEX_HTML.as_bytes(), false, method),
-        "/viewer.js" => respond(&mut stream, 200, "text/javascript; charset=utf-8", assets::VIEWER_JS.as_bytes(), false, method),
-        "/three.module.js" => respond(&mut stream, 200, "text/javascript; charset=utf-8", assets::THREE_JS.as_bytes(), true, method),
-        "/three-LICENSE.txt" => respond(&mut stream, 200, "text/plain; charset=utf-8", assets::THREE_LICENSE.as_bytes(), true, method),
+        "/" | "/index.html" => {
+            respond(&mut stream, 200, "text/html; charset=utf-8", assets::INDEX_HTML.as_bytes(), false, method)
+        }
+        "/viewer.js" => {
+            respond(&mut stream, 200, "text/javascript; charset=utf-8", assets::VIEWER_JS.as_bytes(), false, method)
+        }
+        "/three.module.js" => {
+            respond(&mut stream, 200, "text/javascript; charset=utf-8", assets::THREE_JS.as_bytes(), true, method)
+        }
+        "/three-LICENSE.txt" => {
+            respond(&mut stream, 200, "text/plain; charset=utf-8", assets::THREE_LICENSE.as_bytes(), true, method)
+        }
         "/session.json" => {
             let since = query
                 .split('&')
@@ -210,7 +221,14 @@ fn handle(mut stream: TcpStream, session: &LiveSession, loopback: bool, port: u1
     let _ = stream.shutdown(Shutdown::Both);
 }
 
-fn respond(s: &mut TcpStream, code: u16, ctype: &str, body: &[u8], cacheable: bool, method: &str) -> std::io::Result<()> {
+fn respond(
+    s: &mut TcpStream,
+    code: u16,
+    ctype: &str,
+    body: &[u8],
+    cacheable: bool,
+    method: &str,
+) -> std::io::Result<()> {
     let reason = match code {
         200 => "OK",
         204 => "No Content",

@@ -24,10 +24,17 @@ pub const SESSION_FORMAT: &str = "waldo-session/1";
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "lowercase")]
 pub enum ObjectShape {
-    Sphere { radius: f64 },
-    Ellipsoid { radii: [f64; 3] },
+    Sphere {
+        radius: f64,
+    },
+    Ellipsoid {
+        radii: [f64; 3],
+    },
     /// About the object's z axis, flat caps.
-    Cylinder { radius: f64, half_length: f64 },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
     /// Outer half sizes, edges rounded with `corner_radius`.
     Box {
         half_extents: [f64; 3],
@@ -342,19 +349,25 @@ impl Frame {
         for (name, lines) in [("commanded", &self.commanded), ("robot", &self.robot)] {
             for (i, l) in lines.iter().enumerate() {
                 if l.len() % 3 != 0 || !finite(l) {
-                    return Err(format!("frames[{k}].{name}[{i}]: a polyline is a flat list of finite x, y, z triples"));
+                    return Err(format!(
+                        "frames[{k}].{name}[{i}]: a polyline is a flat list of finite x, y, z triples"
+                    ));
                 }
             }
         }
         for (i, c) in self.virtual_hand.iter().enumerate() {
             if !finite(c) || c[6] < 0.0 {
-                return Err(format!("frames[{k}].virtual[{i}]: a cylisphere is [ax, ay, az, bx, by, bz, r] with r ≥ 0"));
+                return Err(format!(
+                    "frames[{k}].virtual[{i}]: a cylisphere is [ax, ay, az, bx, by, bz, r] with r ≥ 0"
+                ));
             }
         }
         for (name, p) in [("object", &self.object), ("truth", &self.truth), ("robot_object", &self.robot_object)] {
             if let Some(p) = p {
                 if !finite(p) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
-                    return Err(format!("frames[{k}].{name}: a pose is [x, y, z, qw, qx, qy, qz] with a non-zero quaternion"));
+                    return Err(format!(
+                        "frames[{k}].{name}: a pose is [x, y, z, qw, qx, qy, qz] with a non-zero quaternion"
+                    ));
                 }
             }
         }
@@ -379,7 +392,10 @@ impl Session {
     /// quaternions); the message names the offending entry.
     pub fn validate(&self) -> Result<(), String> {
         if self.header.format != SESSION_FORMAT {
-            return Err(format!("field `format`: unknown format `{}` (expected `{SESSION_FORMAT}`)", self.header.format));
+            return Err(format!(
+                "field `format`: unknown format `{}` (expected `{SESSION_FORMAT}`)",
+                self.header.format
+            ));
         }
         if let Some(o) = &self.header.object {
             if o.numbers().iter().any(|v| !v.is_finite() || *v < 0.0) {
@@ -389,7 +405,9 @@ impl Session {
         if let Some(r) = &self.header.robot {
             let p = &r.placement;
             if !p.iter().all(|v| v.is_finite()) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
-                return Err("field `robot.placement`: a pose [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into());
+                return Err(
+                    "field `robot.placement`: a pose [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into()
+                );
             }
         }
         for (k, f) in self.frames.iter().enumerate() {
@@ -402,7 +420,8 @@ impl Session {
     pub fn read(path: &Path) -> Result<Session, ViewError> {
         let err = |msg: String| ViewError::Session { path: path.to_path_buf(), msg };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let mut s: Session = serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| err(e.to_string()))?;
+        let mut s: Session =
+            serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| err(e.to_string()))?;
         s.validate().map_err(err)?;
         s.normalise_quaternions();
         Ok(s)
@@ -428,7 +447,8 @@ impl Session {
 
     /// Write atomically, compact JSON.
     pub fn write(&self, path: &Path) -> Result<(), ViewError> {
-        let text = serde_json::to_string(self).map_err(|e| ViewError::Session { path: path.to_path_buf(), msg: e.to_string() })?;
+        let text = serde_json::to_string(self)
+            .map_err(|e| ViewError::Session { path: path.to_path_buf(), msg: e.to_string() })?;
         waldo_hand::profile::write_atomic(path, text.as_bytes()).map_err(ViewError::Hand)
     }
 
@@ -489,7 +509,11 @@ mod tests {
         s.header.object = Some(ObjectShape::Sphere { radius: 25.0 });
         s.frames.push(f);
         let text = serde_json::to_string(&s).unwrap();
-        assert!(text.contains(r#""format":"waldo-session/1""#) && text.contains(r#""virtual":[[0.0,0.0,0.0,10.0,0.0,0.0,8.0]]"#), "{text}");
+        assert!(
+            text.contains(r#""format":"waldo-session/1""#)
+                && text.contains(r#""virtual":[[0.0,0.0,0.0,10.0,0.0,0.0,8.0]]"#),
+            "{text}"
+        );
         assert!(text.contains(r#""object":{"shape":"sphere","radius":25.0}"#), "{text}");
         let back: Session = serde_json::from_str(&text).unwrap();
         assert_eq!(back, s);

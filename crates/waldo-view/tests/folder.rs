@@ -13,7 +13,9 @@ fn folder(dir: &Path) -> [f64; 3] {
     let profile = HandProfile::default();
     profile.write(&dir.join("truth_hand.json")).unwrap();
     let rec = GloveRecording {
-        rows: (0..3).map(|k| GloveRow { t: Some(k as f64 * 0.01), record: GloveRecord::default(), ..GloveRow::default() }).collect(),
+        rows: (0..3)
+            .map(|k| GloveRow { t: Some(k as f64 * 0.01), record: GloveRecord::default(), ..GloveRow::default() })
+            .collect(),
     };
     rec.write(&dir.join("demo_roll.csv")).unwrap();
     let model = HandModel::new(profile);
@@ -60,7 +62,11 @@ fn a_demo_folder_becomes_a_session() {
     s.validate().unwrap();
     assert_eq!(s.frames.len(), 3);
     assert_eq!(s.header.object, Some(ObjectShape::Sphere { radius: 20.0 }));
-    assert!(s.header.sources.iter().any(|x| x == "commanded hand: demo_roll.csv under truth_hand.json"), "{:?}", s.header.sources);
+    assert!(
+        s.header.sources.iter().any(|x| x == "commanded hand: demo_roll.csv under truth_hand.json"),
+        "{:?}",
+        s.header.sources
+    );
     let f0 = &s.frames[0];
     assert_eq!(segment_count(&f0.commanded), 23);
     // Tracked pose drawn, the truth as the ghost.
@@ -103,7 +109,11 @@ fn layer_files_replace_what_they_give() {
     assert_eq!(s.frames[0].contacts[0].finger, "thumb");
     assert_eq!(s.frames[1].contacts[0].finger, "index", "frames the layer leaves out keep theirs");
 
-    std::fs::write(dir.path().join("demo_roll_session.json"), r#"{"format": "waldo-session/1", "frames": [{"t": 0, "commanded": [[1, 2]]}]}"#).unwrap();
+    std::fs::write(
+        dir.path().join("demo_roll_session.json"),
+        r#"{"format": "waldo-session/1", "frames": [{"t": 0, "commanded": [[1, 2]]}]}"#,
+    )
+    .unwrap();
     let e = session_from_folder(dir.path(), &FolderOptions::default()).unwrap_err().to_string();
     assert!(e.contains("demo_roll_session.json") && e.contains("frames[0].commanded[0]"), "{e}");
 }
@@ -112,7 +122,8 @@ fn layer_files_replace_what_they_give() {
 fn a_missing_demo_names_the_ones_there() {
     let dir = tempfile::tempdir().unwrap();
     folder(dir.path());
-    let e = session_from_folder(dir.path(), &FolderOptions { demo: Some("pinch".into()), ..FolderOptions::default() }).unwrap_err();
+    let e = session_from_folder(dir.path(), &FolderOptions { demo: Some("pinch".into()), ..FolderOptions::default() })
+        .unwrap_err();
     assert!(e.to_string().contains("no demonstration `pinch`") && e.to_string().contains("roll"), "{e}");
 }
 

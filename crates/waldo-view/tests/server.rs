@@ -67,6 +67,8 @@ fn routes_slices_and_host_rule() {
 #[test]
 fn a_busy_port_is_a_clear_error() {
     let first = serve(LiveSession::default(), &ServeOptions { port: 0, ..ServeOptions::default() }).unwrap();
-    let e = serve(LiveSession::default(), &ServeOptions { port: first.addr().port(), ..ServeOptions::default() }).err().unwrap();
+    let e = serve(LiveSession::default(), &ServeOptions { port: first.addr().port(), ..ServeOptions::default() })
+        .err()
+        .unwrap();
     assert!(e.to_string().contains(&format!("cannot listen on 127.0.0.1:{}", first.addr().port())), "{e}");
 }

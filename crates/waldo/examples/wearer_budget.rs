@@ -16,8 +16,11 @@ use waldo_track::TrackOptions;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let seed: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(1);
-    let demos: Vec<&str> =
-        if args.len() > 1 { args[1..].iter().map(|s| s.as_str()).collect() } else { vec!["sphere", "pencil", "regrasp", "slide"] };
+    let demos: Vec<&str> = if args.len() > 1 {
+        args[1..].iter().map(|s| s.as_str()).collect()
+    } else {
+        vec!["sphere", "pencil", "regrasp", "slide"]
+    };
     let none = Imperfections::none();
     let cases = [
         ("noise-free", none),

@@ -51,7 +51,12 @@ fn main() -> ExitCode {
         Ok(c) => c,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
                 let _ = e.print();
                 return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
                     ExitCode::from(2)
@@ -109,14 +114,21 @@ mod tests {
     #[test]
     fn a_usage_error_keeps_what_it_lists() {
         let text = "error: the following required arguments were not provided:\n  --out <OUT>\n  --scene <SCENE>\n\nUsage: waldo track --scene <SCENE> --out <OUT> <RECORDING>\n\nFor more information, try '--help'.\n";
-        assert_eq!(usage_error_line(text), "error: the following required arguments were not provided: --out <OUT> --scene <SCENE>");
-        assert_eq!(usage_error_line("error: unexpected argument '--x' found\n\n  tip: ...\n"), "error: unexpected argument '--x' found");
+        assert_eq!(
+            usage_error_line(text),
+            "error: the following required arguments were not provided: --out <OUT> --scene <SCENE>"
+        );
+        assert_eq!(
+            usage_error_line("error: unexpected argument '--x' found\n\n  tip: ...\n"),
+            "error: unexpected argument '--x' found"
+        );
         assert_eq!(usage_error_line("\n\n"), "error: bad arguments");
     }
 
     #[test]
     fn a_missing_argument_is_named() {
-        let e = Cli::try_parse_from(["waldo", "track", "demo.csv", "--scene", "s.json"]).err().expect("--out is required");
+        let e =
+            Cli::try_parse_from(["waldo", "track", "demo.csv", "--scene", "s.json"]).err().expect("--out is required");
         let line = usage_error_line(&e.render().to_string());
         assert!(line.starts_with("error: ") && line.contains("--out") && !line.contains('\n'), "{line}");
     }

@@ -12,7 +12,11 @@ fn waldo(args: &[&str]) -> Output {
 }
 
 fn recording(dir: &Path, name: &str, pairs: &[Finger], rows: usize) -> String {
-    let rec = pinch_recording(&HandProfile::default(), pairs, &SynthOptions { rows_per_pair: rows, ..SynthOptions::realistic(41) });
+    let rec = pinch_recording(
+        &HandProfile::default(),
+        pairs,
+        &SynthOptions { rows_per_pair: rows, ..SynthOptions::realistic(41) },
+    );
     let path = dir.join(name);
     rec.write(&path).unwrap();
     path.display().to_string()
@@ -50,7 +54,8 @@ fn calibrate_prints_the_report_and_writes_the_profile() {
     // Offsets only, with a plot; the text report goes to stdout.
     let out2 = dir.path().join("offsets.json");
     let svg = dir.path().join("calib.svg");
-    let o = waldo(&["calibrate", &rec, "--out", out2.to_str().unwrap(), "--offsets-only", "--plot", svg.to_str().unwrap()]);
+    let o =
+        waldo(&["calibrate", &rec, "--out", out2.to_str().unwrap(), "--offsets-only", "--plot", svg.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("method offsets") && text.contains("RMS closure"), "{text}");
@@ -67,7 +72,17 @@ fn a_fit_cut_short_is_written_but_not_converged() {
     let initial = dir.path().join("start.json");
     start.write(&initial).unwrap();
     let out = dir.path().join("hand.json");
-    let o = waldo(&["calibrate", &rec, "--out", out.to_str().unwrap(), "--initial", initial.to_str().unwrap(), "--max-iterations", "1", "--json"]);
+    let o = waldo(&[
+        "calibrate",
+        &rec,
+        "--out",
+        out.to_str().unwrap(),
+        "--initial",
+        initial.to_str().unwrap(),
+        "--max-iterations",
+        "1",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["converged"], Value::Bool(false));
@@ -104,7 +119,8 @@ fn failed_calibrations_write_nothing() {
     assert!(last_stderr_line(&o).contains("thumb.L9"), "{}", last_stderr_line(&o));
     assert!(!out.exists());
     // No file left behind in the folder either (atomic writes leave no temporaries).
-    let names: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(names.iter().all(|n| n.ends_with(".csv")), "{names:?}");
 }
 

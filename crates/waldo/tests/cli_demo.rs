@@ -42,9 +42,19 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
     assert_targets(&r, "the demo");
     // Every intermediate file is in the folder.
     for name in [
-        "truth_hand.json", "calibration.csv", "separation.csv", "hand.json", "calibration_report.json",
-        "demo_sphere.csv", "demo_sphere_scene.json", "demo_sphere_truth.csv", "demo_sphere_tracked.csv",
-        "demo_sphere_program.json", "demo_sphere_session.json", "plots/plot_calibration.svg", "plots/plot_trajectory_sphere.svg",
+        "truth_hand.json",
+        "calibration.csv",
+        "separation.csv",
+        "hand.json",
+        "calibration_report.json",
+        "demo_sphere.csv",
+        "demo_sphere_scene.json",
+        "demo_sphere_truth.csv",
+        "demo_sphere_tracked.csv",
+        "demo_sphere_program.json",
+        "demo_sphere_session.json",
+        "plots/plot_calibration.svg",
+        "plots/plot_trajectory_sphere.svg",
     ] {
         assert!(out.join(name).is_file(), "{name} missing");
     }

@@ -155,7 +155,10 @@ fn overflowing_results_are_errors_not_nulls() {
         let o = waldo(&args);
         assert!(!o.status.success() && o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
         let last = last_stderr_line(&o);
-        assert!(last.contains("rec.csv") && last.contains("line 2") && last.contains("thumb") && last.contains("finite"), "{last}");
+        assert!(
+            last.contains("rec.csv") && last.contains("line 2") && last.contains("thumb") && last.contains("finite"),
+            "{last}"
+        );
     }
     let hand2 = dir.path().join("maxlen2.json");
     write(&hand2, r#"{"format":"waldo-hand/1","index":{"lengths":[1.7e308,1.7e308,1.7e308,1.7e308]}}"#);
@@ -173,18 +176,27 @@ fn zero_lengths_work_in_the_hand_commands() {
     let csv = zeros_csv(dir.path());
     for lengths in ["[88,43.5,0,19.7]", "[88,43.5,-0.0,19.7]", "[0,0,0,0]"] {
         let hand = dir.path().join("zero.json");
-        write(&hand, &format!(r#"{{"format":"waldo-hand/1","thumb":{{"lengths":{lengths}}},"ring":{{"lengths":{lengths}}}}}"#));
+        write(
+            &hand,
+            &format!(r#"{{"format":"waldo-hand/1","thumb":{{"lengths":{lengths}}},"ring":{{"lengths":{lengths}}}}}"#),
+        );
         let h = hand.to_str().unwrap();
         let v = stdout_json(&waldo(&["tips", &csv, "--hand", h, "--json"]));
         for f in Finger::ALL {
-            assert!(v["rows"][0][f.name()].as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{lengths}: {v}");
+            assert!(
+                v["rows"][0][f.name()].as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite)),
+                "{lengths}: {v}"
+            );
         }
         // IK: a solution with finite joints, or a one-line error; never a null.
         for (finger, tip) in [("ring", "--tip=120,30,-38"), ("ring", "--tip=88,0,-38"), ("thumb", "--tip=20,30,40")] {
             let o = waldo(&["ik", "--finger", finger, tip, "--hand", h, "--json"]);
             if o.status.success() {
                 let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-                assert!(v.as_object().unwrap().values().all(|x| x.as_f64().is_some_and(f64::is_finite)), "{lengths} {finger}: {v}");
+                assert!(
+                    v.as_object().unwrap().values().all(|x| x.as_f64().is_some_and(f64::is_finite)),
+                    "{lengths} {finger}: {v}"
+                );
             } else {
                 let err = String::from_utf8_lossy(&o.stderr);
                 assert!(err.lines().count() == 1 && err.starts_with("error: "), "{lengths} {finger}: {err}");

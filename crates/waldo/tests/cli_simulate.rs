@@ -39,7 +39,13 @@ fn simulate_writes_the_same_set_for_the_same_seed() {
         assert!(fb[name] == *bytes, "{name} differs between two runs of the same seed");
     }
     // The calibration recording is a valid glove CSV for the rest of the tool chain.
-    let o = waldo(&["tips", a.join("calibration.csv").to_str().unwrap(), "--hand", a.join("truth_hand.json").to_str().unwrap(), "--json"]);
+    let o = waldo(&[
+        "tips",
+        a.join("calibration.csv").to_str().unwrap(),
+        "--hand",
+        a.join("truth_hand.json").to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["rows"].as_array().unwrap().len(), 240);

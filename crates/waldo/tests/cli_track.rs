@@ -27,7 +27,12 @@ fn write_demo(dir: &Path, with_t: bool) -> (String, String, String) {
     rec.write(&rec_p).unwrap();
     demo.scene.write(&scene_p).unwrap();
     let truth = Trajectory {
-        rows: demo.truth.iter().zip(&demo.times).map(|(p, t)| TrajectoryRow { t: *t, pose: *p, contacts: [true, true, true, false, false] }).collect(),
+        rows: demo
+            .truth
+            .iter()
+            .zip(&demo.times)
+            .map(|(p, t)| TrajectoryRow { t: *t, pose: *p, contacts: [true, true, true, false, false] })
+            .collect(),
     };
     truth.write(&truth_p).unwrap();
     let s = |p: std::path::PathBuf| p.to_str().unwrap().to_string();
@@ -39,7 +44,19 @@ fn track_writes_one_row_per_record_and_reports_the_error() {
     let dir = tempfile::tempdir().unwrap();
     let (rec, scene, truth) = write_demo(dir.path(), true);
     let out = dir.path().join("traj.csv");
-    let o = waldo(&["track", &rec, "--scene", &scene, "--out", out.to_str().unwrap(), "--truth", &truth, "--json", "--filter", "none"]);
+    let o = waldo(&[
+        "track",
+        &rec,
+        "--scene",
+        &scene,
+        "--out",
+        out.to_str().unwrap(),
+        "--truth",
+        &truth,
+        "--json",
+        "--filter",
+        "none",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON document");
     assert_eq!(v["rows"], 100);
@@ -54,7 +71,9 @@ fn track_writes_one_row_per_record_and_reports_the_error() {
     assert_eq!(traj.rows[0].contacts, [true, true, true, false, false]);
     assert!((traj.rows[50].t - 0.5).abs() < 1e-12);
     let text = std::fs::read_to_string(&out).unwrap();
-    assert!(text.starts_with("t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky\n"));
+    assert!(
+        text.starts_with("t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky\n")
+    );
 }
 
 #[test]
@@ -77,7 +96,11 @@ fn bad_inputs_are_one_line_errors() {
     let (rec, scene, _) = write_demo(dir.path(), true);
     let out = dir.path().join("traj.csv");
     let bad_scene = dir.path().join("bad.json");
-    std::fs::write(&bad_scene, std::fs::read_to_string(&scene).unwrap().replace("\"radius\": 25.0", "\"radius\": -2.0")).unwrap();
+    std::fs::write(
+        &bad_scene,
+        std::fs::read_to_string(&scene).unwrap().replace("\"radius\": 25.0", "\"radius\": -2.0"),
+    )
+    .unwrap();
     let o = waldo(&["track", &rec, "--scene", bad_scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
@@ -109,7 +132,10 @@ fn sizes_and_hands_that_would_overflow_are_refused_not_run() {
     let variants: [(&str, Change); 4] = [
         ("fingertip_radius", Box::new(|v: &mut Value| v["fingertip_radius"] = 1e155.into())),
         ("object.radius", Box::new(|v: &mut Value| v["object"]["radius"] = 1e300.into())),
-        ("object.radii[0]", Box::new(|v: &mut Value| v["object"] = serde_json::json!({"shape": "ellipsoid", "radii": [1e300, 25, 25]}))),
+        (
+            "object.radii[0]",
+            Box::new(|v: &mut Value| v["object"] = serde_json::json!({"shape": "ellipsoid", "radii": [1e300, 25, 25]})),
+        ),
         ("pose.position[0]", Box::new(|v: &mut Value| v["pose"]["position"][0] = 1e200.into())),
     ];
     for (field, change) in variants {
@@ -120,7 +146,10 @@ fn sizes_and_hands_that_would_overflow_are_refused_not_run() {
         let o = waldo(&["track", &rec, "--scene", p.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && o.stdout.is_empty(), "{field}");
-        assert!(err.lines().count() == 1 && err.contains(&format!("`{field}`")) && err.contains("largest"), "{field}: {err}");
+        assert!(
+            err.lines().count() == 1 && err.contains(&format!("`{field}`")) && err.contains("largest"),
+            "{field}: {err}"
+        );
     }
     // Huge quaternion components are only a scale: the same run as the unit quaternion.
     let mut w = v.clone();
@@ -140,9 +169,13 @@ fn sizes_and_hands_that_would_overflow_are_refused_not_run() {
     // A hand whose reach overflows: one line naming the digit.
     let hand = dir.path().join("huge.json");
     std::fs::write(&hand, r#"{"format":"waldo-hand/1","thumb":{"lengths":[1e300,1e300,1e300,1e300]}}"#).unwrap();
-    let o = waldo(&["track", &rec, "--scene", &scene, "--hand", hand.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o =
+        waldo(&["track", &rec, "--scene", &scene, "--hand", hand.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.lines().count() == 1 && err.contains("huge.json") && err.contains("thumb"), "{err}");
+    assert!(
+        !o.status.success() && err.lines().count() == 1 && err.contains("huge.json") && err.contains("thumb"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -158,11 +191,23 @@ fn truths_with_scaled_quaternions_give_the_same_errors() {
     let base = run(&truth);
     let t = Trajectory::read(Path::new(&truth)).unwrap();
     for (scale, eol) in [(1e160, "\n"), (1e-160, "\r\n"), (1e-20, "\r")] {
-        let mut text = "t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky".to_string() + eol;
+        let mut text = "t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky"
+            .to_string()
+            + eol;
         for r in &t.rows {
             let p = r.pose.translation.vector;
             let q = r.pose.rotation;
-            text += &format!("{},{},{},{},{},{},{},{},1,1,1,0,0{eol}", r.t, p.x, p.y, p.z, q.w * scale, q.i * scale, q.j * scale, q.k * scale);
+            text += &format!(
+                "{},{},{},{},{},{},{},{},1,1,1,0,0{eol}",
+                r.t,
+                p.x,
+                p.y,
+                p.z,
+                q.w * scale,
+                q.i * scale,
+                q.j * scale,
+                q.k * scale
+            );
         }
         let p = dir.path().join("scaled.csv");
         std::fs::write(&p, text).unwrap();
@@ -197,8 +242,22 @@ fn a_profile_with_zero_lengths_tracks() {
     let (rec, scene, _) = write_demo(dir.path(), true);
     let out = dir.path().join("traj.csv");
     let hand = dir.path().join("zero.json");
-    std::fs::write(&hand, r#"{"format":"waldo-hand/1","ring":{"lengths":[88,43.5,0,19.7]},"pinky":{"lengths":[0,0,0,0]}}"#).unwrap();
-    let o = waldo(&["track", &rec, "--scene", &scene, "--hand", hand.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"]);
+    std::fs::write(
+        &hand,
+        r#"{"format":"waldo-hand/1","ring":{"lengths":[88,43.5,0,19.7]},"pinky":{"lengths":[0,0,0,0]}}"#,
+    )
+    .unwrap();
+    let o = waldo(&[
+        "track",
+        &rec,
+        "--scene",
+        &scene,
+        "--hand",
+        hand.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let traj = Trajectory::read(&out).unwrap();
     assert_eq!(traj.rows.len(), 100);

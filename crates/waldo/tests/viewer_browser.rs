@@ -22,8 +22,8 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use waldo_hand::{
-    sensors_from_joints, Finger, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions,
-    ThumbJoints,
+    sensors_from_joints, Finger, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile,
+    ThumbIkOptions, ThumbJoints,
 };
 
 const FRAMES: usize = 240;
@@ -45,7 +45,11 @@ fn truth_profile() -> HandProfile {
 fn finger_joints(s: f64, which: usize) -> HandJoints {
     let mut j = HandJoints::default();
     for (k, f) in j.fingers.iter_mut().enumerate() {
-        let (mpj, pij) = if k == which { (0.85 + 0.15 * (s * std::f64::consts::TAU).sin(), 1.0 + 0.12 * (s * 4.1).cos()) } else { (1.2, 1.4) };
+        let (mpj, pij) = if k == which {
+            (0.85 + 0.15 * (s * std::f64::consts::TAU).sin(), 1.0 + 0.12 * (s * 4.1).cos())
+        } else {
+            (1.2, 1.4)
+        };
         f.mpj = mpj;
         f.pij = pij;
         f.dij = pij * 2.0 / 3.0;
@@ -138,9 +142,12 @@ fn write_demo_folder(dir: &Path) -> f64 {
         // The virtual hand (layer file): the commanded bones as cylispheres, the two
         // pinching tips held on the ball's surface.
         let mut caps = Vec::new();
-        let chains: Vec<Vec<Point3<f64>>> = std::iter::once(data.thumb.iter().map(|f| Point3::from(f.translation.vector)).collect())
-            .chain(data.fingers.iter().map(|c| c.iter().skip(1).map(|f| Point3::from(f.translation.vector)).collect()))
-            .collect();
+        let chains: Vec<Vec<Point3<f64>>> =
+            std::iter::once(data.thumb.iter().map(|f| Point3::from(f.translation.vector)).collect())
+                .chain(
+                    data.fingers.iter().map(|c| c.iter().skip(1).map(|f| Point3::from(f.translation.vector)).collect()),
+                )
+                .collect();
         for (d, chain) in chains.iter().enumerate() {
             for w in chain.windows(2) {
                 let mut b = w[1];
@@ -149,7 +156,16 @@ fn write_demo_folder(dir: &Path) -> f64 {
                     b = centre + err + n * (radius + FINGERTIP_R);
                 }
                 if (w[0] - b).norm() > 1e-6 {
-                    caps.push(format!("[{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{}]", w[0].x, w[0].y, w[0].z, b.x, b.y, b.z, if d == 0 { 9.0 } else { 7.5 }));
+                    caps.push(format!(
+                        "[{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{}]",
+                        w[0].x,
+                        w[0].y,
+                        w[0].z,
+                        b.x,
+                        b.y,
+                        b.z,
+                        if d == 0 { 9.0 } else { 7.5 }
+                    ));
                 }
             }
         }
@@ -315,7 +331,8 @@ fn run_chromium(bin: &Path, extra: &[String], url: &str) -> String {
 
 /// The page's own report (`<pre id="state">`), from a dumped DOM.
 fn page_state(dom: &str) -> serde_json::Value {
-    let start = dom.find("id=\"state\"").unwrap_or_else(|| panic!("no #state in the page:\n{}", &dom[..dom.len().min(2000)]));
+    let start =
+        dom.find("id=\"state\"").unwrap_or_else(|| panic!("no #state in the page:\n{}", &dom[..dom.len().min(2000)]));
     let open = start + dom[start..].find('>').unwrap() + 1;
     let close = open + dom[open..].find("</pre>").unwrap();
     let text = dom[open..close].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&");
@@ -359,7 +376,9 @@ fn chromium_or_skip() -> Option<PathBuf> {
         if std::env::var("CI").map(|v| v == "true").unwrap_or(false) {
             panic!("chromium is not installed (apt-get install chromium); the viewer's browser test cannot run");
         }
-        eprintln!("SKIPPED: chromium is not installed (apt-get install chromium); the viewer's browser test did not run");
+        eprintln!(
+            "SKIPPED: chromium is not installed (apt-get install chromium); the viewer's browser test did not run"
+        );
     }
     bin
 }
@@ -375,7 +394,11 @@ fn a_live_session_is_followed_as_it_grows() {
         let mut j = finger_joints(k as f64 / 40.0, 0);
         j.thumb.mpj = 0.3 + 0.01 * k as f64;
         model.forward(&mut data, &j);
-        Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&nalgebra::Isometry3::translation(60.0 + k as f64, 45.0, 0.0))
+        Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&nalgebra::Isometry3::translation(
+            60.0 + k as f64,
+            45.0,
+            0.0,
+        ))
     }
     let live = LiveSession::new(Header {
         title: "live".into(),
@@ -404,7 +427,8 @@ fn a_live_session_is_followed_as_it_grows() {
         })
     };
     // Virtual time for ~75 polls: far more than the producer needs.
-    let s = page_state(&run_chromium(&bin, &["--dump-dom".into(), "--virtual-time-budget=30000".into()], &server.url()));
+    let s =
+        page_state(&run_chromium(&bin, &["--dump-dom".into(), "--virtual-time-budget=30000".into()], &server.url()));
     producer.join().unwrap();
     eprintln!("live: {s}");
     assert_eq!(s["status"], "ready", "{s}");
@@ -445,7 +469,11 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
     );
     let mut first = String::new();
     BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
-    let url = first.split_whitespace().find(|w| w.starts_with("http://127.0.0.1:")).unwrap_or_else(|| panic!("no URL in: {first:?}")).to_string();
+    let url = first
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
+        .to_string();
 
     // Frame 0 and a later frame (150 of the made-up folder's 240).
     let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
@@ -464,8 +492,12 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
     }
     assert_eq!(s0["frame"], 0);
     assert_eq!(sk["frame"], k);
-    let pos = |s: &serde_json::Value| -> Vec<f64> { s["objectPosition"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
-    let scr = |s: &serde_json::Value| -> Vec<i64> { s["objectScreen"].as_array().unwrap().iter().map(|v| v.as_i64().unwrap()).collect() };
+    let pos = |s: &serde_json::Value| -> Vec<f64> {
+        s["objectPosition"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let scr = |s: &serde_json::Value| -> Vec<i64> {
+        s["objectScreen"].as_array().unwrap().iter().map(|v| v.as_i64().unwrap()).collect()
+    };
     let moved: f64 = pos(&s0).iter().zip(pos(&sk)).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
     assert!(moved > 2.0, "scrubbing to frame {k} moved the object only {moved} mm");
     let (p0, pk) = (scr(&s0), scr(&sk));
@@ -478,12 +510,16 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
     let (w, h, px) = decode_png(&shot);
     assert_eq!((w, h), (1280, 800));
     let mean: f64 = px.iter().map(|p| p.iter().map(|v| *v as f64).sum::<f64>() / 3.0).sum::<f64>() / px.len() as f64;
-    let var: f64 = px.iter().map(|p| (p.iter().map(|v| *v as f64).sum::<f64>() / 3.0 - mean).powi(2)).sum::<f64>() / px.len() as f64;
+    let var: f64 = px.iter().map(|p| (p.iter().map(|v| *v as f64).sum::<f64>() / 3.0 - mean).powi(2)).sum::<f64>()
+        / px.len() as f64;
     assert!(var.sqrt() > 8.0, "the screenshot is (nearly) blank: sd {:.1}", var.sqrt());
     let (ox, oy) = (pk[0] as usize, pk[1] as usize);
     assert!(ox < w && oy < h, "the object is off screen at {pk:?}");
     let near = |r: usize, f: fn([u8; 3]) -> bool| {
-        (oy.saturating_sub(r)..(oy + r).min(h)).flat_map(|y| (ox.saturating_sub(r)..(ox + r).min(w)).map(move |x| (x, y))).filter(|&(x, y)| f(px[y * w + x])).count()
+        (oy.saturating_sub(r)..(oy + r).min(h))
+            .flat_map(|y| (ox.saturating_sub(r)..(ox + r).min(w)).map(move |x| (x, y)))
+            .filter(|&(x, y)| f(px[y * w + x]))
+            .count()
     };
     assert!(near(12, is_orange) > 20, "no object colour around its screen position {pk:?}");
     assert!(px.iter().filter(|p| is_blue(**p)).count() > 200, "no robot colour in the screenshot");
@@ -496,7 +532,11 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
         let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
         std::fs::create_dir_all(&docs).unwrap();
         std::fs::copy(&shot, docs.join(format!("{name}.png"))).unwrap();
-        run_chromium(&bin, &[format!("--screenshot={}", docs.join(format!("{name}-start.png")).display())], &format!("{url}?frame=0"));
+        run_chromium(
+            &bin,
+            &[format!("--screenshot={}", docs.join(format!("{name}-start.png")).display())],
+            &format!("{url}?frame=0"),
+        );
         eprintln!("wrote docs/{name}.png, docs/{name}-start.png");
         if std::env::var("WALDO_VIEW_DIR").is_ok() {
             let out = Command::new(env!("CARGO_BIN_EXE_waldo"))

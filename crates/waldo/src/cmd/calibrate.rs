@@ -114,12 +114,21 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
 
     fit.profile.write(&a.out)?;
     if let Some(path) = &a.plot {
-        let rows: Vec<waldo_plot::ClosureRow> =
-            r.rows.iter().map(|c| waldo_plot::ClosureRow { pair: c.pair.name().into(), closure_mm: c.closure_mm }).collect();
+        let rows: Vec<waldo_plot::ClosureRow> = r
+            .rows
+            .iter()
+            .map(|c| waldo_plot::ClosureRow { pair: c.pair.name().into(), closure_mm: c.closure_mm })
+            .collect();
         let names: Vec<String> = r.params.iter().map(|p| p.name.clone()).collect();
         let deviations = [
-            waldo_plot::Deviations { label: "fitted − start".into(), values_rho: r.params.iter().map(|p| p.moved_rho).collect() },
-            waldo_plot::Deviations { label: "fitted − well centre".into(), values_rho: r.params.iter().map(|p| p.from_well_rho).collect() },
+            waldo_plot::Deviations {
+                label: "fitted − start".into(),
+                values_rho: r.params.iter().map(|p| p.moved_rho).collect(),
+            },
+            waldo_plot::Deviations {
+                label: "fitted − well centre".into(),
+                values_rho: r.params.iter().map(|p| p.from_well_rho).collect(),
+            },
         ];
         let title = format!("calibration of {} (RMS {:.2} mm)", a.recording.display(), r.rms_mm);
         waldo_plot::calibration_plot(&title, &rows, &names, &deviations).write(path)?;

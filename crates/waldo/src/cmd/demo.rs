@@ -90,8 +90,7 @@ impl Stages {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(n);
             b.set_style(
-                indicatif::ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg}")
-                    .expect("a valid template"),
+                indicatif::ProgressStyle::with_template("{spinner} [{pos}/{len}] {msg}").expect("a valid template"),
             );
             b.enable_steady_tick(std::time::Duration::from_millis(100));
             b
@@ -257,7 +256,10 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
         "   against the true object: {:.2} mm, {:.3} rad RMS; motion from the start: {:.2} mm, {:.3} rad RMS",
         r.tracking_rms_mm, r.tracking_rms_rad, r.tracking_motion_rms_mm, r.tracking_motion_rms_rad
     );
-    println!("3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped", r.plan_frames_deviating, r.plan_out_of_plane_rms_mm);
+    println!(
+        "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
+        r.plan_frames_deviating, r.plan_out_of_plane_rms_mm
+    );
     match r.robot_dropped_at {
         Some(t) => println!("4. the robot DROPPED the object at t = {t:.2} s"),
         None => println!(

@@ -5,9 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use serde_json::{json, Value};
-use waldo_hand::{
-    Finger, FingerLimits, GloveRecording, HandData, HandModel, HandProfile, ParamId, ThumbIkOptions,
-};
+use waldo_hand::{Finger, FingerLimits, GloveRecording, HandData, HandModel, HandProfile, ParamId, ThumbIkOptions};
 
 use crate::output::print_json;
 
@@ -133,7 +131,10 @@ pub fn ik(a: IkArgs) -> Result<()> {
         if a.json {
             return print_json(&json!({"tr": j.tr, "abd": j.abd, "mctwist": j.mctwist, "mpj": j.mpj, "ij": j.ij}));
         }
-        println!("thumb: tr {:.6}  abd {:.6}  mctwist {:.6}  mpj {:.6}  ij {:.6} rad", j.tr, j.abd, j.mctwist, j.mpj, j.ij);
+        println!(
+            "thumb: tr {:.6}  abd {:.6}  mctwist {:.6}  mpj {:.6}  ij {:.6} rad",
+            j.tr, j.abd, j.mctwist, j.mpj, j.ij
+        );
         return Ok(());
     }
     let s = model.finger_ik(finger, &tip, a.last_abd)?;

@@ -26,7 +26,12 @@ pub fn parse_priority(s: &str) -> Result<Priority> {
     let mut p = Priority::default();
     for part in s.split(',').filter(|p| !p.trim().is_empty()) {
         let (k, v) = part.split_once('=').with_context(|| format!("--priority: `{part}` is not AXIS=WEIGHT"))?;
-        let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v >= 0.0).with_context(|| format!("--priority: `{v}` is not a non-negative number"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .with_context(|| format!("--priority: `{v}` is not a non-negative number"))?;
         match k.trim() {
             "x" => p.x = v,
             "y" => p.y = v,
@@ -122,10 +127,20 @@ pub fn run_plan(a: PlanArgs) -> Result<()> {
         return print_json(&plan_json(&p));
     }
     let d = &p.deviation;
-    println!("program for {} written to {} ({} samples, {} events)", robot.name, a.out.display(), p.program.samples.len(), p.program.events.len());
+    println!(
+        "program for {} written to {} ({} samples, {} events)",
+        robot.name,
+        a.out.display(),
+        p.program.samples.len(),
+        p.program.events.len()
+    );
     println!(
         "plane normal ({:.3}, {:.3}, {:.3}); dropped: {:.2} mm out of plane, {:.4} rad about other axes (RMS)",
-        p.mapping.normal.x, p.mapping.normal.y, p.mapping.normal.z, p.mapping.out_of_plane_rms_mm, p.mapping.off_axis_rotation_rms_rad
+        p.mapping.normal.x,
+        p.mapping.normal.y,
+        p.mapping.normal.z,
+        p.mapping.out_of_plane_rms_mm,
+        p.mapping.off_axis_rotation_rms_rad
     );
     if d.frames_deviating == 0 {
         println!("the demonstration is followed exactly in the plane");
@@ -155,8 +170,13 @@ fn pose(p: &[f64; 3]) -> Pose2 {
 }
 
 /// Execute a program and compare; shared with `waldo demo`.
-pub fn execute_program(prog: &Program, robot: &RobotModel) -> Result<(waldo_plan::Execution, waldo_plan::Reproduction, waldo_plan::Reproduction)> {
-    let Some(obj) = &prog.object else { bail!("the program names no object to run against (plan it with `waldo plan`)") };
+pub fn execute_program(
+    prog: &Program,
+    robot: &RobotModel,
+) -> Result<(waldo_plan::Execution, waldo_plan::Reproduction, waldo_plan::Reproduction)> {
+    let Some(obj) = &prog.object else {
+        bail!("the program names no object to run against (plan it with `waldo plan`)")
+    };
     let planned: Vec<Pose2> = obj.planned.iter().map(pose).collect();
     let demonstrated: Vec<Pose2> = obj.demonstrated.iter().map(pose).collect();
     let run = execute(prog, robot, obj.radius, planned[0])?;
@@ -185,7 +205,13 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
         Some(t) => println!("the robot lost the object at t = {t:.2} s: a human should take over here"),
         None => println!("the robot held the object through all {} samples", run.poses.len()),
     }
-    println!("object vs the plan: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)", vs_plan.rms_mm, vs_plan.rms_rad, vs_plan.max_mm, vs_plan.max_rad);
-    println!("object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)", vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad);
+    println!(
+        "object vs the plan: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
+        vs_plan.rms_mm, vs_plan.rms_rad, vs_plan.max_mm, vs_plan.max_rad
+    );
+    println!(
+        "object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
+        vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad
+    );
     Ok(())
 }

@@ -56,7 +56,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             "demos": demos,
         }));
     }
-    println!("waldo simulate: seed {}{} into {}", a.seed, if a.noise_free { ", noise-free" } else { "" }, a.out.display());
+    println!(
+        "waldo simulate: seed {}{} into {}",
+        a.seed,
+        if a.noise_free { ", noise-free" } else { "" },
+        a.out.display()
+    );
     for f in &s.files {
         println!("  {:<26} {}", f.name, f.about);
     }

@@ -142,10 +142,20 @@ pub fn run(a: TrackArgs) -> Result<()> {
         FilterArg::Critical => TipFilter::Critical { tau_s: filter_ms / 1000.0 },
         FilterArg::ZeroLag => TipFilter::ZeroLag { tau_s: filter_ms / 1000.0 },
     };
-    let options = TrackOptions { filter, roll_passes: a.roll_passes, compensate_offsets: a.initial_offsets == OffsetsArg::Compensate, start_window_s: a.start_ms / 1000.0, ..TrackOptions::default() };
+    let options = TrackOptions {
+        filter,
+        roll_passes: a.roll_passes,
+        compensate_offsets: a.initial_offsets == OffsetsArg::Compensate,
+        start_window_s: a.start_ms / 1000.0,
+        ..TrackOptions::default()
+    };
     let model = TrackModel::new(scene, profile, options);
     let mut live = if a.live.view {
-        Some(crate::cmd::view::LiveTrack::start(&a.live, &format!("waldo track {}", a.recording.display()), &model.scene)?)
+        Some(crate::cmd::view::LiveTrack::start(
+            &a.live,
+            &format!("waldo track {}", a.recording.display()),
+            &model.scene,
+        )?)
     } else {
         None
     };

@@ -8,7 +8,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use waldo_view::{serve, session_from_folder, write_folder_plots, FolderOptions, Frame, LiveSession, ServeOptions, ViewError, DEFAULT_PORT};
+use waldo_view::{
+    serve, session_from_folder, write_folder_plots, FolderOptions, Frame, LiveSession, ServeOptions, ViewError,
+    DEFAULT_PORT,
+};
 
 #[derive(Args)]
 pub struct ViewArgs {
@@ -83,15 +86,16 @@ pub fn run(a: ViewArgs) -> Result<()> {
         Some(d) => format!("demo {d}"),
         None => "session".into(),
     };
-    let server = serve(LiveSession::finished(folder.session), &ServeOptions { bind: a.bind, port: a.port }).map_err(|e| {
-        let in_use = matches!(&e, ViewError::Bind { source, .. } if source.kind() == std::io::ErrorKind::AddrInUse);
-        let e = anyhow::Error::new(e);
-        if in_use {
-            e.context(format!("port {} is taken (another `waldo view`? --port 0 picks a free one)", a.port))
-        } else {
-            e
-        }
-    })?;
+    let server =
+        serve(LiveSession::finished(folder.session), &ServeOptions { bind: a.bind, port: a.port }).map_err(|e| {
+            let in_use = matches!(&e, ViewError::Bind { source, .. } if source.kind() == std::io::ErrorKind::AddrInUse);
+            let e = anyhow::Error::new(e);
+            if in_use {
+                e.context(format!("port {} is taken (another `waldo view`? --port 0 picks a free one)", a.port))
+            } else {
+                e
+            }
+        })?;
     if !a.bind.is_loopback() {
         eprintln!("warning: listening on {}: anyone who can reach this machine can see the session", server.addr());
     }
@@ -156,17 +160,32 @@ impl LiveTrack {
             ..waldo_view::Header::default()
         };
         let live = LiveSession::new(header);
-        let server = serve(live.clone(), &ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port })
-            .context("--view-port")?;
+        let server =
+            serve(live.clone(), &ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port })
+                .context("--view-port")?;
         eprintln!("live view: {}", server.url());
-        Ok(LiveTrack { live, server, data: waldo_hand::HandData::new(), scratch: waldo_hand::HandData::new(), start: std::time::Instant::now() })
+        Ok(LiveTrack {
+            live,
+            server,
+            data: waldo_hand::HandData::new(),
+            scratch: waldo_hand::HandData::new(),
+            start: std::time::Instant::now(),
+        })
     }
 
     /// One tracker step's frame; waits until the record's time has come.
-    pub fn push(&mut self, model: &waldo_track::TrackModel, row: &waldo_hand::GloveRow, k: usize, state: &waldo_track::TrackState, rec: &waldo_track::StepRecord) {
+    pub fn push(
+        &mut self,
+        model: &waldo_track::TrackModel,
+        row: &waldo_hand::GloveRow,
+        k: usize,
+        state: &waldo_track::TrackState,
+        rec: &waldo_track::StepRecord,
+    ) {
         let t = row.t.unwrap_or(k as f64 / 100.0);
         model.hand.forward_record(&mut self.data, &row.record);
-        let frame = tracker_frame(model, t, state, rec, &mut self.scratch).with_commanded(&self.data).with_object(&rec.pose);
+        let frame =
+            tracker_frame(model, t, state, rec, &mut self.scratch).with_commanded(&self.data).with_object(&rec.pose);
         self.live.push(frame);
         let due = std::time::Duration::from_secs_f64(t.max(0.0));
         if let Some(wait) = due.checked_sub(self.start.elapsed()) {
