@@ -284,8 +284,7 @@ impl Demo {
 
     /// Write the truth file atomically.
     pub fn write_truth(&self, path: &std::path::Path) -> Result<(), GloveError> {
-        waldo_hand::profile::write_atomic(path, self.truth_csv_string().as_bytes())?;
-        Ok(())
+        Ok(waldo_io::write_atomic(path, self.truth_csv_string().as_bytes())?)
     }
 }
 
@@ -294,16 +293,9 @@ impl Demo {
 /// the file's line (header = 1, under any line end) and the column; blank lines are
 /// skipped and trailing empty fields ignored, as in the project's other CSV files.
 pub fn read_true_tips(path: &std::path::Path) -> Result<Vec<[Point3<f64>; 5]>, GloveError> {
-    use waldo_hand::text::{finite_field, CsvProblem, CsvRecords};
-    let bad = |p: CsvProblem| {
-        GloveError::Hand(waldo_hand::HandError::Csv {
-            path: path.to_path_buf(),
-            line: p.line,
-            column: p.column,
-            msg: p.msg,
-        })
-    };
-    let bytes = std::fs::read(path).map_err(|err| GloveError::Io { path: path.to_path_buf(), err })?;
+    use waldo_io::{finite_field, CsvProblem, CsvRecords, FileError};
+    let bad = |p: CsvProblem| GloveError::File(FileError::csv(path, p));
+    let bytes = waldo_io::read_bytes(path)?;
     let mut rdr = CsvRecords::new(&bytes).map_err(bad)?;
     let names = tip_columns();
     let cols: Vec<usize> = names
@@ -406,6 +398,7 @@ const MAX_GRASP_TRIES: usize = 16;
 /// Run a script from a grasp on a wearer's true hand.
 pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
     let sim = |m: String| GloveError::Simulation(format!("{}: {m}", script.name));
+    let ik = |what: String| move |source| GloveError::Ik { what: format!("{}: {what}", script.name), source };
     let r = opts.fingertip_radius;
     let surface = Surface::of(&script.shape).ok_or_else(|| sim("only spheres and cylinders can be scripted".into()))?;
     let initial = grasp.initial;
@@ -554,12 +547,12 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                                 thumb_q(
                                     &model
                                         .thumb_ik(&tip, &reference, &thumb_opts, &mut data)
-                                        .map_err(|e| sim(e.to_string()))?
+                                        .map_err(ik("the scripted thumb".into()))?
                                         .joints,
                                 )
                             }
                             Some(_) => finger_q(
-                                &model.finger_ik(d.finger, &tip, d.q[0]).map_err(|e| sim(e.to_string()))?.joints,
+                                &model.finger_ik(d.finger, &tip, d.q[0]).map_err(ik(format!("the scripted {}", d.finger)))?.joints,
                             ),
                         };
                     }
@@ -674,13 +667,13 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 None => {
                     let ik = model
                         .thumb_ik(&tip, &joints.thumb, &thumb_opts, &mut data)
-                        .map_err(|e| sim(format!("commanded hand at t = {t:.2} s: {e}")))?;
+                        .map_err(ik(format!("commanded hand at t = {t:.2} s")))?;
                     commanded.thumb = ik.joints;
                 }
                 Some(i) => {
                     commanded.fingers[i] = model
                         .finger_ik(f, &tip, joints.fingers[i].abd)
-                        .map_err(|e| sim(format!("commanded hand at t = {t:.2} s: {e}")))?
+                        .map_err(ik(format!("commanded hand at t = {t:.2} s")))?
                         .joints;
                 }
             }

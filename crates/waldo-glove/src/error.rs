@@ -1,24 +1,27 @@
 //! Typed errors of the glove crate. Messages are one line.
 
-use std::path::PathBuf;
-
 use thiserror::Error;
 
-use waldo_scene::SceneError;
+use waldo_io::FileError;
 
 /// Errors of the simulation and of writing its files.
 #[derive(Debug, Error)]
 pub enum GloveError {
     #[error(transparent)]
     Hand(#[from] waldo_hand::HandError),
+    /// A file could not be read, parsed or written (scenes, trajectories, truth files).
     #[error(transparent)]
-    Scene(#[from] SceneError),
+    File(#[from] FileError),
     #[error(transparent)]
     Source(#[from] crate::source::SourceError),
-    #[error("{}: {err}", path.display())]
-    Io { path: PathBuf, err: std::io::Error },
-    /// A scripted motion could not be built (a pose out of reach, a singular contact
-    /// Jacobian): a bug of the script or a hand too far from the defaults.
+    /// A scripted motion that this hand cannot perform.
     #[error("simulation: {0}")]
     Simulation(String),
+    /// A scripted fingertip that the hand's inverse kinematics cannot reach.
+    #[error("simulation: {what}: {source}")]
+    Ik {
+        what: String,
+        #[source]
+        source: waldo_hand::IkError,
+    },
 }

@@ -120,7 +120,7 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Write a complete set into `dir` (created if missing).
 pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError> {
-    std::fs::create_dir_all(dir).map_err(|err| GloveError::Io { path: dir.to_path_buf(), err })?;
+    std::fs::create_dir_all(dir).map_err(|e| waldo_io::FileError::io(dir, e))?;
     let wearer = wearer(opts);
     let profile = wearer.profile;
     let mut files = Vec::new();
@@ -205,7 +205,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     for f in &files {
         let _ = writeln!(readme, "- `{}`: {}", f.name, f.about);
     }
-    waldo_hand::profile::write_atomic(&dir.join("README.md"), readme.as_bytes())?;
+    waldo_io::write_atomic(&dir.join("README.md"), readme.as_bytes())?;
     files.push(SetFile { name: "README.md".into(), about: "this list".into() });
     Ok(SetSummary {
         dir: dir.to_path_buf(),

@@ -56,7 +56,7 @@ impl GloveSource for SimulatedSource {
         let record = self
             .wearer
             .record(&p.joints, &mut self.rng)
-            .map_err(|e| SourceError::Failed { source_name: self.name().into(), msg: e.to_string() })?;
+            .map_err(|e| SourceError::Failed { source_name: self.name().into(), source: Box::new(e) })?;
         self.pacer.wait(p.t);
         Ok(Some(TimedRecord { t: Some(p.t), record, pair: p.pair, separation_mm: p.separation_mm }))
     }

@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 use waldo_hand::{Finger, GloveCsvReader, GloveRecord, GloveRecording, GloveRow, HandError};
+use waldo_io::FileError;
 
 /// One glove record as a source delivers it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,9 +57,24 @@ pub enum SourceError {
     /// `line` is the 1-based line of a file (header = 1), when there is one.
     #[error("{source_name}: {}column `{column}`: {msg}", line.map(|l| format!("line {l}, ")).unwrap_or_default())]
     Corrupt { source_name: String, line: Option<u64>, column: String, msg: String },
-    /// The source cannot go on (unreadable file, device gone).
-    #[error("{source_name}: {msg}")]
-    Failed { source_name: String, msg: String },
+    /// The source cannot go on (unreadable file, device gone); `source` says why.
+    #[error("{}", failed_message(source_name, source.as_ref()))]
+    Failed {
+        source_name: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
+    },
+}
+
+/// The source's name, then why it failed: once, when the cause names the source itself
+/// (a file error names its file).
+fn failed_message(name: &str, source: &(dyn std::error::Error + Send + Sync + 'static)) -> String {
+    let why = source.to_string();
+    if why.starts_with(name) {
+        why
+    } else {
+        format!("{name}: {why}")
+    }
 }
 
 impl SourceError {
@@ -158,12 +174,9 @@ impl ReplaySource {
     /// and trailing empty fields ignored.
     pub fn open(path: &Path, pacing: Pacing) -> Result<Self, SourceError> {
         let name = path.display().to_string();
-        let failed = |msg: String| SourceError::Failed { source_name: name.clone(), msg };
-        let bytes = std::fs::read(path).map_err(|e| failed(e.to_string()))?;
-        let reader = GloveCsvReader::new(&bytes, path).map_err(|e| match e {
-            HandError::Csv { line, column, msg, .. } => failed(format!("line {line}, column `{column}`: {msg}")),
-            other => failed(other.to_string()),
-        })?;
+        let failed = |e: HandError| SourceError::Failed { source_name: name.clone(), source: Box::new(e) };
+        let bytes = waldo_io::read_bytes(path).map_err(|e| failed(e.into()))?;
+        let reader = GloveCsvReader::new(&bytes, path).map_err(failed)?;
         Ok(ReplaySource {
             name,
             rows: Rows::File(Box::new(FileRows { reader, failed: false })),
@@ -180,12 +193,12 @@ impl FileRows {
         }
         match self.reader.next_row() {
             Ok(row) => Ok(row.as_ref().map(TimedRecord::from_row)),
-            Err(HandError::Csv { line, column, msg, .. }) => {
+            Err(HandError::File(FileError::Csv { line, column, msg, .. })) => {
                 Err(SourceError::Corrupt { source_name: name.into(), line: Some(line), column, msg })
             }
             Err(e) => {
                 self.failed = true;
-                Err(SourceError::Failed { source_name: name.into(), msg: e.to_string() })
+                Err(SourceError::Failed { source_name: name.into(), source: Box::new(e) })
             }
         }
     }

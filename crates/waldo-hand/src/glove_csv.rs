@@ -9,9 +9,8 @@ use std::path::Path;
 
 use crate::error::HandError;
 use crate::finger::Finger;
-use crate::profile::write_atomic;
 use crate::sensors::{GloveRecord, SENSOR_COUNT, SENSOR_NAMES};
-use crate::text;
+use waldo_io::{CsvProblem, CsvRecords, FileError};
 
 /// One row of a glove recording.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,7 +36,7 @@ pub struct GloveRecording {
 impl GloveRecording {
     /// Read a glove CSV file.
     pub fn read(path: &Path) -> Result<Self, HandError> {
-        let file = std::fs::File::open(path).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        let file = std::fs::File::open(path).map_err(|e| FileError::io(path, e))?;
         Self::from_reader(file, path)
     }
 
@@ -48,7 +47,7 @@ impl GloveRecording {
     /// empty fields beyond the header's columns (a trailing comma) are ignored.
     pub fn from_reader<R: Read>(mut reader: R, path: &Path) -> Result<Self, HandError> {
         let mut buf = Vec::new();
-        reader.read_to_end(&mut buf).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        reader.read_to_end(&mut buf).map_err(|e| FileError::io(path, e))?;
         let mut rows = GloveCsvReader::new(&buf, path)?;
         let mut out = Vec::new();
         while let Some(row) = rows.next_row()? {
@@ -109,7 +108,7 @@ impl GloveRecording {
 
     /// Write the recording atomically.
     pub fn write(&self, path: &Path) -> Result<(), HandError> {
-        write_atomic(path, self.to_csv_string().as_bytes())
+        Ok(waldo_io::write_atomic(path, self.to_csv_string().as_bytes())?)
     }
 }
 
@@ -119,10 +118,10 @@ impl GloveRecording {
 /// The header is checked by [`GloveCsvReader::new`]; each [`GloveCsvReader::next_row`]
 /// gives the next row or the error of that row (naming the file, the file's line and
 /// the column), after which reading goes on with the next row. Line ends, blank lines
-/// and trailing empty fields are handled as [`text::CsvRecords`] does.
+/// and trailing empty fields are handled as [`CsvRecords`] does.
 pub struct GloveCsvReader {
     path: std::path::PathBuf,
-    csv: text::CsvRecords,
+    csv: CsvRecords,
     sensor_col: [usize; SENSOR_COUNT],
     t_col: Option<usize>,
     pair_col: Option<usize>,
@@ -133,13 +132,8 @@ impl GloveCsvReader {
     /// Start reading glove CSV text (the whole file) and check its header; `path` only
     /// names the source in errors.
     pub fn new(bytes: &[u8], path: &Path) -> Result<Self, HandError> {
-        let err = |p: text::CsvProblem| HandError::Csv {
-            path: path.to_path_buf(),
-            line: p.line,
-            column: p.column,
-            msg: p.msg,
-        };
-        let csv = text::CsvRecords::new(bytes).map_err(err)?;
+        let err = |p: CsvProblem| HandError::from(FileError::csv(path, p));
+        let csv = CsvRecords::new(bytes).map_err(err)?;
         let mut sensor_col = [usize::MAX; SENSOR_COUNT];
         let (mut t_col, mut pair_col, mut sep_col) = (None, None, None);
         for (i, name) in csv.headers().iter().enumerate() {
@@ -172,18 +166,15 @@ impl GloveCsvReader {
     /// The next row (`Ok(None)` at the end of the file), or the error of that row.
     pub fn next_row(&mut self) -> Result<Option<GloveRow>, HandError> {
         let path = &self.path;
-        let err = |line: u64, column: &str, msg: String| HandError::Csv {
-            path: path.clone(),
-            line,
-            column: column.to_string(),
-            msg,
+        let err = |line: u64, column: &str, msg: String| {
+            HandError::from(FileError::Csv { path: path.clone(), line, column: column.to_string(), msg })
         };
         let (line, rec) = match self.csv.next_record() {
             Ok(Some(r)) => r,
             Ok(None) => return Ok(None),
             Err(p) => return Err(err(p.line, &p.column, p.msg)),
         };
-        let number = |col: usize, name: &str| text::finite_field(&rec[col]).map_err(|msg| err(line, name, msg));
+        let number = |col: usize, name: &str| waldo_io::finite_field(&rec[col]).map_err(|msg| err(line, name, msg));
         let mut row = GloveRow { line, ..GloveRow::default() };
         for k in 0..SENSOR_COUNT {
             row.record.0[k] = number(self.sensor_col[k], SENSOR_NAMES[k])?;

@@ -33,7 +33,6 @@ pub mod ik;
 pub mod kinematics;
 pub mod profile;
 pub mod sensors;
-pub mod text;
 
 pub use error::HandError;
 pub use finger::Finger;

@@ -9,13 +9,13 @@
 //! that vector; everything else uses the named fields.
 
 use std::fmt;
-use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::error::HandError;
+use waldo_io::FileError;
 use crate::finger::Finger;
 
 /// The `format` string of a profile file.
@@ -187,46 +187,13 @@ impl HandProfile {
 
     fn parse(text: &str, path: &Path) -> Result<Self, HandError> {
         // A leading byte-order mark is not part of the JSON.
-        let text = crate::text::strip_bom(text);
+        let text = waldo_io::strip_bom(text);
         // Name the field being read when the text broke (NaN, 1e999, a stray token).
-        let json_err = |e: serde_json::Error| HandError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            msg: crate::text::json_error_message(text, &e),
-        };
-        let value: Value = serde_json::from_str(text).map_err(json_err)?;
+        let value: Value = serde_json::from_str(text).map_err(|e| FileError::json(path, text, &e))?;
         let Value::Object(obj) = &value else {
-            return Err(HandError::Profile {
-                path: Some(path.to_path_buf()),
-                field: "(top level)".into(),
-                msg: "a profile is a JSON object".into(),
-            });
+            return Err(FileError::field(path, "(top level)", "a profile is a JSON object").into());
         };
-        match obj.get("format") {
-            Some(Value::String(s)) if s == PROFILE_FORMAT => {}
-            Some(Value::String(s)) => {
-                return Err(HandError::Profile {
-                    path: Some(path.to_path_buf()),
-                    field: "format".into(),
-                    msg: format!("unknown format `{s}` (expected `{PROFILE_FORMAT}`)"),
-                })
-            }
-            Some(other) => {
-                return Err(HandError::Profile {
-                    path: Some(path.to_path_buf()),
-                    field: "format".into(),
-                    msg: format!("must be the string `{PROFILE_FORMAT}`, got {other}"),
-                })
-            }
-            None => {
-                return Err(HandError::Profile {
-                    path: Some(path.to_path_buf()),
-                    field: "format".into(),
-                    msg: format!("missing (expected `{PROFILE_FORMAT}`)"),
-                })
-            }
-        }
+        waldo_io::check_format(obj, PROFILE_FORMAT).map_err(|msg| FileError::field(path, "format", msg))?;
         // Defaults under, the file's values over: a missing field keeps its default.
         let mut merged = serde_json::to_value(HandProfile::default()).expect("profile serialises");
         let Value::Object(m) = &mut merged else { unreachable!() };
@@ -239,11 +206,8 @@ impl HandProfile {
                 merge(m.get_mut(f.name()).expect("default finger"), v);
             }
         }
-        let mut profile: HandProfile = serde_json::from_value(merged).map_err(|e| HandError::Profile {
-            path: Some(path.to_path_buf()),
-            field: "(profile)".into(),
-            msg: e.to_string(),
-        })?;
+        let mut profile: HandProfile =
+            serde_json::from_value(merged).map_err(|e| FileError::field(path, "(profile)", e.to_string()))?;
         // -0.0 is the length 0 (x + 0.0 turns -0.0 into +0.0 and leaves every other x).
         for id in ParamId::all().filter(|id| id.kind() == ParamKind::Length) {
             let v = profile.param(id);
@@ -255,8 +219,7 @@ impl HandProfile {
 
     /// Read and validate a profile file.
     pub fn read(path: &Path) -> Result<Self, HandError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| HandError::Io { path: path.to_path_buf(), source })?;
+        let text = waldo_io::read_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -275,7 +238,7 @@ impl HandProfile {
     /// `path`, so a reader never sees half a profile.
     pub fn write(&self, path: &Path) -> Result<(), HandError> {
         self.validate().map_err(|e| e.in_file(path))?;
-        write_atomic(path, self.to_json_string().as_bytes())
+        Ok(waldo_io::write_atomic(path, self.to_json_string().as_bytes())?)
     }
 
     /// The value of one parameter of the flat vector p (B-1).
@@ -339,7 +302,7 @@ impl HandProfile {
 }
 
 fn profile_err(field: String, msg: String) -> HandError {
-    HandError::Profile { path: None, field, msg }
+    HandError::Profile { field, msg }
 }
 
 /// Refuse values of the wrong JSON type early, naming the field, so serde's messages
@@ -393,27 +356,6 @@ fn merge(base: &mut Value, over: &Value) {
         }
         (b, o) => *b = o.clone(),
     }
-}
-
-/// Write bytes to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), HandError> {
-    let io = |source| HandError::Io { path: path.to_path_buf(), source };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-    // A temporary file is private (0600); the file it becomes is an ordinary one.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::metadata(path).map(|m| m.permissions().mode() & 0o777).unwrap_or(0o644);
-        tmp.as_file().set_permissions(std::fs::Permissions::from_mode(mode)).map_err(io)?;
-    }
-    tmp.write_all(bytes).map_err(io)?;
-    tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
 }
 
 const THUMB_COUNT: usize = 17;

@@ -74,8 +74,13 @@ pub struct ProgramObject {
 }
 
 /// Why a program was refused.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum ProgramError {
+    /// The file could not be read, parsed or written.
+    #[error(transparent)]
+    File(#[from] waldo_io::FileError),
+    /// The program does not fit the robot or breaks a rule of the format; `msg` names the
+    /// field.
     #[error("{file}: {msg}")]
     Invalid { file: String, msg: String },
 }
@@ -84,8 +89,8 @@ impl Program {
     /// Validate against the robot model (see the module docs).
     pub fn validate(&self, robot: &RobotModel, file: &str) -> Result<(), ProgramError> {
         let bad = |msg: String| Err(ProgramError::Invalid { file: file.into(), msg });
-        if self.format != PROGRAM_FORMAT {
-            return bad(format!("field `format`: unknown format `{}` (expected `{PROGRAM_FORMAT}`)", self.format));
+        if let Err(msg) = waldo_io::check_format_name(&self.format, PROGRAM_FORMAT) {
+            return bad(format!("field `format`: {msg}"));
         }
         if self.robot != robot.name {
             return bad(format!("field `robot`: the program is for `{}`, the model is `{}`", self.robot, robot.name));
@@ -160,12 +165,10 @@ impl Program {
 
     /// Read and validate a program file against a robot model.
     pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
-        let p: Program = serde_json::from_str(waldo_hand::text::strip_bom(&text))
-            .map_err(|e| ProgramError::Invalid { file: file.clone(), msg: e.to_string() })?;
-        p.validate(robot, &file)?;
+        let text = waldo_io::read_text(path)?;
+        let text = waldo_io::strip_bom(&text);
+        let p: Program = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
+        p.validate(robot, &path.display().to_string())?;
         Ok(p)
     }
 
@@ -175,8 +178,7 @@ impl Program {
         self.validate(robot, &file)?;
         let mut text = serde_json::to_string_pretty(self).expect("a program serialises");
         text.push('\n');
-        waldo_hand::profile::write_atomic(path, text.as_bytes())
-            .map_err(|e| ProgramError::Invalid { file, msg: e.to_string() })
+        Ok(waldo_io::write_atomic(path, text.as_bytes())?)
     }
 }
 

@@ -22,8 +22,7 @@ impl Svg {
 
     /// Write the document to `path` atomically (temporary file, then rename).
     pub fn write(&self, path: &Path) -> Result<(), PlotError> {
-        waldo_hand::profile::write_atomic(path, self.0.as_bytes())
-            .map_err(|source| PlotError::Write { path: path.to_path_buf(), source })
+        Ok(waldo_io::write_atomic(path, self.0.as_bytes())?)
     }
 }
 

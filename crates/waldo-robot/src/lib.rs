@@ -26,12 +26,11 @@ pub const ROBOT_FORMAT: &str = "waldo-robot/1";
 pub const MAX_JOINTS: usize = 4;
 
 /// Errors of robot descriptions and kinematics.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum RobotError {
-    #[error("{file}: {msg}")]
-    File { file: String, msg: String },
-    #[error("{file}: field `{field}`: {msg}")]
-    Field { file: String, field: String, msg: String },
+    /// A description file could not be read or parsed, or a field is wrong (named).
+    #[error(transparent)]
+    File(#[from] waldo_io::FileError),
     #[error("robot finger `{finger}`: the tip target ({x:.2}, {y:.2}) mm is unreachable: {why}")]
     Unreachable { finger: String, x: f64, y: f64, why: String },
 }
@@ -152,20 +151,17 @@ impl RobotModel {
 
     /// Read a description file.
     pub fn read(path: &Path) -> Result<Self, RobotError> {
-        let file = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| RobotError::File { file: file.clone(), msg: e.to_string() })?;
-        Self::from_json_str(&text, &file)
+        let text = waldo_io::read_text(path)?;
+        Self::from_json_str(&text, &path.display().to_string())
     }
 
     /// Parse and validate a description; `file` names the source in errors.
     pub fn from_json_str(text: &str, file: &str) -> Result<Self, RobotError> {
-        let f: RobotFile = serde_json::from_str(waldo_hand::text::strip_bom(text))
-            .map_err(|e| RobotError::File { file: file.into(), msg: e.to_string() })?;
-        let field = |field: String, msg: String| RobotError::Field { file: file.into(), field, msg };
-        if f.format != ROBOT_FORMAT {
-            return Err(field("format".into(), format!("unknown format `{}` (expected `{ROBOT_FORMAT}`)", f.format)));
-        }
+        let path = Path::new(file);
+        let text = waldo_io::strip_bom(text);
+        let f: RobotFile = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
+        let field = |field: String, msg: String| RobotError::from(waldo_io::FileError::field(path, field, msg));
+        waldo_io::check_format_name(&f.format, ROBOT_FORMAT).map_err(|msg| field("format".into(), msg))?;
         if f.fingers.is_empty() {
             return Err(field("fingers".into(), "a hand needs at least one finger".into()));
         }

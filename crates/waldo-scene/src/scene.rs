@@ -74,25 +74,13 @@ impl Scene {
     /// A leading byte-order mark is skipped. Malformed JSON (NaN, 1e999, a stray token)
     /// is an error naming the line, the column and the field being read there.
     pub fn from_json_str(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let text = waldo_hand::text::strip_bom(text);
-        let value: Value = serde_json::from_str(text).map_err(|e| SceneError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            msg: waldo_hand::text::json_error_message(text, &e),
-        })?;
-        let fe = |field: &str, msg: String| SceneError::Field { path: path.to_path_buf(), field: field.into(), msg };
+        let text = waldo_io::strip_bom(text);
+        let value: Value = serde_json::from_str(text).map_err(|e| SceneError::json(path, text, &e))?;
+        let fe = |field: &str, msg: String| SceneError::field(path, field, msg);
         let Value::Object(top) = &value else {
             return Err(fe("(top level)", "a scene is a JSON object".into()));
         };
-        match top.get("format") {
-            Some(Value::String(s)) if s == SCENE_FORMAT => {}
-            Some(Value::String(s)) => {
-                return Err(fe("format", format!("unknown format `{s}` (expected `{SCENE_FORMAT}`)")))
-            }
-            Some(v) => return Err(fe("format", format!("must be the string `{SCENE_FORMAT}`, got {v}"))),
-            None => return Err(fe("format", format!("missing (expected `{SCENE_FORMAT}`)"))),
-        }
+        waldo_io::check_format(top, SCENE_FORMAT).map_err(|msg| fe("format", msg))?;
         let number = |obj: &Map<String, Value>, key: &str, field: &str| -> Result<f64, SceneError> {
             match obj.get(key) {
                 None => Err(fe(field, "missing".into())),
@@ -236,7 +224,7 @@ impl Scene {
     /// Read and validate a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
         let text =
-            std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+            waldo_io::read_text(path)?;
         Self::from_json_str(&text, path)
     }
 
@@ -268,7 +256,7 @@ impl Scene {
 
     /// Write the scene atomically.
     pub fn write(&self, path: &Path) -> Result<(), SceneError> {
-        Ok(waldo_hand::profile::write_atomic(path, self.to_json_string().as_bytes())?)
+        waldo_io::write_atomic(path, self.to_json_string().as_bytes())
     }
 }
 

@@ -16,7 +16,7 @@ use std::io::Read;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3};
-use waldo_hand::text;
+use waldo_io::CsvProblem;
 
 use crate::error::SceneError;
 use crate::quaternion::unit_quaternion;
@@ -58,7 +58,7 @@ pub struct Trajectory {
 impl Trajectory {
     /// Read a trajectory CSV file.
     pub fn read(path: &Path) -> Result<Self, SceneError> {
-        let file = std::fs::File::open(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let file = std::fs::File::open(path).map_err(|e| SceneError::io(path, e))?;
         Self::from_reader(file, path)
     }
 
@@ -75,9 +75,9 @@ impl Trajectory {
             msg,
         };
         let mut buf = Vec::new();
-        reader.read_to_end(&mut buf).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
-        let problem = |p: text::CsvProblem| err(p.line, &p.column, p.msg);
-        let mut csv = text::CsvRecords::new(&buf).map_err(problem)?;
+        reader.read_to_end(&mut buf).map_err(|e| SceneError::io(path, e))?;
+        let problem = |p: CsvProblem| err(p.line, &p.column, p.msg);
+        let mut csv = waldo_io::CsvRecords::new(&buf).map_err(problem)?;
         let mut col = [usize::MAX; 13];
         for (i, name) in csv.headers().iter().enumerate() {
             if let Some(k) = TRAJECTORY_COLUMNS.iter().position(|n| *n == name) {
@@ -94,7 +94,7 @@ impl Trajectory {
         while let Some((line, rec)) = csv.next_record().map_err(problem)? {
             let mut v = [0.0; 13];
             for k in 0..13 {
-                v[k] = text::finite_field(&rec[col[k]]).map_err(|msg| err(line, TRAJECTORY_COLUMNS[k], msg))?;
+                v[k] = waldo_io::finite_field(&rec[col[k]]).map_err(|msg| err(line, TRAJECTORY_COLUMNS[k], msg))?;
             }
             // Finite components were checked above: only an all-zero quaternion is left to refuse.
             let rotation = unit_quaternion([v[4], v[5], v[6], v[7]])
@@ -132,7 +132,7 @@ impl Trajectory {
 
     /// Write the trajectory atomically.
     pub fn write(&self, path: &Path) -> Result<(), SceneError> {
-        Ok(waldo_hand::profile::write_atomic(path, self.to_csv_string().as_bytes())?)
+        waldo_io::write_atomic(path, self.to_csv_string().as_bytes())
     }
 }
 

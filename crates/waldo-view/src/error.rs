@@ -11,8 +11,9 @@ pub enum ViewError {
     Folder { path: PathBuf, msg: String },
     #[error(transparent)]
     Hand(#[from] waldo_hand::HandError),
+    /// A file of the folder could not be read, parsed or written.
     #[error(transparent)]
-    Scene(#[from] waldo_scene::SceneError),
+    File(#[from] waldo_io::FileError),
     #[error(transparent)]
     Robot(#[from] waldo_robot::RobotError),
     #[error(transparent)]
@@ -20,8 +21,16 @@ pub enum ViewError {
     #[error(transparent)]
     Plot(#[from] waldo_plot::PlotError),
     /// A `waldo-session/1` file that does not parse or breaks the schema.
+    /// A session file that breaks a rule of the format (`msg` names the entry).
     #[error("{}: {msg}", path.display())]
     Session { path: PathBuf, msg: String },
+    /// A session that cannot be written as JSON.
+    #[error("{}: {source}", path.display())]
+    Encode {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
     #[error("cannot listen on {addr}")]
     Bind {
         addr: String,

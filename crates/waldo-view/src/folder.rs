@@ -67,7 +67,7 @@ pub struct FolderSession {
 /// Stems `NAME` of the folder's `demo_NAME.csv` that are demonstrations, not one of
 /// their companions (`demo_NAME_truth.csv` extends `demo_NAME`), sorted.
 pub fn demos_in(dir: &Path) -> Result<Vec<String>, ViewError> {
-    let rd = std::fs::read_dir(dir).map_err(|e| ViewError::Folder { path: dir.to_path_buf(), msg: e.to_string() })?;
+    let rd = std::fs::read_dir(dir).map_err(|e| waldo_io::FileError::io(dir, e))?;
     let mut stems: Vec<String> = rd
         .filter_map(|e| e.ok())
         .filter_map(|e| e.file_name().into_string().ok())
@@ -312,9 +312,8 @@ fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
 /// The robot program a folder names and the robot model it is for (a shipped model by
 /// name, else the folder's `robot.json`).
 pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
-    let text =
-        std::fs::read_to_string(pp).map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: e.to_string() })?;
-    let name = serde_json::from_str::<serde_json::Value>(waldo_hand::text::strip_bom(&text))
+    let text = waldo_io::read_text(pp)?;
+    let name = serde_json::from_str::<serde_json::Value>(waldo_io::strip_bom(&text))
         .ok()
         .and_then(|v| v.get("robot").and_then(|r| r.as_str()).map(str::to_string))
         .ok_or_else(|| ViewError::Folder {

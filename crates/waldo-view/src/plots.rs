@@ -67,7 +67,7 @@ pub fn separation_series(
 /// Write every plot the folder has data for into `out` (created if missing); returns the
 /// files written.
 pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Result<Vec<PathBuf>, ViewError> {
-    std::fs::create_dir_all(out).map_err(|e| ViewError::Folder { path: out.to_path_buf(), msg: e.to_string() })?;
+    std::fs::create_dir_all(out).map_err(|e| waldo_io::FileError::io(out, e))?;
     let mut written = Vec::new();
     let (profile, profile_from) = folder_profile(dir, opts.hand.as_deref())?;
     let truth_path = dir.join("truth_hand.json");

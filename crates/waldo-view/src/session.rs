@@ -419,9 +419,9 @@ impl Session {
     /// Read and validate a session (or layer) file.
     pub fn read(path: &Path) -> Result<Session, ViewError> {
         let err = |msg: String| ViewError::Session { path: path.to_path_buf(), msg };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let mut s: Session =
-            serde_json::from_str(waldo_hand::text::strip_bom(&text)).map_err(|e| err(e.to_string()))?;
+        let text = waldo_io::read_text(path)?;
+        let text = waldo_io::strip_bom(&text);
+        let mut s: Session = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
         s.validate().map_err(err)?;
         s.normalise_quaternions();
         Ok(s)
@@ -447,9 +447,9 @@ impl Session {
 
     /// Write atomically, compact JSON.
     pub fn write(&self, path: &Path) -> Result<(), ViewError> {
-        let text = serde_json::to_string(self)
-            .map_err(|e| ViewError::Session { path: path.to_path_buf(), msg: e.to_string() })?;
-        waldo_hand::profile::write_atomic(path, text.as_bytes()).map_err(ViewError::Hand)
+        let text =
+            serde_json::to_string(self).map_err(|source| ViewError::Encode { path: path.to_path_buf(), source })?;
+        Ok(waldo_io::write_atomic(path, text.as_bytes())?)
     }
 
     /// Lay a layer session over this one: frame k of the layer overlays frame k here

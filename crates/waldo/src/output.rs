@@ -2,10 +2,11 @@
 
 use std::io::Write;
 
-/// An error chain as one line: `error: outer: inner: cause`, newlines folded.
+/// An error chain as one line: `error: outer: inner: cause`, newlines folded, a cause
+/// that a message already spells out not repeated.
 pub fn one_line(e: &anyhow::Error) -> String {
-    let msg = format!("error: {e:#}");
-    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+    let e: &(dyn std::error::Error + 'static) = e.as_ref();
+    format!("error: {}", waldo_io::one_line(e))
 }
 
 /// Print one JSON document on stdout.

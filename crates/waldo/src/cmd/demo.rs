@@ -143,7 +143,7 @@ pub fn run_demo(
     let fit = calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?;
     let hand_path = out.join("hand.json");
     fit.profile.write(&hand_path)?;
-    waldo_hand::profile::write_atomic(
+    waldo_io::write_atomic(
         &out.join("calibration_report.json"),
         format!("{}\n", serde_json::to_string_pretty(&fit.report.to_json())?).as_bytes(),
     )?;

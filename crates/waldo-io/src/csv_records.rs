@@ -1,20 +1,10 @@
-//! Helpers shared by the project's text readers (profiles and glove CSV here, scenes
-//! and trajectories in `waldo-scene`, robot descriptions and programs): a leading UTF-8
-//! byte-order mark, 1-based line numbers under any line ending, blank CSV lines, and the
-//! JSON field being read where malformed text broke.
+//! CSV text with a header, read the way every waldo CSV reader reads it (glove
+//! recordings, trajectories, the simulator's truth): a leading byte-order mark dropped,
+//! fields trimmed, 1-based line numbers of the file under LF, CRLF and lone-CR line ends,
+//! blank lines skipped, trailing empty fields ignored, and every problem named by its
+//! line and column.
 
-/// The UTF-8 byte-order mark, as a `char`.
-pub const BOM: char = '\u{feff}';
-
-/// `text` without a leading byte-order mark (editors on some systems write one).
-pub fn strip_bom(text: &str) -> &str {
-    text.strip_prefix(BOM).unwrap_or(text)
-}
-
-/// `bytes` without a leading UTF-8 byte-order mark.
-pub fn strip_bom_bytes(bytes: &[u8]) -> &[u8] {
-    bytes.strip_prefix(b"\xef\xbb\xbf".as_slice()).unwrap_or(bytes)
-}
+use crate::bom::strip_bom_bytes;
 
 /// Where each line of a text starts, so that a byte offset gives the 1-based line of the
 /// file. CRLF, LF and a lone CR each end a line (a CRLF is one line end, not two).
@@ -207,88 +197,6 @@ pub fn finite_field(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The dotted path (`thumb.gain.tr`, `ring.lengths[2]`, `pose.position[1]`) of the JSON
-/// value being read at a (1-based) line and column of possibly malformed text, as
-/// `serde_json` reports them: a forgiving scan that tracks object keys and array
-/// indices up to that point. `None` at the top level.
-pub fn json_path_at(text: &str, line: usize, column: usize) -> Option<String> {
-    enum Level {
-        Object(Option<String>),
-        Array(usize),
-    }
-    let mut offset = 0;
-    for (i, l) in text.split_inclusive('\n').enumerate() {
-        if i + 1 == line {
-            offset += l.char_indices().nth(column.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
-            break;
-        }
-        offset += l.len();
-    }
-    let mut stack: Vec<Level> = Vec::new();
-    let mut chars = text[..offset.min(text.len())].chars().peekable();
-    let mut expect_key = false;
-    while let Some(c) = chars.next() {
-        match c {
-            '{' => {
-                stack.push(Level::Object(None));
-                expect_key = true;
-            }
-            '[' => stack.push(Level::Array(0)),
-            '}' | ']' => {
-                stack.pop();
-            }
-            ',' => match stack.last_mut() {
-                Some(Level::Array(i)) => *i += 1,
-                Some(Level::Object(_)) => expect_key = true,
-                None => {}
-            },
-            ':' => expect_key = false,
-            '"' => {
-                let mut sbuf = String::new();
-                while let Some(d) = chars.next() {
-                    match d {
-                        '\\' => {
-                            chars.next();
-                        }
-                        '"' => break,
-                        _ => sbuf.push(d),
-                    }
-                }
-                if expect_key {
-                    if let Some(Level::Object(k)) = stack.last_mut() {
-                        *k = Some(sbuf);
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut path = String::new();
-    for level in &stack {
-        match level {
-            Level::Object(Some(k)) => {
-                if !path.is_empty() {
-                    path.push('.');
-                }
-                path.push_str(k);
-            }
-            Level::Object(None) => {}
-            Level::Array(i) => path.push_str(&format!("[{i}]")),
-        }
-    }
-    (!path.is_empty()).then_some(path)
-}
-
-/// A `serde_json` error message without its " at line L column C" tail, preceded by the
-/// field being read when the text broke (`field `pose.position[1]`: expected value`).
-pub fn json_error_message(text: &str, e: &serde_json::Error) -> String {
-    let msg = e.to_string().split(" at line ").next().unwrap_or_default().to_string();
-    match json_path_at(text, e.line(), e.column()) {
-        Some(field) => format!("field `{field}`: {msg}"),
-        None => msg,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -317,20 +225,10 @@ mod tests {
     }
 
     #[test]
-    fn blank_lines_and_bom() {
+    fn blank_lines() {
         let t = b"h\n  \t \nx, \n";
         assert!(is_blank_line(t, 2));
         assert!(!is_blank_line(t, 7));
-        assert_eq!(strip_bom("\u{feff}{}"), "{}");
-        assert_eq!(strip_bom("{}"), "{}");
-        assert_eq!(strip_bom_bytes(b"\xef\xbb\xbfa,b"), b"a,b");
     }
 
-    #[test]
-    fn json_paths() {
-        let t = "{\"pose\": {\"position\": [1, NaN, 2]}}";
-        let e = serde_json::from_str::<serde_json::Value>(t).unwrap_err();
-        assert_eq!(json_error_message(t, &e), "field `pose.position[1]`: expected value");
-        assert_eq!(json_path_at("{", 1, 1), None);
-    }
 }
