@@ -7,13 +7,15 @@
 
 use std::fmt;
 
-use serde::Serialize;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
 use waldo_hand::{Finger, GloveRow, HandData, HandModel, HandProfile};
 
 use crate::error::CalibError;
 
 /// The computed separations of one rod.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RodReport {
     /// The rod's known length (mm).
     pub separation_mm: f64,
@@ -25,7 +27,7 @@ pub struct RodReport {
 }
 
 /// The result of a separation test.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeparationReport {
     /// One entry per distinct known separation, shortest first.
     pub rods: Vec<RodReport>,
@@ -95,6 +97,64 @@ pub fn separation_test(rows: &[GloveRow], profile: &HandProfile) -> Result<Separ
     let rms_residual_mm = (points.iter().map(|p| (p.1 - k * p.0).powi(2)).sum::<f64>() / n).sqrt();
     let rms_error_mm = (points.iter().map(|p| (p.1 - p.0).powi(2)).sum::<f64>() / n).sqrt();
     Ok(SeparationReport { rods, points: points.len(), slope, rms_residual_mm, rms_error_mm, pairs })
+}
+
+/// The `format` of a separation report file.
+pub const SEPARATION_FORMAT: &str = "waldo-separation/1";
+
+/// The rod test of one recording under one hand profile, as a report file holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeparationSeries {
+    /// What to call it in a figure's legend (`calibrated (hand.json)`).
+    pub label: String,
+    /// The hand profile's file (or `defaults`).
+    pub hand: String,
+    pub report: SeparationReport,
+}
+
+/// A separation report file (`waldo-separation/1` JSON): the rod test of one recording
+/// under each hand profile it was run with, for the plots and the viewer to read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeparationFile {
+    pub format: String,
+    /// The rod recording's file.
+    pub recording: String,
+    pub series: Vec<SeparationSeries>,
+}
+
+impl SeparationFile {
+    /// A report of `recording` with no series yet.
+    pub fn new(recording: &str) -> Self {
+        SeparationFile { format: SEPARATION_FORMAT.into(), recording: recording.into(), series: Vec::new() }
+    }
+
+    /// Read a report file: its format checked, every figure finite.
+    pub fn read(path: &Path) -> Result<Self, waldo_io::FileError> {
+        let text = waldo_io::read_text(path)?;
+        let text = waldo_io::strip_bom(&text);
+        let f: SeparationFile = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
+        let field = |field: String, msg: String| waldo_io::FileError::field(path, field, msg);
+        waldo_io::check_format_name(&f.format, SEPARATION_FORMAT).map_err(|m| field("format".into(), m))?;
+        for (i, s) in f.series.iter().enumerate() {
+            let r = &s.report;
+            for (k, rod) in r.rods.iter().enumerate() {
+                if ![rod.separation_mm, rod.mean_mm, rod.sd_mm].iter().all(|v| v.is_finite()) {
+                    return Err(field(format!("series[{i}].report.rods[{k}]"), "not a finite number".into()));
+                }
+            }
+            if !r.slope.map_or(true, f64::is_finite) {
+                return Err(field(format!("series[{i}].report.slope"), "not a finite number".into()));
+            }
+        }
+        Ok(f)
+    }
+
+    /// Write atomically, pretty JSON.
+    pub fn write(&self, path: &Path) -> Result<(), waldo_io::FileError> {
+        let mut text = serde_json::to_string_pretty(self).expect("a separation report serialises");
+        text.push('\n');
+        waldo_io::write_atomic(path, text.as_bytes())
+    }
 }
 
 impl fmt::Display for SeparationReport {

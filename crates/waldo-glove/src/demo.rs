@@ -552,7 +552,10 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                                 )
                             }
                             Some(_) => finger_q(
-                                &model.finger_ik(d.finger, &tip, d.q[0]).map_err(ik(format!("the scripted {}", d.finger)))?.joints,
+                                &model
+                                    .finger_ik(d.finger, &tip, d.q[0])
+                                    .map_err(ik(format!("the scripted {}", d.finger)))?
+                                    .joints,
                             ),
                         };
                     }

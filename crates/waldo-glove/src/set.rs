@@ -10,6 +10,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use waldo_hand::{Finger, GloveRecording, HandModel, HandProfile};
 
+use waldo_io::{layout, DemoFile, DemoFolder};
+
 use crate::demo::{Demo, DemoOptions};
 use crate::error::GloveError;
 use crate::pinch::{PinchOptions, PinchSet};
@@ -126,19 +128,20 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     let mut files = Vec::new();
     let scale = crate::demo::hand_scale(&profile);
 
-    profile.write(&dir.join("truth_hand.json"))?;
+    let folder = DemoFolder::new(dir);
+    profile.write(&folder.file(layout::TRUTH_HAND))?;
     files.push(SetFile {
-        name: "truth_hand.json".into(),
+        name: layout::TRUTH_HAND.into(),
         about: format!("the wearer's true hand profile (waldo-hand/1), what calibration should find; lengths {scale:.3} × the defaults"),
     });
 
     let cal = calibration_set(&wearer, opts)?;
     let cal_rec = glove_recording(&wearer, &cal.motion, noise_seed(opts.seed, 0))?;
-    cal_rec.write(&dir.join("calibration.csv"))?;
+    cal_rec.write(&folder.file(layout::CALIBRATION))?;
     let cal_rms = rms(pinch_distances(&profile, &cal_rec).into_iter().map(|(_, d, _)| d));
     let pairs: Vec<&str> = opts.pinch.pairs.iter().map(|f| f.name()).collect();
     files.push(SetFile {
-        name: "calibration.csv".into(),
+        name: layout::CALIBRATION.into(),
         about: format!(
             "calibration pinches (Sec. 4.2.1, 4.2.2): the thumb against the {}, {} poses each, `pair` filled; RMS tip distance under the true profile {cal_rms:.2} mm",
             pairs.join(", "),
@@ -148,10 +151,10 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
 
     let sep = separation_set(&wearer, opts)?;
     let sep_rec = glove_recording(&wearer, &sep.motion, noise_seed(opts.seed, 1))?;
-    sep_rec.write(&dir.join("separation.csv"))?;
+    sep_rec.write(&folder.file(layout::SEPARATION))?;
     let sep_rms = rms(pinch_distances(&profile, &sep_rec).into_iter().map(|(_, d, s)| d - s.unwrap_or(0.0)));
     files.push(SetFile {
-        name: "separation.csv".into(),
+        name: layout::SEPARATION.into(),
         about: format!(
             "separation test (Sec. 4.2.1.4): rods of {} mm between the thumb and the {}, {} poses each, `separation_mm` filled; RMS (tip distance − rod) under the true profile {sep_rms:.2} mm",
             crate::pinch::RODS_MM.map(|r| r.to_string()).join(", "),
@@ -167,25 +170,24 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         .collect::<Result<Vec<_>, _>>()?;
     for (k, d) in demos.iter().enumerate() {
         let rec = glove_recording(&wearer, &d.motion, noise_seed(opts.seed, 2 + k as u64))?;
-        let base = format!("demo_{}", d.name);
-        rec.write(&dir.join(format!("{base}.csv")))?;
-        d.scene.write(&dir.join(format!("{base}_scene.json")))?;
-        d.write_truth(&dir.join(format!("{base}_truth.csv")))?;
+        rec.write(&folder.demo(&d.name, DemoFile::Glove))?;
+        d.scene.write(&folder.demo(&d.name, DemoFile::Scene))?;
+        d.write_truth(&folder.demo(&d.name, DemoFile::Truth))?;
         let secs = d.truth.rows.last().map_or(0.0, |r| r.t);
         files.push(SetFile {
-            name: format!("{base}.csv"),
+            name: DemoFile::Glove.name(&d.name),
             about: format!(
                 "glove recording of the demonstration: {} ({secs} s at {} Hz)",
                 d.description, opts.demo.rate_hz
             ),
         });
         files.push(SetFile {
-            name: format!("{base}_scene.json"),
+            name: DemoFile::Scene.name(&d.name),
             about: format!("its scene (waldo-scene/1): the {} at its true initial pose", d.scene.object.name()),
         });
         let worst = d.report.rolling.iter().filter(|p| p.on_object_mm >= 1.0).map(|p| p.mismatch()).fold(0.0, f64::max);
         files.push(SetFile {
-            name: format!("{base}_truth.csv"),
+            name: DemoFile::Truth.name(&d.name),
             about: format!(
                 "its true object trajectory (one row per record) with the true fingertip points (tip_<finger>_x..z); fingertips within {:.1e} mm of r, rolling path mismatch ≤ {:.1e}",
                 d.report.max_gap_mm, worst
@@ -193,6 +195,21 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         });
     }
 
+    files.push(SetFile { name: layout::README.into(), about: "this list".into() });
+    write_readme(dir, opts, &files)?;
+    Ok(SetSummary {
+        dir: dir.to_path_buf(),
+        files,
+        profile,
+        calibration_truth_rms_mm: cal_rms,
+        separation_truth_rms_mm: sep_rms,
+        demos,
+    })
+}
+
+/// Write the set's `README.md`: how it was made, then one line per file of `files` (the
+/// README's own entry among them).
+fn write_readme(dir: &Path, opts: &SetOptions, files: &[SetFile]) -> Result<(), GloveError> {
     let mut readme = String::new();
     let _ = writeln!(readme, "# waldo simulated data set\n");
     let _ = writeln!(
@@ -202,19 +219,10 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         if opts.imperfections == Imperfections::none() { " --noise-free" } else { "" },
         describe(&opts.imperfections)
     );
-    for f in &files {
+    for f in files.iter().filter(|f| f.name != layout::README) {
         let _ = writeln!(readme, "- `{}`: {}", f.name, f.about);
     }
-    waldo_io::write_atomic(&dir.join("README.md"), readme.as_bytes())?;
-    files.push(SetFile { name: "README.md".into(), about: "this list".into() });
-    Ok(SetSummary {
-        dir: dir.to_path_buf(),
-        files,
-        profile,
-        calibration_truth_rms_mm: cal_rms,
-        separation_truth_rms_mm: sep_rms,
-        demos,
-    })
+    Ok(waldo_io::write_atomic(&dir.join(layout::README), readme.as_bytes())?)
 }
 
 fn describe(i: &Imperfections) -> String {

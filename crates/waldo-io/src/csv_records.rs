@@ -230,5 +230,4 @@ mod tests {
         assert!(is_blank_line(t, 2));
         assert!(!is_blank_line(t, 7));
     }
-
 }

@@ -89,9 +89,23 @@ impl DemoFile {
     }
 }
 
+/// Where the simulated run of the program at `program` is recorded: beside it, its
+/// `_program.json` (or `.json`) replaced by `_execution.json` (`demo_NAME_program.json` →
+/// `demo_NAME_execution.json`, `program.json` → `program_execution.json`).
+pub fn execution_beside(program: &Path) -> PathBuf {
+    let name = program.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = name.strip_suffix(DemoFile::Program.suffix()).or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
+    program.with_file_name(format!("{stem}{}", DemoFile::Execution.suffix()))
+}
+
 /// Suffixes a tracked trajectory is looked for under, in order (the first is the one
 /// waldo writes).
 pub const TRACKED_SUFFIXES: [&str; 4] = ["_tracked.csv", "_track.csv", "_traj.csv", "_trajectory.csv"];
+
+/// The names a tracked trajectory of demonstration `demo` is looked for under, in order.
+pub fn tracked_names(demo: &str) -> [String; 4] {
+    TRACKED_SUFFIXES.map(|s| format!("{DEMO_PREFIX}{demo}{s}"))
+}
 
 /// `NAME` when `file_name` is `demo_NAME.csv` with a non-empty `NAME` (a companion such
 /// as `demo_NAME_truth.csv` also matches, as the demonstration `NAME_truth`: telling
@@ -175,14 +189,19 @@ mod tests {
 
     #[test]
     fn demonstrations_are_stems_that_extend_no_other() {
-        let names = ["demo_roll.csv", "demo_roll_truth.csv", "demo_roll_tracked.csv", "demo_a_b.csv", "demo_.csv", "x.csv"];
+        let names =
+            ["demo_roll.csv", "demo_roll_truth.csv", "demo_roll_tracked.csv", "demo_a_b.csv", "demo_.csv", "x.csv"];
         assert_eq!(demo_names(names), vec!["a_b".to_string(), "roll".to_string()]);
         assert_eq!(DemoFile::Truth.name("roll"), "demo_roll_truth.csv");
         assert_eq!(TRACKED_SUFFIXES[0], DemoFile::Tracked.suffix());
+        assert_eq!(tracked_names("s")[0], DemoFile::Tracked.name("s"));
         assert_eq!(HAND_NAMES[0], HAND);
         assert_eq!(Plot::Robot("sphere").name(), "plot_robot_sphere.svg");
         let f = DemoFolder::new("/d");
         assert_eq!(f.demo("sphere", DemoFile::Scene), Path::new("/d/demo_sphere_scene.json"));
         assert_eq!(f.file(CALIBRATION), Path::new("/d/calibration.csv"));
+        assert_eq!(execution_beside(Path::new("/d/demo_s_program.json")), Path::new("/d/demo_s_execution.json"));
+        assert_eq!(execution_beside(Path::new("program.json")), Path::new("program_execution.json"));
+        assert_eq!(execution_beside(Path::new("/d/p")), Path::new("/d/p_execution.json"));
     }
 }

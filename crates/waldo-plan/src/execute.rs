@@ -22,7 +22,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_robot::{wrap, RobotFinger, RobotModel};
-use waldo_scene::{Scene, Shape, Sphere};
+use waldo_scene::{Scene, Shape, Sphere, TrajectoryErrors};
 use waldo_track::{step_commanded, TipFrames, TrackModel, TrackOptions, TrackState};
 
 use crate::planner::Pose2;
@@ -46,34 +46,13 @@ pub struct Execution {
     pub max_force_n: f64,
 }
 
-/// Compare an executed motion with the demonstrated one (in the robot plane).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Reproduction {
-    pub rms_mm: f64,
-    pub rms_rad: f64,
-    pub max_mm: f64,
-    pub max_rad: f64,
-}
-
-/// RMS and worst position and rotation error of `got` against `want`, frame by frame
-/// over the frames both have.
-pub fn compare(got: &[Pose2], want: &[Pose2]) -> Reproduction {
-    let n = got.len().min(want.len());
-    let mut r = Reproduction::default();
-    if n == 0 {
-        return r;
-    }
-    for (a, b) in got.iter().zip(want) {
-        let d = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt();
-        let t = wrap(a.theta - b.theta).abs();
-        r.rms_mm += d * d;
-        r.rms_rad += t * t;
-        r.max_mm = r.max_mm.max(d);
-        r.max_rad = r.max_rad.max(t);
-    }
-    r.rms_mm = (r.rms_mm / n as f64).sqrt();
-    r.rms_rad = (r.rms_rad / n as f64).sqrt();
-    r
+/// The errors of an executed motion against a planned or demonstrated one, in the robot's
+/// plane, frame by frame over the frames both have: [`waldo_scene::compare`] of the
+/// poses as rotations about the plane's normal (`rms_all_mm`, `rms_rad`, `max_mm`,
+/// `max_rad` are the planar figures).
+pub fn planar_errors(got: &[Pose2], want: &[Pose2]) -> TrajectoryErrors {
+    let poses = |p: &[Pose2]| p.iter().map(Pose2::isometry).collect::<Vec<_>>();
+    waldo_scene::compare(&poses(got), &poses(want))
 }
 
 /// The physical figures of a simulated run that the program does not carry.

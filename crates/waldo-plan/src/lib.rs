@@ -12,13 +12,15 @@
 //! - [`execute`]: the program run against the tracker's quasi-static object model
 //!   (`waldo_track`, driven by the robot's fingertips), compared with the
 //!   demonstration; dropped grasps and slides are noticed.
+//! - [`run`]: a program run against the object it names, compared with the plan and the
+//!   demonstration, and the `waldo-execution/1` file that records the run.
 
 pub mod execute;
 pub mod planner;
 pub mod program;
+pub mod run;
 
-pub use execute::{
-    compare, execute, execute_with, ExecuteError, ExecuteOptions, Execution, Reproduction, RobotTipFrames,
-};
+pub use execute::{execute, execute_with, planar_errors, ExecuteError, ExecuteOptions, Execution, RobotTipFrames};
 pub use planner::{plan, Demonstration, Deviation, Plan, PlanError, PlanOptions, PlaneMapping, Pose2, Priority};
 pub use program::{Event, EventKind, Program, ProgramError, ProgramObject, Sample, PROGRAM_FORMAT};
+pub use run::{run_program, ExecutionRecord, PlanarErrors, RunError, EXECUTION_FORMAT};

@@ -117,6 +117,13 @@ pub struct Pose2 {
     pub theta: f64,
 }
 
+impl Pose2 {
+    /// The pose in the base frame: at (x, y, 0), turned by θ about the plane's normal z.
+    pub fn isometry(&self) -> Isometry3<f64> {
+        Isometry3::new(Vector3::new(self.x, self.y, 0.0), Vector3::z() * self.theta)
+    }
+}
+
 /// How the demonstration was brought into the robot's plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaneMapping {

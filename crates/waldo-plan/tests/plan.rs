@@ -2,7 +2,7 @@
 //! that leaves it is followed as well as the priority weights say, and reported.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use waldo_plan::{compare, execute, plan, Demonstration, PlanOptions, Pose2, Priority, Program};
+use waldo_plan::{execute, plan, planar_errors, Demonstration, PlanOptions, Pose2, Priority, Program};
 use waldo_robot::RobotModel;
 
 /// A Sec. 6.4.2-style demonstration: a 50 mm sphere in thumb, index and middle, rotated
@@ -44,7 +44,7 @@ fn a_demonstration_inside_the_workspace_is_reproduced() {
     // Running it moves the object as demonstrated.
     let run = execute(&plan.program, &robot, demo.radius, start_of(&plan)).unwrap();
     assert!(run.dropped_at.is_none());
-    let r = compare(&run.poses, &plan.demo);
+    let r = planar_errors(&run.poses, &plan.demo);
     assert!(r.max_mm < 1.0 && r.max_rad < 0.02, "{r:?}");
     // The rotation is really there: the demonstration turns by ±0.25 rad.
     let max_theta = plan.demo.iter().map(|p| p.theta.abs()).fold(0.0, f64::max);
@@ -74,7 +74,7 @@ fn priority_weights_choose_which_axes_are_kept() {
     for p in [&keep_rot, &keep_pos] {
         let run = execute(&p.program, &robot, demo.radius, p.planned[0]).unwrap();
         assert!(run.dropped_at.is_none());
-        let r = compare(&run.poses, &p.planned);
+        let r = planar_errors(&run.poses, &p.planned);
         assert!(r.max_mm < 1.0 && r.max_rad < 0.02, "the robot does what was planned: {r:?}");
     }
 }

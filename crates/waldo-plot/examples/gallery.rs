@@ -8,11 +8,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&out)?;
     let pose = |t: f64, dx: f64, dr: f64| {
         let h = (0.3 * (t * 0.9).sin() + dr) / 2.0;
-        PoseSample {
+        PoseSample::new(
             t,
-            position: [60.0 + 10.0 * (t * 0.5).sin() + dx, 45.0 + 0.3 * t, -10.0 + 5.0 * (t * 0.7).sin()],
-            quaternion: [h.cos(), 0.0, h.sin(), 0.0],
-        }
+            [60.0 + 10.0 * (t * 0.5).sin() + dx, 45.0 + 0.3 * t, -10.0 + 5.0 * (t * 0.7).sin()],
+            [h.cos(), 0.0, h.sin(), 0.0],
+        )
     };
     let truth: Vec<_> = (0..600).map(|i| pose(i as f64 / 20.0, 0.0, 0.0)).collect();
     let tracked: Vec<_> = (0..600).map(|i| pose(i as f64 / 20.0, 1.5 * (i as f64 / 50.0).sin(), 0.03)).collect();

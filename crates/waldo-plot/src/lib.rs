@@ -18,7 +18,7 @@
 //! ```
 //! use waldo_plot::{trajectory_plot, PoseSample};
 //! let truth: Vec<PoseSample> = (0..50)
-//!     .map(|i| PoseSample { t: i as f64 * 0.1, position: [60.0 + i as f64 * 0.2, 45.0, -10.0], quaternion: [1.0, 0.0, 0.0, 0.0] })
+//!     .map(|i| PoseSample::new(i as f64 * 0.1, [60.0 + i as f64 * 0.2, 45.0, -10.0], [1.0, 0.0, 0.0, 0.0]))
 //!     .collect();
 //! let svg = trajectory_plot("object trajectory", &truth, &truth);
 //! assert!(svg.as_str().starts_with("<?xml"));
@@ -33,8 +33,7 @@ pub mod svg;
 pub use error::PlotError;
 pub use figure::{Figure, LegendAt, Panel, Reference, Series, Style, PALETTE};
 pub use stages::{
-    calibration_plot, robot_reproduction_plot, rotation_angle_between, rotation_vector, separation_plot,
-    trajectory_errors, trajectory_plot, Channel, ClosureRow, Deviations, FingerPath, PoseSample, RodPoint,
-    SeparationSeries, TrajectoryErrors,
+    calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations,
+    FingerPath, PoseSample, RodPoint, SeparationSeries,
 };
 pub use svg::Svg;

@@ -9,67 +9,40 @@
 //! - [`robot_reproduction_plot`]: the robot's fingertip paths and its reproduction of
 //!   the demonstrated motion, planned vs executed (Ch. 7).
 
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use waldo_scene::{unit_quaternion, TrajectoryErrors};
+
 use crate::figure::{Figure, LegendAt, Panel, Reference, Series, Style};
 use crate::svg::Svg;
 
-/// One object pose at a time: position (mm) and orientation quaternion [w, x, y, z].
+/// One object pose at a time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseSample {
     pub t: f64,
-    pub position: [f64; 3],
-    pub quaternion: [f64; 4],
+    pub pose: Isometry3<f64>,
 }
 
-type Quat = [f64; 4];
-
-/// The unit quaternion of any finite non-zero q (scaled by its largest component first,
-/// so neither [1e160, 0, 0, 0] overflows nor [1e-170, 0, 0, 0] underflows); the
-/// identity for a zero or non-finite q.
-fn q_norm(q: Quat) -> Quat {
-    let m = q.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    if !(m > 0.0 && m.is_finite() && q.iter().all(|v| v.is_finite())) {
-        return [1.0, 0.0, 0.0, 0.0];
+impl PoseSample {
+    /// A sample from a position (mm) and an orientation quaternion [w, x, y, z] of any
+    /// finite scale ([`waldo_scene::unit_quaternion`]); a zero or non-finite quaternion
+    /// is drawn as the identity.
+    pub fn new(t: f64, position: [f64; 3], quaternion: [f64; 4]) -> Self {
+        let rotation = unit_quaternion(quaternion).unwrap_or_else(|_| UnitQuaternion::identity());
+        PoseSample { t, pose: Isometry3::from_parts(Translation3::from(Vector3::from(position)), rotation) }
     }
-    let s = q.map(|v| v / m);
-    let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
-    s.map(|v| v / n)
 }
 
-fn q_mul(a: Quat, b: Quat) -> Quat {
-    [
-        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
-    ]
-}
-
-fn q_conj(q: Quat) -> Quat {
-    [q[0], -q[1], -q[2], -q[3]]
-}
-
-/// The rotation vector (axis × angle, rad, |angle| ≤ π) of a unit quaternion.
-pub fn rotation_vector(q: [f64; 4]) -> [f64; 3] {
-    let mut q = q_norm(q);
-    if q[0] < 0.0 {
-        q = [-q[0], -q[1], -q[2], -q[3]];
+/// The errors of `tracked` against `truth` ([`waldo_scene::compare`], as `waldo track
+/// --truth` reports them); `None` when either is empty.
+fn trajectory_errors(tracked: &[PoseSample], truth: &[PoseSample]) -> Option<TrajectoryErrors> {
+    if tracked.is_empty() || truth.is_empty() {
+        return None;
     }
-    let s = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    if s < 1e-12 {
-        return [2.0 * q[1], 2.0 * q[2], 2.0 * q[3]];
-    }
-    let angle = 2.0 * s.atan2(q[0]);
-    [q[1] / s * angle, q[2] / s * angle, q[3] / s * angle]
+    let poses = |s: &[PoseSample]| s.iter().map(|p| p.pose).collect::<Vec<_>>();
+    Some(waldo_scene::compare(&poses(tracked), &poses(truth)))
 }
 
-/// The angle (rad) of the rotation between two orientations, the angle of a⁻¹·b.
-pub fn rotation_angle_between(a: [f64; 4], b: [f64; 4]) -> f64 {
-    let d = q_mul(q_conj(q_norm(a)), q_norm(b));
-    let v = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-    2.0 * v.atan2(d[0].abs())
-}
-
-/// Root mean square of values (NaN for none).
+/// Root mean square of the finite values (NaN for none).
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v.filter(|x| x.is_finite()) {
@@ -81,36 +54,6 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
     } else {
         (s / n as f64).sqrt()
     }
-}
-
-/// Tracked against true trajectory errors, sample by sample (the shorter length).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrajectoryErrors {
-    /// RMS error of the centre per axis (mm).
-    pub rms_mm: [f64; 3],
-    /// RMS of the 3-D centre distance (mm).
-    pub rms_all_mm: f64,
-    /// RMS rotation error (rad): the angle of q_truth⁻¹·q.
-    pub rms_rad: f64,
-}
-
-/// Errors of `tracked` against `truth`, row by row (as `waldo track --truth` reports
-/// them); `None` when either is empty.
-pub fn trajectory_errors(tracked: &[PoseSample], truth: &[PoseSample]) -> Option<TrajectoryErrors> {
-    let n = tracked.len().min(truth.len());
-    if n == 0 {
-        return None;
-    }
-    let pairs = || tracked.iter().zip(truth.iter()).take(n);
-    let axis = |k: usize| rms(pairs().map(|(a, b)| a.position[k] - b.position[k]));
-    Some(TrajectoryErrors {
-        rms_mm: [axis(0), axis(1), axis(2)],
-        rms_all_mm: rms(pairs().map(|(a, b)| {
-            let d: f64 = (0..3).map(|k| (a.position[k] - b.position[k]).powi(2)).sum();
-            d.sqrt()
-        })),
-        rms_rad: rms(pairs().map(|(a, b)| rotation_angle_between(b.quaternion, a.quaternion))),
-    })
 }
 
 fn fmt_err(v: f64, unit: &str) -> String {
@@ -129,8 +72,8 @@ pub fn trajectory_plot(title: &str, tracked: &[PoseSample], truth: &[PoseSample]
     let errors = trajectory_errors(tracked, truth);
     // Rotations are drawn relative to the first pose (truth's when present), in the
     // base frame: the rotation vector of q(t) · q(0)⁻¹.
-    let q0 = truth.first().or(tracked.first()).map(|s| q_norm(s.quaternion)).unwrap_or([1.0, 0.0, 0.0, 0.0]);
-    let rotvec = |s: &PoseSample| rotation_vector(q_mul(q_norm(s.quaternion), q_conj(q0)));
+    let q0 = truth.first().or(tracked.first()).map(|s| s.pose.rotation).unwrap_or_else(UnitQuaternion::identity);
+    let rotvec = |s: &PoseSample| (s.pose.rotation * q0.inverse()).scaled_axis();
     let axes = ["x", "y", "z"];
     let mut fig = Figure::new(title, 2).panel_size(470.0, 230.0);
     for k in 0..6 {
@@ -145,7 +88,7 @@ pub fn trajectory_plot(title: &str, tracked: &[PoseSample], truth: &[PoseSample]
             &format!("{} ({unit})", if pos { axes[a].to_string() } else { format!("r{}", axes[a]) }),
         );
         let series = |samples: &[PoseSample]| -> Vec<(f64, f64)> {
-            samples.iter().map(|s| (s.t, if pos { s.position[a] } else { rotvec(s)[a] })).collect()
+            samples.iter().map(|s| (s.t, if pos { s.pose.translation.vector[a] } else { rotvec(s)[a] })).collect()
         };
         if !truth.is_empty() {
             p.series.push(Series::line("true", series(truth), Style::named("#222").width(1.4)));
@@ -348,34 +291,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rotation_vector_of_a_quarter_turn_about_y() {
+    fn quaternions_of_any_scale_make_a_sample() {
         let h = std::f64::consts::FRAC_PI_4;
-        let v = rotation_vector([h.cos(), 0.0, h.sin(), 0.0]);
-        assert!((v[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && v[0].abs() < 1e-12);
-        // q and −q are the same rotation.
-        let w = rotation_vector([-h.cos(), 0.0, -h.sin(), 0.0]);
-        assert!((w[1] - v[1]).abs() < 1e-12);
-    }
-
-    #[test]
-    fn quaternions_of_any_scale_normalise() {
-        let r = 0.5f64.sqrt();
         for k in [1e-200, 1e-20, 1.0, 1e160, 1e200, f64::MAX] {
-            assert_eq!(q_norm([k, 0.0, 0.0, 0.0]), [1.0, 0.0, 0.0, 0.0], "{k}");
-            let q = q_norm([0.0, k, 0.0, k]);
-            assert!((q[1] - r).abs() < 1e-15 && (q[3] - r).abs() < 1e-15, "{k}: {q:?}");
+            let s = PoseSample::new(0.0, [0.0; 3], [k * h.cos(), 0.0, k * h.sin(), 0.0]);
+            // A quarter turn about y at any scale.
+            let v = s.pose.rotation.scaled_axis();
+            assert!((v.y - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && v.x.abs() < 1e-12, "{k}: {v:?}");
         }
-        // A quarter turn scaled by 1e160 is still a quarter turn against the identity.
-        let h = std::f64::consts::FRAC_PI_4;
-        let a = rotation_angle_between([1.0, 0.0, 0.0, 0.0], [1e160 * h.cos(), 0.0, 1e160 * h.sin(), 0.0]);
-        assert!((a - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "{a}");
+        assert_eq!(PoseSample::new(0.0, [0.0; 3], [0.0; 4]).pose.rotation, UnitQuaternion::identity());
     }
 
     #[test]
     fn errors_of_identical_trajectories_are_zero() {
-        let s: Vec<PoseSample> = (0..10)
-            .map(|i| PoseSample { t: i as f64, position: [i as f64, 0.0, 1.0], quaternion: [1.0, 0.0, 0.0, 0.0] })
-            .collect();
+        let s: Vec<PoseSample> =
+            (0..10).map(|i| PoseSample::new(i as f64, [i as f64, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0])).collect();
         let e = trajectory_errors(&s, &s).unwrap();
         assert_eq!(e.rms_all_mm, 0.0);
         assert!(e.rms_rad.abs() < 1e-12);

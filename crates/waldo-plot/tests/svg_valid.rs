@@ -81,18 +81,14 @@ fn check(svg: &Svg) -> Checked {
 
 fn pose(t: f64, x: f64, ry: f64) -> PoseSample {
     let h = ry / 2.0;
-    PoseSample {
-        t,
-        position: [x, 45.0 + 0.1 * t, -10.0 + 5.0 * (t * 0.7).sin()],
-        quaternion: [h.cos(), 0.0, h.sin(), 0.0],
-    }
+    PoseSample::new(t, [x, 45.0 + 0.1 * t, -10.0 + 5.0 * (t * 0.7).sin()], [h.cos(), 0.0, h.sin(), 0.0])
 }
 
 #[test]
 fn trajectory_plot_is_valid_and_reports_errors() {
     let truth: Vec<_> =
         (0..300).map(|i| i as f64 / 100.0).map(|t| pose(t, 60.0 + 10.0 * t.sin(), 0.3 * t.sin())).collect();
-    let tracked: Vec<_> = truth.iter().map(|s| pose(s.t, s.position[0] + 1.0, 0.3 * s.t.sin() + 0.02)).collect();
+    let tracked: Vec<_> = truth.iter().map(|s| pose(s.t, s.pose.translation.x + 1.0, 0.3 * s.t.sin() + 0.02)).collect();
     let c = check(&trajectory_plot("Figure 6-7", &tracked, &truth));
     assert_eq!(c.marks, 12, "two lines in each of six panels");
     assert!(c.texts.iter().any(|t| t.contains("centre x: RMS error 1.00 mm")), "{:?}", c.texts);

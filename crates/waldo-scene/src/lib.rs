@@ -25,12 +25,14 @@
 //! ```
 
 pub mod error;
+pub mod errors;
 pub mod quaternion;
 pub mod scene;
 pub mod shape;
 pub mod trajectory;
 
 pub use error::SceneError;
+pub use errors::{compare, TrajectoryErrors};
 pub use quaternion::{unit_quaternion, QuaternionError};
 pub use scene::{Scene, MAX_LENGTH_MM, MAX_POSITION_MM, MAX_STIFFNESS, SCENE_FORMAT};
 pub use shape::{tangent_basis, Curvature, Cylinder, Ellipsoid, RoundedBox, Shape, Sphere, Surface, SurfacePoint};

@@ -223,8 +223,7 @@ impl Scene {
 
     /// Read and validate a scene file.
     pub fn read(path: &Path) -> Result<Scene, SceneError> {
-        let text =
-            waldo_io::read_text(path)?;
+        let text = waldo_io::read_text(path)?;
         Self::from_json_str(&text, path)
     }
 

@@ -22,7 +22,7 @@
 //!   `rapier`, off by default): the same comparison on the rapier3d-f64 physics engine,
 //!   the fingertips kinematic balls and contacts and friction the engine's (the three
 //!   models measured side by side in `docs/dynamic.md`);
-//!   [`metrics`]: errors against a true trajectory;
+//!   errors against a true trajectory are `waldo_scene::compare`;
 //!   [`synth`]: synthetic demonstrations with ground truth for tests and benchmarks.
 //!
 //! ```no_run
@@ -86,7 +86,6 @@ pub mod dynamic_rapier;
 pub mod error;
 pub mod filter;
 pub mod hand;
-pub mod metrics;
 pub mod pose;
 pub mod roll;
 pub mod run;

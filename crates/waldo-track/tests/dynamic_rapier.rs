@@ -7,10 +7,10 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use waldo_glove::set::{write_set, SetOptions};
 use waldo_hand::{GloveRecording, HandProfile};
+use waldo_scene::compare;
 use waldo_scene::{Cylinder, Ellipsoid, RoundedBox, Scene, Shape, Sphere, Surface, Trajectory};
 use waldo_track::dynamic::{DynamicParams, DynamicState};
 use waldo_track::dynamic_rapier::{follow, within_reach, RapierGrasp, RapierParams};
-use waldo_track::metrics::compare;
 use waldo_track::run::track_rows_with;
 use waldo_track::*;
 

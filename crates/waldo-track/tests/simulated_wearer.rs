@@ -8,8 +8,8 @@
 
 use waldo_glove::set::{write_set, SetOptions};
 use waldo_hand::{Finger, GloveRecording, HandProfile};
+use waldo_scene::{compare, TrajectoryErrors};
 use waldo_scene::{Scene, Surface, Trajectory};
-use waldo_track::metrics::{compare, TrackingErrors};
 use waldo_track::run::{track_rows, TrackRun};
 use waldo_track::{TipFilter, TrackModel, TrackOptions};
 
@@ -22,7 +22,7 @@ fn track(dir: &std::path::Path, name: &str, options: TrackOptions) -> (TrackRun,
     (track_rows(&model, &rec.rows).unwrap(), truth)
 }
 
-fn errors(run: &TrackRun, truth: &Trajectory) -> TrackingErrors {
+fn errors(run: &TrackRun, truth: &Trajectory) -> TrajectoryErrors {
     assert_eq!(run.trajectory.rows.len(), truth.rows.len());
     let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
     let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();

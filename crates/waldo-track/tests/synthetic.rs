@@ -1,7 +1,7 @@
 //! End-to-end: synthetic demonstrations with ground truth (a 50 mm sphere in the
 //! thumb, index and middle, Sec. 6.4.2) tracked from their glove records.
 
-use waldo_track::metrics::compare;
+use waldo_scene::compare;
 use waldo_track::synth::{make_demo, pencil_grasp, sphere_grasp, SynthOptions};
 use waldo_track::{step, TipFilter, TrackModel, TrackOptions, TrackState};
 

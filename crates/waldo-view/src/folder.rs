@@ -12,6 +12,7 @@
 //! | object pose, contacts | `demo_NAME_tracked.csv`, `demo_NAME_track.csv`, `demo_NAME_traj.csv`, `demo_NAME_trajectory.csv`; else `demo_NAME_truth.csv` |
 //! | true object (ghost) | `demo_NAME_truth.csv`, when a tracked trajectory exists too |
 //! | robot | `demo_NAME_program.json`, `program.json` (`waldo-program/1`), robot model by name or `robot.json` |
+//! | robot's object | the program's recorded run beside it: `demo_NAME_execution.json`, `program_execution.json` (`waldo-execution/1`, from `waldo demo` or `waldo execute`) |
 //! | anything else | layer files `demo_NAME_session.json`, then `session.json` (`waldo-session/1`) |
 //!
 //! The calibrated profile comes first because the commanded hand is what the system
@@ -31,7 +32,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point2, Point3, Vector3};
 use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
-use waldo_plan::{execute, Execution, Pose2, Program};
+use waldo_io::{layout, DemoFile};
+use waldo_plan::{ExecutionRecord, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Surface, Trajectory};
 
@@ -67,17 +69,15 @@ pub struct FolderSession {
 /// Stems `NAME` of the folder's `demo_NAME.csv` that are demonstrations, not one of
 /// their companions (`demo_NAME_truth.csv` extends `demo_NAME`), sorted.
 pub fn demos_in(dir: &Path) -> Result<Vec<String>, ViewError> {
-    let rd = std::fs::read_dir(dir).map_err(|e| waldo_io::FileError::io(dir, e))?;
-    let mut stems: Vec<String> = rd
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter_map(|n| n.strip_prefix("demo_").and_then(|s| s.strip_suffix(".csv")).map(str::to_string))
-        .filter(|s| !s.is_empty())
-        .collect();
-    stems.sort();
-    let all = stems.clone();
-    stems.retain(|s| !all.iter().any(|o| o != s && s.starts_with(&format!("{o}_"))));
-    Ok(stems)
+    let io = |e| waldo_io::FileError::io(dir, e);
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        // A file name that is not UTF-8 names no demonstration of waldo's.
+        if let Ok(name) = entry.map_err(io)?.file_name().into_string() {
+            names.push(name);
+        }
+    }
+    Ok(layout::demo_names(names.iter().map(String::as_str)))
 }
 
 fn first_existing(dir: &Path, names: &[String]) -> Option<PathBuf> {
@@ -93,10 +93,7 @@ pub fn folder_profile(dir: &Path, explicit: Option<&Path>) -> Result<(HandProfil
     if let Some(p) = explicit {
         return Ok((HandProfile::read(p)?, file_name(p)));
     }
-    let names: Vec<String> = ["hand.json", "calibrated_hand.json", "hand_calibrated.json", "truth_hand.json"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let names: Vec<String> = layout::HAND_NAMES.iter().chain([&layout::TRUTH_HAND]).map(|s| s.to_string()).collect();
     match first_existing(dir, &names) {
         Some(p) => Ok((HandProfile::read(&p)?, file_name(&p))),
         None => Ok((HandProfile::default(), "the default profile".into())),
@@ -105,24 +102,23 @@ pub fn folder_profile(dir: &Path, explicit: Option<&Path>) -> Result<(HandProfil
 
 /// The tracked and true trajectory files of a demonstration, when present.
 pub fn trajectory_files(dir: &Path, name: &str) -> (Option<PathBuf>, Option<PathBuf>) {
-    let tracked =
-        first_existing(dir, &["tracked", "track", "traj", "trajectory"].map(|s| format!("demo_{name}_{s}.csv")));
-    let truth = first_existing(dir, &[format!("demo_{name}_truth.csv")]);
+    let tracked = first_existing(dir, &layout::tracked_names(name));
+    let truth = first_existing(dir, &[DemoFile::Truth.name(name)]);
     (tracked, truth)
 }
 
 /// The demonstration shown when none is asked for: the first (by name) that has a robot
 /// program, else the first with a tracked trajectory, else the first.
 pub fn default_demo(dir: &Path, demos: &[String]) -> Option<String> {
-    let has_program = |d: &&String| dir.join(format!("demo_{d}_program.json")).is_file();
+    let has_program = |d: &&String| dir.join(DemoFile::Program.name(d)).is_file();
     let has_tracked = |d: &&String| trajectory_files(dir, d).0.is_some();
     demos.iter().find(has_program).or_else(|| demos.iter().find(has_tracked)).or(demos.first()).cloned()
 }
 
 /// The robot program of a demonstration: `demo_NAME_program.json`, else `program.json`.
 pub fn program_file(dir: &Path, name: Option<&str>) -> Option<PathBuf> {
-    let mut names: Vec<String> = name.map(|n| vec![format!("demo_{n}_program.json")]).unwrap_or_default();
-    names.push("program.json".into());
+    let mut names: Vec<String> = name.map(|n| vec![DemoFile::Program.name(n)]).unwrap_or_default();
+    names.push(layout::PROGRAM.into());
     first_existing(dir, &names)
 }
 
@@ -136,22 +132,28 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
         Some(d) if !demos.contains(d) && opts.glove.is_none() => {
             return Err(ViewError::Folder {
                 path: dir.to_path_buf(),
-                msg: format!("no demonstration `{d}` (demo_{d}.csv); the folder has: {}", list_or_none(&demos)),
+                msg: format!(
+                    "no demonstration `{d}` ({}); the folder has: {}",
+                    DemoFile::Glove.name(d),
+                    list_or_none(&demos)
+                ),
             })
         }
         Some(d) => Some(d.clone()),
         None => default_demo(dir, &demos),
     };
-    let named = |suffix: &str| demo.as_ref().and_then(|d| first_existing(dir, &[format!("demo_{d}{suffix}")]));
-    let glove_path = opts.glove.clone().or_else(|| named(".csv"));
-    let scene_path = opts.scene.clone().or_else(|| named("_scene.json"));
+    let named = |which: DemoFile| demo.as_ref().and_then(|d| first_existing(dir, &[which.name(d)]));
+    let glove_path = opts.glove.clone().or_else(|| named(DemoFile::Glove));
+    let scene_path = opts.scene.clone().or_else(|| named(DemoFile::Scene));
     let (found_tracked, found_truth) = demo.as_deref().map(|d| trajectory_files(dir, d)).unwrap_or((None, None));
     let tracked_path = opts.trajectory.clone().or(found_tracked);
     let truth_path = opts.truth.clone().or(found_truth);
     let program_path = opts.program.clone().or_else(|| program_file(dir, demo.as_deref()));
     let layer_paths: Vec<PathBuf> = match &opts.layer {
         Some(p) => vec![p.clone()],
-        None => [named("_session.json"), first_existing(dir, &["session.json".into()])].into_iter().flatten().collect(),
+        None => {
+            [named(DemoFile::Session), first_existing(dir, &[layout::SESSION.into()])].into_iter().flatten().collect()
+        }
     };
     if glove_path.is_none() && program_path.is_none() && layer_paths.is_empty() {
         return Err(ViewError::Folder {
@@ -313,17 +315,16 @@ fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
 /// name, else the folder's `robot.json`).
 pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
     let text = waldo_io::read_text(pp)?;
-    let name = serde_json::from_str::<serde_json::Value>(waldo_io::strip_bom(&text))
-        .ok()
-        .and_then(|v| v.get("robot").and_then(|r| r.as_str()).map(str::to_string))
-        .ok_or_else(|| ViewError::Folder {
-            path: pp.to_path_buf(),
-            msg: "field `robot`: missing (a waldo-program/1 file names its robot)".into(),
+    let text = waldo_io::strip_bom(&text);
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(pp, text, &e))?;
+    let name =
+        value.get("robot").and_then(|r| r.as_str()).map(str::to_string).ok_or_else(|| {
+            waldo_io::FileError::field(pp, "robot", "missing (a waldo-program/1 file names its robot)")
         })?;
     let robot = match RobotModel::builtin(&name) {
         Some(r) => r,
         None => {
-            let rp = dir.join("robot.json");
+            let rp = dir.join(layout::ROBOT);
             if !rp.is_file() {
                 return Err(ViewError::Folder {
                     path: pp.to_path_buf(),
@@ -337,12 +338,37 @@ pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), View
     Ok((robot, program))
 }
 
-/// The simulated run of a program that names its object (`waldo_plan::execute`, from
-/// the planned start), as `waldo execute` does.
-pub fn simulate(program: &Program, robot: &RobotModel) -> Option<Execution> {
-    let obj = program.object.as_ref()?;
-    let start = obj.planned.first().map(|p| Pose2 { x: p[0], y: p[1], theta: p[2] })?;
-    execute(program, robot, obj.radius, start).ok()
+/// The recorded run of the program at `pp` (`waldo demo` and `waldo execute` write it
+/// beside the program, [`layout::execution_beside`]), when there is one for this robot
+/// and program; a note says why there is none.
+pub fn read_execution(
+    pp: &Path,
+    robot: &RobotModel,
+    program: &Program,
+    notes: &mut Vec<String>,
+) -> Result<Option<(PathBuf, ExecutionRecord)>, ViewError> {
+    let path = layout::execution_beside(pp);
+    if !path.is_file() {
+        notes.push(format!(
+            "no record of the program's run ({}): `waldo execute {}` writes one",
+            file_name(&path),
+            file_name(pp)
+        ));
+        return Ok(None);
+    }
+    let run = ExecutionRecord::read(&path)?;
+    if run.robot != robot.name || run.poses.len() > program.samples.len() {
+        notes.push(format!(
+            "{} is a run of another program ({} on {} samples, the program has {} on {}); not shown",
+            file_name(&path),
+            run.robot,
+            run.poses.len(),
+            robot.name,
+            program.samples.len()
+        ));
+        return Ok(None);
+    }
+    Ok(Some((path, run)))
 }
 
 /// Index of the last program sample at or before time `t` (0 before the first).
@@ -352,7 +378,7 @@ fn sample_at(p: &Program, t: f64) -> usize {
 
 fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<String>) -> Result<(), ViewError> {
     let (robot, program) = read_program(dir, pp)?;
-    let run = simulate(&program, &robot);
+    let run = read_execution(pp, &robot, &program, notes)?;
     session.header.robot = Some(RobotInfo {
         name: robot.name.clone(),
         fingers: robot.fingers.iter().map(|f| f.name.clone()).collect(),
@@ -362,8 +388,8 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
         object_radius: program.object.as_ref().map(|o| o.radius),
     });
     session.header.sources.push(format!("robot: {} ({})", file_name(pp), robot.name));
-    if let Some(run) = &run {
-        session.header.sources.push("robot's object: the program's simulated run (waldo_plan::execute)".into());
+    if let Some((path, run)) = &run {
+        session.header.sources.push(format!("robot's object: the program's simulated run ({})", file_name(path)));
         if let Some(t) = run.dropped_at {
             notes.push(format!("in the simulated run the robot drops the object at t = {t:.2} s"));
         }
@@ -390,10 +416,9 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
             k += f.dof();
             frame.add_robot_chain(pts.iter().map(|p| Point3::new(p.x, p.y, 0.0)));
         }
-        if let Some(p) = run.as_ref().and_then(|r| r.poses.get(sample_at(&program, t))) {
+        if let Some(p) = run.as_ref().and_then(|(_, r)| r.pose(sample_at(&program, t))) {
             // The object turns by θ about the robot plane's normal.
-            let pose = Isometry3::new(Vector3::new(p.x, p.y, 0.0), Vector3::z() * p.theta);
-            frame.robot_object = Some(crate::session::pose7(&pose));
+            frame.robot_object = Some(crate::session::pose7(&p.isometry()));
         }
     }
     Ok(())

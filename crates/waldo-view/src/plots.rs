@@ -4,18 +4,22 @@
 //! | file written | from | figure |
 //! |---|---|---|
 //! | `plot_calibration.svg` | `calibration.csv` under the folder's profile | closure per pose; parameter deviations in ρ: calibrated − defaults (how far the fit moved) and calibrated − truth (its error), for the paired digits |
-//! | `plot_separation.svg` | `separation.csv` | Figure 4-2, one series per profile present (calibrated, true hand; the defaults when neither) |
+//! | `plot_separation.svg` | `separation_report.json` (the rod test as `waldo demo` or `waldo simulate` ran it) | Figure 4-2, one series per hand the report holds (calibrated, true hand) |
 //! | `plot_trajectory_NAME.svg` | `demo_NAME_{tracked…}.csv`, `demo_NAME_truth.csv` | Figure 6-7 |
-//! | `plot_robot_NAME.svg` | `demo_NAME_program.json` or `program.json` | the programmed fingertip paths; the object's x, y, rotation in the robot's plane: demonstrated, planned, and the program's simulated run (when the program names its object) |
+//! | `plot_robot_NAME.svg` | `demo_NAME_program.json` or `program.json`, and the run recorded beside it (`demo_NAME_execution.json`) | the programmed fingertip paths; the object's x, y, rotation in the robot's plane: demonstrated, planned, and the program's simulated run (when recorded) |
 //!
-//! The commands that produce each input may call the same [`waldo_plot`] functions
-//! directly; this module is what `waldo view DIR --plots` runs on a finished folder.
+//! The plots draw what the files hold: the rod test and the robot's run are read from
+//! the reports the commands wrote, never run again here; only forward kinematics of the
+//! recorded glove and program joints is computed, to place what is drawn. The commands
+//! that produce each input may call the same [`waldo_plot`] functions directly; this
+//! module is what `waldo view DIR --plots` runs on a finished folder.
 
 use std::path::{Path, PathBuf};
 
-use waldo_calib::separation::separation_test;
+use waldo_calib::{SeparationFile, SeparationReport};
 use waldo_hand::{Finger, GloveRecording, HandProfile, ParamId};
-use waldo_plan::Program;
+use waldo_io::{layout, Plot};
+use waldo_plan::{ExecutionRecord, Program};
 use waldo_plot::{
     calibration_plot, robot_reproduction_plot, separation_plot, trajectory_plot, Channel, ClosureRow, Deviations,
     FingerPath, PoseSample, RodPoint, SeparationSeries,
@@ -24,17 +28,12 @@ use waldo_robot::RobotModel;
 use waldo_scene::{Trajectory, TrajectoryRow};
 
 use crate::error::ViewError;
-use crate::folder::{demos_in, folder_profile, program_file, read_program, simulate, trajectory_files, FolderOptions};
+use crate::folder::{
+    demos_in, folder_profile, program_file, read_execution, read_program, trajectory_files, FolderOptions,
+};
 
 fn samples(t: &Trajectory) -> Vec<PoseSample> {
-    t.rows
-        .iter()
-        .map(|r: &TrajectoryRow| {
-            let p = r.pose.translation.vector;
-            let q = r.pose.rotation;
-            PoseSample { t: r.t, position: [p.x, p.y, p.z], quaternion: [q.w, q.i, q.j, q.k] }
-        })
-        .collect()
+    t.rows.iter().map(|r: &TrajectoryRow| PoseSample { t: r.t, pose: r.pose }).collect()
 }
 
 /// Distance between the thumb tip and the `pair` tip (default index) of every row.
@@ -42,18 +41,9 @@ fn pair_distances(rec: &GloveRecording, profile: &HandProfile) -> Vec<(Finger, f
     waldo_hand::pair_distances(profile, &rec.rows).into_iter().map(|(f, d, _)| (f, d)).collect()
 }
 
-/// The separation test (`waldo_calib::separation::separation_test`) of a rod recording
-/// under a profile, as a plot series.
-/// `path` names the recording in errors.
-pub fn separation_series(
-    rec: &GloveRecording,
-    path: &Path,
-    profile: &HandProfile,
-    label: &str,
-) -> Result<SeparationSeries, ViewError> {
-    let r = separation_test(&rec.rows, profile)
-        .map_err(|e| ViewError::Folder { path: path.to_path_buf(), msg: e.to_string() })?;
-    Ok(SeparationSeries {
+/// A rod test's report as a plot series (Figure 4-2).
+pub fn separation_series(label: &str, r: &SeparationReport) -> SeparationSeries {
+    SeparationSeries {
         label: label.into(),
         rods: r
             .rods
@@ -61,7 +51,7 @@ pub fn separation_series(
             .map(|r| RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm })
             .collect(),
         slope: r.slope,
-    })
+    }
 }
 
 /// Write every plot the folder has data for into `out` (created if missing); returns the
@@ -70,12 +60,12 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
     std::fs::create_dir_all(out).map_err(|e| waldo_io::FileError::io(out, e))?;
     let mut written = Vec::new();
     let (profile, profile_from) = folder_profile(dir, opts.hand.as_deref())?;
-    let truth_path = dir.join("truth_hand.json");
+    let truth_path = dir.join(layout::TRUTH_HAND);
     let truth = if truth_path.is_file() { Some(HandProfile::read(&truth_path)?) } else { None };
-    let calibrated = profile_from != "truth_hand.json" && profile_from != "the default profile";
+    let calibrated = profile_from != layout::TRUTH_HAND && profile_from != "the default profile";
 
     // Calibration: closure per pose, parameter deviations in ρ.
-    let cal = dir.join("calibration.csv");
+    let cal = dir.join(layout::CALIBRATION);
     if cal.is_file() {
         let rec = GloveRecording::read(&cal)?;
         let rows: Vec<ClosureRow> = pair_distances(&rec, &profile)
@@ -109,28 +99,22 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
             devs.push(Deviations { label: "truth − defaults".into(), values_rho: dev(t, &defaults) });
         }
         let names: Vec<String> = ids.iter().map(|id| id.field()).collect();
-        let path = out.join("plot_calibration.svg");
+        let path = out.join(Plot::Calibration.name());
         calibration_plot(&format!("calibration closure under {profile_from}"), &rows, &names, &devs).write(&path)?;
         written.push(path);
     }
 
-    // The separation test (Figure 4-2).
-    let sep = dir.join("separation.csv");
+    // The separation test (Figure 4-2), as `waldo demo` or `waldo simulate` reported it.
+    let sep = dir.join(layout::SEPARATION_REPORT);
     if sep.is_file() {
-        let rec = GloveRecording::read(&sep)?;
-        let mut series = Vec::new();
-        if calibrated {
-            series.push(separation_series(&rec, &sep, &profile, &format!("calibrated ({profile_from})"))?);
+        let report = SeparationFile::read(&sep)?;
+        let series: Vec<SeparationSeries> =
+            report.series.iter().map(|s| separation_series(&s.label, &s.report)).collect();
+        if !series.is_empty() {
+            let path = out.join(Plot::Separation.name());
+            separation_plot("separation test (Fig. 4-2)", &series).write(&path)?;
+            written.push(path);
         }
-        if let Some(t) = &truth {
-            series.push(separation_series(&rec, &sep, t, "true hand (truth_hand.json)")?);
-        }
-        if series.is_empty() {
-            series.push(separation_series(&rec, &sep, &HandProfile::default(), "default profile")?);
-        }
-        let path = out.join("plot_separation.svg");
-        separation_plot("separation test (Fig. 4-2)", &series).write(&path)?;
-        written.push(path);
     }
 
     // Trajectories (Figure 6-7) and the robot, per demonstration.
@@ -149,14 +133,15 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
             None => vec![],
         };
         if !tracked.is_empty() || !truth_s.is_empty() {
-            let path = out.join(format!("plot_trajectory_{name}.svg"));
+            let path = out.join(Plot::Trajectory(name).name());
             trajectory_plot(&format!("object trajectory, demo {name}"), &tracked, &truth_s).write(&path)?;
             written.push(path);
         }
         if let Some(pp) = opts.program.clone().or_else(|| program_file(dir, Some(name))) {
             let (robot, program) = read_program(dir, &pp)?;
-            let path = out.join(format!("plot_robot_{name}.svg"));
-            robot_plot(&robot, &program, name).write(&path)?;
+            let run = read_execution(&pp, &robot, &program, &mut Vec::new())?.map(|(_, r)| r);
+            let path = out.join(Plot::Robot(name).name());
+            robot_plot(&robot, &program, run.as_ref(), name).write(&path)?;
             written.push(path);
         }
     }
@@ -166,7 +151,7 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
 /// The robot's reproduction of a demonstration: the programmed fingertip paths, and the
 /// object's x, y and rotation in the robot's plane as demonstrated, as planned and as the
 /// simulated run moves it (when the program names its object).
-fn robot_plot(robot: &RobotModel, program: &Program, name: &str) -> waldo_plot::Svg {
+fn robot_plot(robot: &RobotModel, program: &Program, run: Option<&ExecutionRecord>, name: &str) -> waldo_plot::Svg {
     let paths: Vec<FingerPath> = {
         let mut k = 0;
         robot
@@ -182,7 +167,6 @@ fn robot_plot(robot: &RobotModel, program: &Program, name: &str) -> waldo_plot::
     };
     let mut channels = Vec::new();
     if let Some(obj) = &program.object {
-        let run = simulate(program, robot);
         let t: Vec<f64> = program.samples.iter().map(|s| s.t).collect();
         for (a, (axis, unit)) in [("x", "mm"), ("y", "mm"), ("rotation", "rad")].iter().enumerate() {
             let series = |v: &[[f64; 3]]| t.iter().zip(v).map(|(t, p)| (*t, p[a])).collect::<Vec<_>>();
@@ -191,10 +175,7 @@ fn robot_plot(robot: &RobotModel, program: &Program, name: &str) -> waldo_plot::
                 unit: unit.to_string(),
                 demonstrated: series(&obj.demonstrated),
                 planned: series(&obj.planned),
-                executed: run
-                    .as_ref()
-                    .map(|r| t.iter().zip(&r.poses).map(|(t, p)| (*t, [p.x, p.y, p.theta][a])).collect())
-                    .unwrap_or_default(),
+                executed: run.map(|r| t.iter().zip(&r.poses).map(|(t, p)| (*t, p[a])).collect()).unwrap_or_default(),
             });
         }
     }

@@ -49,6 +49,10 @@ fn folder(dir: &Path) -> [f64; 3] {
             "object": {"radius": 15, "planned": [[0, 150, 0], [1, 150, 0]], "demonstrated": [[0, 150, 0], [1, 150, 0]]}}"#,
     )
     .unwrap();
+    // The program's run, recorded beside it as `waldo execute` records it.
+    let robot = waldo_robot::RobotModel::dexter();
+    let program = waldo_plan::Program::read(&dir.join("demo_roll_program.json"), &robot).unwrap();
+    waldo_plan::run_program(&program, &robot).unwrap().write(&dir.join("demo_roll_execution.json")).unwrap();
     c
 }
 

@@ -41,7 +41,7 @@ fn main() {
             d
         })
         .collect();
-    let truth = HandProfile::read(&dirs[0].path().join("truth_hand.json")).unwrap();
+    let truth = HandProfile::read(&dirs[0].path().join(waldo_io::layout::TRUTH_HAND)).unwrap();
     let cal = calibrated(dirs[6].path());
     let cal_hard = calibrated(dirs[5].path());
     let options = TrackOptions::default();

@@ -18,7 +18,7 @@ fn main() {
     let (clean, noisy) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     write_set(clean.path(), &SetOptions::new(seed, true)).unwrap();
     write_set(noisy.path(), &SetOptions::new(seed, false)).unwrap();
-    let truth = HandProfile::read(&clean.path().join("truth_hand.json")).unwrap();
+    let truth = HandProfile::read(&clean.path().join(waldo_io::layout::TRUTH_HAND)).unwrap();
     let cal = calibrated(noisy.path());
     let unfiltered = TrackOptions { filter: TipFilter::None, ..TrackOptions::default() };
     println!("seed {seed}: RMS error, motion from the start | absolute");

@@ -218,6 +218,10 @@ fn write_demo_folder(dir: &Path) -> f64 {
         demonstrated.join(",")
     );
     std::fs::write(dir.join("demo_pinch_program.json"), program).unwrap();
+    // The program's run, recorded beside it as `waldo demo` and `waldo execute` record it.
+    let robot = waldo_robot::RobotModel::dexter();
+    let prog = waldo_plan::Program::read(&dir.join("demo_pinch_program.json"), &robot).unwrap();
+    waldo_plan::run_program(&prog, &robot).unwrap().write(&dir.join("demo_pinch_execution.json")).unwrap();
     let layer = format!(
         r#"{{"format": "waldo-session/1", "sources": ["virtual hand, robot contacts: made up by the browser test"], "frames": [{}]}}"#,
         layer_frames.join(",")

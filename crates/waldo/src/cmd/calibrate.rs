@@ -171,15 +171,7 @@ pub fn separation(a: SeparationArgs) -> Result<()> {
     let report = separation_test(&rec.rows, &profile).with_context(|| format!("{}", a.recording.display()))?;
     if let Some(path) = &a.plot {
         let label = a.hand.as_deref().map_or("default profile".to_string(), |p| p.display().to_string());
-        let series = waldo_plot::SeparationSeries {
-            label,
-            rods: report
-                .rods
-                .iter()
-                .map(|r| waldo_plot::RodPoint { known_mm: r.separation_mm, mean_mm: r.mean_mm, sd_mm: r.sd_mm })
-                .collect(),
-            slope: report.slope,
-        };
+        let series = waldo_view::plots::separation_series(&label, &report);
         waldo_plot::separation_plot(&format!("separation test: {}", a.recording.display()), &[series]).write(path)?;
     }
     if a.json {

@@ -13,16 +13,17 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_calib::{calibrate, separation_test, CalibOptions};
+use waldo_calib::{calibrate, separation_test, CalibOptions, SeparationFile, SeparationSeries};
 use waldo_glove::set::{write_set, SetOptions};
 use waldo_hand::{GloveRecording, HandProfile};
-use waldo_plan::PlanOptions;
+use waldo_io::{layout, DemoFile, DemoFolder};
+use waldo_plan::{run_program, PlanOptions};
 use waldo_robot::RobotModel;
+use waldo_scene::compare;
 use waldo_scene::{Scene, Trajectory};
-use waldo_track::metrics::compare;
 use waldo_track::{TrackModel, TrackOptions};
 
-use crate::cmd::plan::{execute_program, plan_files};
+use crate::cmd::plan::plan_files;
 use crate::output::print_json;
 
 #[derive(Args)]
@@ -135,25 +136,40 @@ pub fn run_demo(
     st.begin("calibrating the hand from the pinches (Sec. 4.2.2.4)");
     // The pinches, and the rod test that gives the hand its scale (pinches alone fix it
     // only through the one length held, here at the defaults' 88 mm).
-    let cal_rec = GloveRecording::read(&out.join("calibration.csv"))?;
-    let sep = GloveRecording::read(&out.join("separation.csv"))?;
+    let folder = DemoFolder::new(out);
+    let cal_rec = GloveRecording::read(&folder.file(layout::CALIBRATION))?;
+    let sep = GloveRecording::read(&folder.file(layout::SEPARATION))?;
     let mut rows = cal_rec.rows.clone();
     rows.extend(sep.rows.iter().copied());
     let opts = CalibOptions { rods_scale: true, ..CalibOptions::default() };
     let fit = calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?;
-    let hand_path = out.join("hand.json");
+    let hand_path = folder.file(layout::HAND);
     fit.profile.write(&hand_path)?;
     waldo_io::write_atomic(
-        &out.join("calibration_report.json"),
+        &folder.file(layout::CALIBRATION_REPORT),
         format!("{}\n", serde_json::to_string_pretty(&fit.report.to_json())?).as_bytes(),
     )?;
-    let separation = separation_test(&sep.rows, &fit.profile).ok();
+    // The rod test under the calibrated hand and under the true one, for the plots.
+    let separation = separation_test(&sep.rows, &fit.profile).context("the rod test of the calibrated hand")?;
+    let truth_separation = separation_test(&sep.rows, &set.profile).context("the rod test of the true hand")?;
+    let mut report = SeparationFile::new(layout::SEPARATION);
+    report.series.push(SeparationSeries {
+        label: format!("calibrated ({})", layout::HAND),
+        hand: layout::HAND.into(),
+        report: separation.clone(),
+    });
+    report.series.push(SeparationSeries {
+        label: format!("true hand ({})", layout::TRUTH_HAND),
+        hand: layout::TRUTH_HAND.into(),
+        report: truth_separation,
+    });
+    report.write(&folder.file(layout::SEPARATION_REPORT))?;
     st.end("calibrate");
 
     st.begin("tracking the demonstration (Ch. 6)");
-    let demo_csv = out.join(format!("demo_{demonstration}.csv"));
-    let scene_path = out.join(format!("demo_{demonstration}_scene.json"));
-    let truth_path = out.join(format!("demo_{demonstration}_truth.csv"));
+    let demo_csv = folder.demo(demonstration, DemoFile::Glove);
+    let scene_path = folder.demo(demonstration, DemoFile::Scene);
+    let truth_path = folder.demo(demonstration, DemoFile::Truth);
     let scene = Scene::read(&scene_path)?;
     let rec = GloveRecording::read(&demo_csv)?;
     let mut live = match view {
@@ -172,8 +188,8 @@ pub fn run_demo(
         }
     })
     .with_context(|| demo_csv.display().to_string())?;
-    layer.write(&out.join(format!("demo_{demonstration}_session.json")))?;
-    let tracked_path = out.join(format!("demo_{demonstration}_tracked.csv"));
+    layer.write(&folder.demo(demonstration, DemoFile::Session))?;
+    let tracked_path = folder.demo(demonstration, DemoFile::Tracked);
     run.trajectory.write(&tracked_path)?;
     let truth = Trajectory::read(&truth_path)?;
     let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
@@ -184,17 +200,18 @@ pub fn run_demo(
     st.begin("planning for Dexter (Ch. 7)");
     let robot = RobotModel::dexter();
     let plan = plan_files(&tracked_path, &scene_path, &demo_csv, Some(&hand_path), &robot, &PlanOptions::default())?;
-    let program_path = out.join(format!("demo_{demonstration}_program.json"));
+    let program_path = folder.demo(demonstration, DemoFile::Program);
     plan.program.write(&program_path, &robot)?;
     st.end("plan");
 
     st.begin("running the program in simulation");
-    let (exec, _vs_plan, vs_demo) = execute_program(&plan.program, &robot)?;
+    let exec = run_program(&plan.program, &robot).context("running the program")?;
+    exec.write(&folder.demo(demonstration, DemoFile::Execution))?;
     st.end("execute");
 
     st.begin("drawing the plots");
     let opts = waldo_view::FolderOptions { demo: Some(demonstration.to_string()), ..Default::default() };
-    let plots = waldo_view::plots::write_folder_plots(out, &opts, &out.join("plots")).context("plots")?;
+    let plots = waldo_view::plots::write_folder_plots(out, &opts, &folder.plots()).context("plots")?;
     st.end("plots");
     st.finish();
 
@@ -207,7 +224,7 @@ pub fn run_demo(
         calibration_pairs: r.pairs.iter().map(|(name, p)| (name.clone(), p.rms_mm)).collect(),
         calibration_iterations: r.iterations,
         calibration_converged: r.converged,
-        separation_slope: separation.and_then(|s| s.slope),
+        separation_slope: separation.slope,
         tracking_rms_mm: errors.rms_all_mm,
         tracking_rms_rad: errors.rms_rad,
         tracking_motion_rms_mm: errors.motion_rms_all_mm,
@@ -215,8 +232,8 @@ pub fn run_demo(
         us_per_step: run.us_per_step,
         plan_frames_deviating: plan.deviation.frames_deviating,
         plan_out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
-        robot_rms_mm: vs_demo.rms_mm,
-        robot_rms_rad: vs_demo.rms_rad,
+        robot_rms_mm: exec.against_demonstration.rms_mm,
+        robot_rms_rad: exec.against_demonstration.rms_rad,
         robot_dropped_at: exec.dropped_at,
         robot_slides: exec.slides,
         robot_max_force_n: exec.max_force_n,

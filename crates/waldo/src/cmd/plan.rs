@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
 use waldo_hand::{GloveRecording, HandData, HandModel};
-use waldo_plan::{compare, execute, plan, Demonstration, Plan, PlanOptions, Pose2, Priority, Program};
+use waldo_plan::{plan, run_program, Demonstration, Plan, PlanOptions, Priority, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Trajectory};
 
@@ -160,35 +160,22 @@ pub struct ExecuteArgs {
     /// Robot: `dexter`, `explorer`, or a description file.
     #[arg(long, default_value = "dexter")]
     pub robot: String,
+    /// Where to record the run (`waldo-execution/1` JSON; default: beside the program,
+    /// `NAME_program.json` → `NAME_execution.json`).
+    #[arg(long, value_name = "EXECUTION.json")]
+    pub out: Option<PathBuf>,
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
 }
 
-fn pose(p: &[f64; 3]) -> Pose2 {
-    Pose2 { x: p[0], y: p[1], theta: p[2] }
-}
-
-/// Execute a program and compare; shared with `waldo demo`.
-pub fn execute_program(
-    prog: &Program,
-    robot: &RobotModel,
-) -> Result<(waldo_plan::Execution, waldo_plan::Reproduction, waldo_plan::Reproduction)> {
-    let Some(obj) = &prog.object else {
-        bail!("the program names no object to run against (plan it with `waldo plan`)")
-    };
-    let planned: Vec<Pose2> = obj.planned.iter().map(pose).collect();
-    let demonstrated: Vec<Pose2> = obj.demonstrated.iter().map(pose).collect();
-    let run = execute(prog, robot, obj.radius, planned[0])?;
-    let vs_plan = compare(&run.poses, &planned);
-    let vs_demo = compare(&run.poses, &demonstrated);
-    Ok((run, vs_plan, vs_demo))
-}
-
 pub fn run_execute(a: ExecuteArgs) -> Result<()> {
     let robot = load_robot(&a.robot)?;
     let prog = Program::read(&a.program, &robot)?;
-    let (run, vs_plan, vs_demo) = execute_program(&prog, &robot)?;
+    let run = run_program(&prog, &robot).with_context(|| a.program.display().to_string())?;
+    let out = a.out.clone().unwrap_or_else(|| waldo_io::layout::execution_beside(&a.program));
+    run.write(&out)?;
+    let (vs_plan, vs_demo) = (&run.against_plan, &run.against_demonstration);
     if a.json {
         return print_json(&json!({
             "samples": run.poses.len(),
@@ -197,8 +184,9 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
             "first_slide_t": run.first_slide_t,
             "max_force_n": run.max_force_n,
             "max_out_of_plane_mm": run.max_out_of_plane_mm,
-            "vs_plan": {"rms_mm": vs_plan.rms_mm, "rms_rad": vs_plan.rms_rad, "max_mm": vs_plan.max_mm, "max_rad": vs_plan.max_rad},
-            "vs_demonstration": {"rms_mm": vs_demo.rms_mm, "rms_rad": vs_demo.rms_rad, "max_mm": vs_demo.max_mm, "max_rad": vs_demo.max_rad},
+            "vs_plan": vs_plan,
+            "vs_demonstration": vs_demo,
+            "out": out.display().to_string(),
         }));
     }
     match run.dropped_at {
@@ -213,5 +201,6 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
         "object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
         vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad
     );
+    println!("the run is recorded in {}", out.display());
     Ok(())
 }

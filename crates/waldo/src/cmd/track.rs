@@ -12,8 +12,8 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Value};
 use waldo_hand::{Finger, GloveRecording, HandProfile};
+use waldo_scene::{compare, TrajectoryErrors};
 use waldo_scene::{Scene, Trajectory, MAX_POSITION_MM};
-use waldo_track::metrics::{compare, TrackingErrors};
 use waldo_track::run::track_rows;
 use waldo_track::{TipFilter, TrackModel, TrackOptions};
 
@@ -80,7 +80,7 @@ pub struct TrackArgs {
     pub live: crate::cmd::view::LiveViewArgs,
 }
 
-fn axes(e: &TrackingErrors, motion: bool) -> Value {
+fn axes(e: &TrajectoryErrors, motion: bool) -> Value {
     let (v, all) = if motion { (e.motion_rms_mm, e.motion_rms_all_mm) } else { (e.rms_mm, e.rms_all_mm) };
     json!({"x": v[0], "y": v[1], "z": v[2], "all": all})
 }

@@ -1,4 +1,6 @@
-//! Tracking errors against a true object trajectory (Sec. 6.4).
+//! The error of an object trajectory against another, row by row: the one measure that
+//! the tracker's figures (Sec. 6.4, against the true motion), the plots and the robot's
+//! simulated run (against the plan and the demonstration) all report.
 //!
 //! Absolute: the RMS over rows of the object centre's error per axis and in 3-D
 //! ("all", the RMS of the distance), and the RMS of the rotation angle of q_truth⁻¹·q.
@@ -9,9 +11,9 @@
 
 use nalgebra::Isometry3;
 
-/// RMS errors of an estimated trajectory against the truth.
+/// RMS and largest errors of an estimated trajectory against a reference.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TrackingErrors {
+pub struct TrajectoryErrors {
     pub rows: usize,
     /// Centre error per axis x, y, z (mm).
     pub rms_mm: [f64; 3],
@@ -28,10 +30,12 @@ pub struct TrackingErrors {
     pub max_rad: f64,
 }
 
-/// Compare row by row (the shorter length counts).
-pub fn compare(estimate: &[Isometry3<f64>], truth: &[Isometry3<f64>]) -> TrackingErrors {
+/// Compare `estimate` with `truth` row by row (the shorter length counts): the centre
+/// error per axis and in 3-D, and the rotation angle of q_truth⁻¹·q, absolute and for the
+/// motion from the first row.
+pub fn compare(estimate: &[Isometry3<f64>], truth: &[Isometry3<f64>]) -> TrajectoryErrors {
     let n = estimate.len().min(truth.len());
-    let mut e = TrackingErrors { rows: n, ..Default::default() };
+    let mut e = TrajectoryErrors { rows: n, ..Default::default() };
     if n == 0 {
         return e;
     }
