@@ -37,8 +37,8 @@ use waldo_hand::GloveRow;
 use waldo_scene::{Scene, Shape, Surface};
 
 use crate::dynamic::inertia;
+use crate::model::TrackModel;
 use crate::run::{track_rows_with, RunError, TrackRun, NOMINAL_DT};
-use crate::tracker::TrackModel;
 
 /// A fingertip ball this near the surface (beyond r) still counts as touching (mm).
 pub const TOUCH_MM: f64 = 0.1;

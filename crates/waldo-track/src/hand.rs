@@ -11,6 +11,9 @@
 use nalgebra::{Matrix3, Point3};
 use waldo_hand::{Finger, FingerJoints, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
 
+use crate::model::{ThumbReference, TrackModel};
+use crate::state::TrackState;
+
 /// The parallel fingers' inverse kinematics of Sec. 4.3.1 (`HandModel::finger_ik`) with
 /// the tip frame's orientation the rolling search needs; the rolling search calls it
 /// several times per finger and record.
@@ -60,6 +63,15 @@ pub fn place_tip(
             Some((rot, Posture::Finger(joints)))
         }
     }
+}
+
+/// The reference posture of the virtual hand's IK in this step.
+pub(crate) fn ik_reference(m: &TrackModel, d: &TrackState) -> HandJoints {
+    let mut j = d.start_virtual_joints;
+    if m.options.thumb_reference == ThumbReference::Commanded {
+        j.thumb = d.commanded_joints.thumb;
+    }
+    j
 }
 
 /// One digit's joint angles.

@@ -7,10 +7,15 @@
 //! - The **commanded hand** is the glove's measurement through the calibrated hand
 //!   model (filtered: [`TipFilter`]); the **virtual hand** is the model that touches the
 //!   object ([`hand`]: cylisphere fingers, postures by inverse kinematics).
-//! - [`step`] runs the integrated algorithm of Sec. 6.3.5 as named stages over
+//! - [`step`](fn@step) runs the integrated algorithm of Sec. 6.3.5 as named stages over
 //!   ([`TrackModel`], [`TrackState`]): [`commanded_hand`], [`solve_pose`] (A),
-//!   [`update_contacts`] (B), [`slide`] (C), the re-solve on a grasp change (D),
-//!   [`roll`] (E), [`finish`] (F); [`TrackState::record`] publishes the result.
+//!   [`update_contacts`] (B), [`slide`](fn@slide) (C), the re-solve on a grasp change
+//!   (D), [`roll`](fn@roll) (E), [`finish`](fn@finish) (F); [`TrackState::record`]
+//!   publishes the result. The files are laid out as MuJoCo's engine is: the immutable
+//!   [`model`], the [`state`] allocated once, the step and its stage table (each stage's
+//!   in ⇒ out, thesis section and file) in [`step`](mod@step), and one file per stage:
+//!   [`commanded`], [`initial`], [`pose`], [`contacts`], [`slide`](mod@slide),
+//!   [`roll`](mod@roll), [`finish`](mod@finish).
 //! - [`pose`]: the quasi-static equilibrium of Eq. 6-1, 6-2 (closed form and the
 //!   thesis's iteration); [`roll`](mod@roll): the rolling search of Eq. 6-5..6-14.
 //! - The virtual fingertips may belong to another hand: [`TrackModel::with_tip_frames`]
@@ -80,22 +85,34 @@
 //! One step (two passes) costs about 28 µs of CPU with 3 fingers in contact and 29 µs
 //! with 4 (3 passes: 39 / 40 µs); `benches/step.rs` measures wall time.
 
+pub mod commanded;
+pub mod contacts;
 pub mod dynamic;
 #[cfg(feature = "rapier")]
 pub mod dynamic_rapier;
 pub mod error;
 pub mod filter;
+pub mod finish;
 pub mod hand;
+pub mod initial;
 pub mod metrics;
+pub mod model;
 pub mod pose;
 pub mod roll;
 pub mod run;
+pub mod slide;
+pub mod state;
+pub mod step;
 pub mod synth;
-pub mod tracker;
 
+pub use commanded::commanded_hand;
+pub use contacts::update_contacts;
 pub use error::TrackError;
 pub use filter::{FilterState, TipFilter};
-pub use tracker::{
-    begin_step, commanded_hand, finish, roll, slide, solve_pose, step, step_commanded, update_contacts, FingerState,
-    StepRecord, ThumbReference, TipFrames, TrackModel, TrackOptions, TrackState, TrackStats,
-};
+pub use finish::finish;
+pub use model::{SlideTo, ThumbReference, TipFrames, TrackModel, TrackOptions};
+pub use pose::solve_pose;
+pub use roll::roll;
+pub use slide::slide;
+pub use state::{FingerState, StepRecord, TrackState, TrackStats};
+pub use step::{begin_step, step, step_commanded};

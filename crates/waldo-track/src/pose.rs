@@ -1,4 +1,6 @@
-//! Step A of Sec. 6.3.5, the quasi-static pose solve of Sec. 6.3.1.
+//! Step A of Sec. 6.3.5, the quasi-static pose solve of Sec. 6.3.1 (Eq. 6-1, 6-2):
+//! [`solve_pose`], start pose, virtual tips fixed on the object, commanded tips,
+//! contacts ⇒ pose, pushing, forces.
 //!
 //! Each finger in contact is a virtual spring from its virtual fingertip point, fixed
 //! on the object while the object moves, to its commanded fingertip point. The thesis
@@ -19,6 +21,63 @@
 //! aligns the line between them, so nothing turns about that line.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use waldo_scene::Surface;
+
+use crate::model::TrackModel;
+use crate::state::TrackState;
+
+/// A numerical margin for the pushing test inside the pose solve, so that a spring
+/// relaxed to zero length (a single finger pushing the object along) does not flip the
+/// active set by rounding.
+const PUSH_TOL: f64 = 1e-7;
+
+/// Whether a commanded tip (base frame) pushes on the object at `pose`: its cap
+/// overlaps the object, i.e. the fingertip point is nearer than r (± margin) to the surface.
+#[inline]
+pub(crate) fn pushes(m: &TrackModel, pose: &Isometry3<f64>, c: &Point3<f64>, margin: f64) -> bool {
+    let local = pose.inverse_transform_point(c);
+    m.scene.object.sdf(&local) < m.scene.fingertip_radius + margin
+}
+
+/// Step A, the quasi-static pose solve (Sec. 6.3.1): (start pose, virtual tips fixed on
+/// the object, commanded tips, contacts) ⇒ (pose, pushing, forces). The pose of zero
+/// net spring force and moment (Eq. 6-1, 6-2) over the fingers that push; the pushing
+/// set is evaluated at the solved pose and the solve repeated until it settles.
+pub fn solve_pose(m: &TrackModel, d: &mut TrackState) {
+    let mut active = [false; 5];
+    for i in 0..5 {
+        active[i] = d.fingers[i].contact && pushes(m, &d.start_pose, &d.commanded[i], -PUSH_TOL);
+    }
+    let p = d.fingers.map(|f| d.start_pose * f.tip_obj);
+    let mut pose = d.start_pose;
+    let mut settled = false;
+    for _ in 0..8 {
+        pose = equilibrium_motion(&p, &d.commanded, &active) * d.start_pose;
+        let mut next = [false; 5];
+        for i in 0..5 {
+            let margin = if active[i] { PUSH_TOL } else { -PUSH_TOL };
+            next[i] = d.fingers[i].contact && pushes(m, &pose, &d.commanded[i], margin);
+        }
+        if next == active {
+            settled = true;
+            break;
+        }
+        active = next;
+    }
+    if !settled {
+        d.stats.pose_unsettled += 1;
+    }
+    d.pose = pose;
+    for i in 0..5 {
+        let st = &mut d.fingers[i];
+        st.pushing = active[i];
+        st.force = if active[i] {
+            (d.commanded[i] - pose * st.tip_obj) * m.scene.stiffness // Eq. 6-1 term
+        } else {
+            Vector3::zeros()
+        };
+    }
+}
 
 /// The rigid motion Δ (world frame) that takes the virtual tips `p` (world) of the
 /// `active` fingers to their best fit on the commanded tips `c`: the minimiser of

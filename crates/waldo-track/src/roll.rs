@@ -1,4 +1,5 @@
-//! Step E of Sec. 6.3.5: rolling contact (Sec. 6.3.4, Eq. 6-5..6-14).
+//! Step E of Sec. 6.3.5: rolling contact (Sec. 6.3.4, Eq. 6-5..6-14). [`roll`]: start
+//! contacts, new pose, finger IK ⇒ rolled contacts, each found by [`roll_contact`].
 //!
 //! A finger in contact touches the object with the spherical cap (radius r) of its
 //! virtual fingertip. When the object moves, the contact must move on both surfaces by
@@ -34,7 +35,82 @@
 //! the finger's IK, so the iteration converges for every object curvature.
 
 use nalgebra::{Matrix2, Matrix3, Point3, Vector2, Vector3};
+use waldo_hand::Finger;
 use waldo_scene::{tangent_basis, Surface, SurfacePoint};
+
+use crate::hand::{ik_reference, place_tip};
+use crate::model::TrackModel;
+use crate::state::TrackState;
+
+/// Step E, rolling (Sec. 6.3.4): each finger that was in contact at the start of the
+/// step and has neither slid nor lost (or newly gained) contact rolls from its start
+/// contact to the one consistent with the object's new pose and the finger's IK
+/// (the thumb's resolved nearest its previous virtual posture). Contacts that cannot
+/// roll (IK out of reach) stay where they are on the object.
+pub fn roll(m: &TrackModel, d: &mut TrackState) {
+    roll_with(m, d, &m.options.roll);
+}
+
+/// [`roll`] with given search options (a looser tolerance for the passes that a later
+/// pass refines).
+pub(crate) fn roll_with(m: &TrackModel, d: &mut TrackState, roll_opts: &RollOptions) {
+    let r = m.scene.fingertip_radius;
+    let pose = d.pose;
+    let rot_t = *pose.rotation.to_rotation_matrix().matrix();
+    for f in Finger::ALL {
+        let i = f.index();
+        let s0 = d.start_fingers[i];
+        let st = d.fingers[i];
+        if !(s0.contact && st.contact && !st.slid && !st.acquired && !st.released) {
+            continue;
+        }
+        let reference =
+            RollReference { tip: s0.tip_obj, contact: s0.contact_obj, normal: s0.normal_obj, tip_rot: s0.tip_rot_obj };
+        let refj = &ik_reference(m, d);
+        let (hand, solver, opts) = (&m.hand, &m.fingers_ik, &m.options.thumb_ik);
+        let scratch = &mut d.scratch;
+        let cache = &mut d.ik_cache[i];
+        let frames = m.tip_frames.as_deref();
+        let commanded = d.commanded[i];
+        let orient = |a: &Point3<f64>| -> Option<Matrix3<f64>> {
+            let world = pose * a;
+            if let Some(frames) = frames {
+                return Some(rot_t.transpose() * frames.tip_rotation(i, &world, &commanded)?);
+            }
+            let (rot_w, posture) = place_tip(hand, solver, f, &world, refj, opts, scratch)?;
+            *cache = Some((world, rot_w, posture));
+            Some(rot_t.transpose() * rot_w)
+        };
+        let mut jac = st.roll_jac;
+        let out = roll_contact(&m.scene.object, r, &reference, st.roll_b, &mut jac, roll_opts, orient);
+        d.fingers[i].roll_jac = jac;
+        match out {
+            Some(out) => {
+                let st = &mut d.fingers[i];
+                st.tip_obj = out.tip;
+                st.contact_obj = out.contact;
+                st.normal_obj = out.normal;
+                st.tip_rot_obj = out.tip_rot;
+                st.roll_b = out.b;
+                st.rolled = true;
+                d.stats.rolls += 1;
+                d.stats.roll_iterations += out.iterations as u64;
+                if !out.converged {
+                    d.stats.roll_unconverged += 1;
+                }
+            }
+            None => {
+                // Cannot roll: the contact stays where it was on the object.
+                let st = &mut d.fingers[i];
+                st.tip_obj = s0.tip_obj;
+                st.contact_obj = s0.contact_obj;
+                st.normal_obj = s0.normal_obj;
+                st.roll_b = Vector2::zeros();
+                d.stats.roll_failures += 1;
+            }
+        }
+    }
+}
 
 /// The contact before the object moved, all in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

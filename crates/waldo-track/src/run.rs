@@ -12,7 +12,9 @@ use waldo_hand::{GloveRecord, GloveRow, SENSOR_COUNT};
 use waldo_scene::{Trajectory, TrajectoryRow};
 
 use crate::error::TrackError;
-use crate::tracker::{step, StepRecord, TrackModel, TrackState, TrackStats};
+use crate::model::TrackModel;
+use crate::state::{StepRecord, TrackState, TrackStats};
+use crate::step::step;
 
 /// The nominal glove rate's time step (s).
 pub const NOMINAL_DT: f64 = 0.01;

@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_scene::Surface;
-use waldo_track::tracker::SlideTo;
+use waldo_track::SlideTo;
 use waldo_track::*;
 
 const R: f64 = 8.0;

@@ -10,7 +10,7 @@ mod common;
 
 use common::{calibrated, track};
 use waldo_glove::set::{write_set, SetOptions};
-use waldo_track::tracker::SlideTo;
+use waldo_track::SlideTo;
 use waldo_track::TrackOptions;
 
 fn main() {
