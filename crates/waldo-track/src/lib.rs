@@ -28,7 +28,9 @@
 //!   the fingertips kinematic balls and contacts and friction the engine's (the three
 //!   models measured side by side in `docs/dynamic.md`);
 //!   [`metrics`]: errors against a true trajectory;
-//!   [`synth`]: synthetic demonstrations with ground truth for tests and benchmarks.
+//!   `synth` (feature `synth`, off by default; the crate's own tests, benchmark and
+//!   example enable it): synthetic demonstrations with ground truth for tests and
+//!   benchmarks.
 //!
 //! ```no_run
 //! use waldo_track::{step, TrackModel, TrackOptions, TrackState};
@@ -103,6 +105,7 @@ pub mod run;
 pub mod slide;
 pub mod state;
 pub mod step;
+#[cfg(feature = "synth")]
 pub mod synth;
 
 pub use commanded::commanded_hand;

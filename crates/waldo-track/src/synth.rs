@@ -1,5 +1,5 @@
 //! Synthetic demonstrations with ground truth, for the tracker's own tests and
-//! benchmarks (the full simulated glove wearer lives in `waldo-glove`).
+//! benchmarks (feature `synth`; the full simulated glove wearer lives in `waldo-glove`).
 //!
 //! A known object trajectory is imposed; the true fingertips stay on the object at
 //! exactly r from its surface and roll without slipping (the rolling search of
