@@ -17,6 +17,9 @@ pub enum GloveError {
     /// A scripted motion that this hand cannot perform.
     #[error("simulation: {0}")]
     Simulation(String),
+    /// A true posture whose glove record the true profile cannot make.
+    #[error("simulation: the true profile cannot be inverted: {0}")]
+    Invert(#[from] waldo_hand::sensors::SensorInverseError),
     /// A scripted fingertip that the hand's inverse kinematics cannot reach.
     #[error("simulation: {what}: {source}")]
     Ik {

@@ -246,8 +246,7 @@ impl Wearer {
     /// The glove record of one true posture: the true profile's sensor values (Eq. 4-12
     /// inverted), then the TR saturation, noise and quantisation as switched on.
     pub fn record(&self, joints: &HandJoints, rng: &mut ChaCha8Rng) -> Result<GloveRecord, GloveError> {
-        let mut s = sensors_from_joints(&self.profile, joints, self.sensors.unused)
-            .map_err(|e| GloveError::Simulation(format!("the true profile cannot be inverted: {e}")))?;
+        let mut s = sensors_from_joints(&self.profile, joints, self.sensors.unused)?;
         let imp = &self.imperfections;
         if imp.tr_nonlinear {
             let (c, w) = (self.sensors.tr_centre, self.sensors.tr_saturation);

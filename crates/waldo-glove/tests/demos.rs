@@ -157,5 +157,5 @@ fn scene_and_truth_files_round_trip() {
     assert_eq!(d.scene.contacts, Some([true, true, true, false, false]));
     // The spec's reader takes the trajectory and ignores the fingertip columns.
     assert_eq!(Trajectory::read(&tp).unwrap(), d.truth);
-    assert_eq!(demo::read_true_tips(&tp).unwrap(), d.true_tips);
+    assert_eq!(waldo_scene::truth::read_true_tips(&tp).unwrap(), d.true_tips);
 }

@@ -55,7 +55,7 @@ fn a_set_is_complete_deterministic_and_replays_exactly() {
             let demo = summary.demos.iter().find(|d| name == &format!("demo_{}_truth.csv", d.name)).unwrap();
             assert!(demo.truth_csv_string().as_bytes() == bytes.as_slice(), "{name}");
             assert_eq!(Trajectory::read(&path).unwrap(), demo.truth, "{name} reads back exactly");
-            assert_eq!(waldo_glove::demo::read_true_tips(&path).unwrap(), demo.true_tips);
+            assert_eq!(waldo_scene::truth::read_true_tips(&path).unwrap(), demo.true_tips);
         } else if name.ends_with(".csv") {
             GloveRecording::read(&path).unwrap();
             let copy = b.path().join(format!("replayed_{name}"));

@@ -77,8 +77,13 @@ pub enum ExecuteError {
     Robot { robot: String, why: String },
     #[error("the object's radius {0} mm is not a positive number")]
     Radius(f64),
-    #[error("sample {sample} (t = {t} s): {why}")]
-    Step { sample: usize, t: f64, why: String },
+    #[error("sample {sample} (t = {t} s): {source}")]
+    Step {
+        sample: usize,
+        t: f64,
+        #[source]
+        source: waldo_track::TrackError,
+    },
 }
 
 /// The fingertip frames of a planar robot hand for the tracker's rolling step: the
@@ -190,11 +195,7 @@ pub fn execute_with(
             tips[k] = Point3::new(p.x, p.y, 0.0);
             off += f.dof();
         }
-        step_commanded(&model, &mut state, &tips).map_err(|e| ExecuteError::Step {
-            sample: i,
-            t: s.t,
-            why: e.to_string(),
-        })?;
+        step_commanded(&model, &mut state, &tips).map_err(|source| ExecuteError::Step { sample: i, t: s.t, source })?;
         let rec = state.record();
         if !(rec.pushing[0] && rec.pushing[1]) {
             run.dropped_at = Some(s.t);

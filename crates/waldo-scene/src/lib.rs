@@ -30,6 +30,7 @@ pub mod quaternion;
 pub mod scene;
 pub mod shape;
 pub mod trajectory;
+pub mod truth;
 
 pub use error::SceneError;
 pub use errors::{compare, TrajectoryErrors};

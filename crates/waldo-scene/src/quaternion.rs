@@ -1,5 +1,6 @@
 //! Reading an orientation quaternion [w, x, y, z] from a file: normalised whatever its
-//! scale (spec: "normalised on reading; a zero quaternion is an error").
+//! scale (a zero quaternion is an error). The algebra is nalgebra's; this adds only the
+//! guard against overflow and underflow that a file's arbitrary scale needs.
 //!
 //! The squared norm of [1e160, 0, 0, 0] overflows to infinity and that of
 //! [1e-170, 0, 0, 0] underflows to zero, so the components are first divided by the
@@ -32,9 +33,8 @@ pub fn unit_quaternion(q: [f64; 4]) -> Result<UnitQuaternion<f64>, QuaternionErr
     if (0.5..=1.0).contains(&m) && (raw.norm() - 1.0).abs() <= 4.0 * f64::EPSILON {
         return Ok(UnitQuaternion::new_unchecked(raw));
     }
-    let scaled = raw / m;
-    let n = scaled.norm(); // in [1, 2]
-    Ok(UnitQuaternion::new_unchecked(scaled / n))
+    // Scaled by its largest component, the norm lies in [1, 2].
+    Ok(UnitQuaternion::new_normalize(raw / m))
 }
 
 #[cfg(test)]

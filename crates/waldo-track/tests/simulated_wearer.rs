@@ -82,7 +82,7 @@ fn the_slide_moves_the_finger_and_not_the_object() {
     let dir = tempfile::tempdir().unwrap();
     write_set(dir.path(), &SetOptions::new(3, true)).unwrap();
     let scene = Scene::read(&dir.path().join("demo_slide_scene.json")).unwrap();
-    let tips = waldo_glove::demo::read_true_tips(&dir.path().join("demo_slide_truth.csv")).unwrap();
+    let tips = waldo_scene::truth::read_true_tips(&dir.path().join("demo_slide_truth.csv")).unwrap();
     let (run, truth) = track(dir.path(), "slide", TrackOptions::default());
     let m = Finger::Middle.index();
     let start = run.records[0].pose;
