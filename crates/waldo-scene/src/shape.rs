@@ -12,7 +12,7 @@
 //! surface swept by the centre of a fingertip sphere of radius r, which is finite
 //! everywhere (κ/(1 + rκ) → 1/r).
 
-use nalgebra::{Matrix2, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix2, Point3, Vector3};
 
 /// The result of a closest-point query.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,6 +94,25 @@ pub trait Surface {
     fn curvature(&self, at: &SurfacePoint) -> Curvature;
     /// Radius of a sphere about the origin that contains the object.
     fn bounding_radius(&self) -> f64;
+
+    /// The signed distance of a base-frame point `p` from the surface placed by `pose`
+    /// (object → base frame), as parry passes the pose to its queries.
+    #[inline]
+    fn sdf_posed(&self, pose: &Isometry3<f64>, p: &Point3<f64>) -> f64 {
+        self.sdf(&pose.inverse_transform_point(p))
+    }
+
+    /// [`closest`](Self::closest) for the surface placed by `pose`: the query point and
+    /// the result (point and normal) in the base frame.
+    #[inline]
+    fn closest_posed(&self, pose: &Isometry3<f64>, p: &Point3<f64>) -> SurfacePoint {
+        let at = self.closest(&pose.inverse_transform_point(p));
+        SurfacePoint {
+            point: pose.transform_point(&at.point),
+            normal: pose.rotation * at.normal,
+            distance: at.distance,
+        }
+    }
 }
 
 /// A sphere of radius `radius` about the origin.
@@ -740,6 +759,23 @@ mod tests {
         assert!((cy.sdf(&Point3::new(7.0, 0.0, 74.0)) - 5.0).abs() < 1e-12);
         assert!((cy.sdf(&Point3::new(0.0, 1.0, 0.0)) + 3.0).abs() < 1e-12);
         assert!((cy.sdf(&Point3::new(0.0, 0.0, 69.0)) + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn posed_queries_answer_in_the_base_frame() {
+        use nalgebra::{Translation3, UnitQuaternion};
+        let pose =
+            Isometry3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1));
+        for sh in shapes() {
+            for local in points(50, sh.bounding_radius() * 1.5) {
+                let p = pose * local;
+                let (at, posed) = (sh.closest(&local), sh.closest_posed(&pose, &p));
+                assert!((posed.point - pose * at.point).norm() < 1e-12, "{}", sh.name());
+                assert!((posed.normal - pose.rotation * at.normal).norm() < 1e-12);
+                assert!((posed.distance - at.distance).abs() < 1e-12);
+                assert!((sh.sdf_posed(&pose, &p) - sh.sdf(&local)).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]

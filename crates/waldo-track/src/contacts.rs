@@ -24,7 +24,7 @@ pub fn update_contacts(m: &TrackModel, d: &mut TrackState) -> bool {
         }
         // The hysteresis on the record's own fingertip point (no filter lag); the
         // contact is placed where the filtered one touches.
-        let measured = m.scene.object.closest(&d.pose.inverse_transform_point(&d.measured[i]));
+        let measured = m.scene.object.closest_posed(&d.pose, &d.measured[i]);
         let local = d.pose.inverse_transform_point(&d.commanded[i]);
         let sp = m.scene.object.closest(&local);
         let st = &mut d.fingers[i];

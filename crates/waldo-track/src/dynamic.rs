@@ -149,8 +149,7 @@ impl DynamicState {
                 if !self.contact[i] {
                     continue;
                 }
-                let local = self.pose.inverse_transform_point(&commanded[i]);
-                if scene.object.sdf(&local) >= r {
+                if scene.object.sdf_posed(&self.pose, &commanded[i]) >= r {
                     continue; // springs only push
                 }
                 let tip = self.pose * self.tips_obj[i];

@@ -246,7 +246,7 @@ impl RapierGrasp {
         self.tips.map(|t| {
             t.is_some_and(|(h, _)| {
                 let c = Point3::from(vec_out(self.world.bodies[h].translation()));
-                self.shape.sdf(&pose.inverse_transform_point(&c)) <= self.radius + TOUCH_MM
+                self.shape.sdf_posed(&pose, &c) <= self.radius + TOUCH_MM
             })
         })
     }
@@ -326,9 +326,6 @@ pub fn follow(model: &TrackModel, rows: &[GloveRow], params: &RapierParams) -> R
 /// the grasp.
 pub fn within_reach(scene: &Scene, pose: &Isometry3<f64>, commanded: &[Point3<f64>; 5], fingers: &[bool; 5]) -> usize {
     (0..5)
-        .filter(|f| {
-            fingers[*f]
-                && scene.object.sdf(&pose.inverse_transform_point(&commanded[*f])) <= 2.0 * scene.fingertip_radius
-        })
+        .filter(|f| fingers[*f] && scene.object.sdf_posed(&pose, &commanded[*f]) <= 2.0 * scene.fingertip_radius)
         .count()
 }

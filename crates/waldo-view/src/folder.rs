@@ -30,7 +30,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Point2, Point3, Vector3};
+use nalgebra::{Isometry3, Point2, Point3};
 use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
 use waldo_io::{layout, DemoFile};
 use waldo_plan::{ExecutionRecord, Program};
@@ -281,10 +281,8 @@ fn add_derived_contacts(
             continue;
         }
         let tip = data.tip(*f);
-        let local = pose.inverse_transform_point(&tip);
-        let at = scene.object.closest(&local);
-        let point = pose.transform_point(&at.point);
-        let normal: Vector3<f64> = pose.transform_vector(&at.normal);
+        let at = scene.object.closest_posed(pose, &tip);
+        let (point, normal) = (at.point, at.normal);
         let depth = scene.fingertip_radius - at.distance;
         // Eq. 6-1: the spring between the commanded and the virtual fingertip pushes
         // the object along its inward normal; it never pulls.
