@@ -12,7 +12,10 @@
 //! is refused and λ raised (the adaptive step reduction of Sec. 4.2.1.3).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use waldo_hand::{Finger, GloveRecord, GloveRow, HandData, HandModel, HandProfile, ParamId};
+use waldo_hand::{
+    forward_kinematics_record, tip_param_jacobian, Finger, GloveRecord, GloveRow, HandData, HandModel, HandProfile,
+    ParamId,
+};
 
 use crate::error::CalibError;
 use crate::qr::{damped_solve, householder_in_place, DampedScratch};
@@ -298,7 +301,7 @@ pub(crate) fn non_finite_closure(
     record: &GloveRecord,
     pair: Finger,
 ) -> Option<String> {
-    model.forward_record(data, record);
+    forward_kinematics_record(model, data, record);
     for f in [Finger::Thumb, pair] {
         if !data.tip(f).iter().all(|v| v.is_finite()) {
             return Some(format!("a non-finite {} fingertip", f.name()));
@@ -446,7 +449,7 @@ impl Fit {
         }
         let mut sum = 0.0;
         for (n, s) in self.samples.iter().enumerate() {
-            model.forward_record(&mut self.data, &s.record);
+            forward_kinematics_record(&model, &mut self.data, &s.record);
             let closure = self.data.tip(Finger::Thumb) - self.data.tip(s.pair); // Eq. 4-2
             let (d, map) = s.residual(&closure);
             let out = if into_trial { &mut self.trial_res } else { &mut self.res };
@@ -458,7 +461,7 @@ impl Fit {
                 // B-14: Ĵ_T Δp_T − Ĵ_f Δp_f, over the free columns (through the rod's
                 // map for a separation row).
                 for (digit, sign) in [(Finger::Thumb, 1.0), (s.pair, -1.0)] {
-                    for (id, col) in model.tip_param_jacobian(&self.data, &s.record, digit).iter() {
+                    for (id, col) in tip_param_jacobian(&model, &self.data, &s.record, digit).iter() {
                         let c = self.col_of[id.0];
                         if c != usize::MAX {
                             let col = map.map_or(col, |m| m * col);
@@ -723,8 +726,7 @@ impl Fit {
                 largest = Some((d2, k));
             }
             for (digit, _) in [(Finger::Thumb, 1.0), (s.pair, -1.0)] {
-                let finite = model
-                    .tip_param_jacobian(&self.data, &s.record, digit)
+                let finite = tip_param_jacobian(&model, &self.data, &s.record, digit)
                     .iter()
                     .all(|(_, col)| map.map_or(col, |m| m * col).iter().all(|v| v.is_finite()));
                 if !finite {
@@ -776,7 +778,7 @@ impl Fit {
         self.samples
             .iter()
             .map(|s| {
-                model.forward_record(&mut self.data, &s.record);
+                forward_kinematics_record(&model, &mut self.data, &s.record);
                 let (d, _) = s.residual(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
                 let separation_mm = (s.separation > 0.0).then_some(s.separation);
                 RowClosure {

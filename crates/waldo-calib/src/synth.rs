@@ -12,8 +12,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use waldo_hand::{
-    sensors_from_joints, Finger, FingerJoints, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile,
-    ParamId, ThumbJoints,
+    forward_kinematics, sensors_from_joints, thumb_mctwist_of, Finger, FingerJoints, GloveRecording, GloveRow,
+    HandData, HandJoints, HandModel, HandProfile, ParamId, ThumbJoints,
 };
 
 use crate::select::Selection;
@@ -78,7 +78,8 @@ pub fn pinch_recording(truth: &HandProfile, pairs: &[Finger], opts: &SynthOption
         let mut made = 0;
         while made < opts.rows_per_pair {
             let (tr, abd) = (rng.gen_range(-1.2..1.6), rng.gen_range(-0.3..1.6));
-            let (mctwist, _, _) = model.thumb_mctwist_of(tr, abd).expect("the truth's thumb gains are invertible");
+            let (mctwist, _, _) =
+                thumb_mctwist_of(model.profile(), tr, abd).expect("the truth's thumb gains are invertible");
             let thumb = ThumbJoints { tr, abd, mctwist, mpj: rng.gen_range(-0.2..1.5), ij: rng.gen_range(-0.2..1.5) };
             let mut joints = HandJoints { thumb, ..HandJoints::default() };
             // The other fingers rest, curled, nearly still (Sec. 4.2.2.2 asks the wearer
@@ -91,13 +92,13 @@ pub fn pinch_recording(truth: &HandProfile, pairs: &[Finger], opts: &SynthOption
                     dij: 0.6 + rng.gen_range(-0.05..0.05),
                 };
             }
-            model.forward(&mut data, &joints);
+            forward_kinematics(&model, &mut data, &joints);
             let offset = Vector3::new(contact.sample(&mut rng), contact.sample(&mut rng), contact.sample(&mut rng));
             let target: Point3<f64> = data.tip(Finger::Thumb) - offset;
             let ratio = rng.gen_range(0.3..1.0);
             let Some(fj) = finger_ik_with_ratio(truth, pair, &target, ratio) else { continue };
             joints.fingers[k] = fj;
-            model.forward(&mut data, &joints);
+            forward_kinematics(&model, &mut data, &joints);
             if (data.tip(pair) - target).norm() > 1e-9 {
                 continue; // the bisection found no exact reach (never seen; kept as a guard)
             }
@@ -166,6 +167,7 @@ fn finger_ik_with_ratio(p: &HandProfile, f: Finger, tip: &Point3<f64>, ratio: f6
 #[cfg(test)]
 mod tests {
     use super::*;
+    use waldo_hand::forward_kinematics_record;
 
     #[test]
     fn perfect_data_closes_under_the_truth() {
@@ -179,7 +181,7 @@ mod tests {
         let model = HandModel::new(truth);
         let mut d = HandData::new();
         for r in &rec.rows {
-            model.forward_record(&mut d, &r.record);
+            forward_kinematics_record(&model, &mut d, &r.record);
             let gap = (d.tip(Finger::Thumb) - d.tip(r.pair.unwrap())).norm();
             assert!(gap < 1e-8, "{gap}");
         }

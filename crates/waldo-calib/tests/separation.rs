@@ -3,7 +3,7 @@
 
 use waldo_calib::synth::{perturbed_profile, pinch_recording, SynthOptions};
 use waldo_calib::{calibrate, separation_test, CalibError, CalibOptions, Method, Selection};
-use waldo_hand::{Finger, HandData, HandModel, HandProfile};
+use waldo_hand::{forward_kinematics_record, Finger, HandData, HandModel, HandProfile};
 
 #[test]
 fn rods_measured_by_the_true_hand_and_by_a_calibrated_one() {
@@ -19,7 +19,7 @@ fn rods_measured_by_the_true_hand_and_by_a_calibrated_one() {
     let model = HandModel::new(truth);
     let mut d = HandData::new();
     for r in rods.rows.iter_mut() {
-        model.forward_record(&mut d, &r.record);
+        forward_kinematics_record(&model, &mut d, &r.record);
         r.separation_mm = Some((d.tip(Finger::Thumb) - d.tip(Finger::Index)).norm());
     }
     let exact = separation_test(&rods.rows, &truth).unwrap();

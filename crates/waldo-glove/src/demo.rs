@@ -25,7 +25,10 @@
 //! tracker reports.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector4};
-use waldo_hand::{Finger, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_hand::{
+    finger_ik, forward_kinematics, thumb_ik, thumb_mctwist_of, Finger, FingerLimits, HandData, HandJoints, HandModel,
+    ThumbIkOptions, ThumbJoints,
+};
 
 use crate::digit::{finger_joints, finger_q, kin, thumb_joints, thumb_q};
 use crate::error::GloveError;
@@ -378,7 +381,7 @@ pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Re
 /// Refuse a hand or options the scripts cannot use (instead of failing deep inside).
 fn check_inputs(model: &HandModel, opts: &DemoOptions) -> Result<(), GloveError> {
     model.profile().validate()?;
-    if model.thumb_mctwist_of(0.0, 0.0).is_none() {
+    if thumb_mctwist_of(model.profile(), 0.0, 0.0).is_none() {
         return Err(GloveError::Simulation("the hand's thumb TR/ABD gain matrix is singular".into()));
     }
     if !(opts.rate_hz.is_finite()
@@ -545,14 +548,15 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                             None => {
                                 let (reference, _, _) = thumb_joints(model, &d.q);
                                 thumb_q(
-                                    &model
-                                        .thumb_ik(&tip, &reference, &thumb_opts, &mut data)
+                                    &thumb_ik(model, &tip, &reference, &thumb_opts, &mut data)
                                         .map_err(ik("the scripted thumb".into()))?
                                         .joints,
                                 )
                             }
                             Some(_) => finger_q(
-                                &model.finger_ik(d.finger, &tip, d.q[0]).map_err(ik(format!("the scripted {}", d.finger)))?.joints,
+                                &finger_ik(model, d.finger, &tip, d.q[0])
+                                    .map_err(ik(format!("the scripted {}", d.finger)))?
+                                    .joints,
                             ),
                         };
                     }
@@ -596,7 +600,7 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
         // The unsensed joints (the pinky's abduction, the thumb's MCtwist) as the sensor
         // model of the true profile makes them, so noise-free records decode to this hand.
         let joints = canonical(model, &joints).map_err(sim)?;
-        model.forward(&mut data, &joints);
+        forward_kinematics(model, &mut data, &joints);
         let tips = data.tips();
         let mut normals = [Vector3::zeros(); 5];
         let mut touching = [false; 5];
@@ -665,21 +669,19 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
             let tip = tips[f.index()] + wi;
             match f.parallel_index() {
                 None => {
-                    let ik = model
-                        .thumb_ik(&tip, &joints.thumb, &thumb_opts, &mut data)
+                    let ik = thumb_ik(model, &tip, &joints.thumb, &thumb_opts, &mut data)
                         .map_err(ik(format!("commanded hand at t = {t:.2} s")))?;
                     commanded.thumb = ik.joints;
                 }
                 Some(i) => {
-                    commanded.fingers[i] = model
-                        .finger_ik(f, &tip, joints.fingers[i].abd)
+                    commanded.fingers[i] = finger_ik(model, f, &tip, joints.fingers[i].abd)
                         .map_err(ik(format!("commanded hand at t = {t:.2} s")))?
                         .joints;
                 }
             }
         }
         let commanded = canonical(model, &commanded).map_err(sim)?;
-        model.forward(&mut data, &commanded);
+        forward_kinematics(model, &mut data, &commanded);
         let cmd_tips = data.tips();
         for f in Finger::ALL {
             let want = tips[f.index()] + w[f.index()];

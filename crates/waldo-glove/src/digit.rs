@@ -5,11 +5,14 @@
 //!   manifold that the finger IK of Sec. 4.3 solves on; so every true finger posture of
 //!   a demonstration is one the tracker's virtual hand can take.
 //! - The thumb has q = (TR, ABD, MPJ, IJ); MCtwist follows TR and ABD through the sensor
-//!   model of the profile (`HandModel::thumb_mctwist_of`).
+//!   model of the profile (`waldo_hand::thumb_mctwist_of`).
 
 use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3, Vector4};
-use waldo_hand::kinematics::{finger_frame, thumb_frame};
-use waldo_hand::{Finger, FingerJoints, Frame, HandModel, ThumbJoints};
+use waldo_hand::data::{finger_frame, thumb_frame};
+use waldo_hand::{
+    finger_forward_kinematics, thumb_forward_kinematics, thumb_mctwist_of, Finger, FingerJoints, Frame, HandData,
+    HandModel, ThumbJoints,
+};
 
 /// DIJ = 2/3 PIJ (Eq. 4-24).
 pub(crate) const DIJ_PER_PIJ: f64 = 2.0 / 3.0;
@@ -38,7 +41,7 @@ pub(crate) fn q_len(f: Finger) -> usize {
 /// The thumb joints of q (MCtwist from the sensor model), with ∂MCtwist/∂TR, ∂/∂ABD.
 pub(crate) fn thumb_joints(model: &HandModel, q: &Vector4<f64>) -> (ThumbJoints, f64, f64) {
     let (tw, dtr, dabd) =
-        model.thumb_mctwist_of(q[0], q[1]).expect("validated profiles have a regular thumb gain matrix");
+        thumb_mctwist_of(model.profile(), q[0], q[1]).expect("validated profiles have a regular thumb gain matrix");
     (ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd)
 }
 
@@ -64,12 +67,13 @@ fn col(axis: Vector3<f64>, origin: &Frame, tip: &Point3<f64>) -> Vector3<f64> {
 
 /// Tip frame and Jacobians of digit f at q.
 pub(crate) fn kin(model: &HandModel, f: Finger, q: &Vector4<f64>) -> DigitKin {
-    let mut fr = [Frame::identity(); 5];
+    let mut data = HandData::new();
     match f.parallel_index() {
         None => {
             use thumb_frame::*;
             let (j, dtr, dabd) = thumb_joints(model, q);
-            model.forward_thumb(&mut fr, &j);
+            thumb_forward_kinematics(model, &mut data, &j);
+            let fr = data.thumb;
             let tip = Point3::from(fr[TIP].translation.vector);
             let z = |k: usize| fr[k].rotation.matrix().column(2).into_owned();
             let x_abd = fr[ABD].rotation.matrix().column(0).into_owned();
@@ -85,9 +89,10 @@ pub(crate) fn kin(model: &HandModel, f: Finger, q: &Vector4<f64>) -> DigitKin {
             let jw = Matrix3x4::from_columns(&[a_tr + a_tw * dtr, a_abd + a_tw * dabd, a_mpj, a_ij]);
             DigitKin { tip, rot: *fr[TIP].rotation.matrix(), jp, jw }
         }
-        Some(_) => {
+        Some(k) => {
             use finger_frame::*;
-            model.forward_finger(f, &mut fr, &finger_joints(q));
+            finger_forward_kinematics(model, &mut data, f, &finger_joints(q));
+            let fr = data.fingers[k];
             let tip = Point3::from(fr[TIP].translation.vector);
             // A-31..A-34: abduction about ABD's y, the flexion joints about parallel z axes.
             let a_abd = fr[ABD].rotation.matrix().column(1).into_owned();

@@ -20,7 +20,10 @@
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use waldo_hand::{Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_hand::{
+    forward_kinematics, thumb_ik, Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions,
+    ThumbJoints,
+};
 
 use crate::demo::THUMB_RANGES;
 use crate::error::GloveError;
@@ -177,7 +180,7 @@ fn draw_candidates(
         if !limits.violations(&fj).is_empty() {
             continue;
         }
-        model.forward(&mut data, &joints);
+        forward_kinematics(model, &mut data, &joints);
         let finger_tip = data.tip(pair);
         let finger_pad = data.tip_frame(pair).rotation.matrix().column(1).into_owned();
         // Where the thumb's tip goes: on the finger's tip, or a rod's length away along a
@@ -199,14 +202,14 @@ fn draw_candidates(
         if target.coords.norm() > thumb_reach {
             continue;
         }
-        let Ok(ik) = model.thumb_ik(&target, &reference, &opts, &mut data) else { continue };
+        let Ok(ik) = thumb_ik(model, &target, &reference, &opts, &mut data) else { continue };
         let th = ik.joints;
         if ![th.tr, th.abd, th.mpj, th.ij].iter().zip(THUMB_DRAW.iter()).all(|(v, (lo, hi))| v >= lo && v <= hi) {
             continue;
         }
         joints.thumb = th;
         let Ok(joints) = crate::demo::canonical(model, &joints) else { continue };
-        model.forward(&mut data, &joints);
+        forward_kinematics(model, &mut data, &joints);
         let thumb_tip = data.tip(Finger::Thumb);
         let thumb_pad = data.tip_frame(Finger::Thumb).rotation.matrix().column(1).into_owned();
         // The pads face each other (rolling contact), or each faces the rod.

@@ -13,7 +13,7 @@
 //! runner takes the first that plays through.
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, Vector4};
-use waldo_hand::{Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
 
 use crate::demo::{hand_scale, ContactScript, Script, THUMB_RANGES};
 use crate::digit::{finger_q, kin, thumb_q};
@@ -118,7 +118,7 @@ impl Planner<'_> {
             (-0.3, 0.3),
         ] {
             let reference = ThumbJoints { tr: r0.tr + dtr, abd: r0.abd + dabd, ..r0 };
-            let Ok(ik) = model.thumb_ik(tip, &reference, &opts, &mut self.data) else { continue };
+            let Ok(ik) = thumb_ik(model, tip, &reference, &opts, &mut self.data) else { continue };
             let j = ik.joints;
             let m = [j.tr, j.abd, j.mpj, j.ij]
                 .iter()
@@ -132,9 +132,8 @@ impl Planner<'_> {
             // Reach to spare: into the object (the squeeze, the object moving away) and
             // along +x (the object's translations).
             let res = script.reserve_mm;
-            if model.thumb_ik(&(tip - n * res), &j, &opts, &mut self.data).is_err()
-                || model
-                    .thumb_ik(&(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data)
+            if thumb_ik(model, &(tip - n * res), &j, &opts, &mut self.data).is_err()
+                || thumb_ik(model, &(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data)
                     .is_err()
             {
                 continue;
@@ -155,7 +154,7 @@ impl Planner<'_> {
     /// A parallel finger: its IK (the finger has no redundancy).
     fn place_finger(&mut self, c: &ContactScript, tip: &Point3<f64>, n: &Vector3<f64>) -> Option<Placement> {
         let (model, limits, res) = (self.model, self.limits, self.script.reserve_mm);
-        let j = model.finger_ik(c.finger, tip, 0.0).ok()?.joints;
+        let j = finger_ik(model, c.finger, tip, 0.0).ok()?.joints;
         if !limits.violations(&j).is_empty() {
             return None;
         }
@@ -163,8 +162,8 @@ impl Planner<'_> {
         if m < 0.15 || j.abd.abs() > 0.3 {
             return None;
         }
-        if model.finger_ik(c.finger, &(tip - n * (0.8 * res)), j.abd).is_err()
-            || model.finger_ik(c.finger, &(tip + n * (0.5 * res)), j.abd).is_err()
+        if finger_ik(model, c.finger, &(tip - n * (0.8 * res)), j.abd).is_err()
+            || finger_ik(model, c.finger, &(tip + n * (0.5 * res)), j.abd).is_err()
         {
             return None;
         }

@@ -139,7 +139,7 @@ mod tests {
     use super::*;
     use crate::digit::{finger_q, q_len};
     use nalgebra::Translation3;
-    use waldo_hand::HandProfile;
+    use waldo_hand::{finger_ik, HandProfile};
 
     /// A single index fingertip rolling on a sphere that turns about an axis through
     /// its centre: the fingertip stays at r and the contact travels equal distances on
@@ -148,7 +148,7 @@ mod tests {
     fn a_rolling_fingertip_stays_on_and_does_not_slip() {
         let model = HandModel::new(HandProfile::default());
         let f = Finger::Index;
-        let q0 = finger_q(&model.finger_ik(f, &Point3::new(120.0, 45.0, -5.0), 0.0).unwrap().joints);
+        let q0 = finger_q(&finger_ik(&model, f, &Point3::new(120.0, 45.0, -5.0), 0.0).unwrap().joints);
         let k0 = kin(&model, f, &q0);
         // Put a sphere of radius 25 touching the tip's pad side.
         let pad = k0.rot.column(1).into_owned();

@@ -19,7 +19,10 @@ use nalgebra::Vector3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use waldo_hand::{sensors_from_joints, GloveRecord, HandJoints, HandProfile, ParamId, ParamKind, Sensor, SENSOR_COUNT};
+use waldo_hand::{
+    sensors_from_joints, thumb_mctwist_of, GloveRecord, HandJoints, HandProfile, ParamId, ParamKind, Sensor,
+    SENSOR_COUNT,
+};
 
 use crate::error::GloveError;
 
@@ -82,7 +85,7 @@ pub fn draw_true_profile(draw: &ProfileDraw, rng: &mut ChaCha8Rng) -> HandProfil
     let want = base.thumb.offset.mctwist + 0.5 * draw.rho_fraction * ParamId::thumb(4).rho() * u;
     p.thumb.offset.mctwist = 0.0;
     let model = waldo_hand::HandModel::new(p);
-    if let Some((tw0, _, _)) = model.thumb_mctwist_of(tr, abd) {
+    if let Some((tw0, _, _)) = thumb_mctwist_of(model.profile(), tr, abd) {
         p.thumb.offset.mctwist = want - tw0;
     } else {
         p.thumb.offset.mctwist = base.thumb.offset.mctwist;
@@ -301,7 +304,7 @@ mod tests {
             }
             assert_eq!(p.index.base_z, 0.0);
             let (tr, abd) = TWIST_REFERENCE;
-            let tw = waldo_hand::HandModel::new(p).thumb_mctwist_of(tr, abd).unwrap().0;
+            let tw = waldo_hand::thumb_mctwist_of(&p, tr, abd).unwrap().0;
             assert!((tw - d.thumb.offset.mctwist).abs() <= 0.25 + 1e-12, "twist {tw}");
         }
     }

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use waldo_glove::demo::{self, Demo, DemoOptions};
 use waldo_glove::set::{glove_recording, wearer, SetOptions};
 use waldo_glove::{Imperfections, Trajectory};
-use waldo_hand::{joints_from_sensors, Finger, HandData, HandModel};
+use waldo_hand::{forward_kinematics, joints_from_sensors, Finger, HandData, HandModel};
 
 fn model(seed: u64) -> (waldo_glove::Wearer, HandModel) {
     let mut o = SetOptions::new(seed, true);
@@ -92,9 +92,9 @@ fn the_grip_squeeze_balances_and_noise_free_records_decode_to_it() {
         for (((row, truth), posture), glove) in
             d.truth.rows.iter().zip(&d.true_tips).zip(&d.motion.postures).zip(&rec.rows)
         {
-            m.forward(&mut data, &posture.joints);
+            forward_kinematics(&m, &mut data, &posture.joints);
             let commanded = data.tips();
-            m.forward(&mut data, &joints_from_sensors(&w.profile, &glove.record));
+            forward_kinematics(&m, &mut data, &joints_from_sensors(&w.profile, &glove.record));
             let decoded = data.tips();
             let o = row.pose.translation.vector;
             let (mut f, mut mo) = (Vector3::zeros(), Vector3::zeros());

@@ -5,7 +5,11 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Point3;
-use waldo_hand::{Finger, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ThumbIkOptions, SENSOR_COUNT};
+use waldo_hand::{
+    finger_ik, finger_joint_jacobian, forward_kinematics, forward_kinematics_record, length_jacobian, thumb_ik,
+    thumb_joint_jacobian, thumb_mctwist_of, tip_param_jacobian, Finger, GloveRecord, HandData, HandJoints, HandModel,
+    HandProfile, ThumbIkOptions, SENSOR_COUNT,
+};
 
 fn record() -> GloveRecord {
     let mut r = GloveRecord::default();
@@ -22,21 +26,21 @@ fn benches(c: &mut Criterion) {
 
     c.bench_function("fk: sensors -> all five tips", |b| {
         b.iter(|| {
-            model.forward_record(&mut data, black_box(&rec));
+            forward_kinematics_record(&model, &mut data, black_box(&rec));
             black_box(data.tip(Finger::Thumb));
         })
     });
 
     c.bench_function("fk + joint, length and parameter Jacobians of all five tips", |b| {
         b.iter(|| {
-            model.forward_record(&mut data, black_box(&rec));
-            let t = model.thumb_joint_jacobian(&data);
+            forward_kinematics_record(&model, &mut data, black_box(&rec));
+            let t = thumb_joint_jacobian(&model, &data);
             black_box(t);
             for f in Finger::ALL {
-                black_box(model.length_jacobian(&data, f));
-                black_box(model.tip_param_jacobian(&data, &rec, f));
+                black_box(length_jacobian(&model, &data, f));
+                black_box(tip_param_jacobian(&model, &data, &rec, f));
                 if f != Finger::Thumb {
-                    black_box(model.finger_joint_jacobian(&data, f));
+                    black_box(finger_joint_jacobian(&model, &data, f));
                 }
             }
         })
@@ -47,24 +51,24 @@ fn benches(c: &mut Criterion) {
     j.fingers[0].mpj = 0.5;
     j.fingers[0].pij = 0.6;
     j.fingers[0].dij = 0.4;
-    model.forward(&mut data, &j);
+    forward_kinematics(&model, &mut data, &j);
     let target = data.tip(Finger::Index);
     c.bench_function("finger ik (index, Sec. 4.3)", |b| {
-        b.iter(|| black_box(model.finger_ik(Finger::Index, black_box(&target), 0.0).unwrap()))
+        b.iter(|| black_box(finger_ik(&model, Finger::Index, black_box(&target), 0.0).unwrap()))
     });
 
-    model.forward_record(&mut data, &rec);
+    forward_kinematics_record(&model, &mut data, &rec);
     let reference = data.joints.thumb;
     let mut j2 = data.joints;
     j2.thumb.mpj += 0.05;
     j2.thumb.ij += 0.05;
-    let (tw, _, _) = model.thumb_mctwist_of(j2.thumb.tr, j2.thumb.abd).unwrap();
+    let (tw, _, _) = thumb_mctwist_of(model.profile(), j2.thumb.tr, j2.thumb.abd).unwrap();
     j2.thumb.mctwist = tw;
-    model.forward(&mut data, &j2);
+    forward_kinematics(&model, &mut data, &j2);
     let thumb_target: Point3<f64> = data.tip(Finger::Thumb);
     let opts = ThumbIkOptions::default();
     c.bench_function("thumb ik (nearest a reference, 0.07 rad away)", |b| {
-        b.iter(|| black_box(model.thumb_ik(black_box(&thumb_target), &reference, &opts, &mut data).unwrap()))
+        b.iter(|| black_box(thumb_ik(&model, black_box(&thumb_target), &reference, &opts, &mut data).unwrap()))
     });
 }
 

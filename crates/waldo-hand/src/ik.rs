@@ -17,9 +17,12 @@
 
 use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3, Vector4};
 
+use crate::data::HandData;
 use crate::finger::Finger;
-use crate::kinematics::{Frame, HandData, HandModel};
-use crate::sensors::{FingerJoints, ThumbJoints};
+use crate::jacobian::{thumb_joint_jacobian, thumb_sensed_jacobian};
+use crate::kinematics::thumb_forward_kinematics;
+use crate::model::{reach_sq, reach_sq_dg, HandModel};
+use crate::sensors::{thumb_mctwist_of, FingerJoints, ThumbJoints};
 
 /// Why a tip cannot be reached.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,109 +96,64 @@ impl FingerIk {
     }
 }
 
-/// The squared planar reach of the three phalanges with PIJ = 3γ, DIJ = 2γ (Eq. 4-31).
-#[inline]
-fn reach_sq(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
-    l1 * l1
-        + l2 * l2
-        + l3 * l3
-        + 2.0 * l1 * l2 * (3.0 * g).cos()
-        + 2.0 * l1 * l3 * (5.0 * g).cos()
-        + 2.0 * l2 * l3 * (2.0 * g).cos()
-}
-
-#[inline]
-fn reach_sq_dg(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
-    -6.0 * l1 * l2 * (3.0 * g).sin() - 10.0 * l1 * l3 * (5.0 * g).sin() - 4.0 * l2 * l3 * (2.0 * g).sin()
-}
-
-/// The first γ > 0 at which the reach of Eq. 4-31 stops decreasing (capped at π/3,
-/// i.e. PIJ = 180°). On [0, γ_max] the reach is strictly decreasing, so each reachable
-/// distance has exactly one γ there: the seed's "minimum, positive real root".
-pub(crate) fn first_reach_minimum(l1: f64, l2: f64, l3: f64) -> f64 {
-    let cap = std::f64::consts::FRAC_PI_3;
-    let n = 600;
-    let mut prev = 1e-9;
-    for i in 1..=n {
-        let g = cap * i as f64 / n as f64;
-        if reach_sq_dg(l1, l2, l3, g) >= 0.0 {
-            // Refine the sign change of the derivative by bisection.
-            let (mut lo, mut hi) = (prev, g);
-            for _ in 0..80 {
-                let mid = 0.5 * (lo + hi);
-                if reach_sq_dg(l1, l2, l3, mid) < 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            return lo;
-        }
-        prev = g;
+/// Inverse kinematics of the index, middle, ring or little finger (Sec. 4.3.1): the
+/// joint angles, with DIJ = 2/3 PIJ, that put the fingertip at `tip` (base frame, mm).
+/// `last_abd` is the abduction to keep when it is indeterminate.
+pub fn finger_ik(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64) -> Result<FingerIk, IkError> {
+    let k = f.parallel_index().expect("finger_ik is for the parallel fingers; see thumb_ik");
+    if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
+        return Err(IkError::NotFinite { finger: f });
     }
-    cap
-}
-
-impl HandModel {
-    /// Inverse kinematics of the index, middle, ring or little finger (Sec. 4.3.1):
-    /// the joint angles, with DIJ = 2/3 PIJ, that put the fingertip at `tip` (base
-    /// frame, mm). `last_abd` is the abduction to keep when it is indeterminate.
-    pub fn finger_ik(&self, f: Finger, tip: &Point3<f64>, last_abd: f64) -> Result<FingerIk, IkError> {
-        let k = f.parallel_index().expect("finger_ik is for the parallel fingers; see thumb_ik");
-        if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
-            return Err(IkError::NotFinite { finger: f });
-        }
-        let p = self.profile().finger(f);
-        let [_, l1, l2, l3] = p.lengths; // the three phalanges (ERRATA: the seed's L1..L3)
-        let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
-        // Eq. 4-25 (ERRATA sign): a positive abduction turns the finger toward −z.
-        let h = d.x.hypot(d.z);
-        let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
-        let abd = if degenerate {
-            last_abd
-        } else if d.x == 0.0 {
-            -std::f64::consts::FRAC_PI_2 * d.z.signum()
-        } else {
-            (-d.z / d.x).atan()
-        };
-        let (sa, ca) = abd.sin_cos();
-        // In-plane coordinates: u along the abducted x axis (cos, 0, −sin), v along y.
-        let u = d.x * ca - d.z * sa;
-        let v = d.y;
-        let r2 = u * u + v * v;
-        let alpha = v.atan2(u); // Eq. 4-27
-        let full = l1 + l2 + l3;
-        let unreachable = |why: String| IkError::Unreachable { finger: f, tip: *tip, why };
-        if r2 > full * full * (1.0 + 1e-12) {
-            return Err(unreachable(format!(
-                "{:.3} mm from the knuckle, beyond the finger's reach of {:.3} mm",
-                r2.sqrt(),
-                full
-            )));
-        }
-        let gmax = self.gamma_max[k];
-        let r2_min = reach_sq(l1, l2, l3, gmax);
-        if r2 < r2_min * (1.0 - 1e-12) {
-            return Err(unreachable(format!(
-                "{:.3} mm from the knuckle, closer than the fully flexed reach of {:.3} mm",
-                r2.sqrt(),
-                r2_min.sqrt()
-            )));
-        }
-        let g = solve_gamma(l1, l2, l3, r2, gmax);
-        let (pij, dij) = (3.0 * g, 2.0 * g); // Eq. 4-34
-                                             // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
-                                             // taken here as the argument of the planar chain so that no acos loses precision.
-        let cx = l1 + l2 * pij.cos() + l3 * (pij + dij).cos();
-        let cy = l2 * pij.sin() + l3 * (pij + dij).sin();
-        let mut mpj = alpha - cy.atan2(cx);
-        if mpj > std::f64::consts::PI {
-            mpj -= std::f64::consts::TAU;
-        } else if mpj <= -std::f64::consts::PI {
-            mpj += std::f64::consts::TAU;
-        }
-        Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
+    let p = model.profile().finger(f);
+    let [_, l1, l2, l3] = p.lengths; // the three phalanges (ERRATA: the seed's L1..L3)
+    let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
+    // Eq. 4-25 (ERRATA sign): a positive abduction turns the finger toward −z.
+    let h = d.x.hypot(d.z);
+    let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
+    let abd = if degenerate {
+        last_abd
+    } else if d.x == 0.0 {
+        -std::f64::consts::FRAC_PI_2 * d.z.signum()
+    } else {
+        (-d.z / d.x).atan()
+    };
+    let (sa, ca) = abd.sin_cos();
+    // In-plane coordinates: u along the abducted x axis (cos, 0, −sin), v along y.
+    let u = d.x * ca - d.z * sa;
+    let v = d.y;
+    let r2 = u * u + v * v;
+    let alpha = v.atan2(u); // Eq. 4-27
+    let full = l1 + l2 + l3;
+    let unreachable = |why: String| IkError::Unreachable { finger: f, tip: *tip, why };
+    if r2 > full * full * (1.0 + 1e-12) {
+        return Err(unreachable(format!(
+            "{:.3} mm from the knuckle, beyond the finger's reach of {:.3} mm",
+            r2.sqrt(),
+            full
+        )));
     }
+    let gmax = model.gamma_max[k];
+    let r2_min = reach_sq(l1, l2, l3, gmax);
+    if r2 < r2_min * (1.0 - 1e-12) {
+        return Err(unreachable(format!(
+            "{:.3} mm from the knuckle, closer than the fully flexed reach of {:.3} mm",
+            r2.sqrt(),
+            r2_min.sqrt()
+        )));
+    }
+    let g = solve_gamma(l1, l2, l3, r2, gmax);
+    let (pij, dij) = (3.0 * g, 2.0 * g); // Eq. 4-34
+                                         // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
+                                         // taken here as the argument of the planar chain so that no acos loses precision.
+    let cx = l1 + l2 * pij.cos() + l3 * (pij + dij).cos();
+    let cy = l2 * pij.sin() + l3 * (pij + dij).sin();
+    let mut mpj = alpha - cy.atan2(cx);
+    if mpj > std::f64::consts::PI {
+        mpj -= std::f64::consts::TAU;
+    } else if mpj <= -std::f64::consts::PI {
+        mpj += std::f64::consts::TAU;
+    }
+    Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
 }
 
 /// The unique γ in [0, γ_max] with reach_sq(γ) = r2 (reach_sq is decreasing there):
@@ -258,138 +216,103 @@ pub struct ThumbIk {
     pub iterations: usize,
 }
 
-impl HandModel {
-    /// The MCtwist that the sensor model ties to given TR and ABD angles: both sensors
-    /// follow from (TR, ABD) through the 2 × 2 gain matrix, and MCtwist from the sensors.
-    /// Returns (mctwist, ∂/∂tr, ∂/∂abd), or `None` when the gain matrix is singular.
-    pub fn thumb_mctwist_of(&self, tr: f64, abd: f64) -> Option<(f64, f64, f64)> {
-        let t = &self.profile().thumb;
-        let det = t.gain.tr * t.gain.abd - t.cross.tr_abd * t.cross.abd_tr;
-        if det == 0.0 || !det.is_finite() {
-            return None;
-        }
-        let (a, b) = (tr - t.offset.tr, abd - t.offset.abd);
-        let s_tr = (t.gain.abd * a - t.cross.tr_abd * b) / det;
-        let s_abd = (t.gain.tr * b - t.cross.abd_tr * a) / det;
-        let tw = t.offset.mctwist + t.cross.mctwist_abd * s_abd + t.cross.mctwist_tr * s_tr;
-        let d_tr = (t.cross.mctwist_tr * t.gain.abd - t.cross.mctwist_abd * t.cross.abd_tr) / det;
-        let d_abd = (t.cross.mctwist_abd * t.gain.tr - t.cross.mctwist_tr * t.cross.tr_abd) / det;
-        Some((tw, d_tr, d_abd))
+/// Thumb inverse kinematics: the posture nearest `reference` (in the sensed joints
+/// TR, ABD, MPJ, IJ; MCtwist follows the sensor model) whose tip is at `tip`.
+///
+/// Each iteration is a damped least-squares step toward the target plus the
+/// reference pulled in through the null space of the tip Jacobian, so the result is
+/// the constrained minimiser of ‖q − q_ref‖ (locally). `data` is scratch space.
+pub fn thumb_ik(
+    model: &HandModel,
+    tip: &Point3<f64>,
+    reference: &ThumbJoints,
+    opts: &ThumbIkOptions,
+    data: &mut HandData,
+) -> Result<ThumbIk, IkError> {
+    let finger = Finger::Thumb;
+    if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
+        return Err(IkError::NotFinite { finger });
     }
-
-    /// d tip / dq for the sensed thumb joints q = (TR, ABD, MPJ, IJ), with MCtwist riding
-    /// on TR and ABD (∂MCtwist/∂TR = `dtr`, ∂MCtwist/∂ABD = `dabd`).
-    pub fn thumb_sensed_jacobian(&self, data: &HandData, dtr: f64, dabd: f64) -> Matrix3x4<f64> {
-        let jj = self.thumb_joint_jacobian(data);
-        Matrix3x4::from_columns(&[
-            jj.column(0) + jj.column(2) * dtr,
-            jj.column(1) + jj.column(2) * dabd,
-            jj.column(3).into_owned(),
-            jj.column(4).into_owned(),
-        ])
-    }
-
-    /// Thumb inverse kinematics: the posture nearest `reference` (in the sensed joints
-    /// TR, ABD, MPJ, IJ; MCtwist follows the sensor model) whose tip is at `tip`.
-    ///
-    /// Each iteration is a damped least-squares step toward the target plus the
-    /// reference pulled in through the null space of the tip Jacobian, so the result is
-    /// the constrained minimiser of ‖q − q_ref‖ (locally). `data` is scratch space.
-    pub fn thumb_ik(
-        &self,
-        tip: &Point3<f64>,
-        reference: &ThumbJoints,
-        opts: &ThumbIkOptions,
-        data: &mut HandData,
-    ) -> Result<ThumbIk, IkError> {
-        let finger = Finger::Thumb;
-        if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
-            return Err(IkError::NotFinite { finger });
+    let unreachable = |why: String| IkError::Unreachable { finger, tip: *tip, why };
+    let q_ref = Vector4::new(reference.tr, reference.abd, reference.mpj, reference.ij);
+    let mut q = q_ref;
+    let joints_of = |q: &Vector4<f64>| -> Option<(ThumbJoints, f64, f64)> {
+        let (tw, dtr, dabd) = thumb_mctwist_of(model.profile(), q[0], q[1])?;
+        Some((ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd))
+    };
+    let Some(_) = joints_of(&q) else {
+        return Err(unreachable("the thumb's TR/ABD gain matrix is singular".into()));
+    };
+    let lsum: f64 = model.profile().thumb.lengths.iter().sum();
+    // Below this smallest eigenvalue of J Jᵀ the thumb is near a singularity: damp.
+    let near_singular = (1e-6 * lsum).powi(2);
+    // The redundancy is one-dimensional: along the null vector n of the tip Jacobian
+    // the reference's pull s = n·(q_ref − q) must vanish (first-order optimality of
+    // min ‖q − q_ref‖² on the tip constraint). s is driven to zero by secant steps,
+    // which account for the constraint's curvature that a plain projection ignores.
+    let mut prev: Option<(Vector4<f64>, f64, f64)> = None; // (n, s, t) of the last step
+    for it in 0..opts.max_iterations {
+        let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+        thumb_forward_kinematics(model, data, &j);
+        let e = tip.coords - data.thumb[4].translation.vector;
+        let err = e.norm();
+        let jq = thumb_sensed_jacobian(&thumb_joint_jacobian(model, data), dtr, dabd);
+        let jjt = jq * jq.transpose();
+        let min_eig = jjt.symmetric_eigenvalues().min();
+        let damping = if min_eig > near_singular { 0.0 } else { near_singular };
+        let Some(inv) = (jjt + Matrix3::identity() * damping).try_inverse() else { break };
+        let pinv = jq.transpose() * inv;
+        let mut n = null_vector(&jq);
+        if let Some((pn, _, _)) = prev {
+            if n.dot(&pn) < 0.0 {
+                n = -n;
+            }
         }
-        let unreachable = |why: String| IkError::Unreachable { finger, tip: *tip, why };
-        let q_ref = Vector4::new(reference.tr, reference.abd, reference.mpj, reference.ij);
-        let mut q = q_ref;
-        let mut frames = data.thumb;
-        let joints_of = |q: &Vector4<f64>| -> Option<(ThumbJoints, f64, f64)> {
-            let (tw, dtr, dabd) = self.thumb_mctwist_of(q[0], q[1])?;
-            Some((ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd))
+        let s = n.dot(&(q_ref - q));
+        if err <= opts.tolerance_mm && s.abs() <= 1e-10 {
+            return Ok(ThumbIk { joints: j, residual_mm: err, iterations: it });
+        }
+        // s(t) ≈ s − h·t along n; h = 1 without curvature, else its secant estimate.
+        let h = match prev {
+            Some((_, s0, t0)) if t0.abs() > 1e-14 => ((s0 - s) / t0).clamp(0.05, 20.0),
+            _ => 1.0,
         };
-        let Some(_) = joints_of(&q) else {
-            return Err(unreachable("the thumb's TR/ABD gain matrix is singular".into()));
-        };
-        let lsum: f64 = self.profile().thumb.lengths.iter().sum();
-        // Below this smallest eigenvalue of J Jᵀ the thumb is near a singularity: damp.
-        let near_singular = (1e-6 * lsum).powi(2);
-        // The redundancy is one-dimensional: along the null vector n of the tip Jacobian
-        // the reference's pull s = n·(q_ref − q) must vanish (first-order optimality of
-        // min ‖q − q_ref‖² on the tip constraint). s is driven to zero by secant steps,
-        // which account for the constraint's curvature that a plain projection ignores.
-        let mut prev: Option<(Vector4<f64>, f64, f64)> = None; // (n, s, t) of the last step
-        for it in 0..opts.max_iterations {
-            let (j, dtr, dabd) = joints_of(&q).expect("checked above");
-            self.forward_thumb(&mut frames, &j);
-            data.thumb = frames;
-            let e = tip.coords - frames[4].translation.vector;
-            let err = e.norm();
-            let jq = self.thumb_sensed_jacobian(data, dtr, dabd);
-            let jjt = jq * jq.transpose();
-            let min_eig = jjt.symmetric_eigenvalues().min();
-            let damping = if min_eig > near_singular { 0.0 } else { near_singular };
-            let Some(inv) = (jjt + Matrix3::identity() * damping).try_inverse() else { break };
-            let pinv = jq.transpose() * inv;
-            let mut n = null_vector(&jq);
-            if let Some((pn, _, _)) = prev {
-                if n.dot(&pn) < 0.0 {
-                    n = -n;
-                }
-            }
-            let s = n.dot(&(q_ref - q));
-            if err <= opts.tolerance_mm && s.abs() <= 1e-10 {
-                return Ok(ThumbIk { joints: j, residual_mm: err, iterations: it });
-            }
-            // s(t) ≈ s − h·t along n; h = 1 without curvature, else its secant estimate.
-            let h = match prev {
-                Some((_, s0, t0)) if t0.abs() > 1e-14 => ((s0 - s) / t0).clamp(0.05, 20.0),
-                _ => 1.0,
-            };
-            let t = s / h;
-            let mut step = pinv * e + n * t;
-            let norm = step.norm();
-            if norm > 0.3 {
-                step *= 0.3 / norm; // stay where the linearisation holds
-            }
-            prev = Some((n, s, t * (0.3 / norm).min(1.0)));
-            q += step;
-            if !q.iter().all(|v| v.is_finite()) {
-                break;
-            }
+        let t = s / h;
+        let mut step = pinv * e + n * t;
+        let norm = step.norm();
+        if norm > 0.3 {
+            step *= 0.3 / norm; // stay where the linearisation holds
         }
-        // The pull has not fully settled: polish the tip alone with Gauss–Newton steps.
-        let mut err = f64::INFINITY;
-        for _ in 0..30 {
-            let (j, dtr, dabd) = joints_of(&q).expect("checked above");
-            self.forward_thumb(&mut frames, &j);
-            data.thumb = frames;
-            let e = tip.coords - frames[4].translation.vector;
-            err = e.norm();
-            if err <= opts.tolerance_mm {
-                return Ok(ThumbIk { joints: j, residual_mm: err, iterations: opts.max_iterations });
-            }
-            let jq = self.thumb_sensed_jacobian(data, dtr, dabd);
-            let jjt = jq * jq.transpose() + Matrix3::identity() * near_singular;
-            let Some(inv) = jjt.try_inverse() else { break };
-            let mut step = jq.transpose() * inv * e;
-            let n = step.norm();
-            if n > 0.3 {
-                step *= 0.3 / n;
-            }
-            q += step;
-            if !q.iter().all(|v| v.is_finite()) {
-                break;
-            }
+        prev = Some((n, s, t * (0.3 / norm).min(1.0)));
+        q += step;
+        if !q.iter().all(|v| v.is_finite()) {
+            break;
         }
-        Err(unreachable(format!("the nearest thumb posture leaves the tip {err:.3} mm away")))
     }
+    // The pull has not fully settled: polish the tip alone with Gauss–Newton steps.
+    let mut err = f64::INFINITY;
+    for _ in 0..30 {
+        let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+        thumb_forward_kinematics(model, data, &j);
+        let e = tip.coords - data.thumb[4].translation.vector;
+        err = e.norm();
+        if err <= opts.tolerance_mm {
+            return Ok(ThumbIk { joints: j, residual_mm: err, iterations: opts.max_iterations });
+        }
+        let jq = thumb_sensed_jacobian(&thumb_joint_jacobian(model, data), dtr, dabd);
+        let jjt = jq * jq.transpose() + Matrix3::identity() * near_singular;
+        let Some(inv) = jjt.try_inverse() else { break };
+        let mut step = jq.transpose() * inv * e;
+        let n = step.norm();
+        if n > 0.3 {
+            step *= 0.3 / n;
+        }
+        q += step;
+        if !q.iter().all(|v| v.is_finite()) {
+            break;
+        }
+    }
+    Err(unreachable(format!("the nearest thumb posture leaves the tip {err:.3} mm away")))
 }
 
 /// The unit null vector of a full-rank 3 × 4 Jacobian: its signed 3 × 3 minors (the
@@ -407,12 +330,4 @@ fn null_vector(j: &Matrix3x4<f64>) -> Vector4<f64> {
     } else {
         n
     }
-}
-
-/// The tip frame a parallel finger would have with these joints (a convenience for
-/// callers that need the fingertip orientation after IK, as the rolling step does).
-pub fn finger_tip_frame(model: &HandModel, f: Finger, j: &FingerJoints) -> Frame {
-    let mut frames = [Frame::identity(); 5];
-    model.forward_finger(f, &mut frames, j);
-    frames[4]
 }

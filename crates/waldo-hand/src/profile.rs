@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::error::HandError;
-use waldo_io::FileError;
 use crate::finger::Finger;
+use waldo_io::FileError;
 
 /// The `format` string of a profile file.
 pub const PROFILE_FORMAT: &str = "waldo-hand/1";

@@ -281,6 +281,24 @@ pub fn sensors_from_joints(
     Ok(s)
 }
 
+/// The MCtwist that the sensor model ties to given TR and ABD angles (Eq. 4-12): both
+/// sensors follow from (TR, ABD) through the 2 × 2 gain matrix, and MCtwist from the
+/// sensors. Returns (mctwist, ∂/∂tr, ∂/∂abd), or `None` when the gain matrix is singular.
+pub fn thumb_mctwist_of(p: &HandProfile, tr: f64, abd: f64) -> Option<(f64, f64, f64)> {
+    let t = &p.thumb;
+    let det = t.gain.tr * t.gain.abd - t.cross.tr_abd * t.cross.abd_tr;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let (a, b) = (tr - t.offset.tr, abd - t.offset.abd);
+    let s_tr = (t.gain.abd * a - t.cross.tr_abd * b) / det;
+    let s_abd = (t.gain.tr * b - t.cross.abd_tr * a) / det;
+    let tw = t.offset.mctwist + t.cross.mctwist_abd * s_abd + t.cross.mctwist_tr * s_tr;
+    let d_tr = (t.cross.mctwist_tr * t.gain.abd - t.cross.mctwist_abd * t.cross.abd_tr) / det;
+    let d_abd = (t.cross.mctwist_abd * t.gain.tr - t.cross.mctwist_tr * t.cross.tr_abd) / det;
+    Some((tw, d_tr, d_abd))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

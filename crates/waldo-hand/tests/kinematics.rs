@@ -4,8 +4,9 @@
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use waldo_hand::{
-    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions,
-    ThumbJoints, SENSOR_COUNT,
+    finger_ik, finger_joint_jacobian, forward_kinematics, forward_kinematics_record, length_jacobian, thumb_ik,
+    thumb_joint_jacobian, thumb_mctwist_of, tip_param_jacobian, Finger, FingerJoints, GloveRecord, HandData,
+    HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
 };
 
 /// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
@@ -52,7 +53,7 @@ fn zero_pose_puts_the_index_tip_on_the_x_axis() {
     let p = HandProfile::default();
     let m = HandModel::new(p);
     let mut d = HandData::new();
-    m.forward(&mut d, &HandJoints::default());
+    forward_kinematics(&m, &mut d, &HandJoints::default());
     let l = p.index.lengths;
     let tip = d.tip(Finger::Index);
     assert!((tip - Point3::new(l.iter().sum(), 0.0, 0.0)).norm() < 1e-12, "{tip:?}");
@@ -71,14 +72,14 @@ fn flexion_moves_the_tip_toward_the_palm_side() {
     let mut d = HandData::new();
     let mut j = HandJoints::default();
     j.fingers[0].mpj = std::f64::consts::FRAC_PI_2;
-    m.forward(&mut d, &j);
+    forward_kinematics(&m, &mut d, &j);
     let l = HandProfile::default().index.lengths;
     let tip = d.tip(Finger::Index);
     assert!((tip - Point3::new(l[0], l[1] + l[2] + l[3], 0.0)).norm() < 1e-12, "{tip:?}");
     // Positive abduction turns the finger toward −z.
     let mut j = HandJoints::default();
     j.fingers[0].abd = 0.3;
-    m.forward(&mut d, &j);
+    forward_kinematics(&m, &mut d, &j);
     assert!(d.tip(Finger::Index).z < 0.0);
 }
 
@@ -91,12 +92,12 @@ proptest! {
         let m = HandModel::new(profile);
         let joints = joints_from(&ju);
         let mut d = HandData::new();
-        m.forward(&mut d, &joints);
+        forward_kinematics(&m, &mut d, &joints);
         let h = 1e-6;
         let mut dp = HandData::new();
         let mut dm = HandData::new();
         // Thumb joints.
-        let jt = m.thumb_joint_jacobian(&d);
+        let jt = thumb_joint_jacobian(&m, &d);
         for c in 0..5 {
             let mut a = joints.thumb.to_array();
             let mut b = a;
@@ -105,14 +106,14 @@ proptest! {
             let (mut jp, mut jm) = (joints, joints);
             jp.thumb = ThumbJoints::from_array(a);
             jm.thumb = ThumbJoints::from_array(b);
-            m.forward(&mut dp, &jp);
-            m.forward(&mut dm, &jm);
+            forward_kinematics(&m, &mut dp, &jp);
+            forward_kinematics(&m, &mut dm, &jm);
             let fd = (dp.tip(Finger::Thumb) - dm.tip(Finger::Thumb)) / (2.0 * h);
             assert_close(jt.column(c).into_owned(), fd, fd.norm(), &format!("thumb joint {c}"));
         }
         for f in Finger::PARALLEL {
             let k = f.parallel_index().unwrap();
-            let jf = m.finger_joint_jacobian(&d, f);
+            let jf = finger_joint_jacobian(&m, &d, f);
             for c in 0..4 {
                 let mut a = joints.fingers[k].to_array();
                 let mut b = a;
@@ -121,15 +122,15 @@ proptest! {
                 let (mut jp, mut jm) = (joints, joints);
                 jp.fingers[k] = FingerJoints::from_array(a);
                 jm.fingers[k] = FingerJoints::from_array(b);
-                m.forward(&mut dp, &jp);
-                m.forward(&mut dm, &jm);
+                forward_kinematics(&m, &mut dp, &jp);
+                forward_kinematics(&m, &mut dm, &jm);
                 let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
                 assert_close(jf.column(c).into_owned(), fd, fd.norm(), &format!("{f} joint {c}"));
             }
         }
         // Bone lengths: through the profile.
         for f in Finger::ALL {
-            let jl = m.length_jacobian(&d, f);
+            let jl = length_jacobian(&m, &d, f);
             for c in 0..4 {
                 let id = match f {
                     Finger::Thumb => ParamId::thumb_length(c + 1),
@@ -138,8 +139,8 @@ proptest! {
                 let (mut pp, mut pm) = (profile, profile);
                 pp.set_param(id, profile.param(id) + h);
                 pm.set_param(id, profile.param(id) - h);
-                HandModel::new(pp).forward(&mut dp, &joints);
-                HandModel::new(pm).forward(&mut dm, &joints);
+                forward_kinematics(&HandModel::new(pp), &mut dp, &joints);
+                forward_kinematics(&HandModel::new(pm), &mut dm, &joints);
                 let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
                 assert_close(jl.column(c).into_owned(), fd, 1.0, &format!("{f} L{}", c + 1));
             }
@@ -152,11 +153,11 @@ proptest! {
         let record = record_from(&su);
         let m = HandModel::new(profile);
         let mut d = HandData::new();
-        m.forward_record(&mut d, &record);
+        forward_kinematics_record(&m, &mut d, &record);
         let mut dp = HandData::new();
         let mut dm = HandData::new();
         for f in Finger::ALL {
-            let cols = m.tip_param_jacobian(&d, &record, f);
+            let cols = tip_param_jacobian(&m, &d, &record, f);
             for id in ParamId::all() {
                 if id.is_definitional() {
                     continue;
@@ -166,8 +167,8 @@ proptest! {
                 let (mut pp, mut pm) = (profile, profile);
                 pp.set_param(id, profile.param(id) + h);
                 pm.set_param(id, profile.param(id) - h);
-                HandModel::new(pp).forward_record(&mut dp, &record);
-                HandModel::new(pm).forward_record(&mut dm, &record);
+                forward_kinematics_record(&HandModel::new(pp), &mut dp, &record);
+                forward_kinematics_record(&HandModel::new(pm), &mut dm, &record);
                 let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
                 let an = cols.get(id);
                 let scale = fd.norm().max(an.norm());
@@ -186,13 +187,13 @@ proptest! {
             let k = f.parallel_index().unwrap();
             let mut j = HandJoints::default();
             j.fingers[k] = FingerJoints { abd, mpj, pij: 3.0 * g, dij: 2.0 * g };
-            m.forward(&mut d, &j);
+            forward_kinematics(&m, &mut d, &j);
             let target = d.tip(f);
-            let sol = m.finger_ik(f, &target, 0.0).unwrap();
+            let sol = finger_ik(&m, f, &target, 0.0).unwrap();
             prop_assert!(!sol.degenerate);
             let mut back = HandJoints::default();
             back.fingers[k] = sol.joints;
-            m.forward(&mut d, &back);
+            forward_kinematics(&m, &mut d, &back);
             let err = (d.tip(f) - target).norm();
             prop_assert!(err < 1e-9, "{f}: |FK(IK(x)) − x| = {err:e} mm");
             prop_assert!((sol.joints.dij - 2.0 / 3.0 * sol.joints.pij).abs() < 1e-12);
@@ -217,21 +218,21 @@ proptest! {
         // A flexed thumb, as in a pinch: near the straight thumb the MPJ and IJ columns line
         // up and the solution curve folds, with a second nearest point beyond the fold.
         let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.5 + 0.3 * ju[2], 0.45 + 0.3 * ju[3]);
-        let (tw, _, _) = m.thumb_mctwist_of(tr, abd).unwrap();
+        let (tw, _, _) = thumb_mctwist_of(m.profile(), tr, abd).unwrap();
         let truth = ThumbJoints { tr, abd, mctwist: tw, mpj, ij };
         let mut j = HandJoints { thumb: truth, ..Default::default() };
-        m.forward(&mut d, &j);
+        forward_kinematics(&m, &mut d, &j);
         let target = d.tip(Finger::Thumb);
         // A reference near the truth (the virtual hand's last posture, say). Far from it,
         // the solution curve may hold several local nearest points; near it, one.
         let reference = ThumbJoints { tr: tr + 0.05 * du[0], abd: abd + 0.05 * du[1], mctwist: 0.0, mpj: mpj + 0.05 * du[2], ij: ij + 0.05 * du[3] };
-        let sol = m.thumb_ik(&target, &reference, &ThumbIkOptions::default(), &mut d).unwrap();
+        let sol = thumb_ik(&m, &target, &reference, &ThumbIkOptions::default(), &mut d).unwrap();
         j.thumb = sol.joints;
-        m.forward(&mut d, &j);
+        forward_kinematics(&m, &mut d, &j);
         let err = (d.tip(Finger::Thumb) - target).norm();
         prop_assert!(err < 1e-9, "thumb residual {err:e}");
         // MCtwist obeys the sensor model.
-        let (tw2, _, _) = m.thumb_mctwist_of(sol.joints.tr, sol.joints.abd).unwrap();
+        let (tw2, _, _) = thumb_mctwist_of(m.profile(), sol.joints.tr, sol.joints.abd).unwrap();
         prop_assert!((tw2 - sol.joints.mctwist).abs() < 1e-12);
         // Nearest the reference: no farther than the truth, which also reaches the target.
         let dist = |a: &ThumbJoints| ((a.tr - reference.tr).powi(2) + (a.abd - reference.abd).powi(2)
@@ -243,24 +244,23 @@ proptest! {
 #[test]
 fn unreachable_and_degenerate_targets() {
     let m = HandModel::new(HandProfile::default());
-    let err = m.finger_ik(Finger::Index, &Point3::new(300.0, 0.0, 0.0), 0.0).unwrap_err();
+    let err = finger_ik(&m, Finger::Index, &Point3::new(300.0, 0.0, 0.0), 0.0).unwrap_err();
     assert!(err.to_string().contains("unreachable"), "{err}");
     // Too close to the knuckle to reach with DIJ = 2/3 PIJ.
-    let err = m.finger_ik(Finger::Middle, &Point3::new(88.0, 1.0, -20.0), 0.0).unwrap_err();
+    let err = finger_ik(&m, Finger::Middle, &Point3::new(88.0, 1.0, -20.0), 0.0).unwrap_err();
     assert!(err.to_string().contains("closer"), "{err}");
     // Straight "above" the knuckle (on its y line): abduction indeterminate, keep the last.
     let l = HandProfile::default().ring.lengths;
     let mut j = HandJoints::default();
     j.fingers[2] = FingerJoints { abd: 0.2, mpj: 1.4, pij: 0.3, dij: 0.2 };
     let mut d = HandData::new();
-    m.forward(&mut d, &j);
+    forward_kinematics(&m, &mut d, &j);
     let target = Point3::new(l[0], d.tip(Finger::Ring).y, -38.0);
-    let sol = m.finger_ik(Finger::Ring, &target, 0.25).unwrap();
+    let sol = finger_ik(&m, Finger::Ring, &target, 0.25).unwrap();
     assert!(sol.degenerate);
     assert_eq!(sol.joints.abd, 0.25);
-    assert!(m.finger_ik(Finger::Index, &Point3::new(f64::NAN, 0.0, 0.0), 0.0).is_err());
-    assert!(m
-        .thumb_ik(&Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d)
+    assert!(finger_ik(&m, Finger::Index, &Point3::new(f64::NAN, 0.0, 0.0), 0.0).is_err());
+    assert!(thumb_ik(&m, &Point3::new(0.0, 0.0, 500.0), &ThumbJoints::default(), &ThumbIkOptions::default(), &mut d)
         .is_err());
 }
 
@@ -280,14 +280,14 @@ fn a_finger_curled_over_its_knuckle_is_reached() {
     let mut j = HandJoints::default();
     j.fingers[1] = FingerJoints { abd, mpj, pij: 3.0 * g, dij: 2.0 * g };
     let mut d = HandData::new();
-    m.forward(&mut d, &j);
+    forward_kinematics(&m, &mut d, &j);
     let target = d.tip(Finger::Middle);
     let h = (target.x - p.middle.lengths[0]).hypot(target.z - p.middle.base_z);
     assert!(h < 1e-3, "the tip is near the axis: h = {h} mm");
-    let sol = m.finger_ik(Finger::Middle, &target, 0.0).unwrap();
+    let sol = finger_ik(&m, Finger::Middle, &target, 0.0).unwrap();
     let mut back = HandJoints::default();
     back.fingers[1] = sol.joints;
-    m.forward(&mut d, &back);
+    forward_kinematics(&m, &mut d, &back);
     assert!((d.tip(Finger::Middle) - target).norm() < 1e-9);
     assert!((sol.joints.mpj - mpj).abs() < 1e-6 && (sol.joints.pij - 3.0 * g).abs() < 1e-6);
     assert!((sol.joints.abd - abd).abs() * h < 1e-9);

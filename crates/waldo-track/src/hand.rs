@@ -9,9 +9,12 @@
 //! thumb the posture nearest a reference (the previous virtual posture).
 
 use nalgebra::{Matrix3, Point3};
-use waldo_hand::{Finger, FingerJoints, HandData, HandJoints, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_hand::{
+    finger_ik, forward_kinematics, thumb_ik, Finger, FingerJoints, HandData, HandJoints, HandModel, ThumbIkOptions,
+    ThumbJoints,
+};
 
-/// The parallel fingers' inverse kinematics of Sec. 4.3.1 (`HandModel::finger_ik`) with
+/// The parallel fingers' inverse kinematics of Sec. 4.3.1 (`waldo_hand::finger_ik`) with
 /// the tip frame's orientation the rolling search needs; the rolling search calls it
 /// several times per finger and record.
 #[derive(Debug, Clone)]
@@ -30,7 +33,7 @@ impl FingerSolver {
     #[inline]
     pub fn solve(&self, f: Finger, tip: &Point3<f64>, last_abd: f64) -> Option<(Matrix3<f64>, FingerJoints)> {
         f.parallel_index()?;
-        let ik = self.model.finger_ik(f, tip, last_abd).ok()?;
+        let ik = finger_ik(&self.model, f, tip, last_abd).ok()?;
         Some((ik.tip_rotation(), ik.joints))
     }
 }
@@ -50,7 +53,7 @@ pub fn place_tip(
 ) -> Option<(Matrix3<f64>, Posture)> {
     match f.parallel_index() {
         None => {
-            let ik = model.thumb_ik(tip, &reference.thumb, thumb_opts, scratch).ok()?;
+            let ik = thumb_ik(model, tip, &reference.thumb, thumb_opts, scratch).ok()?;
             // thumb_ik leaves the frames of its answer in `scratch`.
             let rot = *scratch.thumb[4].rotation.matrix();
             Some((rot, Posture::Thumb(ik.joints)))
@@ -93,7 +96,7 @@ pub struct Capsule {
 /// metacarpal (base → knuckle) and the three phalanges. The last capsule of each digit
 /// ends in the fingertip cap, the only part that touches the object.
 pub fn cylispheres(model: &HandModel, joints: &HandJoints, r: f64, data: &mut HandData) -> [[Capsule; 4]; 5] {
-    model.forward(data, joints);
+    forward_kinematics(model, data, joints);
     let o = |fr: &waldo_hand::Frame| Point3::from(fr.translation.vector);
     let cap = |a, b| Capsule { a, b, radius: r };
     let t = &data.thumb;
@@ -131,10 +134,10 @@ mod tests {
                 let j = FingerJoints { dij: j.pij * 2.0 / 3.0, pij: j.pij.max(0.0), ..j };
                 let mut hj = HandJoints::default();
                 hj.fingers[f.parallel_index().unwrap()] = j;
-                model.forward(&mut data, &hj);
+                forward_kinematics(&model, &mut data, &hj);
                 let tip = data.tip(f);
-                let Ok(ik) = model.finger_ik(f, &tip, 0.0) else { continue };
-                let frame = waldo_hand::ik::finger_tip_frame(&model, f, &ik.joints);
+                let Ok(ik) = finger_ik(&model, f, &tip, 0.0) else { continue };
+                let frame = waldo_hand::finger_tip_frame(&model, f, &ik.joints);
                 let (rot, fast) = solver.solve(f, &tip, 0.0).expect("reachable for finger_ik, so for this");
                 let a = ik.joints.to_array();
                 let b = fast.to_array();

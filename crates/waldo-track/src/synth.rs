@@ -13,8 +13,8 @@
 
 use nalgebra::{Isometry3, Matrix2, Matrix3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use waldo_hand::{
-    sensors_from_joints, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile,
-    ThumbIkOptions, ThumbJoints,
+    forward_kinematics, sensors_from_joints, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel,
+    HandProfile, ThumbIkOptions, ThumbJoints,
 };
 use waldo_scene::{Scene, Shape, Sphere, Surface};
 
@@ -268,7 +268,7 @@ pub fn make_demo(grasp: &SynthGrasp, opts: &SynthOptions) -> Result<SynthDemo, S
         let mut commanded_joints = joints;
         let mut commanded = [Point3::origin(); 5];
         let mut rest_data = HandData::new();
-        model.forward(&mut rest_data, &joints);
+        forward_kinematics(&model, &mut rest_data, &joints);
         if count > 0.0 {
             centroid /= count;
             let spread: f64 =

@@ -514,7 +514,7 @@ fn predict_rolling(m: &TrackModel, d: &mut TrackState, rolled_by: &[Option<Vecto
 /// (forward kinematics under the calibrated profile, Sec. 6.2).
 pub fn commanded_hand(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, dt: f64) -> Result<(), TrackError> {
     let filtered = d.filter.apply(&m.options.filter, record, dt);
-    m.hand.forward_record(&mut d.cmd_data, &filtered);
+    waldo_hand::forward_kinematics_record(&m.hand, &mut d.cmd_data, &filtered);
     let mut tips = [Point3::origin(); 5];
     for f in Finger::ALL {
         let p = d.cmd_data.tip(f);
@@ -529,7 +529,7 @@ pub fn commanded_hand(m: &TrackModel, d: &mut TrackState, record: &GloveRecord, 
     if m.options.filter == TipFilter::None {
         d.measured = tips;
     } else {
-        m.hand.forward_record(&mut d.scratch, record);
+        waldo_hand::forward_kinematics_record(&m.hand, &mut d.scratch, record);
         for f in Finger::ALL {
             let p = d.scratch.tip(f);
             if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {

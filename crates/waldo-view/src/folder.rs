@@ -30,7 +30,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point2, Point3, Vector3};
-use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
+use waldo_hand::{forward_kinematics_record, Finger, GloveRecording, HandData, HandModel, HandProfile};
 use waldo_plan::{execute, Execution, Pose2, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Surface, Trajectory};
@@ -175,7 +175,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
             let model = HandModel::new(profile);
             let mut data = HandData::new();
             for (k, row) in rec.rows.iter().enumerate() {
-                model.forward_record(&mut data, &row.record);
+                forward_kinematics_record(&model, &mut data, &row.record);
                 // The trajectory spec's clock when the recording has none: row / 100.
                 let t = row.t.unwrap_or(k as f64 / 100.0);
                 session.frames.push(Frame::new(t).with_commanded(&data));
@@ -230,7 +230,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
             }
             if let (Some(scene), Some((model, rec))) = (&scene, &hand) {
                 if let Some(grow) = rec.rows.get(k) {
-                    model.forward_record(&mut data, &grow.record);
+                    forward_kinematics_record(model, &mut data, &grow.record);
                     derived_force |= add_derived_contacts(frame, scene, &row.pose, &row.contacts, &data);
                 }
             }

@@ -29,7 +29,7 @@
 //! eprintln!("view: {}", server.url());
 //! let mut data = waldo_hand::HandData::new();
 //! for (k, row) in rec.rows.iter().enumerate() {
-//!     model.forward_record(&mut data, &row.record);
+//!     waldo_hand::forward_kinematics_record(model, &mut data, &row.record);
 //!     let pose = nalgebra::Isometry3::identity(); // the tracker's object pose
 //!     live.push(Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&pose));
 //! }

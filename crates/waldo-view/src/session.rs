@@ -11,7 +11,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use waldo_hand::kinematics::finger_frame;
+use waldo_hand::data::finger_frame;
 use waldo_hand::HandData;
 use waldo_scene::unit_quaternion;
 
@@ -483,13 +483,13 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use waldo_hand::{HandModel, HandProfile};
+    use waldo_hand::{forward_kinematics, HandModel, HandProfile};
 
     #[test]
     fn commanded_hand_has_every_bone() {
         let model = HandModel::new(HandProfile::default());
         let mut data = HandData::new();
-        model.forward(&mut data, &Default::default());
+        forward_kinematics(&model, &mut data, &Default::default());
         let lines = commanded_polylines(&data);
         assert_eq!(lines.len(), 6);
         // Thumb: origin (= TR), ABD, MPJ, IJ, tip; each finger: origin, knuckle (ABD =

@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use waldo_hand::{Finger, GloveRecord, GloveRecording, GloveRow, HandData, HandModel, HandProfile};
+use waldo_hand::{
+    forward_kinematics_record, Finger, GloveRecord, GloveRecording, GloveRow, HandData, HandModel, HandProfile,
+};
 use waldo_view::{segment_count, session_from_folder, write_folder_plots, FolderOptions, ObjectShape};
 
 const HEADER: &str = "t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky\n";
@@ -20,7 +22,7 @@ fn folder(dir: &Path) -> [f64; 3] {
     rec.write(&dir.join("demo_roll.csv")).unwrap();
     let model = HandModel::new(profile);
     let mut data = HandData::new();
-    model.forward_record(&mut data, &GloveRecord::default());
+    forward_kinematics_record(&model, &mut data, &GloveRecord::default());
     let tip = data.tip(Finger::Index);
     // A ball of radius 20 whose surface is 5 mm from the index tip: closer than the
     // fingertip radius 8, so the spring pushes with k · 3 (k = 2).

@@ -5,7 +5,7 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 use waldo_calib::synth::{pinch_recording, SynthOptions};
-use waldo_hand::{Finger, GloveRecording, HandData, HandModel, HandProfile};
+use waldo_hand::{forward_kinematics_record, Finger, GloveRecording, HandData, HandModel, HandProfile};
 
 fn waldo(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_waldo")).args(args).output().expect("run waldo")
@@ -137,7 +137,7 @@ fn separation_reports_rods_and_draws_figure_4_2() {
     let model = HandModel::new(HandProfile::default());
     let mut d = HandData::new();
     for r in rec.rows.iter_mut() {
-        model.forward_record(&mut d, &r.record);
+        forward_kinematics_record(&model, &mut d, &r.record);
         let gap = (d.tip(Finger::Thumb) - d.tip(Finger::Index)).norm();
         r.separation_mm = Some(((gap / 10.0).round() * 10.0).max(10.0));
         r.pair = None; // the index by default

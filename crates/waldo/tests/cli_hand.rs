@@ -4,7 +4,10 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
-use waldo_hand::{Finger, FingerJoints, HandData, HandJoints, HandModel, HandProfile, SENSOR_NAMES};
+use waldo_hand::{
+    forward_kinematics, forward_kinematics_record, Finger, FingerJoints, HandData, HandJoints, HandModel, HandProfile,
+    SENSOR_NAMES,
+};
 
 fn waldo(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_waldo")).args(args).output().expect("run waldo")
@@ -41,7 +44,7 @@ fn tips_prints_every_row_in_order() {
     let model = HandModel::new(HandProfile::default());
     let mut d = HandData::new();
     for (row, r) in rows.iter().zip(&rec.rows) {
-        model.forward_record(&mut d, &r.record);
+        forward_kinematics_record(&model, &mut d, &r.record);
         for f in Finger::ALL {
             let p = d.tip(f);
             let got: Vec<f64> = row[f.name()].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
@@ -92,7 +95,7 @@ fn ik_round_trips_and_accepts_negative_coordinates() {
     let mut d = HandData::new();
     let mut j = HandJoints::default();
     j.fingers[1] = FingerJoints { abd: -0.12, mpj: 1.2, pij: 0.9, dij: 0.6 };
-    model.forward(&mut d, &j);
+    forward_kinematics(&model, &mut d, &j);
     let t = d.tip(Finger::Middle);
     assert!(t.z < 0.0);
     let tip = format!("{},{},{}", t.x, t.y, t.z);
@@ -108,7 +111,7 @@ fn ik_round_trips_and_accepts_negative_coordinates() {
     // A point with a negative x, reachable by a strongly flexed index.
     let mut j = HandJoints::default();
     j.fingers[0] = FingerJoints { abd: 0.05, mpj: 1.6, pij: 1.5, dij: 1.0 };
-    model.forward(&mut d, &j);
+    forward_kinematics(&model, &mut d, &j);
     let t = d.tip(Finger::Index);
     let v = stdout_json(&waldo(&["ik", "--finger", "index", "--tip", &format!("{},{},{}", t.x, t.y, t.z), "--json"]));
     assert!((v["pij"].as_f64().unwrap() - 1.5).abs() < 1e-9, "{v}");

@@ -22,8 +22,8 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use waldo_hand::{
-    sensors_from_joints, Finger, GloveRecording, GloveRow, HandData, HandJoints, HandModel, HandProfile,
-    ThumbIkOptions, ThumbJoints,
+    forward_kinematics, sensors_from_joints, thumb_ik, Finger, GloveRecording, GloveRow, HandData, HandJoints,
+    HandModel, HandProfile, ThumbIkOptions, ThumbJoints,
 };
 
 const FRAMES: usize = 240;
@@ -60,13 +60,13 @@ fn finger_joints(s: f64, which: usize) -> HandJoints {
 
 /// Put the thumb tip `sep` mm from finger `f`'s tip along roughly (−0.5, 0, 1).
 fn pinch(model: &HandModel, data: &mut HandData, j: &mut HandJoints, f: Finger, sep: f64, wobble: f64) -> bool {
-    model.forward(data, j);
+    forward_kinematics(model, data, j);
     let u = Vector3::new(-0.5 + 0.15 * wobble, 0.1 * wobble, 1.0).normalize();
     let target = data.tip(f) + u * sep;
-    match model.thumb_ik(&target, &j.thumb, &ThumbIkOptions::default(), data) {
+    match thumb_ik(model, &target, &j.thumb, &ThumbIkOptions::default(), data) {
         Ok(ik) if ik.residual_mm < 1e-6 => {
             j.thumb = ik.joints;
-            model.forward(data, j);
+            forward_kinematics(model, data, j);
             true
         }
         _ => false,
@@ -393,7 +393,7 @@ fn a_live_session_is_followed_as_it_grows() {
         let mut data = HandData::new();
         let mut j = finger_joints(k as f64 / 40.0, 0);
         j.thumb.mpj = 0.3 + 0.01 * k as f64;
-        model.forward(&mut data, &j);
+        forward_kinematics(&model, &mut data, &j);
         Frame::new(k as f64 / 100.0).with_commanded(&data).with_object(&nalgebra::Isometry3::translation(
             60.0 + k as f64,
             45.0,

@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use serde_json::{json, Value};
-use waldo_hand::{Finger, FingerLimits, GloveRecording, HandData, HandModel, HandProfile, ParamId, ThumbIkOptions};
+use waldo_hand::{
+    finger_ik, forward_kinematics_record, joints_from_sensors, thumb_ik, Finger, FingerLimits, GloveRecording,
+    HandData, HandModel, HandProfile, ParamId, ThumbIkOptions,
+};
 
 use crate::output::print_json;
 
@@ -42,7 +45,7 @@ pub fn tips(a: TipsArgs) -> Result<()> {
     // naming the row and the finger, never a null or NaN in the output.
     let mut tips = Vec::with_capacity(rec.rows.len());
     for r in &rec.rows {
-        model.forward_record(&mut data, &r.record);
+        forward_kinematics_record(&model, &mut data, &r.record);
         let t = Finger::ALL.map(|f| data.tip(f));
         if let Some(f) = Finger::ALL.into_iter().find(|f| !t[f.index()].coords.iter().all(|v| v.is_finite())) {
             bail!(
@@ -122,8 +125,8 @@ pub fn ik(a: IkArgs) -> Result<()> {
     let model = HandModel::new(load_profile(a.hand.as_deref())?);
     if finger == Finger::Thumb {
         let mut data = HandData::new();
-        let reference = model.joints(&Default::default()).thumb;
-        let s = model.thumb_ik(&tip, &reference, &ThumbIkOptions::default(), &mut data)?;
+        let reference = joints_from_sensors(model.profile(), &Default::default()).thumb;
+        let s = thumb_ik(&model, &tip, &reference, &ThumbIkOptions::default(), &mut data)?;
         let j = s.joints;
         if ![j.tr, j.abd, j.mctwist, j.mpj, j.ij].iter().all(|v| v.is_finite()) {
             bail!(not_finite(finger, a.hand.as_deref()));
@@ -137,7 +140,7 @@ pub fn ik(a: IkArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let s = model.finger_ik(finger, &tip, a.last_abd)?;
+    let s = finger_ik(&model, finger, &tip, a.last_abd)?;
     let j = s.joints;
     if ![j.abd, j.mpj, j.pij, j.dij].iter().all(|v| v.is_finite()) {
         bail!(not_finite(finger, a.hand.as_deref()));
@@ -211,7 +214,7 @@ pub fn hand(c: HandCommand) -> Result<()> {
             }
             let model = HandModel::new(p);
             let mut data = HandData::new();
-            model.forward_record(&mut data, &Default::default());
+            forward_kinematics_record(&model, &mut data, &Default::default());
             println!("\nfingertips with all sensors at 0 (not a rest posture; raw sensors have no natural zero):");
             for f in Finger::ALL {
                 let t = data.tip(f);

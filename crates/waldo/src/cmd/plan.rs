@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_hand::{GloveRecording, HandData, HandModel};
+use waldo_hand::{forward_kinematics_record, GloveRecording, HandData, HandModel};
 use waldo_plan::{compare, execute, plan, Demonstration, Plan, PlanOptions, Pose2, Priority, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Trajectory};
@@ -88,7 +88,7 @@ pub fn plan_files(
     let Some(first) = rec.rows.first() else { bail!("{}: the recording has no rows", demo.display()) };
     let model = HandModel::new(load_profile(hand)?);
     let mut data = HandData::new();
-    model.forward_record(&mut data, &first.record);
+    forward_kinematics_record(&model, &mut data, &first.record);
     let d = Demonstration::from_trajectory(&traj, &scene, &data.tips())?;
     Ok(plan(&d, robot, opts)?)
 }

@@ -183,7 +183,7 @@ impl LiveTrack {
         rec: &waldo_track::StepRecord,
     ) {
         let t = row.t.unwrap_or(k as f64 / 100.0);
-        model.hand.forward_record(&mut self.data, &row.record);
+        waldo_hand::forward_kinematics_record(&model.hand, &mut self.data, &row.record);
         let frame =
             tracker_frame(model, t, state, rec, &mut self.scratch).with_commanded(&self.data).with_object(&rec.pose);
         self.live.push(frame);
