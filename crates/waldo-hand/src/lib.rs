@@ -6,8 +6,9 @@
 //! Laid out as Pinocchio is: an immutable model, the data of one evaluation, and the
 //! algorithms as free functions taking both.
 //!
-//! - [`profile`]: one person's calibrated parameters ([`HandProfile`]), and the same
-//!   parameters as the flat vector p of Appendix B ([`ParamId`]).
+//! - [`profile`]: one person's calibrated parameters ([`HandProfile`]: fields, defaults,
+//!   validation), and the same parameters as the flat vector p of Appendix B
+//!   ([`ParamId`]).
 //! - [`sensors`]: the 22 raw sensors ([`GloveRecord`]) and the sensor → joint model
 //!   ([`joints_from_sensors`]: offsets, gains, the thumb's cross gains, the unsensed
 //!   MCtwist ([`thumb_mctwist_of`]), the abduction chain).
@@ -21,7 +22,8 @@
 //!   ([`tip_param_jacobian`]).
 //! - [`ik`]: inverse kinematics, [`finger_ik`] (Sec. 4.3) and [`thumb_ik`] (redundant,
 //!   resolved nearest a reference posture).
-//! - [`glove_csv`]: glove CSV files ([`GloveRecording`]).
+//! - [`io`]: the files: profile JSON ([`HandProfile::read`], [`HandProfile::write`]) and
+//!   glove CSV ([`GloveRecording`], [`GloveCsvReader`]).
 //!
 //! Modules depend one way: model ← kinematics ← jacobian ← ik.
 //!
@@ -40,8 +42,8 @@
 pub mod data;
 pub mod error;
 pub mod finger;
-pub mod glove_csv;
 pub mod ik;
+pub mod io;
 pub mod jacobian;
 pub mod kinematics;
 pub mod model;
@@ -51,8 +53,8 @@ pub mod sensors;
 pub use data::{Frame, HandData};
 pub use error::HandError;
 pub use finger::Finger;
-pub use glove_csv::{GloveCsvReader, GloveRecording, GloveRow};
 pub use ik::{finger_ik, thumb_ik, FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
+pub use io::{GloveCsvReader, GloveRecording, GloveRow, PROFILE_FORMAT};
 pub use jacobian::{
     finger_joint_jacobian, length_jacobian, thumb_joint_jacobian, thumb_sensed_jacobian, tip_param_jacobian,
     ParamColumns,
@@ -62,7 +64,7 @@ pub use kinematics::{
     thumb_forward_kinematics,
 };
 pub use model::HandModel;
-pub use profile::{HandProfile, ParamId, ParamKind, PROFILE_FORMAT};
+pub use profile::{HandProfile, ParamId, ParamKind};
 pub use sensors::{
     joints_from_sensors, sensors_from_joints, thumb_mctwist_of, FingerJoints, GloveRecord, HandJoints, Sensor,
     ThumbJoints, SENSOR_COUNT, SENSOR_NAMES,
