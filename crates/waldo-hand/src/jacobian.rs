@@ -2,8 +2,10 @@
 //! a [`HandData`] that [`crate::kinematics`] filled (Pinocchio's `getJointJacobian`).
 //!
 //! A revolute joint's column of the tip's linear velocity is its axis crossed with the
-//! lever from the axis to the tip. The chain rule through the sensor model gives every
-//! profile parameter's column ([`tip_param_jacobian`]).
+//! lever from the axis to the tip; its column of the tip frame's angular velocity is the
+//! axis itself (both in the base frame, as Pinocchio's `LOCAL_WORLD_ALIGNED`). The chain
+//! rule through the sensor model gives every profile parameter's column
+//! ([`tip_param_jacobian`]).
 
 use nalgebra::{Matrix3x4, Matrix3x5, Vector3};
 
@@ -51,6 +53,34 @@ pub fn finger_joint_jacobian(_model: &HandModel, data: &HandData, f: Finger) -> 
         col(m(MPJ).column(2).into_owned(), MPJ),
         col(m(PIJ).column(2).into_owned(), PIJ),
         col(m(DIJ).column(2).into_owned(), DIJ),
+    ])
+}
+
+/// Angular velocity Jacobian of the thumb tip frame, columns TR, ABD, MCtwist, MPJ, IJ:
+/// the joint axes of A-12..A-16 in the base frame.
+pub fn thumb_angular_jacobian(_model: &HandModel, data: &HandData) -> ThumbJacobian {
+    use thumb_frame::*;
+    let m = |k: usize| data.thumb[k].rotation.matrix();
+    ThumbJacobian::from_columns(&[
+        m(TR).column(2).into_owned(),
+        m(ABD).column(2).into_owned(),
+        m(ABD).column(0).into_owned(),
+        m(MPJ).column(2).into_owned(),
+        m(IJ).column(2).into_owned(),
+    ])
+}
+
+/// Angular velocity Jacobian of a parallel fingertip frame, columns ABD, MPJ, PIJ, DIJ:
+/// the joint axes of A-31..A-34 in the base frame (the three flexion axes are parallel).
+pub fn finger_angular_jacobian(_model: &HandModel, data: &HandData, f: Finger) -> FingerJacobian {
+    use finger_frame::*;
+    let fr = &data.fingers[f.parallel_index().expect("a parallel finger")];
+    let m = |k: usize| fr[k].rotation.matrix();
+    FingerJacobian::from_columns(&[
+        m(ABD).column(1).into_owned(),
+        m(MPJ).column(2).into_owned(),
+        m(PIJ).column(2).into_owned(),
+        m(DIJ).column(2).into_owned(),
     ])
 }
 

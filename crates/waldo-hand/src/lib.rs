@@ -1,7 +1,7 @@
 //! # waldo-hand
 //!
 //! The kinematic model of the human hand for a 22-sensor CyberGlove (thesis Ch. 4.1, 4.3
-//! and Appendix A; the contract is `spec/hand-model.md`).
+//! and Appendix A; described in `docs/hand-model.md`).
 //!
 //! Laid out as Pinocchio is: an immutable model, the data of one evaluation, and the
 //! algorithms as free functions taking both.
@@ -16,10 +16,11 @@
 //! - [`data`]: [`HandData`], every frame of every digit for one pose, reused.
 //! - [`kinematics`]: forward kinematics, [`forward_kinematics`] and
 //!   [`forward_kinematics_record`] (A-2..A-10, A-21..A-29).
-//! - [`jacobian`]: the analytic joint and bone-length Jacobians of each tip
-//!   ([`thumb_joint_jacobian`], [`finger_joint_jacobian`], [`length_jacobian`]), and the
-//!   chain rule through the sensor model to every profile parameter
-//!   ([`tip_param_jacobian`]).
+//! - [`jacobian`]: the analytic Jacobians of each tip: of the tip point in the joints
+//!   ([`thumb_joint_jacobian`], [`finger_joint_jacobian`]) and in the bone lengths
+//!   ([`length_jacobian`]), of the tip frame's angular velocity
+//!   ([`thumb_angular_jacobian`], [`finger_angular_jacobian`]), and through the sensor
+//!   model to every profile parameter ([`tip_param_jacobian`]).
 //! - [`ik`]: inverse kinematics, [`finger_ik`] (Sec. 4.3) and [`thumb_ik`] (redundant,
 //!   resolved nearest a reference posture).
 //! - [`io`]: the files: profile JSON ([`HandProfile::read`], [`HandProfile::write`]) and
@@ -31,12 +32,30 @@
 //! of the palm, z toward the thumb side.
 //!
 //! ```
-//! use waldo_hand::{forward_kinematics, Finger, HandData, HandJoints, HandModel, HandProfile};
-//! let model = HandModel::new(HandProfile::default());
-//! let mut data = HandData::new();
+//! use waldo_hand::{
+//!     finger_angular_jacobian, finger_ik, finger_joint_jacobian, forward_kinematics, Finger, FingerJoints,
+//!     HandData, HandJoints, HandModel, HandProfile,
+//! };
+//! let model = HandModel::new(HandProfile::default()); // built once
+//! let mut data = HandData::new(); // reused from pose to pose
 //! forward_kinematics(&model, &mut data, &HandJoints::default());
 //! let tip = data.tip(Finger::Index);
 //! assert!((tip.x - (88.0 + 43.5 + 24.7 + 19.7)).abs() < 1e-12);
+//!
+//! // The straight index: MPJ moves the tip toward the palm (+y), about the base z axis.
+//! let jp = finger_joint_jacobian(&model, &data, Finger::Index);
+//! let jw = finger_angular_jacobian(&model, &data, Finger::Index);
+//! assert!((jp[(1, 1)] - (43.5 + 24.7 + 19.7)).abs() < 1e-12);
+//! assert_eq!(jw.column(1), nalgebra::Vector3::z());
+//!
+//! // And back: the posture (DIJ = 2/3 PIJ) that puts a flexed index's tip where it is.
+//! let mut joints = HandJoints::default();
+//! joints.fingers[0] = FingerJoints { abd: 0.1, mpj: 0.5, pij: 0.6, dij: 0.4 };
+//! forward_kinematics(&model, &mut data, &joints);
+//! let target = data.tip(Finger::Index);
+//! joints.fingers[0] = finger_ik(&model, Finger::Index, &target, 0.0).unwrap().joints;
+//! forward_kinematics(&model, &mut data, &joints);
+//! assert!((data.tip(Finger::Index) - target).norm() < 1e-9);
 //! ```
 
 pub mod data;
@@ -56,8 +75,8 @@ pub use finger::Finger;
 pub use ik::{finger_ik, thumb_ik, FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
 pub use io::{GloveCsvReader, GloveRecording, GloveRow, PROFILE_FORMAT};
 pub use jacobian::{
-    finger_joint_jacobian, length_jacobian, thumb_joint_jacobian, thumb_sensed_jacobian, tip_param_jacobian,
-    ParamColumns,
+    finger_angular_jacobian, finger_joint_jacobian, length_jacobian, thumb_angular_jacobian, thumb_joint_jacobian,
+    thumb_sensed_jacobian, tip_param_jacobian, ParamColumns,
 };
 pub use kinematics::{
     finger_forward_kinematics, finger_tip_frame, forward_kinematics, forward_kinematics_record, pair_distances,

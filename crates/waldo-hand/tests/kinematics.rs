@@ -1,12 +1,14 @@
 //! Forward kinematics, Jacobians and inverse kinematics against independent references:
-//! closed-form poses, central finite differences, and FK(IK(x)) = x.
+//! closed-form poses, central finite differences (of the tip point, and of the tip
+//! frame's rotation for the angular Jacobians), and FK(IK(x)) = x.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 use proptest::prelude::*;
 use waldo_hand::{
-    finger_ik, finger_joint_jacobian, forward_kinematics, forward_kinematics_record, length_jacobian, thumb_ik,
-    thumb_joint_jacobian, thumb_mctwist_of, tip_param_jacobian, Finger, FingerJoints, GloveRecord, HandData,
-    HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
+    finger_angular_jacobian, finger_ik, finger_joint_jacobian, forward_kinematics, forward_kinematics_record,
+    length_jacobian, thumb_angular_jacobian, thumb_ik, thumb_joint_jacobian, thumb_mctwist_of, tip_param_jacobian,
+    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions,
+    ThumbJoints, SENSOR_COUNT,
 };
 
 /// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
@@ -46,6 +48,13 @@ fn joints_from(u: &[f64]) -> HandJoints {
 fn assert_close(a: Vector3<f64>, b: Vector3<f64>, scale: f64, what: &str) {
     let d = (a - b).norm();
     assert!(d <= 1e-6 * scale.max(1.0), "{what}: analytic {a:?} vs finite difference {b:?} (|Δ| = {d:e})");
+}
+
+/// The angular velocity of a frame whose rotation is r, from central differences of it
+/// (rp at +h, rm at −h): the skew part of dR/dθ · Rᵀ.
+fn angular_velocity(rp: &Matrix3<f64>, rm: &Matrix3<f64>, r: &Matrix3<f64>, h: f64) -> Vector3<f64> {
+    let w = (rp - rm) / (2.0 * h) * r.transpose();
+    Vector3::new(w[(2, 1)] - w[(1, 2)], w[(0, 2)] - w[(2, 0)], w[(1, 0)] - w[(0, 1)]) * 0.5
 }
 
 #[test]
@@ -143,6 +152,52 @@ proptest! {
                 forward_kinematics(&HandModel::new(pm), &mut dm, &joints);
                 let fd = (dp.tip(f) - dm.tip(f)) / (2.0 * h);
                 assert_close(jl.column(c).into_owned(), fd, 1.0, &format!("{f} L{}", c + 1));
+            }
+        }
+    }
+
+    #[test]
+    fn angular_jacobians_equal_finite_differences(pu in unit_vec(69), ju in unit_vec(21)) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let joints = joints_from(&ju);
+        let mut d = HandData::new();
+        forward_kinematics(&m, &mut d, &joints);
+        let h = 1e-6;
+        let mut dp = HandData::new();
+        let mut dm = HandData::new();
+        let rot = |data: &HandData, f: Finger| *data.tip_frame(f).rotation.matrix();
+        // Thumb joints TR, ABD, MCtwist, MPJ, IJ.
+        let jw = thumb_angular_jacobian(&m, &d);
+        for c in 0..5 {
+            let mut a = joints.thumb.to_array();
+            let mut b = a;
+            a[c] += h;
+            b[c] -= h;
+            let (mut jp, mut jm) = (joints, joints);
+            jp.thumb = ThumbJoints::from_array(a);
+            jm.thumb = ThumbJoints::from_array(b);
+            forward_kinematics(&m, &mut dp, &jp);
+            forward_kinematics(&m, &mut dm, &jm);
+            let fd = angular_velocity(&rot(&dp, Finger::Thumb), &rot(&dm, Finger::Thumb), &rot(&d, Finger::Thumb), h);
+            assert_close(jw.column(c).into_owned(), fd, 1.0, &format!("thumb joint {c} (angular)"));
+        }
+        // Parallel finger joints ABD, MPJ, PIJ, DIJ.
+        for f in Finger::PARALLEL {
+            let k = f.parallel_index().unwrap();
+            let jw = finger_angular_jacobian(&m, &d, f);
+            for c in 0..4 {
+                let mut a = joints.fingers[k].to_array();
+                let mut b = a;
+                a[c] += h;
+                b[c] -= h;
+                let (mut jp, mut jm) = (joints, joints);
+                jp.fingers[k] = FingerJoints::from_array(a);
+                jm.fingers[k] = FingerJoints::from_array(b);
+                forward_kinematics(&m, &mut dp, &jp);
+                forward_kinematics(&m, &mut dm, &jm);
+                let fd = angular_velocity(&rot(&dp, f), &rot(&dm, f), &rot(&d, f), h);
+                assert_close(jw.column(c).into_owned(), fd, 1.0, &format!("{f} joint {c} (angular)"));
             }
         }
     }
