@@ -30,11 +30,11 @@ use waldo_hand::{
     ThumbIkOptions, ThumbJoints,
 };
 
-use crate::digit::{finger_joints, finger_q, kin, thumb_joints, thumb_q};
+use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
 use crate::error::GloveError;
 use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
 use crate::plan::Grasp;
-use crate::rolling::Rolling;
+use crate::rolling::{tip_motion, Rolling};
 use crate::simulated::{Motion, Posture};
 use crate::surface::{Placed, Surface};
 use waldo_scene::{Scene, Shape, Trajectory, TrajectoryRow};
@@ -506,7 +506,7 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
                 let held: Vec<Point3<f64>> = digits
                     .iter()
                     .filter(|d| !matches!(d.mode, Mode::Air { .. }))
-                    .map(|d| kin(model, d.finger, &d.q).tip)
+                    .map(|d| tip_motion(model, d.finger, &d.q).tip)
                     .collect();
                 let spin = match held[..] {
                     [a, b] => SpinFree::new(&scripted, t, h, &p0, &a, &b),

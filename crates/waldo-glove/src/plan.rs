@@ -16,8 +16,9 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, V
 use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
 
 use crate::demo::{hand_scale, ContactScript, Script, THUMB_RANGES};
-use crate::digit::{finger_q, kin, thumb_q};
+use crate::digit::{finger_q, thumb_q};
 use crate::grip::{squeeze, tan_psi, Chord};
+use crate::rolling::tip_motion;
 use crate::surface::Surface;
 
 /// One way of holding the object at the start of a demonstration.
@@ -66,7 +67,7 @@ fn margin(v: f64, (lo, hi): (f64, f64)) -> f64 {
 /// How close the contact is to the wanted site on the fingertip: the cosine between the
 /// contact direction (tip frame) and the site direction.
 fn site_alignment(model: &HandModel, f: Finger, q: &Vector4<f64>, normal: &Vector3<f64>, site: &Vector3<f64>) -> f64 {
-    let k = kin(model, f, q);
+    let k = tip_motion(model, f, q);
     -(k.rot.transpose() * normal).dot(&site.normalize())
 }
 

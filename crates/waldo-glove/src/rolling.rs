@@ -17,10 +17,13 @@
 //! classical Runge–Kutta at a fixed step, so halving the step shows convergence; the
 //! tracker's large-step approximation (Eq. 6-7..6-14) is a different computation.
 
-use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3, Vector4};
-use waldo_hand::{Finger, HandModel};
+use nalgebra::{Isometry3, Matrix3, Matrix3x4, Point3, UnitQuaternion, Vector3, Vector4};
+use waldo_hand::{
+    finger_angular_jacobian, finger_forward_kinematics, finger_joint_jacobian, thumb_angular_jacobian,
+    thumb_forward_kinematics, thumb_joint_jacobian, thumb_sensed_jacobian, Finger, HandData, HandModel,
+};
 
-use crate::digit::{kin, solve_rates};
+use crate::digit::{finger_joints, solve_rates, thumb_joints, DIJ_PER_PIJ};
 use crate::surface::{Placed, Surface};
 
 /// An object motion: pose (base frame) as a smooth function of time.
@@ -39,6 +42,53 @@ pub(crate) fn twist(pose: &PoseFn<'_>, t: f64) -> (Vector3<f64>, Vector3<f64>) {
 #[inline]
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// The tip of one digit at q and how it moves with q̇: the fingertip point, the tip
+/// frame's rotation, and the linear and angular Jacobians in q, the hand's Jacobians
+/// in the joints times ∂joints/∂q (the chain rule through the reduced coordinates).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TipMotion {
+    pub tip: Point3<f64>,
+    pub rot: Matrix3<f64>,
+    /// ∂tip/∂q (columns beyond the digit's q length are zero).
+    pub jp: Matrix3x4<f64>,
+    /// Angular velocity of the tip frame per unit q̇.
+    pub jw: Matrix3x4<f64>,
+}
+
+/// The tip of digit f at q and its Jacobians in q.
+pub(crate) fn tip_motion(model: &HandModel, f: Finger, q: &Vector4<f64>) -> TipMotion {
+    let mut data = HandData::new();
+    let (jp, jw) = match f.parallel_index() {
+        None => {
+            // MCtwist rides on TR and ABD (A-12..A-16 through the sensor model).
+            let (j, dtr, dabd) = thumb_joints(model, q);
+            thumb_forward_kinematics(model, &mut data, &j);
+            let jp = thumb_sensed_jacobian(&thumb_joint_jacobian(model, &data), dtr, dabd);
+            (jp, thumb_sensed_jacobian(&thumb_angular_jacobian(model, &data), dtr, dabd))
+        }
+        Some(_) => {
+            // DIJ = 2/3 PIJ (A-31..A-34). The flexion axes are one direction, so the
+            // angular column of PIJ and DIJ together is (1 + 2/3) times the PIJ axis.
+            finger_forward_kinematics(model, &mut data, f, &finger_joints(q));
+            let (j, w) = (finger_joint_jacobian(model, &data, f), finger_angular_jacobian(model, &data, f));
+            let jp = Matrix3x4::from_columns(&[
+                j.column(0).into_owned(),
+                j.column(1).into_owned(),
+                j.column(2) + j.column(3) * DIJ_PER_PIJ,
+                Vector3::zeros(),
+            ]);
+            let jw = Matrix3x4::from_columns(&[
+                w.column(0).into_owned(),
+                w.column(1).into_owned(),
+                w.column(2) * (1.0 + DIJ_PER_PIJ),
+                Vector3::zeros(),
+            ]);
+            (jp, jw)
+        }
+    };
+    TipMotion { tip: data.tip(f), rot: *data.tip_frame(f).rotation.matrix(), jp, jw }
 }
 
 /// Settings of the rolling integrator.
@@ -68,7 +118,7 @@ pub(crate) struct ContactPoint {
 impl Rolling<'_> {
     /// The contact of digit f at q against the object at `pose`.
     pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> Result<ContactPoint, String> {
-        let k = kin(self.model, f, q);
+        let k = tip_motion(self.model, f, q);
         let placed = Placed { surface: &self.surface, pose };
         let (n, d) =
             placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
@@ -88,7 +138,7 @@ impl Rolling<'_> {
         pose: &Isometry3<f64>,
         tw: &(Vector3<f64>, Vector3<f64>),
     ) -> Result<Vector4<f64>, String> {
-        let k = kin(self.model, f, q);
+        let k = tip_motion(self.model, f, q);
         let placed = Placed { surface: &self.surface, pose };
         let (n, d) =
             placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
@@ -149,7 +199,7 @@ mod tests {
         let model = HandModel::new(HandProfile::default());
         let f = Finger::Index;
         let q0 = finger_q(&finger_ik(&model, f, &Point3::new(120.0, 45.0, -5.0), 0.0).unwrap().joints);
-        let k0 = kin(&model, f, &q0);
+        let k0 = tip_motion(&model, f, &q0);
         // Put a sphere of radius 25 touching the tip's pad side.
         let pad = k0.rot.column(1).into_owned();
         let centre = k0.tip - pad * 33.0;
@@ -183,11 +233,43 @@ mod tests {
         };
         let (qa, so, st, gap) = run(1000);
         let (qb, _, _, _) = run(2000);
-        let (tip_a, tip_b) = (kin(&model, f, &qa).tip, kin(&model, f, &qb).tip);
+        let (tip_a, tip_b) = (tip_motion(&model, f, &qa).tip, tip_motion(&model, f, &qb).tip);
         assert!(gap < 1e-6, "gap {gap}");
         assert!(so > 2.0, "the contact should travel: {so}");
         assert!((so - st).abs() / so < 1e-3, "object {so} vs tip {st}");
         assert!((tip_a - tip_b).norm() < 1e-6, "step halving moved the tip {}", (tip_a - tip_b).norm());
         assert_eq!(q_len(f), 3);
+    }
+
+    fn fd_check(model: &HandModel, f: Finger, q: Vector4<f64>) {
+        let k = tip_motion(model, f, &q);
+        let h = 1e-6;
+        for i in 0..q_len(f) {
+            let mut qp = q;
+            qp[i] += h;
+            let mut qm = q;
+            qm[i] -= h;
+            let (kp, km) = (tip_motion(model, f, &qp), tip_motion(model, f, &qm));
+            let dp = (kp.tip - km.tip) / (2.0 * h);
+            assert!((dp - k.jp.column(i)).norm() < 1e-6, "{f} jp col {i}: {dp} vs {}", k.jp.column(i));
+            // Angular velocity from dR Rᵀ (skew part).
+            let dr = (kp.rot - km.rot) / (2.0 * h);
+            let w = dr * k.rot.transpose();
+            let w = Vector3::new(w[(2, 1)] - w[(1, 2)], w[(0, 2)] - w[(2, 0)], w[(1, 0)] - w[(0, 1)]) * 0.5;
+            assert!((w - k.jw.column(i)).norm() < 1e-6, "{f} jw col {i}: {w} vs {}", k.jw.column(i));
+        }
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let mut p = HandProfile::default();
+        p.thumb.cross.mctwist_tr = 0.3;
+        p.thumb.cross.mctwist_abd = -0.2;
+        p.thumb.cross.abd_tr = 0.1;
+        let model = HandModel::new(p);
+        fd_check(&model, Finger::Thumb, Vector4::new(0.7, 0.5, 0.3, 0.4));
+        for f in Finger::PARALLEL {
+            fd_check(&model, f, Vector4::new(0.1, 0.8, 0.9, 0.0));
+        }
     }
 }
