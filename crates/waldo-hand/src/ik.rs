@@ -221,7 +221,8 @@ pub struct ThumbIk {
 ///
 /// Each iteration is a damped least-squares step toward the target plus the
 /// reference pulled in through the null space of the tip Jacobian, so the result is
-/// the constrained minimiser of ‖q − q_ref‖ (locally). `data` is scratch space.
+/// the constrained minimiser of ‖q − q_ref‖ (locally). `data` is scratch space; its
+/// thumb frames and joints are left at the last posture tried (the answer, on success).
 pub fn thumb_ik(
     model: &HandModel,
     tip: &Point3<f64>,

@@ -6,6 +6,9 @@
 //! axis itself (both in the base frame, as Pinocchio's `LOCAL_WORLD_ALIGNED`). The chain
 //! rule through the sensor model gives every profile parameter's column
 //! ([`tip_param_jacobian`]).
+//!
+//! Every function takes the model and the data, as Pinocchio's do, though most columns
+//! need only the frames.
 
 use nalgebra::{Matrix3x4, Matrix3x5, Vector3};
 
