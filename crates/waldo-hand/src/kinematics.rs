@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Rotation3, Translation3};
 
 use crate::data::{Frame, HandData};
 use crate::finger::Finger;
+use crate::io::GloveRow;
 use crate::model::HandModel;
 use crate::profile::HandProfile;
 use crate::sensors::{joints_from_sensors, FingerJoints, GloveRecord, HandJoints, ThumbJoints};
@@ -115,7 +116,7 @@ fn finger_chain(model: &HandModel, f: Finger, frames: &mut [Frame; 5], j: &Finge
 /// The distance between the thumb's tip and its `pair` finger's tip (the closure of
 /// Eq. 4-2) of every row that names a pair, in file order, with the row's pair and its
 /// known separation: the figure of merit of calibration and of the rod test.
-pub fn pair_distances(profile: &HandProfile, rows: &[crate::GloveRow]) -> Vec<(Finger, f64, Option<f64>)> {
+pub fn pair_distances(profile: &HandProfile, rows: &[GloveRow]) -> Vec<(Finger, f64, Option<f64>)> {
     let model = HandModel::new(*profile);
     let mut data = HandData::new();
     rows.iter()
