@@ -33,8 +33,10 @@
 
 pub mod error;
 pub mod fit;
+mod iteration;
 pub mod qr;
 pub mod report;
+mod rows;
 pub mod select;
 pub mod separation;
 #[cfg(feature = "synth")]

@@ -59,14 +59,14 @@ pub fn separation_test(rows: &[GloveRow], profile: &HandProfile) -> Result<Separ
             pairs.push(pair);
         }
         let k = points.len();
-        let why = crate::fit::non_finite_closure(&model, &mut data, &r.record, pair).or_else(|| {
+        let why = crate::rows::non_finite_closure(&model, &mut data, &r.record, pair).or_else(|| {
             (!(data.tip(Finger::Thumb) - data.tip(pair)).norm().is_finite())
                 .then(|| format!("a thumb–{} separation too large to compute", pair.name()))
         });
         if let Some(why) = why {
             return Err(CalibError::NonFinite {
                 what: "hand",
-                detail: format!("gives {why} {}", crate::fit::row_place(r.line, k)),
+                detail: format!("gives {why} {}", crate::rows::row_place(r.line, k)),
             });
         }
         let computed = (data.tip(Finger::Thumb) - data.tip(pair)).norm();
