@@ -3,11 +3,11 @@
 //! For each row n the thumb tip should meet its pair's tip; the residual is
 //! Δd_n = d_T − d_f (Eq. 4-2, B-11), whose parameter Jacobian is Ĵ_T − Ĵ_f (B-14) over
 //! the free parameters. Every free parameter also has a potential-well row (Eq. 4-17,
-//! B-16, scaled per ERRATA): residual √N·((p_i − p0_i)/ρ_i)¹⁰ mm, so that each point
+//! B-16, scaled as docs/thesis-corrections.md derives): residual √N·((p_i − p0_i)/ρ_i)¹⁰ mm, so that each point
 //! feels ((p0_i − p_i)/ρ_i)¹⁰ mm of correction whatever N. Both are stacked (Eq. 4-18,
 //! 4-23, B-21) and minimised by Gauss–Newton steps with Marquardt's damping: the step
-//! solves (CᵀC + λW) Δp = −Cᵀe (ERRATA's Eq. 4-22), W_ii = (max over rows of
-//! ‖∂Δd/∂p_i‖)² (ERRATA's Eq. 4-19), by QR, never by an inverse. A step that does not
+//! solves (CᵀC + λW) Δp = −Cᵀe (Eq. 4-22 corrected), W_ii = (max over rows of
+//! ‖∂Δd/∂p_i‖)² (Eq. 4-19 corrected), by QR, never by an inverse. A step that does not
 //! lower the cost, or that moves a parameter by more than a fraction of its ρ in one go,
 //! is refused and λ raised (the adaptive step reduction of Sec. 4.2.1.3).
 
@@ -64,7 +64,7 @@ pub struct CalibOptions {
     /// that has not settled within them is reported as not converged
     /// ([`Stop::WellScaleUnsettled`]).
     ///
-    /// Off by default, so that the default held parameters and the well are the spec's
+    /// Off by default, so that the default held parameters and the well are those of docs/commands.md
     /// whatever the recording holds (`waldo calibrate --rods` sets it).
     pub rods_scale: bool,
 }
@@ -128,7 +128,7 @@ pub struct Calibration {
     pub report: Report,
 }
 
-/// Calibrate a profile to a recording's paired rows (spec §6 `waldo calibrate`).
+/// Calibrate a profile to a recording's paired rows (`waldo calibrate`, docs/commands.md).
 pub fn calibrate(rows: &[GloveRow], initial: &HandProfile, opts: &CalibOptions) -> Result<Calibration, CalibError> {
     calibrate_with_progress(rows, initial, opts, &mut |_| {})
 }

@@ -96,7 +96,7 @@ impl Fit {
     }
 
     /// Well residual and its derivative for free parameter i at value v (Eq. 4-17,
-    /// ERRATA): e = √N·u¹⁰, de/dp = √N·10·u⁹/ρ with u = (v − p0)/ρ.
+    /// docs/thesis-corrections.md): e = √N·u¹⁰, de/dp = √N·10·u⁹/ρ with u = (v − p0)/ρ.
     #[inline]
     pub(crate) fn well_row(&self, i: usize, v: f64) -> (f64, f64) {
         let u = (v - self.p0[i]) / self.rho[i];
@@ -149,7 +149,7 @@ impl Fit {
         (sum.is_finite() && jacobian_finite).then_some(sum)
     }
 
-    /// Update the Marquardt scale from the current Jacobian (ERRATA's Eq. 4-19, B-24):
+    /// Update the Marquardt scale from the current Jacobian (Eq. 4-19, B-24 as corrected in docs/thesis-corrections.md):
     /// w_i = max over rows of ‖∂Δd_n/∂p_i‖, kept as a running maximum (Moré).
     pub(crate) fn update_scale(&mut self) {
         let rows = self.samples.len();
@@ -482,7 +482,7 @@ impl Fit {
     ) -> Report {
         let rows = self.closures(fitted);
         let start_rows = self.closures(initial);
-        // The pinch rows' closure is the thumb–pair tip distance (spec §6); a rod row's
+        // The pinch rows' closure is the thumb–pair tip distance (docs/commands.md, `waldo calibrate`); a rod row's
         // error is its distance less the rod's length, reported apart.
         let rms = |rs: &[RowClosure], f: Option<Finger>, rods: bool| {
             let v: Vec<f64> = rs
@@ -583,7 +583,7 @@ mod tests {
 
     #[test]
     fn the_well_has_the_errata_scale() {
-        // ERRATA (Eq. 4-17, B-16): the corrective residual per point is ((p − p0)/ρ)¹⁰ mm.
+        // Eq. 4-17, B-16 as corrected (docs/thesis-corrections.md): the corrective residual per point is ((p − p0)/ρ)¹⁰ mm.
         let ids = vec![ParamId::thumb_length(2)];
         let p = HandProfile::default();
         let samples =

@@ -9,7 +9,7 @@
 //!   recording's paired rows. One pair (thumb–index) is the two-fingered calibration of
 //!   Sec. 4.2.1; several pairs are fitted simultaneously (Sec. 4.2.2.4, Eq. 4-23, B-21).
 //!   The fit is Gauss–Newton on the stacked closures Δd = d_T − d_f with a potential
-//!   well around p0 (Eq. 4-17, B-16), Marquardt scaling and damping (ERRATA's Eq. 4-19,
+//!   well around p0 (Eq. 4-17, B-16), Marquardt scaling and damping (Eq. 4-19,
 //!   4-22) and adaptive step reduction; [`CalibOptions`] chooses the method (offsets,
 //!   gains, full), the well centre and the fixed/free parameters ([`Selection`]).
 //!   With rods of known length among the rows (`rods_scale`), the hand's size is

@@ -1,6 +1,6 @@
 //! The least-squares kernels of the damped step, on buffers the fit reuses.
 //!
-//! The step of ERRATA's Eq. 4-21/4-22 minimises ‖J Δ + r‖² + ‖D_w Δ + r_w‖² + λ‖Δ‖²
+//! The step of Eq. 4-21/4-22 as corrected (docs/thesis-corrections.md) minimises ‖J Δ + r‖² + ‖D_w Δ + r_w‖² + λ‖Δ‖²
 //! (data rows, the diagonal potential-well rows, the damping rows; all in the scaled
 //! variables). Instead of forming (JᵀJ + ...)⁻¹ it factors the data block once per
 //! iteration, J = Q R (Householder, in place), and then, for each trial λ, eliminates

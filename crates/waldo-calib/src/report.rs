@@ -1,6 +1,6 @@
 //! What a calibration reports: the closure of every pair and row, how the fit went, and
 //! how far each parameter moved in units of its well radius ρ. Serialises to the JSON
-//! of spec §6 (`rms_mm`, `pairs`, `iterations`, `converged`, and more) and prints as text.
+//! of `waldo calibrate --json` (docs/commands.md: `rms_mm`, `pairs`, `iterations`, `converged`, and more) and prints as text.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -15,7 +15,7 @@ use crate::select::Method;
 /// 0.9¹⁰ ≈ 0.35 mm per point and rising steeply).
 pub const PRESSED_RHO: f64 = 0.9;
 
-/// Which calibration the pairs chose (spec §6).
+/// Which calibration the pairs chose (docs/commands.md, `waldo calibrate`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mode {
@@ -117,7 +117,7 @@ impl Stop {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
     /// RMS over the pinch rows of the thumb–pair tip distance under the fitted profile
-    /// (mm; spec §6).
+    /// (mm; docs/commands.md).
     pub rms_mm: f64,
     /// The same under the starting profile (mm).
     pub initial_rms_mm: f64,

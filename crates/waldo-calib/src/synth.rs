@@ -122,7 +122,7 @@ pub fn pinch_recording(truth: &HandProfile, pairs: &[Finger], opts: &SynthOption
 }
 
 /// The joints of a parallel finger, with DIJ = `ratio`·PIJ, whose tip is at `tip`, if
-/// they lie in a plausible range (abduction as Eq. 4-25 with the ERRATA sign, then the
+/// they lie in a plausible range (abduction as Eq. 4-25 with the corrected sign, then the
 /// planar three-link reach solved for PIJ by bisection, then MPJ, as Sec. 4.3).
 fn finger_ik_with_ratio(p: &HandProfile, f: Finger, tip: &Point3<f64>, ratio: f64) -> Option<FingerJoints> {
     let fp = p.finger(f);

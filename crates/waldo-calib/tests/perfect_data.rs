@@ -1,4 +1,4 @@
-//! The perfect-data test of Sec. 4.2.1.4 (ERRATA's first deciding test): data made from
+//! The perfect-data test of Sec. 4.2.1.4 (the first of the two tests that decide a doubt in docs/thesis-corrections.md): data made from
 //! a known profile with zero error calibrates back to that profile, from the defaults and
 //! from the truth itself, when the truth is the centre of the potential well; with the
 //! well left at the defaults the closure still vanishes.

@@ -23,7 +23,7 @@ fn rods_give_the_calibrated_hand_the_wearers_size() {
     rows.extend(sep.rows.iter().copied());
     let with_rods =
         calibrate(&rows, &HandProfile::default(), &CalibOptions { rods_scale: true, ..Default::default() }).unwrap();
-    // Without the option the default held length stays held, rods or not (spec §6).
+    // Without the option the default held length stays held, rods or not (docs/commands.md).
     let held = calibrate(&rows, &HandProfile::default(), &CalibOptions::default()).unwrap();
     assert_eq!(held.profile.param(index_l1), 88.0);
     assert!(held.report.fixed.iter().any(|f| f == "index.lengths[0]"), "{:?}", held.report.fixed);

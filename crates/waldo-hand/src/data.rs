@@ -2,7 +2,7 @@
 //! from pose to pose, so the per-record path allocates nothing.
 //!
 //! Frames are `IsometryMatrix3` (a rotation matrix and a translation): `data.thumb[k]`
-//! maps a point in frame k of the thumb chain into the base frame (the seed's ⁰D).
+//! maps a point in frame k of the thumb chain into the base frame (the thesis's ⁰D).
 
 use nalgebra::{IsometryMatrix3, Point3};
 

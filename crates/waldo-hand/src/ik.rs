@@ -1,13 +1,13 @@
 //! Inverse kinematics (Sec. 4.3): the joint angles that put a fingertip at a given point.
 //!
 //! Parallel fingers: the abduction from the plane of the flexion joints (Eq. 4-25, with
-//! the ERRATA sign), then, with DIJ = 2/3 PIJ (Eq. 4-24), the planar three-link reach
+//! the corrected sign of docs/thesis-corrections.md), then, with DIJ = 2/3 PIJ (Eq. 4-24), the planar three-link reach
 //! as a one-variable equation in γ = PIJ/3 (Eq. 4-31), solved by a bracketed Newton
 //! iteration on the range where the reach shrinks monotonically (the smallest
-//! non-negative root, which the seed's tenth-order polynomial also selects); then MPJ.
+//! non-negative root, which the thesis's tenth-order polynomial also selects); then MPJ.
 //!
 //! Thumb: four sensed degrees of freedom (TR, ABD, MPJ, IJ; MCtwist follows from the
-//! sensors) for a three-dimensional tip, so a one-dimensional redundancy, which the seed
+//! sensors) for a three-dimensional tip, so a one-dimensional redundancy, which the thesis
 //! does not resolve. waldo resolves it by staying nearest a reference posture (the
 //! virtual hand's last one): Gauss–Newton steps for the tip, with the reference's pull
 //! along the one null direction driven to zero by secant steps. The result is a local
@@ -33,7 +33,7 @@ pub enum IkError {
     NotFinite { finger: Finger },
 }
 
-/// Biological joint ranges of a parallel finger (rad). The seed gives none; these are
+/// Biological joint ranges of a parallel finger (rad). The thesis gives none; these are
 /// typical active ranges (the model itself accepts any angle).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FingerLimits {
@@ -105,9 +105,9 @@ pub fn finger_ik(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64)
         return Err(IkError::NotFinite { finger: f });
     }
     let p = model.profile().finger(f);
-    let [_, l1, l2, l3] = p.lengths; // the three phalanges (ERRATA: the seed's L1..L3)
+    let [_, l1, l2, l3] = p.lengths; // the three phalanges (the thesis's L1..L3 of Sec. 4.3)
     let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
-    // Eq. 4-25 (ERRATA sign): a positive abduction turns the finger toward −z.
+    // Eq. 4-25 (corrected sign): a positive abduction turns the finger toward −z.
     let h = d.x.hypot(d.z);
     let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
     let abd = if degenerate {
@@ -143,7 +143,7 @@ pub fn finger_ik(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64)
     }
     let g = solve_gamma(l1, l2, l3, r2, gmax);
     let (pij, dij) = (3.0 * g, 2.0 * g); // Eq. 4-34
-                                         // Eq. 4-36 (ERRATA): MPJ = α minus the angle between the first phalanx and r,
+                                         // Eq. 4-36 (corrected): MPJ = α minus the angle between the first phalanx and r,
                                          // taken here as the argument of the planar chain so that no acos loses precision.
     let cx = l1 + l2 * pij.cos() + l3 * (pij + dij).cos();
     let cy = l2 * pij.sin() + l3 * (pij + dij).sin();

@@ -51,7 +51,7 @@ pub(crate) fn reach_sq_dg(l1: f64, l2: f64, l3: f64, g: f64) -> f64 {
 
 /// The first γ > 0 at which the reach of Eq. 4-31 stops decreasing (capped at π/3,
 /// i.e. PIJ = 180°). On [0, γ_max] the reach is strictly decreasing, so each reachable
-/// distance has exactly one γ there: the seed's "minimum, positive real root".
+/// distance has exactly one γ there: the thesis's "minimum, positive real root".
 fn first_reach_minimum(l1: f64, l2: f64, l3: f64) -> f64 {
     let cap = std::f64::consts::FRAC_PI_3;
     let n = 600;

@@ -2,7 +2,7 @@
 //!
 //! A profile holds, per digit, the angular offsets θ, the sensor gains g, the bone
 //! lengths L1..L4, the thumb's four cross gains and the z offset of each parallel finger's
-//! knuckle (spec `hand-model.md` §5; the defaults are Appendix B, B-7..B-10). Its file,
+//! knuckle (docs/formats.md, hand profile; the defaults are Appendix B, B-7..B-10). Its file,
 //! `waldo-hand/1` JSON, is read and written by [`crate::io::profile_json`].
 //!
 //! Besides the named fields, a profile can be seen as one flat parameter vector `p`
@@ -101,8 +101,8 @@ pub struct HandProfile {
 }
 
 impl Default for HandProfile {
-    /// The seed's Appendix B defaults (B-7..B-10); `base_z` and the little finger are
-    /// the spec's.
+    /// The thesis's Appendix B defaults (B-7..B-10); `base_z` and the little finger are
+    /// waldo's (docs/formats.md).
     fn default() -> Self {
         let parallel = |lengths: [f64; 4], base_z: f64| FingerParams {
             lengths,
@@ -159,7 +159,7 @@ impl HandProfile {
                 return Err(profile_err(id.field(), format!("must be a finite number, got {v}")));
             }
             // A zero length (a bone the hand lacks, or -0.0) is allowed: only negative
-            // lengths are refused (spec §5).
+            // lengths are refused (docs/formats.md).
             if id.kind() == ParamKind::Length && v < 0.0 {
                 return Err(profile_err(id.field(), format!("a length cannot be negative, got {v}")));
             }
@@ -336,8 +336,8 @@ impl ParamId {
         self == ParamId::base_z(Finger::Index)
     }
 
-    /// The acceptable deviation radius ρ of the calibration's potential well (spec §5,
-    /// B-17..B-20 without the seed's duplicated entries). The pinky, which the seed
+    /// The acceptable deviation radius ρ of the calibration's potential well (docs/hand-model.md,
+    /// B-17..B-20 without the thesis's duplicated entries). The pinky, which the thesis
     /// does not calibrate, takes the ring's radii.
     pub fn rho(self) -> f64 {
         if self.0 < THUMB_COUNT {

@@ -1,11 +1,11 @@
 //! The 22-sensor CyberGlove record and the sensor → joint model (Eq. 4-10, 4-12, B-3;
-//! spec `hand-model.md` §3, §4).
+//! docs/hand-model.md and docs/formats.md).
 
 use serde::{Deserialize, Serialize};
 
 use crate::profile::HandProfile;
 
-/// The 22 CyberGlove sensors, in the order of the spec's §4.
+/// The 22 CyberGlove sensors, in the glove CSV's order (docs/formats.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(usize)]
 pub enum Sensor {
@@ -182,7 +182,7 @@ impl HandJoints {
 
 const RING: usize = 2;
 
-/// The sensor → joint model of spec §3 (Eq. 4-10, 4-12 and B-3 as corrected in ERRATA):
+/// The sensor → joint model (Eq. 4-10, 4-12 and B-3 as corrected in docs/thesis-corrections.md):
 /// the thumb's cross gains, the unsensed MCtwist, and the abduction chain from the ring.
 pub fn joints_from_sensors(p: &HandProfile, s: &GloveRecord) -> HandJoints {
     use Sensor::*;

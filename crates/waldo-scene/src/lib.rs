@@ -2,7 +2,7 @@
 //!
 //! The virtual object of thesis Ch. 6 and its files, shared by the simulated glove
 //! wearer (which makes demonstrations with ground truth) and the tracker (which infers
-//! the object motion from them). The contract is `spec/scene-and-trajectory.md`.
+//! the object motion from them). The files are described in docs/formats.md.
 //!
 //! - [`Surface`]: an object surface in its own frame — signed distance, closest point,
 //!   outward normal and principal curvatures with directions — implemented by

@@ -1,5 +1,5 @@
 //! The scene: one virtual object, its initial pose and the contact parameters
-//! (`waldo-scene/1` JSON, spec `scene-and-trajectory.md`).
+//! (`waldo-scene/1` JSON, docs/formats.md).
 //!
 //! ```json
 //! {

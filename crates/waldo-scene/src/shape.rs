@@ -155,7 +155,7 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// The spec's name of the shape (`object.shape`).
+    /// The shape's name in a scene file (`object.shape`).
     pub fn name(&self) -> &'static str {
         match self {
             Shape::Sphere(_) => "sphere",

@@ -1,4 +1,4 @@
-//! Object trajectories (spec `scene-and-trajectory.md`): a CSV file with the header
+//! Object trajectories (docs/formats.md): a CSV file with the header
 //!
 //! ```text
 //! t,x,y,z,qw,qx,qy,qz,contact_thumb,contact_index,contact_middle,contact_ring,contact_pinky
@@ -21,7 +21,7 @@ use waldo_io::CsvProblem;
 use crate::error::SceneError;
 use crate::quaternion::unit_quaternion;
 
-/// The spec's column names, in order.
+/// The trajectory CSV's column names, in order.
 pub const TRAJECTORY_COLUMNS: [&str; 13] = [
     "t",
     "x",
@@ -118,7 +118,7 @@ impl Trajectory {
         Ok(Trajectory { rows })
     }
 
-    /// The trajectory as CSV text (the spec's columns only).
+    /// The trajectory as CSV text (the trajectory's own columns only).
     pub fn to_csv_string(&self) -> String {
         let mut s = String::with_capacity(128 + self.rows.len() * 160);
         s.push_str(&TRAJECTORY_COLUMNS.join(","));

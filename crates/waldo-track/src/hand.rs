@@ -3,7 +3,7 @@
 //!
 //! Its fingers are cylispheres — capsules of radius r over the bones between the joint
 //! frames — of which only the fingertip's spherical cap (radius r about the fingertip
-//! point) touches the object (`scene-and-trajectory.md`); the other capsules are for
+//! point) touches the object (docs/formats.md, scene); the other capsules are for
 //! display. Its posture comes from the inverse kinematics of Sec. 4.3 for the virtual
 //! fingertip point: unique for the index..pinky (DIJ = 2/3 PIJ), and for the redundant
 //! thumb the posture nearest a reference (the previous virtual posture).

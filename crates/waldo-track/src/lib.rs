@@ -48,7 +48,7 @@
 //! Units mm, rad, s; poses are `Isometry3<f64>` from the object frame into the hand's
 //! base frame.
 //!
-//! ## Choices where the thesis and the spec are silent
+//! ## Choices where the thesis is silent
 //!
 //! - The pose solve is the closed-form minimum of the spring energy (Kabsch), the same
 //!   zero-force, zero-moment fixed point as the thesis's iteration (tested against it);

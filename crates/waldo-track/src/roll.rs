@@ -4,7 +4,7 @@
 //! A finger in contact touches the object with the spherical cap (radius r) of its
 //! virtual fingertip. When the object moves, the contact must move on both surfaces by
 //! the same path — same length, same world direction (Eq. 6-11, and Eq. 6-12 read as
-//! the ERRATA says: the contact frame transform of Eq. 6-6 is a proper rotation) —
+//! as docs/thesis-corrections.md derives: the contact frame transform of Eq. 6-6 is a proper rotation) —
 //! while the fingertip's orientation is not free: it is the one the finger's inverse
 //! kinematics gives for the fingertip's position (Sec. 4.3; "for a given finger tip
 //! position there is a single finger tip orientation").
@@ -23,7 +23,7 @@
 //!   at the original contact (its arc on the object is the offset arc scaled by
 //!   1/(1 + rκ) along each principal direction; the "direct path" assumption of the
 //!   thesis: a normal section of the original contact's local curvature);
-//! - the fingertip path y: the great-circle arc (Eq. 6-9 with the ERRATA: the arc to a
+//! - the fingertip path y: the great-circle arc (Eq. 6-9 corrected: the arc to a
 //!   point at depth c[z] is r·acos(1 − |c[z]|/r), i.e. r times the angle) from the
 //!   original fingertip contact to the new one (Eq. 6-7, 6-8), in its direction
 //!   (Eq. 6-10), carried into the object frame by the fingertip's orientation before
@@ -240,7 +240,7 @@ where
         // Eq. 6-7, 6-8: the new contact in the fingertip frame, carried into the object
         // frame by the fingertip's orientation before the move.
         let v = -(reference.tip_rot * (tip_rot.transpose() * sp.normal));
-        // Eq. 6-9 (ERRATA), 6-10: arc length and direction on the fingertip sphere.
+        // Eq. 6-9 (corrected), 6-10: arc length and direction on the fingertip sphere.
         let cross = v0.cross(&v);
         let angle = cross.norm().atan2(v0.dot(&v));
         let tangent = v - v0 * v0.dot(&v);

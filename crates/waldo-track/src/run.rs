@@ -1,5 +1,5 @@
 //! A whole glove recording through the tracker: the `waldo track` command's library
-//! side (spec `scene-and-trajectory.md`).
+//! side (docs/formats.md).
 //!
 //! One trajectory row per glove record, in file order: row k is the state after the
 //! k-th record (`t` the record's time, or k/100 s when the recording has none). The
@@ -38,7 +38,7 @@ pub struct RunError {
     pub error: TrackError,
 }
 
-/// The time of the k-th row: its own, or k / 100 s when the recording has none (spec).
+/// The time of the k-th row: its own, or k / 100 s when the recording has none (docs/formats.md).
 fn record_time(row: &GloveRow, k: usize) -> f64 {
     row.t.unwrap_or(k as f64 / 100.0)
 }

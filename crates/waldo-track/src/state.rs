@@ -103,7 +103,7 @@ pub struct TrackState {
     pub commanded: [Point3<f64>; 5],
     /// The commanded fingertip points of the record itself, unfiltered (the same as
     /// `commanded` with the filter off): contact is acquired and released on these
-    /// (Step B, the spec's "commanded fingertip point"), so the filter's lag never
+    /// (Step B, the scene's "commanded fingertip point", docs/formats.md), so the filter's lag never
     /// delays a touch or a let-go; the springs use the filtered `commanded`.
     pub measured: [Point3<f64>; 5],
     /// The virtual hand: its posture and fingertip points (base frame).

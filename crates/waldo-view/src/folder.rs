@@ -178,7 +178,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
             let mut data = HandData::new();
             for (k, row) in rec.rows.iter().enumerate() {
                 forward_kinematics_record(&model, &mut data, &row.record);
-                // The trajectory spec's clock when the recording has none: row / 100.
+                // The trajectory's clock when the recording has none: row / 100 (docs/formats.md).
                 let t = row.t.unwrap_or(k as f64 / 100.0);
                 session.frames.push(Frame::new(t).with_commanded(&data));
             }

@@ -76,7 +76,7 @@
 //! hand). The server adds `first`, `total` and `done` to what it sends.
 //!
 //! **Layer files.** A command that knows more than the folder's standard files (the
-//! tracker's virtual hand and contact forces, issue 5; the robot's execution, issue 6)
+//! tracker's virtual hand and contact forces, the robot's contacts)
 //! writes a `waldo-session/1` file `demo_NAME_session.json` (or `session.json`) beside
 //! them: frame k of the layer is laid over frame k of the assembled session, each
 //! non-empty field replacing the assembled one ([`Session::overlay`]).

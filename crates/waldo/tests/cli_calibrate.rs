@@ -1,4 +1,4 @@
-//! `waldo calibrate` and `waldo separation` through the built binary (spec §6).
+//! `waldo calibrate` and `waldo separation` through the built binary (docs/commands.md).
 
 use std::path::Path;
 use std::process::{Command, Output};

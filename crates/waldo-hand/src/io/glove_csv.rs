@@ -1,4 +1,4 @@
-//! Glove CSV files (spec `hand-model.md` §4): a header naming the 22 sensor columns in
+//! Glove CSV files (docs/formats.md): a header naming the 22 sensor columns in
 //! any order, optional `t`, `pair` and `separation_mm`, other columns ignored.
 //!
 //! Reading is all-or-nothing: the first problem is returned as an error naming the
@@ -112,7 +112,7 @@ impl GloveRecording {
     }
 }
 
-/// A glove CSV file read row by row (spec §4), the reader behind
+/// A glove CSV file read row by row (docs/formats.md), the reader behind
 /// [`GloveRecording::from_reader`] and the glove crate's file replay.
 ///
 /// The header is checked by [`GloveCsvReader::new`]; each [`GloveCsvReader::next_row`]

@@ -1,4 +1,4 @@
-//! The profile file, `waldo-hand/1` JSON (spec `hand-model.md` §5): reading with
+//! The profile file, `waldo-hand/1` JSON (docs/formats.md): reading with
 //! defaults for what is missing and errors that name the field, and writing every field,
 //! atomically.
 

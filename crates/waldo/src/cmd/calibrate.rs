@@ -1,4 +1,4 @@
-//! `waldo calibrate` (spec §6: fit a profile to a calibration recording, Sec. 4.2) and
+//! `waldo calibrate` (docs/commands.md: fit a profile to a calibration recording, Sec. 4.2) and
 //! `waldo separation` (the rod test of Figure 4-2). The maths is in `waldo-calib`.
 //!
 //! A fit that stops at the iteration limit still lowered the closure: its profile is

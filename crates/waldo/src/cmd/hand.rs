@@ -22,7 +22,7 @@ pub fn load_profile(path: Option<&Path>) -> Result<HandProfile> {
 
 #[derive(Args)]
 pub struct TipsArgs {
-    /// Glove recording (CSV, spec hand-model.md §4).
+    /// Glove recording (glove CSV, docs/formats.md).
     pub recording: PathBuf,
     /// Hand profile (default: the defaults).
     #[arg(long)]

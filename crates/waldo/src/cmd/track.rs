@@ -1,4 +1,4 @@
-//! `waldo track` (spec `scene-and-trajectory.md`): the object motion a glove recording
+//! `waldo track` (docs/commands.md): the object motion a glove recording
 //! intends, by the integrated algorithm of Sec. 6.3.5. The maths is in `waldo-track`.
 //!
 //! With `--json` stdout carries one document:
@@ -40,7 +40,7 @@ pub enum OffsetsArg {
 
 #[derive(Args)]
 pub struct TrackArgs {
-    /// Glove recording (CSV, spec hand-model.md §4).
+    /// Glove recording (glove CSV, docs/formats.md).
     pub recording: PathBuf,
     /// The virtual object (waldo-scene/1 JSON).
     #[arg(long)]
