@@ -29,9 +29,10 @@ use crate::planner::Pose2;
 use crate::program::Program;
 
 /// The outcome of running a program.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Execution {
-    /// The object's pose in the robot's plane per sample (up to a drop).
+    /// The object's pose in the robot's plane per sample (up to a drop); in a file,
+    /// `[x, y, θ]` (mm, rad).
     pub poses: Vec<Pose2>,
     /// Time of the drop, if the grasp was lost.
     pub dropped_at: Option<f64>,

@@ -109,12 +109,25 @@ impl Default for PlanOptions {
     }
 }
 
-/// An object pose in the robot's plane.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// An object pose in the robot's plane; in a file, `[x, y, θ]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(from = "[f64; 3]", into = "[f64; 3]")]
 pub struct Pose2 {
     pub x: f64,
     pub y: f64,
     pub theta: f64,
+}
+
+impl From<[f64; 3]> for Pose2 {
+    fn from([x, y, theta]: [f64; 3]) -> Self {
+        Pose2 { x, y, theta }
+    }
+}
+
+impl From<Pose2> for [f64; 3] {
+    fn from(p: Pose2) -> Self {
+        [p.x, p.y, p.theta]
+    }
 }
 
 impl Pose2 {

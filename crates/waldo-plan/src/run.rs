@@ -13,7 +13,7 @@ use waldo_io::FileError;
 use waldo_robot::RobotModel;
 use waldo_scene::TrajectoryErrors;
 
-use crate::execute::{execute, planar_errors, ExecuteError};
+use crate::execute::{execute, planar_errors, ExecuteError, Execution};
 use crate::planner::Pose2;
 use crate::program::Program;
 
@@ -44,7 +44,8 @@ impl From<TrajectoryErrors> for PlanarErrors {
     }
 }
 
-/// The record of one simulated run of a program (`waldo-execution/1`).
+/// The record of one simulated run of a program (`waldo-execution/1`): the run itself
+/// ([`Execution`], its fields at the top level of the file) and how it compares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExecutionRecord {
     pub format: String,
@@ -52,19 +53,8 @@ pub struct ExecutionRecord {
     pub robot: String,
     /// The object's radius (mm).
     pub object_radius: f64,
-    /// The object's pose [x, y, θ] in the robot's plane per program sample, up to a drop
-    /// (mm, rad).
-    pub poses: Vec<[f64; 3]>,
-    /// Time of the drop (s), when the grasp was lost.
-    pub dropped_at: Option<f64>,
-    /// Steps in which a fingertip slid, and the first one's time (s).
-    pub slides: u64,
-    pub first_slide_t: Option<f64>,
-    /// Largest distance of the object's centre from the robot's plane (mm), tilt of its
-    /// plane normal (rad) and fingertip force (N).
-    pub max_out_of_plane_mm: f64,
-    pub max_tilt_rad: f64,
-    pub max_force_n: f64,
+    #[serde(flatten)]
+    pub run: Execution,
     /// The object's motion against the plan and against the demonstration.
     pub against_plan: PlanarErrors,
     pub against_demonstration: PlanarErrors,
@@ -83,22 +73,16 @@ pub fn run_program(program: &Program, robot: &RobotModel) -> Result<ExecutionRec
         format: EXECUTION_FORMAT.into(),
         robot: robot.name.clone(),
         object_radius: obj.radius,
-        poses: run.poses.iter().map(|p| [p.x, p.y, p.theta]).collect(),
-        dropped_at: run.dropped_at,
-        slides: run.slides,
-        first_slide_t: run.first_slide_t,
-        max_out_of_plane_mm: run.max_out_of_plane_mm,
-        max_tilt_rad: run.max_tilt_rad,
-        max_force_n: run.max_force_n,
         against_plan: planar_errors(&run.poses, &planned).into(),
         against_demonstration: planar_errors(&run.poses, &demonstrated).into(),
+        run,
     })
 }
 
 impl ExecutionRecord {
     /// The object's pose at program sample `i`, when the run got that far.
     pub fn pose(&self, i: usize) -> Option<Pose2> {
-        self.poses.get(i).map(|p| Pose2 { x: p[0], y: p[1], theta: p[2] })
+        self.run.poses.get(i).copied()
     }
 
     /// Read an execution file: its format checked, every number finite.
@@ -111,15 +95,16 @@ impl ExecutionRecord {
         if !(r.object_radius.is_finite() && r.object_radius > 0.0) {
             return Err(field("object_radius".into(), "must be a positive number"));
         }
-        if let Some(i) = r.poses.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        let e = &r.run;
+        if let Some(i) = e.poses.iter().position(|p| ![p.x, p.y, p.theta].iter().all(|v| v.is_finite())) {
             return Err(field(format!("poses[{i}]"), "not a finite number"));
         }
         let figures = [
-            ("max_out_of_plane_mm", r.max_out_of_plane_mm),
-            ("max_tilt_rad", r.max_tilt_rad),
-            ("max_force_n", r.max_force_n),
-            ("dropped_at", r.dropped_at.unwrap_or(0.0)),
-            ("first_slide_t", r.first_slide_t.unwrap_or(0.0)),
+            ("max_out_of_plane_mm", e.max_out_of_plane_mm),
+            ("max_tilt_rad", e.max_tilt_rad),
+            ("max_force_n", e.max_force_n),
+            ("dropped_at", e.dropped_at.unwrap_or(0.0)),
+            ("first_slide_t", e.first_slide_t.unwrap_or(0.0)),
         ];
         if let Some((name, _)) = figures.iter().find(|(_, v)| !v.is_finite()) {
             return Err(field((*name).into(), "not a finite number"));
@@ -145,13 +130,15 @@ mod tests {
             format: EXECUTION_FORMAT.into(),
             robot: "dexter".into(),
             object_radius: 25.0,
-            poses: vec![[0.0, 150.0, 0.0], [0.5, 150.0, 0.1]],
-            dropped_at: None,
-            slides: 0,
-            first_slide_t: None,
-            max_out_of_plane_mm: 0.0,
-            max_tilt_rad: 0.0,
-            max_force_n: 1.0,
+            run: Execution {
+                poses: vec![[0.0, 150.0, 0.0].into(), [0.5, 150.0, 0.1].into()],
+                dropped_at: None,
+                slides: 0,
+                first_slide_t: None,
+                max_out_of_plane_mm: 0.0,
+                max_tilt_rad: 0.0,
+                max_force_n: 1.0,
+            },
             against_plan: e,
             against_demonstration: e,
         }

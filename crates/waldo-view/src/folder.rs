@@ -355,12 +355,12 @@ pub fn read_execution(
         return Ok(None);
     }
     let run = ExecutionRecord::read(&path)?;
-    if run.robot != robot.name || run.poses.len() > program.samples.len() {
+    if run.robot != robot.name || run.run.poses.len() > program.samples.len() {
         notes.push(format!(
             "{} is a run of another program ({} on {} samples, the program has {} on {}); not shown",
             file_name(&path),
             run.robot,
-            run.poses.len(),
+            run.run.poses.len(),
             robot.name,
             program.samples.len()
         ));
@@ -388,7 +388,7 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
     session.header.sources.push(format!("robot: {} ({})", file_name(pp), robot.name));
     if let Some((path, run)) = &run {
         session.header.sources.push(format!("robot's object: the program's simulated run ({})", file_name(path)));
-        if let Some(t) = run.dropped_at {
+        if let Some(t) = run.run.dropped_at {
             notes.push(format!("in the simulated run the robot drops the object at t = {t:.2} s"));
         }
     }

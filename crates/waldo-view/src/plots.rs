@@ -175,7 +175,9 @@ fn robot_plot(robot: &RobotModel, program: &Program, run: Option<&ExecutionRecor
                 unit: unit.to_string(),
                 demonstrated: series(&obj.demonstrated),
                 planned: series(&obj.planned),
-                executed: run.map(|r| t.iter().zip(&r.poses).map(|(t, p)| (*t, p[a])).collect()).unwrap_or_default(),
+                executed: run
+                    .map(|r| t.iter().zip(&r.run.poses).map(|(t, p)| (*t, <[f64; 3]>::from(*p)[a])).collect())
+                    .unwrap_or_default(),
             });
         }
     }

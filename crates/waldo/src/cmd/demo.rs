@@ -234,9 +234,9 @@ pub fn run_demo(
         plan_out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
         robot_rms_mm: exec.against_demonstration.rms_mm,
         robot_rms_rad: exec.against_demonstration.rms_rad,
-        robot_dropped_at: exec.dropped_at,
-        robot_slides: exec.slides,
-        robot_max_force_n: exec.max_force_n,
+        robot_dropped_at: exec.run.dropped_at,
+        robot_slides: exec.run.slides,
+        robot_max_force_n: exec.run.max_force_n,
         seconds: st.times.clone(),
         plots: plots.iter().map(|p| p.display().to_string()).collect(),
     };

@@ -172,10 +172,10 @@ pub struct ExecuteArgs {
 pub fn run_execute(a: ExecuteArgs) -> Result<()> {
     let robot = load_robot(&a.robot)?;
     let prog = Program::read(&a.program, &robot)?;
-    let run = run_program(&prog, &robot).with_context(|| a.program.display().to_string())?;
+    let record = run_program(&prog, &robot).with_context(|| a.program.display().to_string())?;
     let out = a.out.clone().unwrap_or_else(|| waldo_io::layout::execution_beside(&a.program));
-    run.write(&out)?;
-    let (vs_plan, vs_demo) = (&run.against_plan, &run.against_demonstration);
+    record.write(&out)?;
+    let (run, vs_plan, vs_demo) = (&record.run, &record.against_plan, &record.against_demonstration);
     if a.json {
         return print_json(&json!({
             "samples": run.poses.len(),
