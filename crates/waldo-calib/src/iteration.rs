@@ -176,6 +176,19 @@ impl Fit {
             return Err(self.non_finite_error(&x0, "starting"));
         };
         let mut cost = data_cost + self.well_cost(&self.x);
+        if !cost.is_finite() {
+            // The well's residual ((p − p0)/ρ)¹⁰ overflows: name the parameter farthest out.
+            let (i, u) = (0..n)
+                .map(|i| (i, ((x0[i] - self.p0[i]) / self.rho[i]).abs()))
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            return Err(CalibError::NonFinite {
+                what: "well-centre",
+                detail: format!(
+                    "is {u:.1e} ρ from the starting profile in `{}`, where the potential well's residual overflows",
+                    self.ids[i].field()
+                ),
+            });
+        }
         let start_cost = cost;
         let mut scratch = DampedScratch::new(n);
         let mut step = DVector::zeros(n);
@@ -321,7 +334,10 @@ impl Fit {
     pub(crate) fn check_rank(&self, threshold: f64) -> Result<f64, CalibError> {
         let n = self.ids.len();
         let r = self.jac.view((0, 0), (n, n)).upper_triangle();
-        let svd = r.svd(false, true);
+        // Bounded: a Jacobian of extreme values must not stall the iterative SVD.
+        let Some(svd) = nalgebra::SVD::try_new(r, false, true, f64::EPSILON, 1000) else {
+            return Err(CalibError::Degenerate { ratio: 0.0, weakest: "(the SVD did not converge)".into(), zero_length: None });
+        };
         let (mut lo, mut hi, mut k_lo) = (f64::INFINITY, 0.0f64, 0);
         for (k, s) in svd.singular_values.iter().enumerate() {
             if *s < lo {

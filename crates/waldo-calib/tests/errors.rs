@@ -97,37 +97,31 @@ fn the_iteration_limit_is_not_an_error() {
 }
 
 #[test]
-fn overflowing_closures_name_what_and_the_rows_line() {
-    // Finite tips whose closure cannot be squared: the message names the closure and a
-    // real line of the recording, never line 0.
+fn a_hand_too_large_to_compute_is_refused_naming_its_field() {
+    // A bone of 1e200 mm would square to infinity in the closures: the profile is refused
+    // at the boundary, as the starting profile of a fit and as the hand of a rod test,
+    // with the field named and on one line.
     let mut big = HandProfile::default();
     big.index.lengths[1] = 1e200;
     let rows = index_rows(40);
     let e = calibrate(&rows, &big, &CalibOptions::default()).expect_err("the fit must fail");
     let msg = e.to_string();
-    assert!(matches!(e, CalibError::NonFinite { what: "starting", .. }), "{msg}");
-    assert!(
-        msg.contains("thumb–index closure") && msg.contains(&format!("on line {} of the recording", rows[0].line)),
-        "{msg}"
-    );
-    assert!(rows[0].line > 0 && !msg.contains("line 0") && !msg.contains('\n'), "{msg}");
-    // Rows that were not read from a file are named by their place.
-    let unlined: Vec<GloveRow> = rows.iter().map(|r| GloveRow { line: 0, ..*r }).collect();
-    let msg = calibrate(&unlined, &big, &CalibOptions::default()).expect_err("the fit must fail").to_string();
-    assert!(
-        msg.contains("thumb–index closure") && msg.contains("in row 1 of those used") && !msg.contains("line 0"),
-        "{msg}"
-    );
-    // A separation test under such a hand says the same.
+    assert!(matches!(e, CalibError::Profile { what: "starting", .. }), "{msg}");
+    assert!(msg.contains("index.lengths[1]") && msg.contains("1e200") && !msg.contains('\n'), "{msg}");
     let mut sep = index_rows(3);
     for r in &mut sep {
         r.separation_mm = Some(20.0);
     }
     let msg = waldo_calib::separation_test(&sep, &big).expect_err("the test must fail").to_string();
-    assert!(
-        msg.contains("thumb–index") && msg.contains(&format!("on line {}", sep[0].line)) && !msg.contains("line 0"),
-        "{msg}"
-    );
+    assert!(msg.contains("index.lengths[1]") && !msg.contains('\n'), "{msg}");
+    // A well centre whose gain would overflow the well is refused, never "converged".
+    let mut far = HandProfile::default();
+    far.index.gain.mpj = -1e308;
+    let opts = CalibOptions { well: Some(far), ..Default::default() };
+    let e = calibrate(&rows, &HandProfile::default(), &opts).expect_err("the fit must fail");
+    let msg = e.to_string();
+    assert!(matches!(e, CalibError::Profile { what: "well-centre", .. }), "{msg}");
+    assert!(msg.contains("index.gain.mpj"), "{msg}");
 }
 
 #[test]

@@ -259,7 +259,9 @@ pub fn thumb_ik(
         let err = e.norm();
         let jq = thumb_sensed_jacobian(&thumb_joint_jacobian(model, data), dtr, dabd);
         let jjt = jq * jq.transpose();
-        let min_eig = jjt.symmetric_eigenvalues().min();
+        // Bounded: the eigen solver is iterative.
+        let Some(eig) = nalgebra::SymmetricEigen::try_new(jjt, f64::EPSILON, 1000) else { break };
+        let min_eig = eig.eigenvalues.min();
         let damping = if min_eig > near_singular { 0.0 } else { near_singular };
         let Some(inv) = (jjt + Matrix3::identity() * damping).try_inverse() else { break };
         let pinv = jq.transpose() * inv;

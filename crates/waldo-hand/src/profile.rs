@@ -163,6 +163,24 @@ impl HandProfile {
             if id.kind() == ParamKind::Length && v < 0.0 {
                 return Err(profile_err(id.field(), format!("a length cannot be negative, got {v}")));
             }
+            let (max, unit) = match id.kind() {
+                ParamKind::Length | ParamKind::BaseZ => (MAX_PROFILE_LENGTH_MM, "mm"),
+                ParamKind::Offset => (MAX_PROFILE_ANGLE, "rad"),
+                ParamKind::Gain | ParamKind::CrossGain => (MAX_PROFILE_ANGLE, "rad per sensor unit"),
+            };
+            if v.abs() > max {
+                return Err(profile_err(
+                    id.field(),
+                    format!("{v:e} is beyond the largest magnitude a profile may hold ({max:e} {unit})"),
+                ));
+            }
+        }
+        let all_zero = |kind: ParamKind| ParamId::all().filter(|id| id.kind() == kind).all(|id| self.param(id) == 0.0);
+        if all_zero(ParamKind::Length) {
+            return Err(profile_err("(lengths)".into(), "every bone length is 0: the hand has no size".into()));
+        }
+        if all_zero(ParamKind::Gain) {
+            return Err(profile_err("(gains)".into(), "every gain is 0: no sensor moves any joint".into()));
         }
         if self.index.base_z != 0.0 {
             return Err(profile_err(
@@ -236,6 +254,14 @@ impl HandProfile {
 pub(crate) fn profile_err(field: String, msg: String) -> HandError {
     HandError::Profile { field, msg }
 }
+
+/// The largest bone length or knuckle offset a profile may hold (mm): far beyond any
+/// hand, small enough that the kinematics' products of lengths stay finite.
+pub const MAX_PROFILE_LENGTH_MM: f64 = 1e3;
+/// The largest magnitude of an offset (rad) or a gain or cross gain (rad per sensor
+/// unit) a profile may hold: far beyond any glove, small enough that the sensor model
+/// and the calibration's well stay finite.
+pub const MAX_PROFILE_ANGLE: f64 = 1e3;
 
 const THUMB_COUNT: usize = 17;
 const FINGER_COUNT: usize = 13;

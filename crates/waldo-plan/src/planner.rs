@@ -198,6 +198,8 @@ pub enum PlanError {
     NoPlacement(String),
     #[error("the object radius must be positive, got {0}")]
     Radius(f64),
+    #[error("the demonstration's motion has no principal plane (the eigen solver did not converge)")]
+    Degenerate,
     #[error("the first planner handles round objects (a sphere, or a cylinder turning about its axis), not {0}")]
     Shape(String),
 }
@@ -320,7 +322,7 @@ pub fn plan(demo: &Demonstration, robot: &RobotModel, opts: &PlanOptions) -> Res
     }
 
     // Step 2: the plane.
-    let (mapping_axes, demo2, out_rms, off_rms) = project_to_plane(demo);
+    let (mapping_axes, demo2, out_rms, off_rms) = project_to_plane(demo)?;
     let hand = Hand { fingers: [&robot.fingers[0], &robot.fingers[1]], radius: demo.radius, squeeze: opts.squeeze_mm };
 
     // Step 3: placement.
@@ -449,9 +451,12 @@ fn grasp_events(demo: &Demonstration, robot: &RobotModel) -> Vec<Event> {
 
 type Axes = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
 
+/// The most sweeps the (iterative) symmetric eigen solver may take on a 3 × 3 matrix.
+const EIGEN_ITERATIONS: usize = 1000;
+
 /// Step 2 of the module docs: the plane, the demonstration in it (relative to its start),
 /// and the RMS of what the plane drops.
-fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
+fn project_to_plane(demo: &Demonstration) -> Result<(Axes, Vec<Pose2>, f64, f64), PlanError> {
     let p0 = demo.poses[0];
     let r0 = p0.rotation;
     // Dominant rotation axis: principal direction of the rotation vectors of the motion.
@@ -461,7 +466,7 @@ fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
         cov += w * w.transpose();
     }
     let normal = if cov.trace() > 1e-10 {
-        let eig = SymmetricEigen::new(cov);
+        let eig = SymmetricEigen::try_new(cov, f64::EPSILON, EIGEN_ITERATIONS).ok_or(PlanError::Degenerate)?;
         let (imax, _) =
             eig.eigenvalues.iter().enumerate().fold((0, f64::MIN), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
         eig.eigenvectors.column(imax).into_owned()
@@ -475,7 +480,7 @@ fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
             c += d * d.transpose();
         }
         if c.trace() > 1e-10 {
-            let eig = SymmetricEigen::new(c);
+            let eig = SymmetricEigen::try_new(c, f64::EPSILON, EIGEN_ITERATIONS).ok_or(PlanError::Degenerate)?;
             let (imin, _) =
                 eig.eigenvalues.iter().enumerate().fold((0, f64::MAX), |a, (i, v)| if *v < a.1 { (i, *v) } else { a });
             eig.eigenvectors.column(imin).into_owned()
@@ -509,7 +514,7 @@ fn project_to_plane(demo: &Demonstration) -> (Axes, Vec<Pose2>, f64, f64) {
         })
         .collect();
     let nf = demo.poses.len() as f64;
-    ((normal, e1, e2), poses, (out2 / nf).sqrt(), (off2 / nf).sqrt())
+    Ok(((normal, e1, e2), poses, (out2 / nf).sqrt(), (off2 / nf).sqrt()))
 }
 
 /// Step 3: the start that keeps the (translated) demonstration farthest inside the

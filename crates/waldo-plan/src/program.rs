@@ -10,6 +10,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use waldo_robot::RobotModel;
+use waldo_scene::{MAX_LENGTH_MM, MAX_POSITION_MM, MIN_LENGTH_MM};
 
 /// The `format` string of a program file.
 pub const PROGRAM_FORMAT: &str = "waldo-program/1";
@@ -138,6 +139,12 @@ impl Program {
             if !(o.radius.is_finite() && o.radius > 0.0) {
                 return bad(format!("field `object.radius`: must be positive, got {}", o.radius));
             }
+            if !(MIN_LENGTH_MM..=MAX_LENGTH_MM).contains(&o.radius) {
+                return bad(format!(
+                    "field `object.radius`: {:e} mm is outside the sizes an object may have ({MIN_LENGTH_MM} to {MAX_LENGTH_MM:e} mm)",
+                    o.radius
+                ));
+            }
             for (name, path) in [("planned", &o.planned), ("demonstrated", &o.demonstrated)] {
                 if path.len() != self.samples.len() {
                     return bad(format!(
@@ -148,6 +155,11 @@ impl Program {
                 }
                 if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
                     return bad(format!("object.{name}[{i}]: not finite"));
+                }
+                if let Some(i) = path.iter().position(|p| p[0].abs().max(p[1].abs()) > MAX_POSITION_MM) {
+                    return bad(format!(
+                        "object.{name}[{i}]: a position beyond {MAX_POSITION_MM:e} mm, where the errors would overflow"
+                    ));
                 }
             }
         }

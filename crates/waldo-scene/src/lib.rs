@@ -35,6 +35,6 @@ pub mod truth;
 pub use error::SceneError;
 pub use errors::{compare, TrajectoryErrors};
 pub use quaternion::{unit_quaternion, QuaternionError};
-pub use scene::{Scene, MAX_LENGTH_MM, MAX_POSITION_MM, MAX_STIFFNESS, SCENE_FORMAT};
+pub use scene::{Scene, MAX_LENGTH_MM, MAX_POSITION_MM, MAX_STIFFNESS, MIN_LENGTH_MM, SCENE_FORMAT};
 pub use shape::{tangent_basis, Curvature, Cylinder, Ellipsoid, RoundedBox, Shape, Sphere, Surface, SurfacePoint};
 pub use trajectory::{Trajectory, TrajectoryRow, TRAJECTORY_COLUMNS};

@@ -37,6 +37,9 @@ pub const SCENE_FORMAT: &str = "waldo-scene/1";
 /// holds, and the tracker's products of lengths (inertia-like sums, the pose solve's
 /// cross-covariance) then stay far from overflow.
 pub const MAX_LENGTH_MM: f64 = 1e6;
+/// The smallest size of an object or a fingertip (mm): a micrometre. Below it the
+/// surface queries divide by squares that underflow.
+pub const MIN_LENGTH_MM: f64 = 1e-3;
 
 /// The largest magnitude of a coordinate of the object's initial position (mm).
 pub const MAX_POSITION_MM: f64 = 1e9;
@@ -113,6 +116,8 @@ impl Scene {
         let positive = |v: f64, field: &str| -> Result<f64, SceneError> {
             if !(v > 0.0) {
                 Err(fe(field, format!("must be positive, got {v}")))
+            } else if v < MIN_LENGTH_MM {
+                Err(fe(field, format!("{v:e} mm is below the smallest size a scene may have ({MIN_LENGTH_MM} mm)")))
             } else if v > MAX_LENGTH_MM {
                 Err(fe(field, too_big(v, MAX_LENGTH_MM, "size")))
             } else {

@@ -5,7 +5,7 @@
 //! `compensate_offsets` (the first record's unbalanced spring displacements), and the
 //! virtual postures (Step F's placement).
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Vector3, SVD};
 use waldo_hand::Finger;
 use waldo_scene::{Surface, SurfacePoint};
 
@@ -13,6 +13,10 @@ use crate::contacts::touch_at;
 use crate::finish::place_virtual_fingers;
 use crate::model::TrackModel;
 use crate::state::{FingerState, TrackState};
+
+/// The most sweeps an SVD may take (nalgebra's own default has no bound; a few tens
+/// suffice for these 6 × 6 and 3n × 3n matrices).
+const SVD_ITERATIONS: usize = 1000;
 
 /// The first record: the object at the scene's pose, each taking-part finger in
 /// contact when the scene lists it, or (no list) when its commanded tip is within r of
@@ -113,7 +117,11 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
         // Minimum-norm step: Δ = −Jᵀ (J Jᵀ + εI)⁻¹ R (ε guards rank loss, e.g. the
         // moment about the line of two contacts, which is always zero).
         let jjt = jac * jac.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-12;
-        let Some(inv) = jjt.pseudo_inverse(1e-10).ok() else { break };
+        // The SVD is iterative: bounded, so a matrix of extreme values cannot stall it.
+        let Some(inv) = SVD::try_new(jjt, true, true, f64::EPSILON, SVD_ITERATIONS).and_then(|s| s.pseudo_inverse(1e-10).ok())
+        else {
+            break;
+        };
         let step = -(jac.transpose() * (inv * res));
         let next = b + step;
         let next_res = residual(&next);
@@ -182,7 +190,10 @@ fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
         w.fixed_rows_mut::<3>(3 * k).copy_from(&wf);
     }
     let jjt = jac * jac.transpose();
-    let Ok(inv) = jjt.pseudo_inverse(1e-9) else { return };
+    let Some(inv) = SVD::try_new(jjt, true, true, f64::EPSILON, SVD_ITERATIONS).and_then(|s| s.pseudo_inverse(1e-9).ok())
+    else {
+        return;
+    };
     let unbalanced = jac.transpose() * (inv * (jac * w));
     for k in 0..n {
         let o = unbalanced.fixed_rows::<3>(3 * k).into_owned();

@@ -7,8 +7,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod cmd;
+#[macro_use]
 mod output;
+mod cmd;
 
 /// Program a dexterous robot hand by demonstration.
 #[derive(Parser)]
@@ -64,7 +65,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 };
             }
-            eprintln!("{}", usage_error_line(&e.render().to_string()));
+            errln!("{}", usage_error_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };
@@ -84,8 +85,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output went away: the command has nothing left to do.
+        Err(e) if output::is_closed_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{}", output::one_line(&e));
+            errln!("{}", output::one_line(&e));
             ExitCode::FAILURE
         }
     }

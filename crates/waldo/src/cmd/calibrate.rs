@@ -134,7 +134,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         waldo_plot::calibration_plot(&title, &rows, &names, &deviations).write(path)?;
     }
     if !r.converged {
-        eprintln!(
+        errln!(
             "warning: the fit did not converge in {} iterations ({:?}); the profile was written with RMS closure {:.3} mm",
             r.iterations, r.stop, r.rms_mm
         );
@@ -144,8 +144,8 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         v["out"] = serde_json::Value::String(a.out.display().to_string());
         print_json(&v)
     } else {
-        print!("{r}");
-        eprintln!("wrote {}", a.out.display());
+        out!("{r}")?;
+        errln!("wrote {}", a.out.display());
         Ok(())
     }
 }
@@ -177,7 +177,7 @@ pub fn separation(a: SeparationArgs) -> Result<()> {
     if a.json {
         print_json(&serde_json::to_value(&report)?)
     } else {
-        print!("{report}");
+        out!("{report}")?;
         Ok(())
     }
 }

@@ -253,40 +253,40 @@ pub fn run(a: DemoArgs) -> Result<()> {
 }
 
 fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
-    println!("waldo demo (seed {}): every file is in {}", r.seed, r.out);
-    println!();
-    println!("1. calibration (thumb against index, middle, ring; Sec. 4.2.2.4)");
+    outln!("waldo demo (seed {}): every file is in {}", r.seed, r.out)?;
+    outln!()?;
+    outln!("1. calibration (thumb against index, middle, ring; Sec. 4.2.2.4)")?;
     let pairs: Vec<String> = r.calibration_pairs.iter().map(|(p, v)| format!("{p} {v:.2}")).collect();
-    println!(
+    outln!(
         "   RMS tip closure {:.2} mm ({}), {} iterations{}; the true hand's own: {:.2} mm",
         r.calibration_rms_mm,
         pairs.join(", "),
         r.calibration_iterations,
         if r.calibration_converged { "" } else { ", NOT converged" },
         r.calibration_truth_rms_mm
-    );
+    )?;
     if let Some(s) = r.separation_slope {
-        println!("   rod test: computed/known separation slope {s:.3} (Figure 4-2)");
+        outln!("   rod test: computed/known separation slope {s:.3} (Figure 4-2)")?;
     }
-    println!("2. tracking the {} demonstration (Ch. 6), {:.1} µs per step", a.demonstration, r.us_per_step);
-    println!(
+    outln!("2. tracking the {} demonstration (Ch. 6), {:.1} µs per step", a.demonstration, r.us_per_step)?;
+    outln!(
         "   against the true object: {:.2} mm, {:.3} rad RMS; motion from the start: {:.2} mm, {:.3} rad RMS",
         r.tracking_rms_mm, r.tracking_rms_rad, r.tracking_motion_rms_mm, r.tracking_motion_rms_rad
-    );
-    println!(
+    )?;
+    outln!(
         "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
         r.plan_frames_deviating, r.plan_out_of_plane_rms_mm
-    );
+    )?;
     match r.robot_dropped_at {
-        Some(t) => println!("4. the robot DROPPED the object at t = {t:.2} s"),
-        None => println!(
+        Some(t) => outln!("4. the robot DROPPED the object at t = {t:.2} s")?,
+        None => outln!(
             "4. the robot reproduces the demonstration to {:.2} mm, {:.3} rad RMS on the tracker's object model; {} slides, fingertip forces up to {:.2} N",
             r.robot_rms_mm, r.robot_rms_rad, r.robot_slides, r.robot_max_force_n
-        ),
+        )?,
     }
     let times: Vec<String> = r.seconds.iter().map(|(s, t)| format!("{s} {t:.2} s")).collect();
-    println!("time: {}", times.join(", "));
-    println!("plots: {}", r.plots.join(", "));
-    println!("see it: waldo view {}", r.out);
+    outln!("time: {}", times.join(", "))?;
+    outln!("plots: {}", r.plots.join(", "))?;
+    outln!("see it: waldo view {}", r.out)?;
     Ok(())
 }

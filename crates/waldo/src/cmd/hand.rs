@@ -64,10 +64,10 @@ pub fn tips(a: TipsArgs) -> Result<()> {
             .collect();
         print_json(&json!({ "rows": rows }))
     } else {
-        println!("row  {:>26}  {:>26}  {:>26}  {:>26}  {:>26}", "thumb", "index", "middle", "ring", "pinky");
+        outln!("row  {:>26}  {:>26}  {:>26}  {:>26}  {:>26}", "thumb", "index", "middle", "ring", "pinky")?;
         for (i, t) in tips.iter().enumerate() {
             let cells: Vec<String> = t.iter().map(|p| format!("{:8.2} {:8.2} {:8.2}", p.x, p.y, p.z)).collect();
-            println!("{:<4} {}", i + 1, cells.join("  "));
+            outln!("{:<4} {}", i + 1, cells.join("  "))?;
         }
         Ok(())
     }
@@ -134,10 +134,10 @@ pub fn ik(a: IkArgs) -> Result<()> {
         if a.json {
             return print_json(&json!({"tr": j.tr, "abd": j.abd, "mctwist": j.mctwist, "mpj": j.mpj, "ij": j.ij}));
         }
-        println!(
+        outln!(
             "thumb: tr {:.6}  abd {:.6}  mctwist {:.6}  mpj {:.6}  ij {:.6} rad",
             j.tr, j.abd, j.mctwist, j.mpj, j.ij
-        );
+        )?;
         return Ok(());
     }
     let s = finger_ik(&model, finger, &tip, a.last_abd)?;
@@ -151,19 +151,19 @@ pub fn ik(a: IkArgs) -> Result<()> {
         if a.strict_limits {
             bail!(msg);
         }
-        eprintln!("warning: {msg}");
+        errln!("warning: {msg}");
     }
     if a.json {
         print_json(&json!({"abd": j.abd, "mpj": j.mpj, "pij": j.pij, "dij": j.dij}))
     } else {
-        println!(
+        outln!(
             "{finger}: abd {:.6}  mpj {:.6}  pij {:.6}  dij {:.6} rad{}",
             j.abd,
             j.mpj,
             j.pij,
             j.dij,
             if s.degenerate { "  (abduction indeterminate: kept --last-abd)" } else { "" }
-        );
+        )?;
         Ok(())
     }
 }
@@ -202,7 +202,7 @@ pub fn hand(c: HandCommand) -> Result<()> {
                 return print_json(&v);
             }
             let d = HandProfile::default();
-            println!("{:<24} {:>12} {:>12} {:>8} {:>10}", "parameter", "value", "default", "rho", "dev/rho");
+            outln!("{:<24} {:>12} {:>12} {:>8} {:>10}", "parameter", "value", "default", "rho", "dev/rho")?;
             for id in ParamId::all() {
                 if id.is_definitional() {
                     continue;
@@ -210,21 +210,21 @@ pub fn hand(c: HandCommand) -> Result<()> {
                 let (v, dv) = (p.param(id), d.param(id));
                 let dev = (v - dv) / id.rho();
                 let flag = if dev.abs() >= 1.0 { "  *" } else { "" };
-                println!("{:<24} {:>12.5} {:>12.5} {:>8.2} {:>+10.3}{flag}", id.field(), v, dv, id.rho(), dev);
+                outln!("{:<24} {:>12.5} {:>12.5} {:>8.2} {:>+10.3}{flag}", id.field(), v, dv, id.rho(), dev)?;
             }
             let model = HandModel::new(p);
             let mut data = HandData::new();
             forward_kinematics_record(&model, &mut data, &Default::default());
-            println!("\nfingertips with all sensors at 0 (not a rest posture; raw sensors have no natural zero):");
+            outln!("\nfingertips with all sensors at 0 (not a rest posture; raw sensors have no natural zero):")?;
             for f in Finger::ALL {
                 let t = data.tip(f);
-                println!("  {:<7} ({:8.2}, {:8.2}, {:8.2}) mm", f.name(), t.x, t.y, t.z);
+                outln!("  {:<7} ({:8.2}, {:8.2}, {:8.2}) mm", f.name(), t.x, t.y, t.z)?;
             }
             Ok(())
         }
         HandCommand::Init { out } => {
             HandProfile::default().write(&out)?;
-            eprintln!("wrote the default profile to {}", out.display());
+            errln!("wrote the default profile to {}", out.display());
             Ok(())
         }
     }

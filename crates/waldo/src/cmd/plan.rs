@@ -127,28 +127,28 @@ pub fn run_plan(a: PlanArgs) -> Result<()> {
         return print_json(&plan_json(&p));
     }
     let d = &p.deviation;
-    println!(
+    outln!(
         "program for {} written to {} ({} samples, {} events)",
         robot.name,
         a.out.display(),
         p.program.samples.len(),
         p.program.events.len()
-    );
-    println!(
+    )?;
+    outln!(
         "plane normal ({:.3}, {:.3}, {:.3}); dropped: {:.2} mm out of plane, {:.4} rad about other axes (RMS)",
         p.mapping.normal.x,
         p.mapping.normal.y,
         p.mapping.normal.z,
         p.mapping.out_of_plane_rms_mm,
         p.mapping.off_axis_rotation_rms_rad
-    );
+    )?;
     if d.frames_deviating == 0 {
-        println!("the demonstration is followed exactly in the plane");
+        outln!("the demonstration is followed exactly in the plane")?;
     } else {
-        println!(
+        outln!(
             "deviates in {} frames from t = {:.2} s: RMS x {:.2} mm, y {:.2} mm, rotation {:.4} rad (max {:.2}, {:.2} mm, {:.4} rad)",
             d.frames_deviating, d.first_deviation_t.unwrap_or(0.0), d.rms_x_mm, d.rms_y_mm, d.rms_rot_rad, d.max_x_mm, d.max_y_mm, d.max_rot_rad
-        );
+        )?;
     }
     Ok(())
 }
@@ -190,17 +190,17 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
         }));
     }
     match run.dropped_at {
-        Some(t) => println!("the robot lost the object at t = {t:.2} s: a human should take over here"),
-        None => println!("the robot held the object through all {} samples", run.poses.len()),
+        Some(t) => outln!("the robot lost the object at t = {t:.2} s: a human should take over here")?,
+        None => outln!("the robot held the object through all {} samples", run.poses.len())?,
     }
-    println!(
+    outln!(
         "object vs the plan: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
         vs_plan.rms_mm, vs_plan.rms_rad, vs_plan.max_mm, vs_plan.max_rad
-    );
-    println!(
+    )?;
+    outln!(
         "object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
         vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad
-    );
-    println!("the run is recorded in {}", out.display());
+    )?;
+    outln!("the run is recorded in {}", out.display())?;
     Ok(())
 }

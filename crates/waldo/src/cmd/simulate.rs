@@ -56,14 +56,14 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             "demos": demos,
         }));
     }
-    println!(
+    outln!(
         "waldo simulate: seed {}{} into {}",
         a.seed,
         if a.noise_free { ", noise-free" } else { "" },
         a.out.display()
-    );
+    )?;
     for f in &s.files {
-        println!("  {:<26} {}", f.name, f.about);
+        outln!("  {:<26} {}", f.name, f.about)?;
     }
     Ok(())
 }

@@ -192,7 +192,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         }
         Ok(())
     } else {
-        println!(
+        outln!(
             "tracked {} records ({:.1} µs per step): {} acquisitions, {} releases, {} slides; wrote {}",
             result.trajectory.rows.len(),
             result.us_per_step,
@@ -200,16 +200,16 @@ pub fn run(a: TrackArgs) -> Result<()> {
             s.releases,
             s.slides,
             a.out.display()
-        );
+        )?;
         if let Some(e) = errors {
-            println!(
+            outln!(
                 "error against the truth: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
                 e.rms_all_mm, e.rms_mm[0], e.rms_mm[1], e.rms_mm[2], e.rms_rad
-            );
-            println!(
+            )?;
+            outln!(
                 "motion from the start: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
                 e.motion_rms_all_mm, e.motion_rms_mm[0], e.motion_rms_mm[1], e.motion_rms_mm[2], e.motion_rms_rad
-            );
+            )?;
         }
         if let Some(v) = live {
             v.finish_and_wait();

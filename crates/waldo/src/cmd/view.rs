@@ -67,17 +67,17 @@ pub fn run(a: ViewArgs) -> Result<()> {
             anyhow::bail!("{}: no data to plot (calibration.csv, separation.csv, demo_NAME_*.csv)", a.dir.display());
         }
         for p in written {
-            println!("{}", p.display());
+            outln!("{}", p.display())?;
         }
         return Ok(());
     }
     let folder = session_from_folder(&a.dir, &opts)?;
     for n in &folder.notes {
-        eprintln!("note: {n}");
+        errln!("note: {n}");
     }
     if let Some(file) = &a.export {
         folder.session.write(file)?;
-        println!("{}", file.display());
+        outln!("{}", file.display())?;
         return Ok(());
     }
     let frames = folder.session.frames.len();
@@ -97,7 +97,7 @@ pub fn run(a: ViewArgs) -> Result<()> {
             }
         })?;
     if !a.bind.is_loopback() {
-        eprintln!("warning: listening on {}: anyone who can reach this machine can see the session", server.addr());
+        errln!("warning: listening on {}: anyone who can reach this machine can see the session", server.addr());
     }
     let url = server.url();
     {
@@ -122,7 +122,7 @@ fn open_browser(url: &str) {
         .stderr(std::process::Stdio::null())
         .spawn();
     if started.is_err() {
-        eprintln!("note: could not start `{opener}`; open {url} in a browser");
+        errln!("note: could not start `{opener}`; open {url} in a browser");
     }
 }
 
@@ -163,7 +163,7 @@ impl LiveTrack {
         let server =
             serve(live.clone(), &ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port })
                 .context("--view-port")?;
-        eprintln!("live view: {}", server.url());
+        errln!("live view: {}", server.url());
         Ok(LiveTrack {
             live,
             server,
@@ -196,7 +196,7 @@ impl LiveTrack {
     /// The run is over: keep serving until the user stops the program.
     pub fn finish_and_wait(self) {
         self.live.finish();
-        eprintln!("live view: the run is over; still serving {} (Ctrl-C to stop)", self.server.url());
+        errln!("live view: the run is over; still serving {} (Ctrl-C to stop)", self.server.url());
         self.server.wait();
     }
 }
