@@ -178,9 +178,13 @@ impl Fit {
         let mut cost = data_cost + self.well_cost(&self.x);
         if !cost.is_finite() {
             // The well's residual ((p − p0)/ρ)¹⁰ overflows: name the parameter farthest out.
-            let (i, u) = (0..n)
-                .map(|i| (i, ((x0[i] - self.p0[i]) / self.rho[i]).abs()))
-                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            let (i, u) = (0..n).map(|i| (i, ((x0[i] - self.p0[i]) / self.rho[i]).abs())).fold((0, 0.0), |a, b| {
+                if b.1 > a.1 {
+                    b
+                } else {
+                    a
+                }
+            });
             return Err(CalibError::NonFinite {
                 what: "well-centre",
                 detail: format!(
@@ -335,8 +339,12 @@ impl Fit {
         let n = self.ids.len();
         let r = self.jac.view((0, 0), (n, n)).upper_triangle();
         // Bounded: a Jacobian of extreme values must not stall the iterative SVD.
-        let Some(svd) = nalgebra::SVD::try_new(r, false, true, f64::EPSILON, 1000) else {
-            return Err(CalibError::Degenerate { ratio: 0.0, weakest: "(the SVD did not converge)".into(), zero_length: None });
+        let Some(svd) = nalgebra::SVD::try_new(r, false, true, 5.0 * f64::EPSILON, 1000) else {
+            return Err(CalibError::Degenerate {
+                ratio: 0.0,
+                weakest: "(the SVD did not converge)".into(),
+                zero_length: None,
+            });
         };
         let (mut lo, mut hi, mut k_lo) = (f64::INFINITY, 0.0f64, 0);
         for (k, s) in svd.singular_values.iter().enumerate() {

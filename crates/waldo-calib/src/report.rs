@@ -106,6 +106,20 @@ pub enum Stop {
     WellScaleUnsettled,
 }
 
+impl std::fmt::Display for Stop {
+    /// The name of the JSON report (`iteration-limit`), for messages.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Stop::ExactFit => "exact-fit",
+            Stop::Converged => "converged",
+            Stop::NoFurtherReduction => "no-further-reduction",
+            Stop::Stuck => "stuck",
+            Stop::IterationLimit => "iteration-limit",
+            Stop::WellScaleUnsettled => "well-scale-unsettled",
+        })
+    }
+}
+
 impl Stop {
     /// Whether the fit counts as converged.
     pub fn converged(self) -> bool {
@@ -172,7 +186,7 @@ impl fmt::Display for Report {
             self.rms_mm,
             self.initial_rms_mm,
             self.iterations,
-            if self.converged { "converged".to_string() } else { format!("NOT converged ({:?})", self.stop) }
+            if self.converged { "converged".to_string() } else { format!("NOT converged ({})", self.stop) }
         )?;
         for (name, p) in &self.pairs {
             writeln!(

@@ -48,14 +48,14 @@ impl FileError {
         FileError::Field { path: path.to_path_buf(), field: field.into(), msg: msg.into() }
     }
 
-    /// Malformed JSON text of `path`, with the field being read where it broke.
+    /// Malformed JSON text of `path`, with the field being read where it broke; a text
+    /// that is not JSON at all (a CSV given for a profile) is said to be so.
     pub fn json(path: &Path, text: &str, e: &serde_json::Error) -> Self {
-        FileError::Json {
-            path: path.to_path_buf(),
-            line: e.line(),
-            column: e.column(),
-            msg: crate::json::json_error_message(text, e),
+        let mut msg = crate::json::json_error_message(text, e);
+        if let Some(start) = crate::json::not_json(text) {
+            msg = format!("not a JSON document (it starts with `{start}`): {msg}");
         }
+        FileError::Json { path: path.to_path_buf(), line: e.line(), column: e.column(), msg }
     }
 
     /// A CSV problem found in `path`.

@@ -86,6 +86,16 @@ pub fn json_error_message(text: &str, e: &serde_json::Error) -> String {
     }
 }
 
+/// The first characters of a text that cannot be JSON (its first non-blank character is
+/// neither `{` nor `[`), for a message; `None` for a text that may be JSON.
+pub fn not_json(text: &str) -> Option<String> {
+    let t = text.trim_start();
+    match t.chars().next() {
+        None | Some('{') | Some('[') => None,
+        Some(_) => Some(t.chars().take(24).take_while(|c| *c != '\n' && *c != '\r').collect()),
+    }
+}
+
 /// Check the `format` field of a JSON object's top level against the one format this
 /// reader takes; the error is the message for field `format` (missing, not a string, or
 /// another format).
@@ -117,6 +127,16 @@ mod tests {
         let e = serde_json::from_str::<serde_json::Value>(t).unwrap_err();
         assert_eq!(json_error_message(t, &e), "field `pose.position[1]`: expected value");
         assert_eq!(json_path_at("{", 1, 1), None);
+    }
+
+    #[test]
+    fn a_text_that_is_not_json_is_said_to_be_so() {
+        let text = "thumb_rotation,thumb_mpj\n0,1\n";
+        let e = serde_json::from_str::<serde_json::Value>(text).unwrap_err();
+        let msg = crate::FileError::json(std::path::Path::new("h.json"), text, &e).to_string();
+        assert!(msg.contains("not a JSON document (it starts with `thumb_rotation,thumb_mpj`)"), "{msg}");
+        assert_eq!(not_json("  {\"a\": 1"), None);
+        assert_eq!(not_json(""), None);
     }
 
     #[test]

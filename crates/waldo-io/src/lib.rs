@@ -9,7 +9,8 @@
 //!   mark dropped ([`strip_bom`]); [`finite_field`] for a number field.
 //! - [`json_error_message`]: malformed JSON named by the field being read where it broke;
 //!   [`check_format`]: the `format` field every waldo JSON file starts with.
-//! - [`write_atomic`]: a temporary file in the same folder, renamed over the target.
+//! - [`write_atomic`]: a temporary file in the same folder, renamed over the target;
+//!   [`StagedDir`]: a folder of files that appears whole, or not at all.
 //! - [`FileError`]: one error type for a file that could not be read, parsed or written;
 //!   [`one_line`]: any error chain as the one line the command line prints.
 //! - [`layout`]: the files of a demo folder as typed names ([`DemoFolder`], [`DemoFile`]).
@@ -30,7 +31,7 @@ pub mod error;
 pub mod json;
 pub mod layout;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_atomic, StagedDir};
 pub use bom::{strip_bom, strip_bom_bytes, BOM};
 pub use csv_records::{csv_error_message, finite_field, is_blank_line, CsvProblem, CsvRecords, LineIndex};
 pub use error::{one_line, read_bytes, read_text, FileError};

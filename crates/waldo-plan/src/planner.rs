@@ -57,10 +57,14 @@ impl Demonstration {
         let radius = match &scene.object {
             Shape::Sphere(s) => s.radius,
             Shape::Cylinder(c) => c.radius,
-            other => return Err(PlanError::Shape(format!("{other:?}"))),
+            other => return Err(PlanError::Shape(other.name().into())),
         };
         if traj.rows.is_empty() {
             return Err(PlanError::Empty);
+        }
+        // A program's samples follow each other in time: so must the demonstration's.
+        if let Some(k) = (1..traj.rows.len()).find(|&k| !(traj.rows[k].t > traj.rows[k - 1].t)) {
+            return Err(PlanError::Time { row: k + 1, t: traj.rows[k].t, previous: traj.rows[k - 1].t });
         }
         let c0 = traj.rows[0].contacts;
         let others: Vec<_> = (1..5).filter(|k| c0[*k]).map(|k| first_tips[k].coords).collect();
@@ -190,6 +194,8 @@ pub enum PlanError {
     FingerCount(String, usize),
     #[error("the demonstration is empty or its columns disagree in length")]
     Empty,
+    #[error("trajectory row {row}: time {t} s does not follow {previous} s (a demonstration's times must increase)")]
+    Time { row: usize, t: f64, previous: f64 },
     #[error("the demonstration has a non-finite value at frame {0}")]
     NotFinite(usize),
     #[error("the thumb and an opposing finger must hold the object in the first frame")]

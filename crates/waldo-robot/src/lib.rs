@@ -25,6 +25,13 @@ pub const ROBOT_FORMAT: &str = "waldo-robot/1";
 /// Most joints a finger may have.
 pub const MAX_JOINTS: usize = 4;
 
+/// The largest link, fingertip or base coordinate a description may give (mm).
+pub const MAX_SIZE_MM: f64 = 1e4;
+/// The widest joint range a description may give (degrees either side of zero).
+pub const MAX_JOINT_DEG: f64 = 3600.0;
+/// The fastest servo rate a description may give (Hz).
+pub const MAX_SERVO_HZ: f64 = 1e6;
+
 /// Errors of robot descriptions and kinematics.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
@@ -191,11 +198,20 @@ impl RobotModel {
                 if !(l.is_finite() && *l > 0.0) {
                     return Err(field(at(&format!("links[{k}]")), format!("a link length must be positive, got {l}")));
                 }
+                if *l > MAX_SIZE_MM {
+                    return Err(field(at(&format!("links[{k}]")), format!("{l:e} mm is beyond {MAX_SIZE_MM:e} mm")));
+                }
             }
             let mut joints = Vec::new();
             for (k, j) in ff.joints.iter().enumerate() {
                 let min = finite(j.min_deg, at(&format!("joints[{k}].min_deg")))?;
                 let max = finite(j.max_deg, at(&format!("joints[{k}].max_deg")))?;
+                if min.abs().max(max.abs()) > MAX_JOINT_DEG {
+                    return Err(field(
+                        at(&format!("joints[{k}]")),
+                        format!("a joint range within ±{MAX_JOINT_DEG}° is expected, got [{min}, {max}]"),
+                    ));
+                }
                 if min > max {
                     return Err(field(at(&format!("joints[{k}]")), format!("min_deg {min} is above max_deg {max}")));
                 }
@@ -204,6 +220,14 @@ impl RobotModel {
             let tip_radius = finite(ff.tip_radius, at("tip_radius"))?;
             if tip_radius < 0.0 {
                 return Err(field(at("tip_radius"), format!("cannot be negative, got {tip_radius}")));
+            }
+            if tip_radius > MAX_SIZE_MM {
+                return Err(field(at("tip_radius"), format!("{tip_radius:e} mm is beyond {MAX_SIZE_MM:e} mm")));
+            }
+            for (k, v) in ff.base.iter().enumerate() {
+                if v.abs() > MAX_SIZE_MM {
+                    return Err(field(at(&format!("base[{k}]")), format!("{v:e} mm is beyond {MAX_SIZE_MM:e} mm")));
+                }
             }
             fingers.push(RobotFinger {
                 name: ff.name.clone(),
@@ -221,14 +245,30 @@ impl RobotModel {
             }),
             None => None,
         };
+        let positive = |v: f64, name: &str| {
+            let v = finite(v, name.into())?;
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(field(name.into(), format!("must be positive, got {v}")))
+            }
+        };
+        let force_accuracy_n = finite(f.force_sensor.accuracy_n, "force_sensor.accuracy_n".into())?;
+        if force_accuracy_n < 0.0 {
+            return Err(field("force_sensor.accuracy_n".into(), format!("cannot be negative, got {force_accuracy_n}")));
+        }
+        let servo_hz = positive(f.servo_hz, "servo_hz")?;
+        if servo_hz > MAX_SERVO_HZ {
+            return Err(field("servo_hz".into(), format!("{servo_hz:e} Hz is beyond {MAX_SERVO_HZ:e} Hz")));
+        }
         Ok(RobotModel {
             name: f.name,
             about: f.about,
             fingers,
             palm,
-            force_max_n: finite(f.force_sensor.max_n, "force_sensor.max_n".into())?,
-            force_accuracy_n: finite(f.force_sensor.accuracy_n, "force_sensor.accuracy_n".into())?,
-            servo_hz: finite(f.servo_hz, "servo_hz".into())?,
+            force_max_n: positive(f.force_sensor.max_n, "force_sensor.max_n")?,
+            force_accuracy_n,
+            servo_hz,
         })
     }
 

@@ -16,6 +16,9 @@ pub enum TrackError {
     /// outside any posture).
     #[error("the commanded {finger} tip is not finite")]
     NonFiniteTip { finger: &'static str },
+    /// A recording's time that goes back: its records cannot be a motion.
+    #[error("time {t} s goes back from the previous record's {previous} s (a recording's times must not decrease)")]
+    TimeBackwards { t: f64, previous: f64 },
     /// The step produced a non-finite state (a bug guard: never expected).
     #[error("the tracking step produced a non-finite {what}; the previous state is kept")]
     NonFiniteState { what: &'static str },

@@ -118,7 +118,8 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
         // moment about the line of two contacts, which is always zero).
         let jjt = jac * jac.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-12;
         // The SVD is iterative: bounded, so a matrix of extreme values cannot stall it.
-        let Some(inv) = SVD::try_new(jjt, true, true, f64::EPSILON, SVD_ITERATIONS).and_then(|s| s.pseudo_inverse(1e-10).ok())
+        let Some(inv) = SVD::try_new(jjt, true, true, 5.0 * f64::EPSILON, SVD_ITERATIONS)
+            .and_then(|s| s.pseudo_inverse(1e-10).ok())
         else {
             break;
         };
@@ -190,7 +191,8 @@ fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
         w.fixed_rows_mut::<3>(3 * k).copy_from(&wf);
     }
     let jjt = jac * jac.transpose();
-    let Some(inv) = SVD::try_new(jjt, true, true, f64::EPSILON, SVD_ITERATIONS).and_then(|s| s.pseudo_inverse(1e-9).ok())
+    let Some(inv) =
+        SVD::try_new(jjt, true, true, 5.0 * f64::EPSILON, SVD_ITERATIONS).and_then(|s| s.pseudo_inverse(1e-9).ok())
     else {
         return;
     };

@@ -63,6 +63,9 @@ pub fn track_rows_with(
     let mut busy = 0.0;
     for (k, row) in rows.iter().enumerate() {
         let t = record_time(row, k);
+        if let Some(previous) = prev_t.filter(|p| t < *p) {
+            return Err(RunError { line: row.line, error: TrackError::TimeBackwards { t, previous } });
+        }
         let dt = match prev_t {
             Some(p) if t - p > 0.0 && (t - p).is_finite() => t - p,
             _ => NOMINAL_DT,

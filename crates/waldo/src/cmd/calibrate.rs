@@ -56,7 +56,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "SEP.csv")]
     pub rods: Option<PathBuf>,
     /// Iteration limit.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
     pub max_iterations: usize,
     /// Also draw the closure per pose and the parameter moves in units of ρ (SVG).
     #[arg(long, value_name = "OUT.svg")]
@@ -69,7 +69,15 @@ pub struct CalibrateArgs {
 pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     let mut rec = GloveRecording::read(&a.recording)?;
     if let Some(rods) = &a.rods {
-        rec.rows.extend(GloveRecording::read(rods)?.rows);
+        let rod_rows = GloveRecording::read(rods)?.rows;
+        // A rod row has a known separation and a pair; a file with none is not a rod test.
+        if !rod_rows.iter().any(|r| r.separation_mm.is_some() && r.pair.is_some()) {
+            bail!(
+                "{}: --rods: no row has both a `pair` and a `separation_mm` (a rod recording names the finger and the rod's length in every row)",
+                rods.display()
+            );
+        }
+        rec.rows.extend(rod_rows);
     }
     let initial = load_profile(a.initial.as_deref())?;
     let well = a.well.as_deref().map(HandProfile::read).transpose()?;
@@ -135,7 +143,7 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     }
     if !r.converged {
         errln!(
-            "warning: the fit did not converge in {} iterations ({:?}); the profile was written with RMS closure {:.3} mm",
+            "warning: the fit did not converge in {} iterations ({}); the profile was written with RMS closure {:.3} mm",
             r.iterations, r.stop, r.rms_mm
         );
     }

@@ -10,13 +10,14 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
 use waldo_calib::{calibrate, separation_test, CalibOptions, SeparationFile, SeparationSeries};
+use waldo_glove::demo::DEMO_NAMES;
 use waldo_glove::set::{write_set, SetOptions};
 use waldo_hand::{GloveRecording, HandProfile};
-use waldo_io::{layout, DemoFile, DemoFolder};
+use waldo_io::{layout, DemoFile, DemoFolder, StagedDir};
 use waldo_plan::{run_program, PlanOptions};
 use waldo_robot::RobotModel;
 use waldo_scene::compare;
@@ -32,7 +33,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "waldo-demo")]
     pub out: PathBuf,
     /// Seed of the simulated wearer.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Which demonstration to plan for the robot.
     #[arg(long, default_value = "sphere")]
@@ -126,17 +127,26 @@ pub fn run_demo(
     demonstration: &str,
     view: Option<&crate::cmd::view::LiveViewArgs>,
 ) -> Result<(DemoReport, Option<crate::cmd::view::LiveTrack>)> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    if !DEMO_NAMES.contains(&demonstration) {
+        bail!(
+            "--demonstration: no demonstration `{demonstration}` (the simulated wearer's are {})",
+            DEMO_NAMES.join(", ")
+        );
+    }
+    // Every file goes to a staging folder beside `out`, moved into it only when the whole
+    // path has run: a failed demo leaves nothing.
+    let stage = StagedDir::new(out)?;
+    let work = stage.path().to_path_buf();
     let mut st = Stages::new(6);
 
     st.begin("simulating the glove wearer");
-    let set = write_set(out, &SetOptions::new(seed, false)).context("simulating the wearer")?;
+    let set = write_set(&work, &SetOptions::new(seed, false)).context("simulating the wearer")?;
     st.end("simulate");
 
     st.begin("calibrating the hand from the pinches (Sec. 4.2.2.4)");
     // The pinches, and the rod test that gives the hand its scale (pinches alone fix it
     // only through the one length held, here at the defaults' 88 mm).
-    let folder = DemoFolder::new(out);
+    let folder = DemoFolder::new(&work);
     let cal_rec = GloveRecording::read(&folder.file(layout::CALIBRATION))?;
     let sep = GloveRecording::read(&folder.file(layout::SEPARATION))?;
     let mut rows = cal_rec.rows.clone();
@@ -211,7 +221,9 @@ pub fn run_demo(
 
     st.begin("drawing the plots");
     let opts = waldo_view::FolderOptions { demo: Some(demonstration.to_string()), ..Default::default() };
-    let plots = waldo_view::plots::write_folder_plots(out, &opts, &folder.plots()).context("plots")?;
+    let plots = waldo_view::plots::write_folder_plots(&work, &opts, &folder.plots()).context("plots")?;
+    let plots: Vec<PathBuf> = plots.iter().map(|p| stage.final_path(p)).collect();
+    stage.commit()?;
     st.end("plots");
     st.finish();
 
@@ -271,11 +283,15 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
     outln!("2. tracking the {} demonstration (Ch. 6), {:.1} µs per step", a.demonstration, r.us_per_step)?;
     outln!(
         "   against the true object: {:.2} mm, {:.3} rad RMS; motion from the start: {:.2} mm, {:.3} rad RMS",
-        r.tracking_rms_mm, r.tracking_rms_rad, r.tracking_motion_rms_mm, r.tracking_motion_rms_rad
+        r.tracking_rms_mm,
+        r.tracking_rms_rad,
+        r.tracking_motion_rms_mm,
+        r.tracking_motion_rms_rad
     )?;
     outln!(
         "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
-        r.plan_frames_deviating, r.plan_out_of_plane_rms_mm
+        r.plan_frames_deviating,
+        r.plan_out_of_plane_rms_mm
     )?;
     match r.robot_dropped_at {
         Some(t) => outln!("4. the robot DROPPED the object at t = {t:.2} s")?,

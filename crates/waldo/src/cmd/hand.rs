@@ -136,7 +136,11 @@ pub fn ik(a: IkArgs) -> Result<()> {
         }
         outln!(
             "thumb: tr {:.6}  abd {:.6}  mctwist {:.6}  mpj {:.6}  ij {:.6} rad",
-            j.tr, j.abd, j.mctwist, j.mpj, j.ij
+            j.tr,
+            j.abd,
+            j.mctwist,
+            j.mpj,
+            j.ij
         )?;
         return Ok(());
     }

@@ -66,7 +66,7 @@ pub struct PlanArgs {
     #[arg(long, default_value = "x=1,y=1,rot=1")]
     pub priority: String,
     /// Grip squeeze: commanded penetration per fingertip (mm).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub squeeze: f64,
     /// Print one JSON document.
     #[arg(long)]
@@ -89,7 +89,8 @@ pub fn plan_files(
     let model = HandModel::new(load_profile(hand)?);
     let mut data = HandData::new();
     forward_kinematics_record(&model, &mut data, &first.record);
-    let d = Demonstration::from_trajectory(&traj, &scene, &data.tips())?;
+    let d = Demonstration::from_trajectory(&traj, &scene, &data.tips())
+        .with_context(|| trajectory.display().to_string())?;
     Ok(plan(&d, robot, opts)?)
 }
 
@@ -195,11 +196,17 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
     }
     outln!(
         "object vs the plan: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
-        vs_plan.rms_mm, vs_plan.rms_rad, vs_plan.max_mm, vs_plan.max_rad
+        vs_plan.rms_mm,
+        vs_plan.rms_rad,
+        vs_plan.max_mm,
+        vs_plan.max_rad
     )?;
     outln!(
         "object vs the demonstration: RMS {:.3} mm, {:.4} rad (max {:.3} mm, {:.4} rad)",
-        vs_demo.rms_mm, vs_demo.rms_rad, vs_demo.max_mm, vs_demo.max_rad
+        vs_demo.rms_mm,
+        vs_demo.rms_rad,
+        vs_demo.max_mm,
+        vs_demo.max_rad
     )?;
     outln!("the run is recorded in {}", out.display())?;
     Ok(())

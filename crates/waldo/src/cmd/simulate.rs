@@ -17,7 +17,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Seed of the simulated wearer: the same seed gives the same bytes.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Noise-free records: no sensor noise, quantisation, TR saturation or soft fingertips.
     #[arg(long)]
@@ -29,7 +29,11 @@ pub struct SimulateArgs {
 
 pub fn run(a: SimulateArgs) -> Result<()> {
     let opts = SetOptions::new(a.seed, a.noise_free);
-    let s = write_set(&a.out, &opts).with_context(|| format!("simulating into {}", a.out.display()))?;
+    // The whole set, or nothing: written into a staging folder, moved into place at the end.
+    let stage = waldo_io::StagedDir::new(&a.out)?;
+    let mut s = write_set(stage.path(), &opts).with_context(|| format!("simulating into {}", a.out.display()))?;
+    stage.commit()?;
+    s.dir = a.out.clone();
     if a.json {
         let demos: Vec<_> = s
             .demos

@@ -58,10 +58,10 @@ pub struct TrackArgs {
     #[arg(long, value_enum, default_value_t = FilterArg::ZeroLag)]
     pub filter: FilterArg,
     /// The filter's time constant (ms; default 50 for zero-lag, 10 for critical).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub filter_ms: Option<f64>,
     /// Pose-solve/rolling passes per record (1 = the thesis).
-    #[arg(long, default_value_t = TrackOptions::default().roll_passes)]
+    #[arg(long, default_value_t = TrackOptions::default().roll_passes, allow_negative_numbers = true)]
     pub roll_passes: usize,
     /// The first record's unbalanced spring displacements (a profile's relative
     /// fingertip errors): `compensate` subtracts them from every record (default),
@@ -71,7 +71,7 @@ pub struct TrackArgs {
     /// When the hand holds still over the recording's first this many milliseconds,
     /// the grasp, the offsets and the filter start from the mean of those records
     /// rather than from the first alone (0: from the first, the thesis).
-    #[arg(long, default_value_t = TrackOptions::default().start_window_s * 1000.0)]
+    #[arg(long, default_value_t = TrackOptions::default().start_window_s * 1000.0, allow_negative_numbers = true)]
     pub start_ms: f64,
     /// Print one JSON document on stdout.
     #[arg(long)]
@@ -204,11 +204,19 @@ pub fn run(a: TrackArgs) -> Result<()> {
         if let Some(e) = errors {
             outln!(
                 "error against the truth: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
-                e.rms_all_mm, e.rms_mm[0], e.rms_mm[1], e.rms_mm[2], e.rms_rad
+                e.rms_all_mm,
+                e.rms_mm[0],
+                e.rms_mm[1],
+                e.rms_mm[2],
+                e.rms_rad
             )?;
             outln!(
                 "motion from the start: centre RMS {:.3} mm (x {:.3}, y {:.3}, z {:.3}), rotation RMS {:.4} rad",
-                e.motion_rms_all_mm, e.motion_rms_mm[0], e.motion_rms_mm[1], e.motion_rms_mm[2], e.motion_rms_rad
+                e.motion_rms_all_mm,
+                e.motion_rms_mm[0],
+                e.motion_rms_mm[1],
+                e.motion_rms_mm[2],
+                e.motion_rms_rad
             )?;
         }
         if let Some(v) = live {

@@ -35,7 +35,7 @@ pub struct ViewArgs {
     #[arg(long, value_name = "SESSION.json")]
     pub layer: Option<PathBuf>,
     /// Port to listen on (0: any free port).
-    #[arg(long, default_value_t = DEFAULT_PORT)]
+    #[arg(long, default_value_t = DEFAULT_PORT, allow_negative_numbers = true)]
     pub port: u16,
     /// Address to listen on. Anything but a loopback address shows the session to the
     /// network.
@@ -62,10 +62,18 @@ pub fn run(a: ViewArgs) -> Result<()> {
         ..FolderOptions::default()
     };
     if let Some(out) = &a.plots {
-        let written = write_folder_plots(&a.dir, &opts, out).context("plots")?;
+        // All the plots, or none: they are drawn into a staging folder, moved into `out`
+        // only when every one has been written.
+        let stage = waldo_io::StagedDir::new(out)?;
+        let written = write_folder_plots(&a.dir, &opts, stage.path()).context("plots")?;
         if written.is_empty() {
-            anyhow::bail!("{}: no data to plot (calibration.csv, separation.csv, demo_NAME_*.csv)", a.dir.display());
+            anyhow::bail!(
+                "{}: no data to plot (calibration.csv, separation_report.json, demo_NAME_*.csv)",
+                a.dir.display()
+            );
         }
+        let written: Vec<_> = written.iter().map(|p| stage.final_path(p)).collect();
+        stage.commit()?;
         for p in written {
             outln!("{}", p.display())?;
         }
@@ -134,7 +142,7 @@ pub struct LiveViewArgs {
     #[arg(long)]
     pub view: bool,
     /// Port of the live view (0: any free port).
-    #[arg(long, default_value_t = DEFAULT_PORT)]
+    #[arg(long, default_value_t = DEFAULT_PORT, allow_negative_numbers = true)]
     pub view_port: u16,
 }
 
