@@ -33,6 +33,7 @@ use waldo_hand::{
 use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
 use crate::error::GloveError;
 use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
+use crate::hand::{canonical, thumb_in_range};
 use crate::plan::Grasp;
 use crate::rolling::{tip_motion, Rolling};
 use crate::simulated::{Motion, Posture};
@@ -54,16 +55,6 @@ impl Default for DemoOptions {
     fn default() -> Self {
         DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0 }
     }
-}
-
-/// The thumb's biological joint ranges as the scripts use them (rad): TR, ABD, MPJ, IJ.
-/// The seed gives none; these bound the thumb postures of every script.
-pub const THUMB_RANGES: [(f64, f64); 4] = [(-0.35, 1.75), (-0.65, 1.3), (-0.4, 1.3), (-0.4, 1.5)];
-
-/// Whether thumb joints lie in [`THUMB_RANGES`].
-pub fn thumb_in_range(j: &ThumbJoints) -> bool {
-    let v = [j.tr, j.abd, j.mpj, j.ij];
-    v.iter().zip(THUMB_RANGES.iter()).all(|(x, (lo, hi))| *x >= *lo && *x <= *hi)
 }
 
 /// A smooth step from 0 at τ ≤ 0 to 1 at τ ≥ 1 with zero first and second derivatives
@@ -274,21 +265,6 @@ impl Demo {
     pub fn write_truth(&self, path: &std::path::Path) -> Result<(), GloveError> {
         Ok(waldo_scene::truth::write_truth(path, &self.truth, &self.true_tips)?)
     }
-}
-
-/// The common length factor of a profile relative to the defaults (geometric mean of the
-/// bone length ratios).
-pub fn hand_scale(profile: &waldo_hand::HandProfile) -> f64 {
-    let d = waldo_hand::HandProfile::default();
-    let mut s = 0.0;
-    let mut n = 0.0;
-    for id in waldo_hand::ParamId::all() {
-        if id.kind() == waldo_hand::ParamKind::Length {
-            s += (profile.param(id) / d.param(id)).ln();
-            n += 1.0;
-        }
-    }
-    (s / n).exp()
 }
 
 enum Mode {
@@ -753,14 +729,6 @@ fn drag(script: &Script, t: f64, normals: &[Vector3<f64>; 5]) -> Vector3<f64> {
         }
     }
     best.1 * (script.friction * p.mm * best.0)
-}
-
-/// A posture as the sensor model of the profile reproduces it: the sensed joints as
-/// they are, the unsensed ones (MCtwist, the pinky's abduction) from the sensors.
-pub(crate) fn canonical(model: &HandModel, joints: &HandJoints) -> Result<HandJoints, String> {
-    let p = model.profile();
-    let s = waldo_hand::sensors_from_joints(p, joints, [0.0; 3]).map_err(|e| e.to_string())?;
-    Ok(waldo_hand::joints_from_sensors(p, &s))
 }
 
 /// The object-frame outward direction of a surface point (sphere: from the centre;

@@ -21,6 +21,8 @@
 //!   integrated with fine steps; the measured fingertips press into it by a balanced grip
 //!   squeeze; the object's true trajectory is written in the spec's trajectory format
 //!   (the shared `waldo-scene` types, with the true fingertip points as further columns).
+//! - [`hand`]: what the pinches and the demonstrations share about the wearer's hand:
+//!   the thumb's joint ranges, the hand's common length factor.
 //! - [`set`]: a complete data set in a folder (`waldo simulate`).
 //!
 //! ```no_run
@@ -34,6 +36,7 @@
 
 pub mod demo;
 pub mod error;
+pub mod hand;
 pub mod pinch;
 pub mod set;
 pub mod simulated;

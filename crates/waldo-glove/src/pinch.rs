@@ -25,8 +25,8 @@ use waldo_hand::{
     ThumbJoints,
 };
 
-use crate::demo::THUMB_RANGES;
 use crate::error::GloveError;
+use crate::hand::{canonical, THUMB_RANGES};
 use crate::simulated::{Motion, Posture};
 use crate::wearer::Wearer;
 
@@ -208,7 +208,7 @@ fn draw_candidates(
             continue;
         }
         joints.thumb = th;
-        let Ok(joints) = crate::demo::canonical(model, &joints) else { continue };
+        let Ok(joints) = canonical(model, &joints) else { continue };
         forward_kinematics(model, &mut data, &joints);
         let thumb_tip = data.tip(Finger::Thumb);
         let thumb_pad = data.tip_frame(Finger::Thumb).rotation.matrix().column(1).into_owned();

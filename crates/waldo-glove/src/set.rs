@@ -126,7 +126,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     let wearer = wearer(opts);
     let profile = wearer.profile;
     let mut files = Vec::new();
-    let scale = crate::demo::hand_scale(&profile);
+    let scale = crate::hand::hand_scale(&profile);
 
     let folder = DemoFolder::new(dir);
     profile.write(&folder.file(layout::TRUTH_HAND))?;
