@@ -27,18 +27,19 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{
     finger_ik, forward_kinematics, thumb_ik, thumb_mctwist_of, Finger, FingerLimits, HandData, HandJoints, HandModel,
-    ThumbIkOptions, ThumbJoints,
+    ThumbIkOptions,
 };
 
 use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
 use crate::error::GloveError;
-use crate::grip::{squeeze, tan_psi, Chord, NormalPush};
+use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{canonical, thumb_in_range};
 use crate::plan::Grasp;
 use crate::rolling::{tip_motion, Rolling};
+use crate::script::{ramp, wave_pose, PhaseKind, Script, GRIP_FADE};
 use crate::simulated::{Motion, Posture};
 use crate::surface::{Placed, Surface};
-use waldo_scene::{Scene, Shape, Trajectory, TrajectoryRow};
+use waldo_scene::{Scene, Trajectory, TrajectoryRow};
 
 /// Options of a demonstration run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,139 +56,6 @@ impl Default for DemoOptions {
     fn default() -> Self {
         DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0 }
     }
-}
-
-/// A smooth step from 0 at τ ≤ 0 to 1 at τ ≥ 1 with zero first and second derivatives
-/// at both ends.
-pub(crate) fn ramp(tau: f64) -> f64 {
-    let x = tau.clamp(0.0, 1.0);
-    x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
-}
-
-/// One term of an object motion: a sinusoid of a translation or a rotation, faded in
-/// and out.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Wave {
-    /// Translation direction or rotation axis (base frame).
-    pub axis: Vector3<f64>,
-    pub rotation: bool,
-    /// mm or rad.
-    pub amplitude: f64,
-    pub period: f64,
-    pub phase: f64,
-    /// Active from `on` to `off` with `fade` seconds of fade at each end.
-    pub on: f64,
-    pub off: f64,
-    pub fade: f64,
-}
-
-impl Wave {
-    fn value(&self, t: f64) -> f64 {
-        if t <= self.on || t >= self.off {
-            return 0.0;
-        }
-        let env = ramp((t - self.on) / self.fade) * ramp((self.off - t) / self.fade);
-        self.amplitude * env * (std::f64::consts::TAU * (t - self.on) / self.period + self.phase).sin()
-    }
-}
-
-/// The object's pose at t: the initial pose displaced by the waves (rotations about the
-/// object's centre, base-frame axes).
-pub(crate) fn wave_pose(initial: &Isometry3<f64>, waves: &[Wave], t: f64) -> Isometry3<f64> {
-    let mut dx = Vector3::zeros();
-    let mut rv = Vector3::zeros();
-    for w in waves {
-        if w.rotation {
-            rv += w.axis * w.value(t);
-        } else {
-            dx += w.axis * w.value(t);
-        }
-    }
-    Isometry3::from_parts(
-        Translation3::from(initial.translation.vector + dx),
-        UnitQuaternion::from_scaled_axis(rv) * initial.rotation,
-    )
-}
-
-/// What a contact digit does between t0 and t1. Both move the contact along the great
-/// circle through it and another finger's contact, by `angle` away from that finger
-/// (negative: toward it), starting from where the contact is at t0.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum PhaseKind {
-    /// The contact slides over the surface (Sec. 6.3.3).
-    Slide { away_from: Finger, angle: f64 },
-    /// The finger lifts off, rises `lift` mm above its contact distance, travels and
-    /// lands again (a regrasp, Sec. 6.3.2).
-    Regrasp { away_from: Finger, angle: f64, lift: f64 },
-}
-
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Phase {
-    pub t0: f64,
-    pub t1: f64,
-    pub kind: PhaseKind,
-}
-
-/// A digit that touches the object.
-#[derive(Debug, Clone)]
-pub(crate) struct ContactScript {
-    pub finger: Finger,
-    /// Outward normal at the initial contact (base frame, at the initial pose).
-    pub normal: Vector3<f64>,
-    /// Cylinders: the contact's object-frame z.
-    pub axial: f64,
-    /// Where on the fingertip the contact should be: a direction in the tip frame (the
-    /// pad is toward +y, the side toward which the digit flexes; the index's radial side
-    /// toward +z).
-    pub site: Vector3<f64>,
-    pub phases: Vec<Phase>,
-}
-
-/// A chord squeeze with the intervals in which it is let go (0.3 s fades outside them).
-#[derive(Debug, Clone)]
-pub(crate) struct ChordScript {
-    pub a: Finger,
-    pub b: Finger,
-    pub mm: f64,
-    pub released: Vec<(f64, f64)>,
-}
-
-/// Fade time of a squeeze being let go or taken up (s).
-const GRIP_FADE: f64 = 0.3;
-
-impl ChordScript {
-    fn value(&self, t: f64) -> f64 {
-        let mut g = 1.0;
-        for &(off, on) in &self.released {
-            if t >= off && t <= on {
-                return 0.0;
-            }
-            g *= 1.0 - ramp((t - (off - GRIP_FADE)) / GRIP_FADE) * (1.0 - ramp((t - on) / GRIP_FADE));
-        }
-        self.mm * g
-    }
-}
-
-/// A scripted demonstration (internal).
-pub(crate) struct Script {
-    pub name: &'static str,
-    pub description: &'static str,
-    pub shape: Shape,
-    pub friction: f64,
-    pub duration: f64,
-    /// Initial object pose for the default hand; its position scales with the true hand.
-    pub initial: Isometry3<f64>,
-    pub waves: Vec<Wave>,
-    pub contacts: Vec<ContactScript>,
-    pub chords: Vec<ChordScript>,
-    pub push: Option<NormalPush>,
-    /// Posture of the fingers not touching the object, and the thumb IK reference.
-    pub rest: HandJoints,
-    pub thumb_reference: ThumbJoints,
-    /// Planning hints: the thumb's least MPJ + IJ flexion, and the reach each digit must
-    /// have to spare beyond its contact (mm), for the motion and the squeeze.
-    pub thumb_min_flex: f64,
-    pub reserve_mm: f64,
 }
 
 /// The length of one contact's path on each surface while it rolled (Eq. 6-11: equal

@@ -47,6 +47,7 @@ pub(crate) mod digit;
 pub(crate) mod grip;
 pub(crate) mod plan;
 pub(crate) mod rolling;
+pub(crate) mod script;
 pub(crate) mod scripts;
 pub(crate) mod surface;
 

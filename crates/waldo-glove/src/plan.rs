@@ -15,11 +15,11 @@
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
 
-use crate::demo::{ContactScript, Script};
 use crate::digit::{finger_q, thumb_q};
 use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{hand_scale, THUMB_RANGES};
 use crate::rolling::tip_motion;
+use crate::script::{ContactScript, Script};
 use crate::surface::Surface;
 
 /// One way of holding the object at the start of a demonstration.

@@ -5,8 +5,8 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, FingerJoints, HandJoints, ThumbJoints};
 
-use crate::demo::{ChordScript, ContactScript, Phase, PhaseKind, Script, Wave};
 use crate::grip::NormalPush;
+use crate::script::{ChordScript, ContactScript, Phase, PhaseKind, Script, Wave};
 use waldo_scene::{Cylinder, Shape, Sphere};
 
 fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
