@@ -32,9 +32,9 @@ use waldo_hand::{
 
 use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
 use crate::error::GloveError;
+use crate::grasp::Grasp;
 use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{canonical, thumb_in_range};
-use crate::plan::Grasp;
 use crate::rolling::{tip_motion, Rolling};
 use crate::script::{ramp, wave_pose, PhaseKind, Script, GRIP_FADE};
 use crate::simulated::{Motion, Posture};
@@ -151,11 +151,11 @@ struct DigitState {
     path: RollingPath,
 }
 
-/// Play a script on a wearer's true hand: the grasp candidates of [`crate::plan`] in
+/// Play a script on a wearer's true hand: the grasp candidates of [`crate::grasp`] in
 /// order, the first that plays through (every pose reachable, joints in range).
 pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
     check_inputs(model, opts)?;
-    let grasps = crate::plan::candidates(script, model, opts.fingertip_radius);
+    let grasps = crate::grasp::candidates(script, model, opts.fingertip_radius);
     let mut last = GloveError::Simulation(format!("{}: no grasp of the object suits this hand", script.name));
     for g in grasps.iter().take(MAX_GRASP_TRIES) {
         match run(script, g, model, opts) {

@@ -44,8 +44,8 @@ pub mod source;
 pub mod wearer;
 
 pub(crate) mod digit;
+pub(crate) mod grasp;
 pub(crate) mod grip;
-pub(crate) mod plan;
 pub(crate) mod rolling;
 pub(crate) mod script;
 pub(crate) mod scripts;

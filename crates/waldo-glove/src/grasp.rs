@@ -1,4 +1,5 @@
-//! Placing a scripted grasp on a particular hand.
+//! The wearer's grasp placed on the object: candidate placements of each digit's
+//! contact, their inverse kinematics, and a score of each combination.
 //!
 //! People hold an object where their fingers reach it comfortably; a script gives the
 //! grasp for the default hand (object position, contact normals, where on each fingertip
@@ -9,8 +10,8 @@
 //! contact at its site on the fingertip, joints away from their limits, reach to spare
 //! for the motion and the squeeze. A finger that pushes along its normal only (the
 //! slider) is placed on the great circle of its two partners, where such a push can be
-//! balanced (see [`crate::grip`]). Candidates come out best first; the demonstration
-//! runner takes the first that plays through.
+//! balanced (see [`crate::grip`]). Candidates come out best first; the playback takes
+//! the first that plays through.
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
@@ -72,7 +73,8 @@ fn site_alignment(model: &HandModel, f: Finger, q: &Vector4<f64>, normal: &Vecto
     -(k.rot.transpose() * normal).dot(&site.normalize())
 }
 
-struct Planner<'a> {
+/// The search for one script's grasp on one hand.
+struct Placer<'a> {
     script: &'a Script,
     model: &'a HandModel,
     surface: Surface,
@@ -82,11 +84,11 @@ struct Planner<'a> {
     data: HandData,
 }
 
-impl Planner<'_> {
+impl Placer<'_> {
     /// The best placements of one digit over candidate normals (base frame).
-    fn place(&mut self, initial: &Isometry3<f64>, c: &ContactScript, dirs: &[Vector3<f64>]) -> Vec<Placement> {
+    fn place(&mut self, initial: &Isometry3<f64>, c: &ContactScript, normals: &[Vector3<f64>]) -> Vec<Placement> {
         let mut out = Vec::new();
-        for n in dirs {
+        for n in normals {
             let n_obj = initial.rotation.inverse() * n;
             let tip = initial * self.surface.offset_point(&n_obj, c.axial, self.r);
             let n = initial.rotation
@@ -183,7 +185,7 @@ impl Planner<'_> {
     }
 
     /// Candidate normals of a contact around its nominal one.
-    fn dirs(&self, initial: &Isometry3<f64>, c: &ContactScript) -> Vec<Vector3<f64>> {
+    fn candidate_normals(&self, initial: &Isometry3<f64>, c: &ContactScript) -> Vec<Vector3<f64>> {
         match self.surface {
             // A cylinder's normals turn about its axis only.
             Surface::Cylinder { .. } => {
@@ -202,7 +204,7 @@ impl Planner<'_> {
 /// Grasp candidates for a script on a hand, best first.
 pub(crate) fn candidates(script: &Script, model: &HandModel, r: f64) -> Vec<Grasp> {
     let Some(surface) = Surface::of(&script.shape) else { return Vec::new() };
-    let mut planner = Planner {
+    let mut placer = Placer {
         script,
         model,
         surface,
@@ -231,8 +233,8 @@ pub(crate) fn candidates(script: &Script, model: &HandModel, r: f64) -> Vec<Gras
             if Some(c.finger) == pusher {
                 per_digit.push(Vec::new());
             } else {
-                let dirs = planner.dirs(&initial, c);
-                per_digit.push(planner.place(&initial, c, &dirs));
+                let normals = placer.candidate_normals(&initial, c);
+                per_digit.push(placer.place(&initial, c, &normals));
             }
         }
         let slots: Vec<usize> = (0..per_digit.len()).filter(|&i| Some(script.contacts[i].finger) != pusher).collect();
@@ -249,11 +251,11 @@ pub(crate) fn candidates(script: &Script, model: &HandModel, r: f64) -> Vec<Gras
                 let k = a.normal.cross(&b.normal).normalize();
                 let n0 = script.contacts[i].normal.normalize();
                 let on = (n0 - k * n0.dot(&k)).normalize();
-                let dirs: Vec<Vector3<f64>> = [0.0f64, -6.0, 6.0, -12.0, 12.0, -18.0, 18.0]
+                let normals: Vec<Vector3<f64>> = [0.0f64, -6.0, 6.0, -12.0, 12.0, -18.0, 18.0]
                     .iter()
                     .map(|d| UnitQuaternion::from_axis_angle(&Unit::new_normalize(k), d.to_radians()) * on)
                     .collect();
-                let placed = planner.place(&initial, &script.contacts[i], &dirs);
+                let placed = placer.place(&initial, &script.contacts[i], &normals);
                 let Some(best) = placed.first() else { continue };
                 pick[i] = Some(*best);
             }
