@@ -46,9 +46,11 @@ pub mod wearer;
 pub(crate) mod digit;
 pub(crate) mod grasp;
 pub(crate) mod grip;
+pub(crate) mod playback;
 pub(crate) mod rolling;
 pub(crate) mod script;
 pub(crate) mod scripts;
+pub(crate) mod spin;
 pub(crate) mod surface;
 
 pub use demo::{Demo, DemoOptions, DemoReport, RollingPath};

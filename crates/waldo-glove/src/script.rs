@@ -1,7 +1,9 @@
 //! A scripted demonstration as data: the object's motion (a sum of faded sinusoids), the
 //! digits that touch it with what each does when (roll, slide, lift off and land), and
-//! the grip's squeezes. The scripts themselves are in the private `scripts` module; the
-//! grasp placement and the playback read them.
+//! the grip's squeezes, as they are at a time t: the object's scripted pose
+//! ([`wave_pose`]), a chord's squeeze ([`ChordScript::value`]), a sliding pusher's drag
+//! ([`drag`]). The scripts themselves are in the `scripts` module; the grasp placement
+//! and the playback read them.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, HandJoints, ThumbJoints};
@@ -105,7 +107,7 @@ pub(crate) struct ChordScript {
 }
 
 /// Fade time of a squeeze being let go or taken up (s).
-pub(crate) const GRIP_FADE: f64 = 0.3;
+const GRIP_FADE: f64 = 0.3;
 
 impl ChordScript {
     pub(crate) fn value(&self, t: f64) -> f64 {
@@ -118,6 +120,33 @@ impl ChordScript {
         }
         self.mm * g
     }
+}
+
+/// The pusher's tangential squeeze at t (base frame, mm): Coulomb's kinetic friction
+/// while it slides, μ times its normal push along its motion over the object (the
+/// force on the cone's edge, Eq. 6-3), taken up in the [`GRIP_FADE`] before a slide
+/// and let go in the one after while the finger sticks (inside the cone).
+pub(crate) fn drag(script: &Script, t: f64, normals: &[Vector3<f64>; 5]) -> Vector3<f64> {
+    let Some(p) = script.push else { return Vector3::zeros() };
+    let Some(c) = script.contacts.iter().find(|c| c.finger == p.finger) else { return Vector3::zeros() };
+    let mut best = (0.0, Vector3::zeros());
+    for ph in &c.phases {
+        let PhaseKind::Slide { away_from, angle } = ph.kind else { continue };
+        let g = if t < ph.t0 {
+            ramp((t - (ph.t0 - GRIP_FADE)) / GRIP_FADE)
+        } else if t <= ph.t1 {
+            1.0
+        } else {
+            1.0 - ramp((t - ph.t1) / GRIP_FADE)
+        };
+        if g > best.0 {
+            // The slide turns the normal about n_other × n, by `angle` away from the other.
+            let n = normals[p.finger.index()];
+            let along = normals[away_from.index()].cross(&n).cross(&n) * angle.signum();
+            best = (g, along.try_normalize(1e-12).unwrap_or_else(Vector3::zeros));
+        }
+    }
+    best.1 * (script.friction * p.mm * best.0)
 }
 
 /// A scripted demonstration (internal).

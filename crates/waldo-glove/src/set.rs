@@ -166,7 +166,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     let model = HandModel::new(profile);
     let demos = crate::scripts::all()
         .iter()
-        .map(|s| crate::demo::play(s, &model, &opts.demo))
+        .map(|s| crate::playback::play(s, &model, &opts.demo))
         .collect::<Result<Vec<_>, _>>()?;
     for (k, d) in demos.iter().enumerate() {
         let rec = glove_recording(&wearer, &d.motion, noise_seed(opts.seed, 2 + k as u64))?;
