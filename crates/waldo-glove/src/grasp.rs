@@ -15,13 +15,13 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_scene::Shape;
 
 use crate::digit::{finger_q, thumb_q};
 use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{hand_scale, THUMB_RANGES};
 use crate::rolling::tip_motion;
-use crate::script::{ContactScript, Script};
-use crate::surface::Surface;
+use crate::script::{contact_normal, offset_point, scriptable, ContactScript, Script};
 
 /// One way of holding the object at the start of a demonstration.
 #[derive(Debug, Clone)]
@@ -77,7 +77,6 @@ fn site_alignment(model: &HandModel, f: Finger, q: &Vector4<f64>, normal: &Vecto
 struct Placer<'a> {
     script: &'a Script,
     model: &'a HandModel,
-    surface: Surface,
     r: f64,
     limits: FingerLimits,
     opts: ThumbIkOptions,
@@ -90,12 +89,8 @@ impl Placer<'_> {
         let mut out = Vec::new();
         for n in normals {
             let n_obj = initial.rotation.inverse() * n;
-            let tip = initial * self.surface.offset_point(&n_obj, c.axial, self.r);
-            let n = initial.rotation
-                * match self.surface {
-                    Surface::Cylinder { .. } => Vector3::new(n_obj.x, n_obj.y, 0.0).normalize(),
-                    Surface::Sphere { .. } => n_obj,
-                };
+            let tip = initial * offset_point(&self.script.shape, &n_obj, c.axial, self.r);
+            let n = initial.rotation * contact_normal(&self.script.shape, &n_obj);
             let p =
                 if c.finger == Finger::Thumb { self.place_thumb(c, &tip, &n) } else { self.place_finger(c, &tip, &n) };
             out.extend(p);
@@ -186,28 +181,29 @@ impl Placer<'_> {
 
     /// Candidate normals of a contact around its nominal one.
     fn candidate_normals(&self, initial: &Isometry3<f64>, c: &ContactScript) -> Vec<Vector3<f64>> {
-        match self.surface {
+        match self.script.shape {
             // A cylinder's normals turn about its axis only.
-            Surface::Cylinder { .. } => {
+            Shape::Cylinder(_) => {
                 let axis = Unit::new_normalize(initial.rotation * Vector3::z());
                 [-30.0f64, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0]
                     .iter()
                     .map(|a| UnitQuaternion::from_axis_angle(&axis, a.to_radians()) * c.normal.normalize())
                     .collect()
             }
-            Surface::Sphere { .. } if c.finger == Finger::Thumb => cone(&c.normal, &[8.0, 16.0, 24.0, 32.0]),
-            Surface::Sphere { .. } => cone(&c.normal, &[8.0, 16.0, 24.0]),
+            _ if c.finger == Finger::Thumb => cone(&c.normal, &[8.0, 16.0, 24.0, 32.0]),
+            _ => cone(&c.normal, &[8.0, 16.0, 24.0]),
         }
     }
 }
 
 /// Grasp candidates for a script on a hand, best first.
 pub(crate) fn candidates(script: &Script, model: &HandModel, r: f64) -> Vec<Grasp> {
-    let Some(surface) = Surface::of(&script.shape) else { return Vec::new() };
+    if !scriptable(&script.shape) {
+        return Vec::new();
+    }
     let mut placer = Placer {
         script,
         model,
-        surface,
         r,
         limits: FingerLimits::default(),
         opts: ThumbIkOptions::default(),

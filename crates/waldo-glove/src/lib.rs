@@ -51,7 +51,6 @@ pub(crate) mod rolling;
 pub(crate) mod script;
 pub(crate) mod scripts;
 pub(crate) mod spin;
-pub(crate) mod surface;
 
 pub use demo::{Demo, DemoOptions, DemoReport, RollingPath};
 pub use error::GloveError;

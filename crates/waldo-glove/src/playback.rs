@@ -52,10 +52,12 @@ use crate::grasp::Grasp;
 use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{canonical, thumb_in_range};
 use crate::rolling::{tip_motion, Rolling};
-use crate::script::{drag, ramp, wave_pose, PhaseKind, Script};
+use crate::script::{
+    closest_posed, drag, in_contact_band, offset_point, radial, ramp, scriptable, sdf_posed, wave_pose, PhaseKind,
+    Script,
+};
 use crate::simulated::{Motion, Posture};
 use crate::spin::{unit_rotation, SpinFree};
-use crate::surface::{Placed, Surface};
 use waldo_scene::{Scene, Trajectory, TrajectoryRow};
 
 /// Options of a demonstration run.
@@ -221,7 +223,6 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
 struct Player<'a> {
     script: &'a Script,
     model: &'a HandModel,
-    surface: Surface,
     /// Fingertip radius r.
     r: f64,
     /// The object's pose at the start (the grasp's).
@@ -312,9 +313,9 @@ fn start<'a>(
     opts: &DemoOptions,
 ) -> Result<(Player<'a>, PlayState), GloveError> {
     let r = opts.fingertip_radius;
-    let Some(surface) = Surface::of(&script.shape) else {
+    if !scriptable(&script.shape) {
         return Err(GloveError::Simulation(format!("{}: only spheres and cylinders can be scripted", script.name)));
-    };
+    }
     let mut digits: Vec<DigitState> = Vec::new();
     let mut thumb_ref = thumb_q(&script.thumb_reference);
     for (c, q) in script.contacts.iter().zip(&grasp.q) {
@@ -330,13 +331,12 @@ fn start<'a>(
             path: RollingPath { finger: c.finger, on_object_mm: 0.0, on_tip_mm: 0.0 },
         });
     }
-    let roll = Rolling { model, surface, r, thumb_ref, thumb_pull: 0.5, stab: 20.0 };
+    let roll = Rolling { model, shape: script.shape, r, thumb_ref, thumb_pull: 0.5, stab: 20.0 };
     let records = (script.duration * opts.rate_hz).round() as usize + 1;
     let steps_per_s = opts.rate_hz * opts.substeps as f64;
     let player = Player {
         script,
         model,
-        surface,
         r,
         initial: grasp.initial,
         roll,
@@ -378,12 +378,8 @@ fn start<'a>(
 /// regrasp, Sec. 6.3.2), moving along the great circle through its contact and another
 /// digit's; one whose phase ends rolls again. Phases begin and end on the step grid.
 fn enter_phases(p: &Player, s: &mut PlayState, step: usize, p0: &Isometry3<f64>) -> Result<(), GloveError> {
-    let radials: Vec<Vector3<f64>> = s
-        .digits
-        .iter()
-        .map(|d| p.roll.contact(d.finger, &d.q, p0).map(|cp| radial(&p.surface, &cp.on_object)))
-        .collect::<Result<_, _>>()
-        .map_err(|m| p.sim(m))?;
+    let radials: Vec<Vector3<f64>> =
+        s.digits.iter().map(|d| radial(&p.script.shape, &p.roll.contact(d.finger, &d.q, p0).on_object)).collect();
     let contacts = &p.script.contacts;
     for (i, c) in contacts.iter().enumerate() {
         for ph in &c.phases {
@@ -473,13 +469,13 @@ fn follow_paths(p: &Player, s: &mut PlayState, step: usize, p1: &Isometry3<f64>)
             Mode::Roll => None,
             Mode::Slide { n0, axis, angle, t0, t1: te } => {
                 let n = UnitQuaternion::from_scaled_axis(axis * (angle * ramp((t1 - t0) / (te - t0)))) * n0;
-                Some(p1 * p.surface.offset_point(&n, d.axial, r))
+                Some(p1 * offset_point(&p.script.shape, &n, d.axial, r))
             }
             Mode::Air { n0, axis, angle, lift, t0, t1: te } => {
                 let tau = (t1 - t0) / (te - t0);
                 let n = UnitQuaternion::from_scaled_axis(axis * (angle * ramp(tau))) * n0;
                 let up = lift * (std::f64::consts::PI * tau.clamp(0.0, 1.0)).sin().powi(2);
-                Some(p1 * p.surface.offset_point(&n, d.axial, r + up))
+                Some(p1 * offset_point(&p.script.shape, &n, d.axial, r + up))
             }
         };
         if let Some(tip) = target {
@@ -508,7 +504,7 @@ fn follow_paths(p: &Player, s: &mut PlayState, step: usize, p1: &Isometry3<f64>)
 fn measure_rolling(p: &Player, s: &mut PlayState, p1: &Isometry3<f64>) -> Result<(), GloveError> {
     for d in s.digits.iter_mut() {
         if let Mode::Roll = d.mode {
-            let cp = p.roll.contact(d.finger, &d.q, p1).map_err(|m| p.sim(m))?;
+            let cp = p.roll.contact(d.finger, &d.q, p1);
             s.report.max_gap_mm = s.report.max_gap_mm.max(cp.gap.abs());
             if let Some((o, tp)) = d.last {
                 d.path.on_object_mm += (cp.on_object - o).norm();
@@ -560,31 +556,25 @@ fn touch(
     pose: &Isometry3<f64>,
     tips: &[Point3<f64>; 5],
 ) -> Result<([Vector3<f64>; 5], [bool; 5]), GloveError> {
-    let (r, report) = (p.r, &mut s.report);
-    let placed = Placed { surface: &p.surface, pose };
+    let (shape, r, report) = (&p.script.shape, p.r, &mut s.report);
     let mut normals = [Vector3::zeros(); 5];
     let mut touching = [false; 5];
     for d in &s.digits {
-        let (n, gap) =
-            placed.normal_and_distance(&tips[d.finger.index()]).ok_or_else(|| p.sim("a tip at the centre".into()))?;
+        let at = closest_posed(shape, pose, &tips[d.finger.index()]);
+        let (n, gap) = (at.normal, at.distance);
         normals[d.finger.index()] = n;
         touching[d.finger.index()] = (gap - r).abs() < 1e-6;
-        if touching[d.finger.index()]
-            && !p.surface.in_contact_band(&pose.inverse_transform_point(&(tips[d.finger.index()] - n * r)))
-        {
+        if touching[d.finger.index()] && !in_contact_band(shape, pose, &(tips[d.finger.index()] - n * r)) {
             return Err(p.sim(format!("the {} contact left the object's surface at t = {t:.2} s", d.finger)));
         }
     }
     for f in Finger::ALL {
         if !touching[f.index()] {
-            if let Some((_, gap)) = placed.normal_and_distance(&tips[f.index()]) {
-                report.min_free_clearance_mm = report.min_free_clearance_mm.min(gap);
-                let scripted = p.script.contacts.iter().any(|c| c.finger == f);
-                if !scripted && gap <= 2.0 * r {
-                    return Err(
-                        p.sim(format!("the resting {f} comes within {gap:.1} mm of the object at t = {t:.2} s"))
-                    );
-                }
+            let gap = sdf_posed(shape, pose, &tips[f.index()]);
+            report.min_free_clearance_mm = report.min_free_clearance_mm.min(gap);
+            let scripted = p.script.contacts.iter().any(|c| c.finger == f);
+            if !scripted && gap <= 2.0 * r {
+                return Err(p.sim(format!("the resting {f} comes within {gap:.1} mm of the object at t = {t:.2} s")));
             }
         }
         for g in Finger::ALL {
@@ -687,15 +677,13 @@ fn commanded_hand(
 /// reports.
 fn contact_flags(p: &Player, s: &mut PlayState, pose: &Isometry3<f64>, cmd_tips: &[Point3<f64>; 5]) {
     let (r, flag) = (p.r, &mut s.contact_flag);
-    let placed = Placed { surface: &p.surface, pose };
     for f in Finger::ALL {
-        if let Some((_, gap)) = placed.normal_and_distance(&cmd_tips[f.index()]) {
-            let i = f.index();
-            if !flag[i] && gap <= r {
-                flag[i] = true;
-            } else if flag[i] && gap > 2.0 * r {
-                flag[i] = false;
-            }
+        let gap = sdf_posed(&p.script.shape, pose, &cmd_tips[f.index()]);
+        let i = f.index();
+        if !flag[i] && gap <= r {
+            flag[i] = true;
+        } else if flag[i] && gap > 2.0 * r {
+            flag[i] = false;
         }
     }
 }
@@ -749,14 +737,5 @@ fn finish(p: &Player, s: PlayState) -> Demo {
         true_tips: s.true_tips,
         true_joints: s.true_joints,
         report,
-    }
-}
-
-/// The object-frame outward direction of a surface point (sphere: from the centre;
-/// cylinder: from the axis).
-fn radial(surface: &Surface, p: &Point3<f64>) -> Vector3<f64> {
-    match surface {
-        Surface::Sphere { .. } => p.coords.normalize(),
-        Surface::Cylinder { .. } => Vector3::new(p.x, p.y, 0.0).normalize(),
     }
 }

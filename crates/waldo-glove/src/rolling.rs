@@ -23,8 +23,10 @@ use waldo_hand::{
     thumb_forward_kinematics, thumb_joint_jacobian, thumb_sensed_jacobian, Finger, HandData, HandModel,
 };
 
+use waldo_scene::Shape;
+
 use crate::digit::{finger_joints, solve_rates, thumb_joints, DIJ_PER_PIJ};
-use crate::surface::{Placed, Surface};
+use crate::script::closest_posed;
 
 /// An object motion: pose (base frame) as a smooth function of time.
 pub(crate) type PoseFn<'a> = dyn Fn(f64) -> Isometry3<f64> + 'a;
@@ -95,7 +97,8 @@ pub(crate) fn tip_motion(model: &HandModel, f: Finger, q: &Vector4<f64>) -> TipM
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Rolling<'a> {
     pub model: &'a HandModel,
-    pub surface: Surface,
+    /// The object (a scripted shape).
+    pub shape: Shape,
     /// Fingertip radius r.
     pub r: f64,
     /// The thumb's reference posture and the rate of its null-space pull (1/s).
@@ -117,17 +120,15 @@ pub(crate) struct ContactPoint {
 
 impl Rolling<'_> {
     /// The contact of digit f at q against the object at `pose`.
-    pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> Result<ContactPoint, String> {
+    pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> ContactPoint {
         let k = tip_motion(self.model, f, q);
-        let placed = Placed { surface: &self.surface, pose };
-        let (n, d) =
-            placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
-        let c = k.tip - n * self.r;
-        Ok(ContactPoint {
+        let at = closest_posed(&self.shape, pose, &k.tip);
+        let c = k.tip - at.normal * self.r;
+        ContactPoint {
             on_object: pose.inverse_transform_point(&c),
             on_tip: k.rot.transpose() * (c - k.tip),
-            gap: d - self.r,
-        })
+            gap: at.distance - self.r,
+        }
     }
 
     /// q̇ of a rolling digit at time t (the no-slip constraint above).
@@ -139,9 +140,8 @@ impl Rolling<'_> {
         tw: &(Vector3<f64>, Vector3<f64>),
     ) -> Result<Vector4<f64>, String> {
         let k = tip_motion(self.model, f, q);
-        let placed = Placed { surface: &self.surface, pose };
-        let (n, d) =
-            placed.normal_and_distance(&k.tip).ok_or_else(|| format!("the {f} tip is at the object's centre"))?;
+        let at = closest_posed(&self.shape, pose, &k.tip);
+        let (n, d) = (at.normal, at.distance);
         let lever = -n * self.r; // c − p
         let c = k.tip + lever;
         let (v, w) = tw;
@@ -190,6 +190,7 @@ mod tests {
     use crate::digit::{finger_q, q_len};
     use nalgebra::Translation3;
     use waldo_hand::{finger_ik, HandProfile};
+    use waldo_scene::Sphere;
 
     /// A single index fingertip rolling on a sphere that turns about an axis through
     /// its centre: the fingertip stays at r and the contact travels equal distances on
@@ -211,7 +212,7 @@ mod tests {
         let run = |n: usize| -> (Vector4<f64>, f64, f64, f64) {
             let roll = Rolling {
                 model: &model,
-                surface: Surface::Sphere { radius: 25.0 },
+                shape: Shape::Sphere(Sphere { radius: 25.0 }),
                 r: 8.0,
                 thumb_ref: Vector4::zeros(),
                 thumb_pull: 0.0,
@@ -219,11 +220,11 @@ mod tests {
             };
             let mut qs = [q0];
             let h = 1.0 / n as f64;
-            let mut prev = roll.contact(f, &qs[0], &pose(0.0)).unwrap();
+            let mut prev = roll.contact(f, &qs[0], &pose(0.0));
             let (mut so, mut st, mut gap) = (0.0, 0.0, 0.0f64);
             for i in 0..n {
                 roll.rk4_step(&pose, i as f64 * h, h, &[f], &mut qs).unwrap();
-                let c = roll.contact(f, &qs[0], &pose((i + 1) as f64 * h)).unwrap();
+                let c = roll.contact(f, &qs[0], &pose((i + 1) as f64 * h));
                 so += (c.on_object - prev.on_object).norm();
                 st += (c.on_tip - prev.on_tip).norm();
                 gap = gap.max(c.gap.abs());

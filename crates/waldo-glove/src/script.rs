@@ -5,9 +5,9 @@
 //! ([`drag`]). The scripts themselves are in the `scripts` module; the grasp placement
 //! and the playback read them.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, HandJoints, ThumbJoints};
-use waldo_scene::Shape;
+use waldo_scene::{Shape, Surface, SurfacePoint};
 
 use crate::grip::NormalPush;
 
@@ -169,4 +169,111 @@ pub(crate) struct Script {
     /// have to spare beyond its contact (mm), for the motion and the squeeze.
     pub thumb_min_flex: f64,
     pub reserve_mm: f64,
+}
+
+// Where a script's contacts are. Distances and normals are the scene's
+// (`waldo_scene::Surface`, posed queries); what follows is how a script names a point of
+// a sphere, or of a cylinder's lateral surface, where every contact of a script lies.
+
+/// Why the functions below need a sphere or a cylinder.
+const UNSCRIPTED: &str = "scripts hold spheres and cylinders only (checked by `scriptable`)";
+
+/// Whether a shape can be scripted: a sphere, or a cylinder touched on its lateral surface.
+pub(crate) fn scriptable(shape: &Shape) -> bool {
+    matches!(shape, Shape::Sphere(_) | Shape::Cylinder(_))
+}
+
+/// The outward normal (object frame) of the contact a script gives by the direction `n`:
+/// `n` itself on a sphere; on a cylinder `n` less its axial part, normalised (the lateral
+/// surface's normals turn about the axis only).
+pub(crate) fn contact_normal(shape: &Shape, n: &Vector3<f64>) -> Vector3<f64> {
+    match shape {
+        Shape::Sphere(_) => *n,
+        Shape::Cylinder(_) => Vector3::new(n.x, n.y, 0.0).normalize(),
+        _ => unreachable!("{UNSCRIPTED}"),
+    }
+}
+
+/// The point at distance `d` outside the surface along the outward normal `n` (object
+/// frame) of a contact: on a sphere `n` alone fixes the point; on a cylinder `axial` is
+/// the point's z.
+pub(crate) fn offset_point(shape: &Shape, n: &Vector3<f64>, axial: f64, d: f64) -> Point3<f64> {
+    match shape {
+        Shape::Sphere(s) => Point3::from(n * (s.radius + d)),
+        Shape::Cylinder(c) => Point3::from(contact_normal(shape, n) * (c.radius + d) + Vector3::z() * axial),
+        _ => unreachable!("{UNSCRIPTED}"),
+    }
+}
+
+/// Whether a base-frame point `p` lies on the part of the surface placed by `pose` that
+/// contacts may use: all of a sphere; a cylinder's lateral surface, |z| ≤ half_length
+/// (where the scene's cylinder, exact with its caps, is its lateral surface).
+pub(crate) fn in_contact_band(shape: &Shape, pose: &Isometry3<f64>, p: &Point3<f64>) -> bool {
+    match shape {
+        Shape::Sphere(_) => true,
+        Shape::Cylinder(c) => pose.inverse_transform_point(p).z.abs() <= c.half_length,
+        _ => unreachable!("{UNSCRIPTED}"),
+    }
+}
+
+/// The outward direction (object frame) of a surface point `p`: from a sphere's centre,
+/// from a cylinder's axis.
+pub(crate) fn radial(shape: &Shape, p: &Point3<f64>) -> Vector3<f64> {
+    match shape {
+        Shape::Sphere(_) => p.coords.normalize(),
+        Shape::Cylinder(_) => Vector3::new(p.x, p.y, 0.0).normalize(),
+        _ => unreachable!("{UNSCRIPTED}"),
+    }
+}
+
+// For now a cylinder's distances and normals are its lateral surface's as the scripts
+// computed them, sqrt(x² + y²) − radius: the scene's cylinder takes the hypot, which
+// moves the pencil's files in their last bits, a change of its own. A sphere's are the
+// scene's.
+pub(crate) fn closest_posed(shape: &Shape, pose: &Isometry3<f64>, p: &Point3<f64>) -> SurfacePoint {
+    match shape {
+        Shape::Cylinder(c) => {
+            let local = pose.inverse_transform_point(p);
+            let d = Vector3::new(local.x, local.y, 0.0);
+            let n = d.norm();
+            let normal = d / n;
+            SurfacePoint {
+                point: pose * Point3::from(normal * c.radius + Vector3::z() * local.z),
+                normal: pose.rotation * normal,
+                distance: n - c.radius,
+            }
+        }
+        _ => shape.closest_posed(pose, p),
+    }
+}
+
+/// See [`closest_posed`].
+pub(crate) fn sdf_posed(shape: &Shape, pose: &Isometry3<f64>, p: &Point3<f64>) -> f64 {
+    closest_posed(shape, pose, p).distance
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use waldo_scene::{Cylinder, Sphere, Surface};
+
+    #[test]
+    fn sphere_and_cylinder_distances() {
+        let s = Shape::Sphere(Sphere { radius: 25.0 });
+        let at = s.closest(&Point3::new(0.0, 33.0, 0.0));
+        let (n, d) = (at.normal, at.distance);
+        assert!((d - 8.0).abs() < 1e-12 && (n - Vector3::y()).norm() < 1e-12);
+        let c = Shape::Cylinder(Cylinder { radius: 3.5, half_length: 60.0 });
+        let at = c.closest(&Point3::new(-11.5, 0.0, 20.0));
+        let (n, d) = (at.normal, at.distance);
+        assert!((d - 8.0).abs() < 1e-12 && (n + Vector3::x()).norm() < 1e-12);
+        let p = offset_point(&c, &Vector3::new(0.0, 1.0, 0.0), 7.0, 8.0);
+        assert_eq!(p, Point3::new(0.0, 11.5, 7.0));
+        let pose =
+            Isometry3::from_parts(Translation3::new(1.0, 2.0, 3.0), UnitQuaternion::from_euler_angles(0.3, -0.2, 0.1));
+        let q = pose * Point3::new(0.0, 0.0, 30.0);
+        let at = s.closest_posed(&pose, &q);
+        let (n, d) = (at.normal, at.distance);
+        assert!((d - 5.0).abs() < 1e-12 && (n - pose.rotation * Vector3::z()).norm() < 1e-12);
+    }
 }
