@@ -2,7 +2,8 @@
 //!
 //! Sources of glove records behind one trait, and the simulated glove wearer that stands
 //! in for a person until a real CyberGlove is attached (thesis Sec. 5.1.1, 6.1; the file
-//! formats are spec `hand-model.md` §4, §5 and `scene-and-trajectory.md`).
+//! formats, glove CSV, profile, scene, trajectory and truth CSV, are in
+//! `docs/formats.md`, the hand's frames and sensor model in `docs/hand-model.md`).
 //!
 //! - [`GloveSource`]: a stream of timestamped 22-sensor [`TimedRecord`]s, blocking like a
 //!   serial read, with recoverable errors for dropped and corrupt records
@@ -13,17 +14,31 @@
 //!   the thesis's biological ranges, and the glove's sensor model (noise, quantisation at
 //!   0.2°–0.85°, the thumb's cross-coupled sensors, a saturating TR sensor, soft
 //!   fingertips) — [`Wearer`], [`Imperfections`].
+//! - [`hand`]: what the pinches and the demonstrations share about the wearer's hand:
+//!   the thumb's joint ranges, the hand's common length factor, postures as its sensor
+//!   model reproduces them.
 //! - [`pinch`]: calibration pinches (thumb against index, middle, ring, 80 poses each) and
 //!   separation tests (rods of 12.5–64 mm), with their truth.
 //! - [`demo`]: manipulation demonstrations of a real object held by the fingertips: the
 //!   thesis's 50 mm sphere (Sec. 6.4.2), a pencil rolled between thumb and index, a
 //!   regrasp and a slide. The true fingertips roll on the object without slipping,
 //!   integrated with fine steps; the measured fingertips press into it by a balanced grip
-//!   squeeze; the object's true trajectory is written in the spec's trajectory format
-//!   (the shared `waldo-scene` types, with the true fingertip points as further columns).
-//! - [`hand`]: what the pinches and the demonstrations share about the wearer's hand:
-//!   the thumb's joint ranges, the hand's common length factor.
+//!   squeeze; the object's true trajectory is written as a truth CSV (the shared
+//!   `waldo-scene` trajectory, with the true fingertip points as further columns).
 //! - [`set`]: a complete data set in a folder (`waldo simulate`).
+//!
+//! Inside the demonstrations, each module a step above those it uses:
+//!
+//! - `digit` (a digit's free coordinates q), `grip` (the balanced squeeze), `spin` (the
+//!   spin a two-digit hold cannot drive) and [`hand`] use no other module of the crate;
+//! - `script`: the script types and a script's contact points on the scene's sphere or
+//!   cylinder (distances and normals are `waldo_scene`'s posed queries), over `grip`;
+//! - `scripts`: the four scripts, over `script`;
+//! - `rolling`: the true fingertips' rolling integrator, over `digit`;
+//! - `grasp`: the wearer's grasp placed on the object, over `script`, `rolling`, `grip`,
+//!   `hand`, `digit`;
+//! - `playback`: a script played from a grasp in named stages, over all of the above;
+//! - [`demo`]: the named demonstrations, over `playback` and `scripts`.
 //!
 //! ```no_run
 //! use waldo_glove::set::{write_set, SetOptions};

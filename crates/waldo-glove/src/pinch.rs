@@ -36,13 +36,13 @@ pub const RODS_MM: [f64; 5] = [12.5, 25.5, 40.5, 50.0, 64.0];
 /// Options of the pinch scripts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PinchOptions {
-    /// Poses per calibration pair (the seed records 80 over 40 s).
+    /// Poses per calibration pair (the thesis records 80 over 40 s).
     pub poses_per_pair: usize,
     /// The fingers that pinch the thumb in the calibration recording.
     pub pairs: Vec<Finger>,
     /// Time between calibration poses (s).
     pub period_s: f64,
-    /// Poses per rod in the separation test (the seed's Figure 4-2: 300 in all).
+    /// Poses per rod in the separation test (the thesis's Figure 4-2: 300 in all).
     pub poses_per_rod: usize,
     /// Candidates drawn per kept pose before thinning.
     pub oversample: usize,
@@ -129,9 +129,8 @@ fn draw_candidates(
         // Fresh draws explore; once some poses are found, most draws perturb one of them
         // (the pinchable region of a small finger is small), which the diversity
         // selection below spreads out again.
-        let seed_pose =
-            if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
-        let (fj, ratio, reference) = match seed_pose {
+        let perturb = if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
+        let (fj, ratio, reference) = match perturb {
             None => {
                 let ratio = uniform(rng, (0.55, 0.8));
                 let pij = uniform(rng, (0.2, limits.pij.1));

@@ -3,12 +3,12 @@
 //! script physical:
 //!
 //! 1. the true fingertips roll on the object without slipping (the fine-step
-//!    integration of the private `rolling` module), or follow their scripted path while sliding or
-//!    in the air; an object held by two digits only does not spin about the line
+//!    integration of the `rolling` module), or follow their scripted path while sliding
+//!    or in the air; an object held by two digits only does not spin about the line
 //!    through their fingertip points (nothing the fingers do resists or drives that
 //!    spin), so the scripted rotation loses that component (`SpinFree`);
 //! 2. the measured (commanded) fingertips are the true ones pushed into the object by a
-//!    grip squeeze whose forces and moments balance (the private `grip` module), so the true pose
+//!    grip squeeze whose forces and moments balance (the `grip` module), so the true pose
 //!    is the equilibrium of the tracker's virtual springs (Eq. 6-1, 6-2); a sliding
 //!    finger drags with Coulomb's kinetic friction, its force on the cone's edge, and
 //!    the holding fingers' pads carry the drag;
@@ -35,10 +35,10 @@
 //! [`run`] drives them: a record's substeps (of the fine step h) carry the digits from the
 //! last record's time to this one's, then the record's stages read them.
 //!
-//! The truth is a trajectory CSV (spec `scene-and-trajectory.md`) with the true
-//! fingertip points as further columns; `contact_*` follows the spec's hysteresis
-//! (Sec. 6.3.2) applied to the commanded tips and the true object, i.e. what a perfect
-//! tracker reports.
+//! The truth is a trajectory CSV with the true fingertip points as further columns (the
+//! truth CSV of `docs/formats.md`); `contact_*` follows the scene's contact hysteresis
+//! (`docs/formats.md`, Sec. 6.3.2) applied to the commanded tips and the true object,
+//! i.e. what a perfect tracker reports.
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{

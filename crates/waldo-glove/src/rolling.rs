@@ -1,9 +1,10 @@
 //! Pure rolling of the true fingertips on a moving object, integrated with fine steps.
 //!
-//! Each fingertip is a sphere of radius r about the fingertip point (spec). For a finger
-//! in rolling contact the material point of the fingertip at the contact must move with
-//! the material point of the object there (the no-slip velocity constraint of
-//! Sec. 6.3.4, of which Montana's contact equations are the coordinate form):
+//! Each fingertip is a sphere of radius r about the fingertip point (`docs/formats.md`,
+//! scene). For a finger in rolling contact the material point of the fingertip at the
+//! contact must move with the material point of the object there (the no-slip velocity
+//! constraint of Sec. 6.3.4, of which Montana's contact equations are the coordinate
+//! form):
 //!
 //! ```text
 //!   J_p q̇ + (J_ω q̇) × (c − p) = v_o + ω_o × (c − o),      c = p − r n

@@ -1,6 +1,6 @@
-//! The scripted demonstrations (the (a)–(d)), written for the default hand and
-//! scaled to the wearer's: the object's initial position scales with the hand's common
-//! length factor; contacts are given by their outward normals.
+//! The scripted demonstrations (a)–(d), written for the default hand and scaled to the
+//! wearer's: the object's initial position scales with the hand's common length factor;
+//! contacts are given by their outward normals.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, FingerJoints, HandJoints, ThumbJoints};

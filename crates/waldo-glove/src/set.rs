@@ -164,10 +164,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     });
 
     let model = HandModel::new(profile);
-    let demos = crate::scripts::all()
-        .iter()
-        .map(|s| crate::playback::play(s, &model, &opts.demo))
-        .collect::<Result<Vec<_>, _>>()?;
+    let demos = crate::demo::all(&model, &opts.demo)?;
     for (k, d) in demos.iter().enumerate() {
         let rec = glove_recording(&wearer, &d.motion, noise_seed(opts.seed, 2 + k as u64))?;
         rec.write(&folder.demo(&d.name, DemoFile::Glove))?;

@@ -26,9 +26,9 @@ pub struct TimedRecord {
     pub t: Option<f64>,
     /// The 22 raw sensor values.
     pub record: GloveRecord,
-    /// Calibration recordings: the finger touching the thumb (spec §4 `pair`).
+    /// Calibration recordings: the finger touching the thumb (`docs/formats.md`, glove CSV, `pair`).
     pub pair: Option<Finger>,
-    /// Separation tests: the known tip distance (spec §4 `separation_mm`).
+    /// Separation tests: the known tip distance (`docs/formats.md`, glove CSV, `separation_mm`).
     pub separation_mm: Option<f64>,
 }
 
@@ -132,7 +132,7 @@ impl Pacer {
     }
 }
 
-/// The nominal record period of a recording without time stamps (spec: row / 100).
+/// The nominal record period of a recording without time stamps (`docs/formats.md`: the row's index / 100).
 pub const NOMINAL_PERIOD_S: f64 = 0.01;
 
 enum Rows {
@@ -170,7 +170,7 @@ impl ReplaySource {
     /// column fails here); a bad row later is a recoverable [`SourceError::Corrupt`]
     /// naming its line and column, and the stream goes on with the next row, as a device
     /// driver skips a corrupt frame. The file is read by `waldo_hand`'s glove CSV reader,
-    /// with its checks (spec §4), line numbers under any line end, blank lines skipped
+    /// with its checks (`docs/formats.md`, glove CSV), line numbers under any line end, blank lines skipped
     /// and trailing empty fields ignored.
     pub fn open(path: &Path, pacing: Pacing) -> Result<Self, SourceError> {
         let name = path.display().to_string();
@@ -272,7 +272,7 @@ pub fn record(
     Ok((rec, sum))
 }
 
-/// Record a source to a glove CSV file (spec §4), written atomically: `t` when the
+/// Record a source to a glove CSV file (`docs/formats.md`), written atomically: `t` when the
 /// records have times, the 22 sensors, `pair` and `separation_mm` when present, every
 /// number in shortest round-trip form. Replaying the file reproduces it byte for byte.
 pub fn record_to_csv(

@@ -4,7 +4,8 @@
 //! - [`draw_true_profile`]: bone lengths scaled by one common factor and per bone (the
 //!   relative bone lengths vary little between people, Sec. 4.2.1.1), offsets, gains,
 //!   the thumb's cross gains (Sec. 4.2.1.2) and the middle and ring knuckle offsets
-//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (spec §5).
+//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (`docs/hand-model.md`, the parameter
+//!   vector p and the well radii ρ).
 //! - [`SensorModel`]: what the glove does to the true joint angles: the linear sensor
 //!   model of the true profile inverted (so the cross-coupling of the thumb sensors is the
 //!   true profile's), a saturating thumb TR sensor (Sec. 4.2.2.4, 6.4.2), Gaussian noise,
@@ -124,7 +125,7 @@ impl Default for Imperfections {
 }
 
 /// Resolution of each sensor as a joint angle under the default gains (degrees): the
-/// seed's 0.2°–0.8° by range of motion (Sec. 5.1.1), ±0.85° for the index MPJ
+/// thesis's 0.2°–0.8° by range of motion (Sec. 5.1.1), ±0.85° for the index MPJ
 /// (Sec. 4.2.1.4). Small-range joints (abductions) resolve finer.
 pub const RESOLUTION_DEG: [f64; SENSOR_COUNT] = [
     0.6, 0.4, 0.5, 0.4, // thumb rotation, mpj, ij, abduction

@@ -155,7 +155,7 @@ fn scene_and_truth_files_round_trip() {
     d.write_truth(&tp).unwrap();
     assert_eq!(waldo_glove::Scene::read(&sp).unwrap(), d.scene);
     assert_eq!(d.scene.contacts, Some([true, true, true, false, false]));
-    // The spec's reader takes the trajectory and ignores the fingertip columns.
+    // The trajectory reader takes the trajectory and ignores the fingertip columns.
     assert_eq!(Trajectory::read(&tp).unwrap(), d.truth);
     assert_eq!(waldo_scene::truth::read_true_tips(&tp).unwrap(), d.true_tips);
 }
