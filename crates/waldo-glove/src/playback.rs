@@ -52,13 +52,10 @@ use crate::grasp::Grasp;
 use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{canonical, thumb_in_range};
 use crate::rolling::{tip_motion, Rolling};
-use crate::script::{
-    closest_posed, drag, in_contact_band, offset_point, radial, ramp, scriptable, sdf_posed, wave_pose, PhaseKind,
-    Script,
-};
+use crate::script::{drag, in_contact_band, offset_point, radial, ramp, scriptable, wave_pose, PhaseKind, Script};
 use crate::simulated::{Motion, Posture};
 use crate::spin::{unit_rotation, SpinFree};
-use waldo_scene::{Scene, Trajectory, TrajectoryRow};
+use waldo_scene::{Scene, Surface, Trajectory, TrajectoryRow};
 
 /// Options of a demonstration run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -560,7 +557,7 @@ fn touch(
     let mut normals = [Vector3::zeros(); 5];
     let mut touching = [false; 5];
     for d in &s.digits {
-        let at = closest_posed(shape, pose, &tips[d.finger.index()]);
+        let at = shape.closest_posed(pose, &tips[d.finger.index()]);
         let (n, gap) = (at.normal, at.distance);
         normals[d.finger.index()] = n;
         touching[d.finger.index()] = (gap - r).abs() < 1e-6;
@@ -570,7 +567,7 @@ fn touch(
     }
     for f in Finger::ALL {
         if !touching[f.index()] {
-            let gap = sdf_posed(shape, pose, &tips[f.index()]);
+            let gap = shape.sdf_posed(pose, &tips[f.index()]);
             report.min_free_clearance_mm = report.min_free_clearance_mm.min(gap);
             let scripted = p.script.contacts.iter().any(|c| c.finger == f);
             if !scripted && gap <= 2.0 * r {
@@ -678,7 +675,7 @@ fn commanded_hand(
 fn contact_flags(p: &Player, s: &mut PlayState, pose: &Isometry3<f64>, cmd_tips: &[Point3<f64>; 5]) {
     let (r, flag) = (p.r, &mut s.contact_flag);
     for f in Finger::ALL {
-        let gap = sdf_posed(&p.script.shape, pose, &cmd_tips[f.index()]);
+        let gap = p.script.shape.sdf_posed(pose, &cmd_tips[f.index()]);
         let i = f.index();
         if !flag[i] && gap <= r {
             flag[i] = true;

@@ -23,11 +23,9 @@ use waldo_hand::{
     finger_angular_jacobian, finger_forward_kinematics, finger_joint_jacobian, thumb_angular_jacobian,
     thumb_forward_kinematics, thumb_joint_jacobian, thumb_sensed_jacobian, Finger, HandData, HandModel,
 };
-
-use waldo_scene::Shape;
+use waldo_scene::{Shape, Surface};
 
 use crate::digit::{finger_joints, solve_rates, thumb_joints, DIJ_PER_PIJ};
-use crate::script::closest_posed;
 
 /// An object motion: pose (base frame) as a smooth function of time.
 pub(crate) type PoseFn<'a> = dyn Fn(f64) -> Isometry3<f64> + 'a;
@@ -123,7 +121,7 @@ impl Rolling<'_> {
     /// The contact of digit f at q against the object at `pose`.
     pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> ContactPoint {
         let k = tip_motion(self.model, f, q);
-        let at = closest_posed(&self.shape, pose, &k.tip);
+        let at = self.shape.closest_posed(pose, &k.tip);
         let c = k.tip - at.normal * self.r;
         ContactPoint {
             on_object: pose.inverse_transform_point(&c),
@@ -141,7 +139,7 @@ impl Rolling<'_> {
         tw: &(Vector3<f64>, Vector3<f64>),
     ) -> Result<Vector4<f64>, String> {
         let k = tip_motion(self.model, f, q);
-        let at = closest_posed(&self.shape, pose, &k.tip);
+        let at = self.shape.closest_posed(pose, &k.tip);
         let (n, d) = (at.normal, at.distance);
         let lever = -n * self.r; // c − p
         let c = k.tip + lever;

@@ -7,7 +7,7 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, HandJoints, ThumbJoints};
-use waldo_scene::{Shape, Surface, SurfacePoint};
+use waldo_scene::Shape;
 
 use crate::grip::NormalPush;
 
@@ -224,32 +224,6 @@ pub(crate) fn radial(shape: &Shape, p: &Point3<f64>) -> Vector3<f64> {
         Shape::Cylinder(_) => Vector3::new(p.x, p.y, 0.0).normalize(),
         _ => unreachable!("{UNSCRIPTED}"),
     }
-}
-
-// For now a cylinder's distances and normals are its lateral surface's as the scripts
-// computed them, sqrt(x² + y²) − radius: the scene's cylinder takes the hypot, which
-// moves the pencil's files in their last bits, a change of its own. A sphere's are the
-// scene's.
-pub(crate) fn closest_posed(shape: &Shape, pose: &Isometry3<f64>, p: &Point3<f64>) -> SurfacePoint {
-    match shape {
-        Shape::Cylinder(c) => {
-            let local = pose.inverse_transform_point(p);
-            let d = Vector3::new(local.x, local.y, 0.0);
-            let n = d.norm();
-            let normal = d / n;
-            SurfacePoint {
-                point: pose * Point3::from(normal * c.radius + Vector3::z() * local.z),
-                normal: pose.rotation * normal,
-                distance: n - c.radius,
-            }
-        }
-        _ => shape.closest_posed(pose, p),
-    }
-}
-
-/// See [`closest_posed`].
-pub(crate) fn sdf_posed(shape: &Shape, pose: &Isometry3<f64>, p: &Point3<f64>) -> f64 {
-    closest_posed(shape, pose, p).distance
 }
 
 #[cfg(test)]
