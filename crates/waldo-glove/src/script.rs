@@ -165,8 +165,8 @@ pub(crate) struct Script {
     /// Posture of the fingers not touching the object, and the thumb IK reference.
     pub rest: HandJoints,
     pub thumb_reference: ThumbJoints,
-    /// Grasp placement hints: the thumb's least MPJ + IJ flexion, and the reach each digit must
-    /// have to spare beyond its contact (mm), for the motion and the squeeze.
+    /// Grasp placement hints: the thumb's least MPJ + IJ flexion, and the reach each digit
+    /// must have to spare beyond its contact (mm), for the motion and the squeeze.
     pub thumb_min_flex: f64,
     pub reserve_mm: f64,
 }

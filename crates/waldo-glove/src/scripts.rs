@@ -153,8 +153,8 @@ pub(crate) fn regrasp() -> Script {
 /// hold it still. The middle presses 1 mm and, sliding, drags with μ × 1 mm (Coulomb);
 /// thumb and index squeeze 4 mm, so that each carries its share of the drag well
 /// inside its cone (tan ψ ≤ 0.57 with μ = 1). The path lies in the plane of the three
-/// fingertips (the grasp placement puts the middle on its partners' great circle), where the
-/// three forces can balance.
+/// fingertips (the grasp placement puts the middle on its partners' great circle), where
+/// the three forces can balance.
 pub(crate) fn slide() -> Script {
     let mut contacts = tripod_contacts();
     contacts[2].phases.push(Phase {

@@ -26,9 +26,11 @@ pub struct TimedRecord {
     pub t: Option<f64>,
     /// The 22 raw sensor values.
     pub record: GloveRecord,
-    /// Calibration recordings: the finger touching the thumb (`docs/formats.md`, glove CSV, `pair`).
+    /// Calibration recordings: the finger touching the thumb (`pair` of the glove CSV,
+    /// `docs/formats.md`).
     pub pair: Option<Finger>,
-    /// Separation tests: the known tip distance (`docs/formats.md`, glove CSV, `separation_mm`).
+    /// Separation tests: the known tip distance (`separation_mm` of the glove CSV,
+    /// `docs/formats.md`).
     pub separation_mm: Option<f64>,
 }
 
@@ -132,7 +134,8 @@ impl Pacer {
     }
 }
 
-/// The nominal record period of a recording without time stamps (`docs/formats.md`: the row's index / 100).
+/// The nominal record period of a recording without time stamps (`docs/formats.md`:
+/// the row's index / 100).
 pub const NOMINAL_PERIOD_S: f64 = 0.01;
 
 enum Rows {
@@ -170,8 +173,8 @@ impl ReplaySource {
     /// column fails here); a bad row later is a recoverable [`SourceError::Corrupt`]
     /// naming its line and column, and the stream goes on with the next row, as a device
     /// driver skips a corrupt frame. The file is read by `waldo_hand`'s glove CSV reader,
-    /// with its checks (`docs/formats.md`, glove CSV), line numbers under any line end, blank lines skipped
-    /// and trailing empty fields ignored.
+    /// with its checks (the glove CSV of `docs/formats.md`), line numbers under any line
+    /// end, blank lines skipped and trailing empty fields ignored.
     pub fn open(path: &Path, pacing: Pacing) -> Result<Self, SourceError> {
         let name = path.display().to_string();
         let failed = |e: HandError| SourceError::Failed { source_name: name.clone(), source: Box::new(e) };
@@ -272,8 +275,8 @@ pub fn record(
     Ok((rec, sum))
 }
 
-/// Record a source to a glove CSV file (`docs/formats.md`), written atomically: `t` when the
-/// records have times, the 22 sensors, `pair` and `separation_mm` when present, every
+/// Record a source to a glove CSV file (`docs/formats.md`), written atomically: `t` when
+/// the records have times, the 22 sensors, `pair` and `separation_mm` when present, every
 /// number in shortest round-trip form. Replaying the file reproduces it byte for byte.
 pub fn record_to_csv(
     source: &mut dyn GloveSource,

@@ -4,8 +4,8 @@
 //! - [`draw_true_profile`]: bone lengths scaled by one common factor and per bone (the
 //!   relative bone lengths vary little between people, Sec. 4.2.1.1), offsets, gains,
 //!   the thumb's cross gains (Sec. 4.2.1.2) and the middle and ring knuckle offsets
-//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (`docs/hand-model.md`, the parameter
-//!   vector p and the well radii ρ).
+//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (`docs/hand-model.md`,
+//!   the parameter vector p and the well radii ρ).
 //! - [`SensorModel`]: what the glove does to the true joint angles: the linear sensor
 //!   model of the true profile inverted (so the cross-coupling of the thumb sensors is the
 //!   true profile's), a saturating thumb TR sensor (Sec. 4.2.2.4, 6.4.2), Gaussian noise,
