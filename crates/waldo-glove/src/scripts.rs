@@ -1,12 +1,12 @@
-//! The scripted demonstrations (the (a)–(d)), written for the default hand and
-//! scaled to the wearer's: the object's initial position scales with the hand's common
-//! length factor; contacts are given by their outward normals.
+//! The scripted demonstrations (a)–(d), written for the default hand and scaled to the
+//! wearer's: the object's initial position scales with the hand's common length factor;
+//! contacts are given by their outward normals.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use waldo_hand::{Finger, FingerJoints, HandJoints, ThumbJoints};
 
-use crate::demo::{ChordScript, ContactScript, Phase, PhaseKind, Script, Wave};
 use crate::grip::NormalPush;
+use crate::script::{ChordScript, ContactScript, Phase, PhaseKind, Script, Wave};
 use waldo_scene::{Cylinder, Shape, Sphere};
 
 fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
@@ -153,8 +153,8 @@ pub(crate) fn regrasp() -> Script {
 /// hold it still. The middle presses 1 mm and, sliding, drags with μ × 1 mm (Coulomb);
 /// thumb and index squeeze 4 mm, so that each carries its share of the drag well
 /// inside its cone (tan ψ ≤ 0.57 with μ = 1). The path lies in the plane of the three
-/// fingertips (the planner puts the middle on its partners' great circle), where the
-/// three forces can balance.
+/// fingertips (the grasp placement puts the middle on its partners' great circle), where
+/// the three forces can balance.
 pub(crate) fn slide() -> Script {
     let mut contacts = tripod_contacts();
     contacts[2].phases.push(Phase {
