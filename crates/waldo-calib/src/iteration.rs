@@ -405,21 +405,16 @@ impl Fit {
         let mut sum = 0.0f64;
         let mut largest: Option<(f64, usize)> = None;
         for (k, s) in self.samples.iter().enumerate() {
+            let fail =
+                |why: String| CalibError::NonFinite { what, detail: format!("gives {why} {}", row_place(s.line, k)) };
             if let Some(why) = non_finite_closure(&model, &mut self.data, &s.record, s.pair) {
-                return CalibError::NonFinite { what, detail: format!("gives {why} {}", row_place(s.line, k)) };
+                return fail(why);
             }
             let closure = self.data.tip(Finger::Thumb) - self.data.tip(s.pair);
             let (d, map) = s.residual(&closure);
             let d2 = d.norm_squared();
             if !d2.is_finite() {
-                return CalibError::NonFinite {
-                    what,
-                    detail: format!(
-                        "gives a thumb–{} residual too large to square {}",
-                        s.pair.name(),
-                        row_place(s.line, k)
-                    ),
-                };
+                return fail(format!("a thumb–{} residual too large to square", s.pair.name()));
             }
             sum += d2;
             if !matches!(largest, Some((v, _)) if v >= d2) {
@@ -430,14 +425,7 @@ impl Fit {
                     .iter()
                     .all(|(_, col)| map.map_or(col, |m| m * col).iter().all(|v| v.is_finite()));
                 if !finite {
-                    return CalibError::NonFinite {
-                        what,
-                        detail: format!(
-                            "gives a non-finite derivative of the thumb–{} closure {}",
-                            s.pair.name(),
-                            row_place(s.line, k)
-                        ),
-                    };
+                    return fail(format!("a non-finite derivative of the thumb–{} closure", s.pair.name()));
                 }
             }
         }

@@ -55,29 +55,43 @@ fn wave(axis: Vector3<f64>, rotation: bool, amplitude: f64, period: f64, phase: 
     Wave { axis, rotation, amplitude, period, phase, on, off, fade: 1.5 }
 }
 
-/// (a) Sec. 6.4.2: a 50 mm sphere in thumb, index and middle, rotated about y both ways
-/// and translated in x and z, for 30 s.
-pub(crate) fn sphere() -> Script {
-    let (on, off) = (0.5, 30.0);
+/// The 50 mm sphere held in the tripod of thumb, index and middle, still, for `duration`
+/// seconds: what the sphere scripts share; each sets its motion, contacts and chords.
+fn held_sphere(name: &'static str, description: &'static str, duration: f64) -> Script {
     Script {
-        name: "sphere",
-        description: "Sec. 6.4.2: a 50 mm sphere held by thumb, index and middle, rotated about y both ways and translated in x and z for 30 s",
+        name,
+        description,
         shape: Shape::Sphere(Sphere { radius: 25.0 }),
         friction: 1.0,
-        duration: 30.0,
+        duration,
         initial: at(SPHERE_CENTRE[0], SPHERE_CENTRE[1], SPHERE_CENTRE[2]),
-        waves: vec![
-            wave(Vector3::y(), true, 0.2, 9.5, 0.0, on, off),
-            wave(Vector3::x(), false, 6.0, 7.0, 0.0, on, off),
-            wave(Vector3::z(), false, 3.0, 12.5, 0.0, on, off),
-        ],
+        waves: vec![],
         contacts: tripod_contacts(),
-        chords: vec![chord(Finger::Thumb, Finger::Index, 2.5), chord(Finger::Thumb, Finger::Middle, 2.5)],
+        chords: vec![],
         push: None,
         rest: rest(),
         thumb_reference: ThumbJoints { tr: 1.3, abd: 0.4, mctwist: 0.52, mpj: 0.45, ij: 0.4 },
         thumb_min_flex: 0.6,
         reserve_mm: 12.0,
+    }
+}
+
+/// (a) Sec. 6.4.2: a 50 mm sphere in thumb, index and middle, rotated about y both ways
+/// and translated in x and z, for 30 s.
+pub(crate) fn sphere() -> Script {
+    let (on, off) = (0.5, 30.0);
+    Script {
+        waves: vec![
+            wave(Vector3::y(), true, 0.2, 9.5, 0.0, on, off),
+            wave(Vector3::x(), false, 6.0, 7.0, 0.0, on, off),
+            wave(Vector3::z(), false, 3.0, 12.5, 0.0, on, off),
+        ],
+        chords: vec![chord(Finger::Thumb, Finger::Index, 2.5), chord(Finger::Thumb, Finger::Middle, 2.5)],
+        ..held_sphere(
+            "sphere",
+            "Sec. 6.4.2: a 50 mm sphere held by thumb, index and middle, rotated about y both ways and translated in x and z for 30 s",
+            30.0,
+        )
     }
 }
 
@@ -128,12 +142,6 @@ pub(crate) fn regrasp() -> Script {
     let mut tm = chord(Finger::Thumb, Finger::Middle, 3.0);
     tm.released.push((4.0, 6.0));
     Script {
-        name: "regrasp",
-        description: "the sphere in thumb, index and middle; the middle lifts off, moves and lands on a new contact while thumb and index hold",
-        shape: Shape::Sphere(Sphere { radius: 25.0 }),
-        friction: 1.0,
-        duration: 10.0,
-        initial: at(SPHERE_CENTRE[0], SPHERE_CENTRE[1], SPHERE_CENTRE[2]),
         waves: vec![
             wave(Vector3::y(), true, 0.2, 3.0, 0.0, 0.5, 3.5),
             wave(Vector3::y(), true, 0.2, 3.0, 0.0, 6.5, 9.5),
@@ -141,11 +149,11 @@ pub(crate) fn regrasp() -> Script {
         ],
         contacts,
         chords: vec![chord(Finger::Thumb, Finger::Index, 3.0), tm],
-        push: None,
-        rest: rest(),
-        thumb_reference: ThumbJoints { tr: 1.3, abd: 0.4, mctwist: 0.52, mpj: 0.45, ij: 0.4 },
-        thumb_min_flex: 0.6,
-        reserve_mm: 12.0,
+        ..held_sphere(
+            "regrasp",
+            "the sphere in thumb, index and middle; the middle lifts off, moves and lands on a new contact while thumb and index hold",
+            10.0,
+        )
     }
 }
 
@@ -168,20 +176,14 @@ pub(crate) fn slide() -> Script {
         kind: PhaseKind::Slide { away_from: Finger::Index, angle: -0.3 },
     });
     Script {
-        name: "slide",
-        description: "the sphere held still by thumb and index; the middle slides along its surface and back",
-        shape: Shape::Sphere(Sphere { radius: 25.0 }),
-        friction: 1.0,
-        duration: 7.0,
-        initial: at(SPHERE_CENTRE[0], SPHERE_CENTRE[1], SPHERE_CENTRE[2]),
-        waves: vec![],
         contacts,
         chords: vec![chord(Finger::Thumb, Finger::Index, 4.0)],
         push: Some(NormalPush { finger: Finger::Middle, mm: 1.0, partners: [Finger::Thumb, Finger::Index] }),
-        rest: rest(),
-        thumb_reference: ThumbJoints { tr: 1.3, abd: 0.4, mctwist: 0.52, mpj: 0.45, ij: 0.4 },
-        thumb_min_flex: 0.6,
-        reserve_mm: 12.0,
+        ..held_sphere(
+            "slide",
+            "the sphere held still by thumb and index; the middle slides along its surface and back",
+            7.0,
+        )
     }
 }
 
