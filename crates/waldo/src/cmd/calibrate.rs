@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use waldo_calib::{calibrate_with_progress, parse_param, separation_test, CalibOptions, Method};
+use waldo_calib::{calibrate_with_progress, parse_param, separation_test, CalibError, CalibOptions, Method};
 use waldo_hand::{Finger, GloveRecording, HandProfile};
 
 use crate::cmd::hand::load_profile;
@@ -117,7 +117,23 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     if let Some(s) = &spinner {
         s.finish_and_clear();
     }
-    let fit = result.with_context(|| format!("calibrating from {}", a.recording.display()))?;
+    // Name the file the fault is in: the starting or well profile, else the recording.
+    let fit = result.map_err(|e| {
+        let file = match &e {
+            CalibError::Profile { what: "starting", .. } | CalibError::Degenerate { zero_length: Some(_), .. } => {
+                a.initial.as_deref()
+            }
+            CalibError::Profile { what: "well-centre", .. } | CalibError::NonFinite { what: "well-centre", .. } => {
+                a.well.as_deref()
+            }
+            _ => None,
+        };
+        let place = match file {
+            Some(f) => format!("calibrating {} from {}", a.recording.display(), f.display()),
+            None => format!("calibrating from {}", a.recording.display()),
+        };
+        anyhow::Error::new(e).context(place)
+    })?;
     let r = &fit.report;
 
     fit.profile.write(&a.out)?;
