@@ -159,7 +159,10 @@ fn overflowing_results_are_errors_not_nulls() {
         assert!(!o.status.success() && o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
         // A bone too long to compute with is refused where it is read, the field named.
         let last = last_stderr_line(&o);
-        assert!(last.contains("maxlen.json") && last.contains("thumb.lengths[0]") && last.contains("1.7e308"), "{last}");
+        assert!(
+            last.contains("maxlen.json") && last.contains("thumb.lengths[0]") && last.contains("1.7e308"),
+            "{last}"
+        );
     }
     let hand2 = dir.path().join("maxlen2.json");
     write(&hand2, r#"{"format":"waldo-hand/1","index":{"lengths":[1.7e308,1.7e308,1.7e308,1.7e308]}}"#);
