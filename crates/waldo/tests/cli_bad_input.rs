@@ -110,7 +110,8 @@ fn a_failing_standard_output_is_not_a_panic() {
 #[test]
 fn profiles_out_of_range_are_refused_where_they_are_read() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, fn(&mut serde_json::Value)); 5] = [
+    type Edit = fn(&mut serde_json::Value);
+    let cases: [(&str, Edit); 5] = [
         ("thumb.gain.tr", |v| v["thumb"]["gain"]["tr"] = (-1e308).into()),
         ("index.offset.mpj", |v| v["index"]["offset"]["mpj"] = 1e308.into()),
         ("(lengths)", |v| {
