@@ -44,6 +44,11 @@ enum Command {
     Track(cmd::track::TrackArgs),
     /// A complete simulated data set: true hand, recordings, demonstrations with truth.
     Simulate(cmd::simulate::SimulateArgs),
+    /// Human hand motion onto a URDF robot hand (dex-retargeting's configs).
+    Retarget(cmd::retarget::RetargetArgs),
+    /// Inspect robot hands described by URDF files.
+    #[command(subcommand)]
+    Robot(cmd::robot::RobotCommand),
     // New subcommands go here.
 }
 
@@ -81,6 +86,8 @@ fn main() -> ExitCode {
         Command::Separation(a) => cmd::calibrate::separation(a),
         Command::Track(a) => cmd::track::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Robot(c) => cmd::robot::robot(c),
+        Command::Retarget(a) => cmd::retarget::run(a),
         // New subcommand dispatch goes here.
     };
     match result {

@@ -4,6 +4,8 @@ pub mod calibrate;
 pub mod demo;
 pub mod hand;
 pub mod plan;
+pub mod retarget;
+pub mod robot;
 pub mod simulate;
 pub mod track;
 pub mod view;
