@@ -1,13 +1,18 @@
 // waldo view: draws a waldo-session/1 document with three.js (Sec. 6.2 of the thesis):
 // the commanded hand as lines, the virtual hand as cylispheres, the object (and its
-// true pose as a ghost), contacts and their forces, and the robot with its fingertip
-// paths; a timeline scrubs and plays the session at any speed. While the session is
-// live (`done` false) the page polls /session.json?since=N for new frames.
+// true pose as a ghost), contacts and their forces, the robot with its fingertip
+// paths, and a URDF robot hand link by link (its OBJ and STL meshes fetched from the
+// server's /mesh/ routes, its boxes, cylinders, spheres and capsules drawn as such); a
+// timeline scrubs and plays the session at any speed. While the session is live (`done`
+// false) the page polls /session.json?since=N for new frames.
 //
 // For tests and scripts: ?frame=N (or ?t=S) sets the timeline, ?play=1 plays,
 // ?speed=X, ?follow=0. The page reports on <body data-…> and in #state (JSON):
 // status (loading | ready | error), frame, frames, hand segments, virtual capsules,
-// objects, contacts, robot links, the object's position and its position on screen.
+// objects, contacts, robot links, the object's position and its position on screen, and
+// for a URDF robot hand: links posed, mesh objects drawn from files, mesh files still
+// loading and failed, and the position in the view of every link that has no child
+// link (the fingertips).
 import * as THREE from '/three.module.js';
 
 const params = new URLSearchParams(location.search);
@@ -69,6 +74,8 @@ const M = {
   robotTip: new THREE.MeshLambertMaterial({ color: 0x23457a }),
   pathAll: new THREE.LineBasicMaterial({ color: 0x3d6db5, transparent: true, opacity: 0.3 }),
   pathDone: new THREE.LineBasicMaterial({ color: 0x1b3f8f }),
+  handMesh: new THREE.MeshLambertMaterial({ color: 0x6f86a8, side: THREE.DoubleSide }),
+  handShape: new THREE.MeshLambertMaterial({ color: 0x4d6a96 }),
 };
 const unitSphere = new THREE.SphereGeometry(1, 20, 14);
 const unitCylinder = new THREE.CylinderGeometry(1, 1, 1, 20, 1, true);
@@ -141,6 +148,7 @@ class Arrows {
 const layer = {
   commanded: new THREE.Group(), virtual: new THREE.Group(), object: new THREE.Group(),
   truth: new THREE.Group(), contacts: new THREE.Group(), robot: new THREE.Group(),
+  robotHand: new THREE.Group(),
 };
 for (const g of Object.values(layer)) world.add(g);
 
@@ -164,6 +172,97 @@ const robotTips = new Balls(robotFrame, M.robotTip);
 const robotContactDots = new Balls(robotFrame, M.contact);
 const robotContactArrows = new Arrows(robotFrame);
 let robotPaths = []; // per finger: {all: Line, done: Line}
+
+// The URDF robot hand: its root frame placed by header.robot_hand.placement, one group per
+// link posed in that frame by each frame's robot_hand, each link's visuals inside.
+const handRoot = new THREE.Group();
+layer.robotHand.add(handRoot);
+let handLinks = []; // per link: a Group
+let handLeaves = []; // indices of the links that are no link's parent
+const meshCache = new Map(); // url → Promise of a list of BufferGeometry
+const meshLoads = { pending: 0, failed: 0, notes: [] };
+
+// The geometries of one mesh file, fetched once whatever the number of visuals using it.
+function meshGeometries(url, format) {
+  if (!meshCache.has(url)) {
+    meshLoads.pending++;
+    const p = new Promise((resolve, reject) => {
+      if (format === 'stl') {
+        new THREE.STLLoader().load(url, (g) => resolve([g]), undefined, reject);
+      } else {
+        new THREE.OBJLoader().load(url, (group) => {
+          const list = [];
+          group.traverse((o) => { if (o.isMesh) list.push(o.geometry); });
+          resolve(list);
+        }, undefined, reject);
+      }
+    }).then((list) => { meshLoads.pending--; dirty = true; return list; }, (e) => {
+      const note = 'mesh ' + url + ' could not be loaded (' + (e && e.message ? e.message : e) + '): not drawn';
+      meshLoads.pending--; meshLoads.failed++; meshLoads.notes.push(note); dirty = true;
+      noteSource(note);
+      return [];
+    });
+    meshCache.set(url, p);
+  }
+  return meshCache.get(url);
+}
+
+// A URDF primitive in its own frame (cylinders and capsules along z, as in URDF).
+function shapeGeometry(v) {
+  switch (v.shape) {
+    case 'box': return new THREE.BoxGeometry(v.size[0], v.size[1], v.size[2]);
+    case 'sphere': return new THREE.SphereGeometry(v.radius, 20, 14);
+    case 'cylinder': return new THREE.CylinderGeometry(v.radius, v.radius, v.length, 24).rotateX(Math.PI / 2);
+    case 'capsule':
+      if (!(v.length > 1e-6)) return new THREE.SphereGeometry(v.radius, 20, 14);
+      return new THREE.CapsuleGeometry(v.radius, v.length, 6, 16).rotateX(Math.PI / 2);
+    default: return null;
+  }
+}
+
+function rebuildRobotHand(rh) {
+  for (const g of handLinks) handRoot.remove(g);
+  handLinks = [];
+  handLeaves = [];
+  if (!rh) return;
+  setPose(handRoot, rh.placement || [0, 0, -200, 0.5, 0.5, 0.5, 0.5]);
+  const isParent = new Set(rh.links.map((l) => l.parent).filter((p) => p !== undefined && p !== null));
+  rh.links.forEach((link, i) => {
+    const g = new THREE.Group();
+    g.name = link.name;
+    g.visible = false;
+    for (const v of link.visuals || []) {
+      const vg = new THREE.Group();
+      setPose(vg, v.origin || [0, 0, 0, 1, 0, 0, 0]);
+      if (v.shape === 'mesh') {
+        const sc = v.scale || [1, 1, 1];
+        vg.scale.set(sc[0], sc[1], sc[2]);
+        meshGeometries(v.url, v.format).then((list) => {
+          for (const geom of list) {
+            const m = new THREE.Mesh(geom, M.handMesh);
+            m.userData.fromFile = true;
+            vg.add(m);
+          }
+          dirty = true;
+          publish(); // a test reading the page sees the mesh as soon as it is drawn
+        });
+      } else {
+        const geom = shapeGeometry(v);
+        if (geom) vg.add(new THREE.Mesh(geom, M.handShape));
+      }
+      g.add(vg);
+    }
+    handRoot.add(g);
+    handLinks.push(g);
+    if (!isParent.has(i)) handLeaves.push(i);
+  });
+}
+
+function noteSource(text) {
+  const li = document.createElement('li');
+  li.textContent = text;
+  el('sources').appendChild(li);
+}
 
 // Objects: the (tracked) object, its true pose, and the robot's object.
 let objectMesh = null, truthMesh = null, robotObjectMesh = null;
@@ -228,15 +327,18 @@ function setPose(obj, p) {
 }
 
 // ---------------------------------------------------------------- session
-const S = { framed: false, header: null, headerKey: '', frames: [], done: true, frame: 0, playing: false, speed: 1, simT: 0, follow: true, forceScale: 1 };
+const S = { framed: false, header: null, headerKey: '', robotHandKey: 'null', frames: [], done: true, frame: 0, playing: false, speed: 1, simT: 0, follow: true, forceScale: 1 };
 
 function rebuildHeader(h) {
-  const key = JSON.stringify({ o: h.object, r: h.robot });
+  const key = JSON.stringify({ o: h.object, r: h.robot, rh: h.robot_hand });
   el('title').textContent = h.title || 'waldo view';
   document.title = (h.title ? h.title + ' — ' : '') + 'waldo view';
   el('sources').replaceChildren(...(h.sources || []).map((s) => { const li = document.createElement('li'); li.textContent = s; return li; }));
+  for (const n of meshLoads.notes) noteSource(n);
   if (key === S.headerKey) return;
   S.headerKey = key;
+  const rhKey = JSON.stringify(h.robot_hand || null);
+  if (rhKey !== S.robotHandKey) { S.robotHandKey = rhKey; rebuildRobotHand(h.robot_hand); }
   for (const m of [objectMesh, truthMesh, robotObjectMesh]) if (m) m.parent.remove(m);
   objectMesh = makeObject(h.object, layer.object, false);
   truthMesh = makeObject(h.object, layer.truth, true);
@@ -291,7 +393,7 @@ function frameAt(t) {
   return lo;
 }
 
-const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLinks: 0 };
+const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLinks: 0, robotHandLinks: 0 };
 
 function applyFrame(k) {
   if (!S.frames.length) return;
@@ -359,6 +461,13 @@ function applyFrame(k) {
   counts.robotLinks = robotLinks.n;
   for (const p of robotPaths) p.done.geometry.setDrawRange(0, k + 1);
 
+  // URDF robot hand.
+  const rh = f.robot_hand || [];
+  counts.robotHandLinks = 0;
+  handLinks.forEach((g, i) => {
+    if (rh[i]) { setPose(g, rh[i]); counts.robotHandLinks++; } else g.visible = false;
+  });
+
   const slider = el('slider');
   if (String(k) !== slider.value) slider.value = String(k);
   const t0 = S.frames[0].t, tEnd = S.frames[S.frames.length - 1].t;
@@ -375,6 +484,7 @@ function frameCamera() {
     for (const l of f.commanded || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]));
     if (f.object) box.expandByPoint(v.set(f.object[0], f.object[1], f.object[2]));
     for (const l of f.robot || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]).applyMatrix4(robotFrame.matrixWorld));
+    for (const p of f.robot_hand || []) box.expandByPoint(v.set(p[0], p[1], p[2]).applyMatrix4(handRoot.matrixWorld));
   }
   if (box.isEmpty()) box.set(new THREE.Vector3(-100, -100, -100), new THREE.Vector3(100, 100, 100));
   const c = box.getCenter(new THREE.Vector3());
@@ -408,16 +518,30 @@ function publish() {
     const p = new THREE.Vector3(...objectPos).applyMatrix4(world.matrixWorld).project(camera);
     objectScreen = [Math.round((p.x + 1) / 2 * window.innerWidth), Math.round((1 - p.y) / 2 * window.innerHeight)];
   }
+  // The robot hand: mesh objects drawn from files, and where its end links are in the view.
+  let handMeshes = 0;
+  layer.robotHand.traverse((o) => { if (o.isMesh && o.userData.fromFile) handMeshes++; });
+  world.updateMatrixWorld(true);
+  const leaves = {};
+  for (const i of handLeaves) {
+    const g = handLinks[i];
+    if (!g.visible) continue;
+    const p = world.worldToLocal(g.getWorldPosition(new THREE.Vector3()));
+    leaves[g.name] = [p.x, p.y, p.z].map((x) => Math.round(x * 100) / 100);
+  }
   const st = {
     status: body.dataset.status, frame: S.frame, frames: S.frames.length, done: S.done,
     handSegments: counts.handSegments, virtualCapsules: counts.virtual, objects: counts.objects,
     contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
+    robotHandLinks: counts.robotHandLinks, robotHandMeshes: handMeshes, meshesPending: meshLoads.pending,
+    meshesFailed: meshLoads.failed, robotHandLeaves: leaves,
     renderMs: Math.round(renderMs * 10) / 10, resolution: scale,
     webgl: webglVersion,
   };
   const d = body.dataset;
   d.frame = st.frame; d.frames = st.frames; d.handSegments = st.handSegments; d.virtualCapsules = st.virtualCapsules;
   d.objects = st.objects; d.contacts = st.contacts; d.robotLinks = st.robotLinks; d.fps = fps;
+  d.robotHandLinks = st.robotHandLinks; d.robotHandMeshes = handMeshes; d.meshesPending = meshLoads.pending;
   d.objectPosition = objectPos ? objectPos.join(',') : '';
   d.objectScreen = objectScreen ? objectScreen.join(',') : '';
   el('state').textContent = JSON.stringify(st);

@@ -1,8 +1,8 @@
 //! The page, built into the binary: no network and no files needed at run time.
 //!
 //! `three.module.js` is three.js 0.187.0 from the npm registry (the library,
-//! OrbitControls and RoundedBoxGeometry), bundled and minified by esbuild with
-//! `assets/vendor-three.sh`; MIT License, in `assets/three-LICENSE.txt`.
+//! OrbitControls, RoundedBoxGeometry, OBJLoader and STLLoader), bundled and minified by
+//! esbuild with `assets/vendor-three.sh`; MIT License, in `assets/three-LICENSE.txt`.
 
 /// The page.
 pub const INDEX_HTML: &str = include_str!("../assets/index.html");

@@ -4,15 +4,20 @@
 //! this machine, the **commanded hand** (what the glove measures, fitted to the
 //! calibrated model: black lines), the **virtual hand** (the model hand that touches the
 //! object: cylispheres), the **object** (and its true pose, when known, as a grey ghost),
-//! **contacts** with their **forces**, and the **robot hand** with its **fingertip
-//! paths**; a timeline scrubs a recorded session and plays it at any speed, and a live
-//! session grows while the command that makes it runs.
+//! **contacts** with their **forces**, the **robot hand** with its **fingertip
+//! paths**, and any **robot hand read from URDF**, link by link with its meshes; a
+//! timeline scrubs a recorded session and plays it at any speed, and a live session grows
+//! while the command that makes it runs.
 //!
 //! - [`Session`], [`Frame`], [`Header`]: the `waldo-session/1` document (below).
 //! - [`session_from_folder`]: a session assembled from a folder that `waldo demo` or
 //!   `waldo simulate` wrote ([`folder`] says which files it reads).
+//! - [`session_from_urdf`]: a URDF robot hand playing a joint trajectory (`waldo
+//!   retarget`'s), beside a human hand's MediaPipe landmarks ([`robot_hand`] says how
+//!   meshes are found and the trajectory is read).
 //! - [`LiveSession`] + [`serve`]: a shared, appendable session and the HTTP server that
-//!   shows it; [`ViewServer`] stops when dropped.
+//!   shows it; [`ViewServer`] stops when dropped. [`serve_with_meshes`] also sends the
+//!   mesh files of a robot hand's [`MeshFiles`] allow-list, and no other file.
 //! - [`write_folder_plots`]: the static SVG plots of a folder ([`plots`]).
 //!
 //! ## Feeding the view from a running command (`--view`)
@@ -55,6 +60,15 @@
 //!   "force_unit": "N",
 //!   "robot": {"name": "dexter", "fingers": ["left", "right"], "tip_radius": [10, 10],
 //!             "link_radius": 5, "placement": [-40, 0, -200, 0.5, -0.5, -0.5, -0.5]},
+//!   "robot_hand": {"name": "allegro_right", "placement": [0, 0, -200, 0.5, 0.5, 0.5, 0.5],
+//!     "links": [
+//!       {"name": "base_link", "visuals": [{"shape": "mesh", "url": "/mesh/0/base_link.obj",
+//!         "format": "obj", "scale": [1000, 1000, 1000], "file": "meshes/visual/base_link.obj",
+//!         "origin": [0,0,0, 1,0,0,0]}]},
+//!       {"name": "palm", "parent": 0, "visuals": [{"shape": "capsule", "radius": 4.5,
+//!         "length": 30, "origin": [0,0,-15, 0,1,0,0]}]},
+//!       {"name": "link_0.0", "parent": 0, "visuals": [{"shape": "box", "size": [20, 27, 16],
+//!         "origin": [0,0,8, 1,0,0,0]}]}, ...]},
 //!   "frames": [
 //!     {"t": 0.0,
 //!      "commanded": [[0,0,0, 10,0,0, 50,5,20], ...],
@@ -64,7 +78,8 @@
 //!      "contacts": [{"finger": "index", "point": [x,y,z], "force": [fx,fy,fz]}],
 //!      "robot": [[-30,0,0, -30,100,0, -30,200,0], [30,0,0, ...]],
 //!      "robot_object": [0,180,0, 1,0,0,0],
-//!      "robot_contacts": [{"finger": "left", "point": [x,y,0], "force": [fx,fy,0]}]}
+//!      "robot_contacts": [{"finger": "left", "point": [x,y,0], "force": [fx,fy,0]}],
+//!      "robot_hand": [[0,0,0, 1,0,0,0], [0,0,-65, 1,0,0,0], [0,43.5,-1.5, 0.99,-0.04,0,0], ...]}
 //!   ]
 //! }
 //! ```
@@ -74,6 +89,21 @@
 //! base frame; `robot`, `robot_object` and `robot_contacts` in the robot's frame, which
 //! `robot.placement` puts into the view (default: [`default_placement`], beside the
 //! hand). The server adds `first`, `total` and `done` to what it sends.
+//!
+//! **The URDF robot hand** (`robot_hand`, optional). The header lists the hand's links in
+//! a fixed order, each with its `parent` (an index; absent for the root) and its
+//! `visuals`: a `shape` — `mesh` (`url` on the view's server, `format` `obj` or `stl`,
+//! `scale` from the file's units to mm, i.e. the URDF's scale × 1000, and the `file` as
+//! the URDF names it), `box` (`size`, full, centred), `cylinder` and `capsule` (`radius`,
+//! `length` of the cylinder, along z, centred; a capsule adds a half ball on each end),
+//! `sphere` (`radius`) — placed by `origin` (visual → link frame). Frame k's
+//! `robot_hand` is every link's pose (link → the hand's root frame), one per link in the
+//! header's order; `robot_hand.placement` puts the root frame into the view (default
+//! [`default_hand_placement`]: beside the hand, beyond its little finger). Read
+//! sessions are checked: finite numbers, non-negative sizes, quaternions that can be made
+//! unit (they are then made unit), parents that are other links, mesh URLs that are
+//! paths on the server, and as many poses per frame as the header has links (none in a
+//! document without `robot_hand`).
 //!
 //! **Layer files.** A command that knows more than the folder's standard files (the
 //! tracker's virtual hand and contact forces, the robot's contacts)
@@ -86,6 +116,7 @@ pub mod error;
 pub mod folder;
 pub mod live;
 pub mod plots;
+pub mod robot_hand;
 pub mod server;
 pub mod session;
 
@@ -93,8 +124,12 @@ pub use error::ViewError;
 pub use folder::{demos_in, session_from_folder, FolderOptions, FolderSession};
 pub use live::LiveSession;
 pub use plots::write_folder_plots;
-pub use server::{serve, ServeOptions, ViewServer, DEFAULT_PORT};
+pub use robot_hand::{
+    hand_layer, landmark_polylines, read_joint_trajectory, resolve_mesh, session_from_urdf, HandLayer, JointTrajectory,
+    Landmarks, MeshFile, MeshFiles, UrdfOptions, UrdfSession,
+};
+pub use server::{serve, serve_with_meshes, ServeOptions, ViewServer, DEFAULT_PORT};
 pub use session::{
-    commanded_polylines, default_placement, pose7, segment_count, Contact, Frame, Header, ObjectShape, RobotInfo,
-    Session, SESSION_FORMAT,
+    commanded_polylines, default_hand_placement, default_placement, pose7, segment_count, Contact, Frame, HandGeometry,
+    HandLink, HandVisual, Header, MeshFormat, ObjectShape, RobotHandInfo, RobotInfo, Session, SESSION_FORMAT,
 };

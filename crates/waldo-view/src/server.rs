@@ -3,7 +3,10 @@
 //! otherwise.
 //!
 //! Routes: `/` (the page), `/viewer.js`, `/three.module.js` (three.js, vendored),
-//! `/three-LICENSE.txt`, `/session.json[?since=N]` (see [`LiveSession::json_since`]).
+//! `/three-LICENSE.txt`, `/session.json[?since=N]` (see [`LiveSession::json_since`]), and
+//! for a session with a URDF robot hand `/mesh/K/NAME`, the mesh files of its
+//! [`MeshFiles`] allow-list ([`serve_with_meshes`]): a path that is not exactly one of the
+//! list's URLs is a `404`, and no part of a request is ever used as a file path.
 //!
 //! **Host rule.** A request must name this server in its `Host` (so a web page elsewhere
 //! cannot read the session through a DNS name rebound to this machine):
@@ -37,6 +40,7 @@ use std::time::{Duration, Instant};
 use crate::assets;
 use crate::error::ViewError;
 use crate::live::LiveSession;
+use crate::robot_hand::{MeshFiles, MAX_MESH_BYTES};
 
 /// The port `waldo view` listens on unless told otherwise.
 pub const DEFAULT_PORT: u16 = 8765;
@@ -140,6 +144,7 @@ impl Drop for ViewServer {
 /// What every connection thread shares.
 struct Shared {
     session: LiveSession,
+    meshes: MeshFiles,
     conns: Conns,
     /// The bound address (the Host rule's fallback when a connection's own is unknown).
     addr: SocketAddr,
@@ -147,11 +152,20 @@ struct Shared {
 
 /// Start serving `session` in a background thread.
 pub fn serve(session: LiveSession, opts: &ServeOptions) -> Result<ViewServer, ViewError> {
+    serve_with_meshes(session, MeshFiles::default(), opts)
+}
+
+/// [`serve`], with the mesh files a robot hand's session names (and no other files).
+pub fn serve_with_meshes(
+    session: LiveSession,
+    meshes: MeshFiles,
+    opts: &ServeOptions,
+) -> Result<ViewServer, ViewError> {
     let want = SocketAddr::new(opts.bind, opts.port);
     let listener = TcpListener::bind(want).map_err(|source| ViewError::Bind { addr: want.to_string(), source })?;
     let addr = listener.local_addr().map_err(|source| ViewError::Bind { addr: want.to_string(), source })?;
     let stop = Arc::new(AtomicBool::new(false));
-    let shared = Arc::new(Shared { session, conns: Conns::default(), addr });
+    let shared = Arc::new(Shared { session, meshes, conns: Conns::default(), addr });
     let flag = stop.clone();
     let thread = std::thread::Builder::new()
         .name("waldo-view".into())
@@ -290,7 +304,7 @@ fn handle(stream: &TcpStream, shared: &Shared, id: u64, accepted: Instant) {
         Ok(head) => {
             shared.conns.answering(id, true);
             let local = stream.local_addr().map_or(shared.addr.ip(), |a| a.ip());
-            answer(&String::from_utf8_lossy(&head), local, shared.addr.port(), &shared.session)
+            answer(&String::from_utf8_lossy(&head), local, shared.addr.port(), &shared.session, &shared.meshes)
         }
         Err(HeadError::TooLarge) => Answer::text(431, "request head too large"),
         // Closed, failed or too slow: nothing to say.
@@ -377,16 +391,16 @@ impl Answer {
 }
 
 /// The answer to a request head.
-fn answer(head: &str, local: IpAddr, port: u16, session: &LiveSession) -> Answer {
+fn answer(head: &str, local: IpAddr, port: u16, session: &LiveSession, meshes: &MeshFiles) -> Answer {
     match parse_head(head) {
-        Ok(req) => Answer { head_only: req.method == "HEAD", ..answer_request(&req, local, port, session) },
+        Ok(req) => Answer { head_only: req.method == "HEAD", ..answer_request(&req, local, port, session, meshes) },
         Err(why) => Answer::text(400, why),
     }
 }
 
 /// The answer to a well-formed request: refused unless it is a GET or HEAD whose `Host`
 /// names this server, else its route's.
-fn answer_request(req: &Request<'_>, local: IpAddr, port: u16, session: &LiveSession) -> Answer {
+fn answer_request(req: &Request<'_>, local: IpAddr, port: u16, session: &LiveSession, meshes: &MeshFiles) -> Answer {
     if req.method != "GET" && req.method != "HEAD" {
         return Answer::text(405, "only GET and HEAD");
     }
@@ -395,11 +409,11 @@ fn answer_request(req: &Request<'_>, local: IpAddr, port: u16, session: &LiveSes
     if !host_allowed(&name, local) || host_port.is_some_and(|p| p != port) {
         return Answer::text(403, "this server answers only to a Host that names it");
     }
-    route(req.target, session)
+    route(req.target, session, meshes)
 }
 
 /// The answer of a route.
-fn route(target: &str, session: &LiveSession) -> Answer {
+fn route(target: &str, session: &LiveSession, meshes: &MeshFiles) -> Answer {
     let (path, query) = target.split_once('?').unwrap_or((target, ""));
     let (html, js) = ("text/html; charset=utf-8", "text/javascript; charset=utf-8");
     let asset = |ctype, text: &'static str, cacheable| Answer {
@@ -421,8 +435,21 @@ fn route(target: &str, session: &LiveSession) -> Answer {
             Answer::new(200, "application/json", Body::Shared(session.json_since(since)))
         }
         "/favicon.ico" => Answer { cacheable: true, ..Answer::new(204, "image/x-icon", Body::Static(b"")) },
-        _ => Answer::text(404, "not found"),
+        _ => match meshes.get(path) {
+            Some(m) => match read_mesh(&m.path) {
+                Some(bytes) => Answer::new(200, m.format.content_type(), Body::Shared(Arc::new(bytes))),
+                None => Answer::text(404, "the mesh file can no longer be read"),
+            },
+            None => Answer::text(404, "not found"),
+        },
     }
+}
+
+/// A listed mesh file's bytes, at most [`MAX_MESH_BYTES`] of them.
+fn read_mesh(path: &std::path::Path) -> Option<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).ok()?.take(MAX_MESH_BYTES + 1).read_to_end(&mut bytes).ok()?;
+    (bytes.len() as u64 <= MAX_MESH_BYTES).then_some(bytes)
 }
 
 /// What the server uses of a request.
@@ -669,14 +696,14 @@ mod tests {
 
     #[test]
     fn answers() {
-        let (live, lo) = (LiveSession::default(), IpAddr::V4(Ipv4Addr::LOCALHOST));
-        let a = answer("HEAD /nope HTTP/1.1\r\nHost: localhost", lo, 8765, &live);
+        let (live, lo, none) = (LiveSession::default(), IpAddr::V4(Ipv4Addr::LOCALHOST), MeshFiles::default());
+        let a = answer("HEAD /nope HTTP/1.1\r\nHost: localhost", lo, 8765, &live, &none);
         assert_eq!((a.code, a.head_only), (404, true));
-        let a = answer("HEAD / HTTP/1.1\r\nHost: evil.example", lo, 8765, &live);
+        let a = answer("HEAD / HTTP/1.1\r\nHost: evil.example", lo, 8765, &live, &none);
         assert_eq!((a.code, a.head_only), (403, true));
-        assert_eq!(answer("GET / HTTP/1.1\r\nHost: [::1]:8765", lo, 8765, &live).code, 200);
-        assert_eq!(answer("PUT / HTTP/1.1\r\nHost: localhost", lo, 8765, &live).code, 405);
-        assert_eq!(answer("GET / HTTP/1.1\r\nHost: local host", lo, 8765, &live).code, 400);
+        assert_eq!(answer("GET / HTTP/1.1\r\nHost: [::1]:8765", lo, 8765, &live, &none).code, 200);
+        assert_eq!(answer("PUT / HTTP/1.1\r\nHost: localhost", lo, 8765, &live, &none).code, 405);
+        assert_eq!(answer("GET / HTTP/1.1\r\nHost: local host", lo, 8765, &live, &none).code, 400);
     }
 
     #[test]
@@ -707,7 +734,7 @@ mod tests {
             "@",
             "99999",
         ];
-        let (live, lo) = (LiveSession::default(), IpAddr::V4(Ipv4Addr::LOCALHOST));
+        let (live, lo, none) = (LiveSession::default(), IpAddr::V4(Ipv4Addr::LOCALHOST), MeshFiles::default());
         let mut x = 0x2545_f491_4f6c_dd1du64;
         for _ in 0..20_000 {
             let mut head = String::new();
@@ -717,7 +744,7 @@ mod tests {
                 x ^= x << 17;
                 head.push_str(pieces[(x % pieces.len() as u64) as usize]);
             }
-            let code = answer(&head, lo, 8765, &live).code;
+            let code = answer(&head, lo, 8765, &live, &none).code;
             assert!(matches!(code, 200 | 204 | 400 | 403 | 404 | 405), "{head:?}: {code}");
         }
     }

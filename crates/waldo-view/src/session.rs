@@ -5,7 +5,8 @@
 //! Units mm and s; poses are `[x, y, z, qw, qx, qy, qz]` (object → hand base frame, or
 //! for the robot's pieces robot frame → robot frame); all points are in the hand's base
 //! frame except the robot's, which are in the robot's own frame and placed in the view by
-//! [`RobotInfo::placement`].
+//! [`RobotInfo::placement`], and a URDF robot hand's link poses, which are in the hand's
+//! root frame and placed by [`RobotHandInfo::placement`].
 
 use std::path::Path;
 
@@ -107,6 +108,138 @@ pub fn default_placement() -> [f64; 7] {
     [-40.0, 0.0, -200.0, 0.5, -0.5, -0.5, -0.5]
 }
 
+/// Where a URDF robot hand stands unless a session says otherwise: beside the hand,
+/// 200 mm beyond the little finger (−z), its root frame taken as MediaPipe's wrist frame
+/// (the convention of dex-retargeting's hands: root z up the fingers, x out of the palm,
+/// y toward the thumb) and turned onto the view's (x up the fingers, y out of the palm,
+/// z toward the thumb).
+pub fn default_hand_placement() -> [f64; 7] {
+    // +120° about (1, 1, 1): x → y, y → z, z → x.
+    [0.0, 0.0, -200.0, 0.5, 0.5, 0.5, 0.5]
+}
+
+fn identity_pose() -> [f64; 7] {
+    [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+}
+
+fn unit_scale() -> [f64; 3] {
+    [1.0; 3]
+}
+
+/// The file format of a robot hand's mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshFormat {
+    /// Wavefront OBJ (its `mtllib` materials are not read).
+    Obj,
+    /// STL, binary or ASCII.
+    Stl,
+}
+
+impl MeshFormat {
+    /// The format of a file by its extension (`.obj`, `.stl`, any case).
+    pub fn of(path: &Path) -> Option<MeshFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "obj" => Some(MeshFormat::Obj),
+            "stl" => Some(MeshFormat::Stl),
+            _ => None,
+        }
+    }
+
+    /// The HTTP content type the server sends it with.
+    pub fn content_type(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "model/obj",
+            MeshFormat::Stl => "model/stl",
+        }
+    }
+}
+
+/// What a robot hand's visual looks like, in its own frame (mm). As in URDF: a box is
+/// centred on its frame; a cylinder and a capsule lie along z, centred, `length` being the
+/// cylinder's (a capsule adds a half ball of `radius` on each end).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase")]
+pub enum HandGeometry {
+    /// A mesh file the view's server serves at `url` (a path on the server, `/mesh/…`).
+    Mesh {
+        url: String,
+        format: MeshFormat,
+        /// From the file's units to mm, per axis (a URDF's `scale` × 1000: URDF meshes are
+        /// in metres).
+        #[serde(default = "unit_scale")]
+        scale: [f64; 3],
+        /// The file as the URDF names it, for the reader.
+        #[serde(default, skip_serializing_if = "String::is_empty")]
+        file: String,
+    },
+    /// Full sizes along x, y, z.
+    Box {
+        size: [f64; 3],
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+}
+
+impl HandGeometry {
+    /// Sizes (must be finite and non-negative) and mesh scales (finite).
+    fn numbers(&self) -> (Vec<f64>, Vec<f64>) {
+        match self {
+            HandGeometry::Mesh { scale, .. } => (vec![], scale.to_vec()),
+            HandGeometry::Box { size } => (size.to_vec(), vec![]),
+            HandGeometry::Cylinder { radius, length } | HandGeometry::Capsule { radius, length } => {
+                (vec![*radius, *length], vec![])
+            }
+            HandGeometry::Sphere { radius } => (vec![*radius], vec![]),
+        }
+    }
+}
+
+/// One visual element of a robot hand's link: a geometry placed in the link's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandVisual {
+    #[serde(flatten)]
+    pub geometry: HandGeometry,
+    /// Visual frame → link frame, `[x, y, z, qw, qx, qy, qz]`.
+    #[serde(default = "identity_pose")]
+    pub origin: [f64; 7],
+}
+
+/// One link of a robot hand.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandLink {
+    pub name: String,
+    /// Its parent link (index into [`RobotHandInfo::links`]); absent for the root.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<usize>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub visuals: Vec<HandVisual>,
+}
+
+/// A robot hand read from a URDF file, drawn link by link: each frame's `robot_hand`
+/// gives every link's pose, in [`links`](Self::links) order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotHandInfo {
+    /// The URDF's robot name (`allegro_right`).
+    pub name: String,
+    /// The hand's root frame → view (hand base) frame, `[x, y, z, qw, qx, qy, qz]`;
+    /// default [`default_hand_placement`].
+    #[serde(default = "default_hand_placement")]
+    pub placement: [f64; 7],
+    #[serde(default)]
+    pub links: Vec<HandLink>,
+}
+
 /// The parts of a session that do not change from frame to frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Header {
@@ -127,6 +260,9 @@ pub struct Header {
     pub force_unit: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot: Option<RobotInfo>,
+    /// A robot hand read from URDF, beside the human hand.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_hand: Option<RobotHandInfo>,
 }
 
 impl Default for Header {
@@ -139,6 +275,7 @@ impl Default for Header {
             fingertip_radius: None,
             force_unit: None,
             robot: None,
+            robot_hand: None,
         }
     }
 }
@@ -187,6 +324,10 @@ pub struct Frame {
     /// The robot fingers' contacts with its object, robot frame.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub robot_contacts: Vec<Contact>,
+    /// The URDF robot hand: every link's pose (link frame → the hand's root frame), in
+    /// the order of the header's `robot_hand.links`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robot_hand: Vec<[f64; 7]>,
 }
 
 /// A whole session: header and frames.
@@ -339,9 +480,12 @@ impl Frame {
         if !layer.robot_contacts.is_empty() {
             self.robot_contacts = layer.robot_contacts.clone();
         }
+        if !layer.robot_hand.is_empty() {
+            self.robot_hand = layer.robot_hand.clone();
+        }
     }
 
-    fn check(&self, k: usize) -> Result<(), String> {
+    fn check(&self, k: usize, hand_links: Option<usize>) -> Result<(), String> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !self.t.is_finite() {
             return Err(format!("frames[{k}].t: not a finite number"));
@@ -378,6 +522,61 @@ impl Frame {
                 }
             }
         }
+        if !self.robot_hand.is_empty() {
+            match hand_links {
+                None => return Err(format!("frames[{k}].robot_hand: the header has no `robot_hand` to pose")),
+                Some(n) if n != self.robot_hand.len() => {
+                    return Err(format!(
+                        "frames[{k}].robot_hand: {} poses for the {n} links of the header's `robot_hand`",
+                        self.robot_hand.len()
+                    ))
+                }
+                Some(_) => {}
+            }
+            for (i, p) in self.robot_hand.iter().enumerate() {
+                check_pose(p).map_err(|m| format!("frames[{k}].robot_hand[{i}]: {m}"))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A pose `[x, y, z, qw, qx, qy, qz]`: finite, with a quaternion that can be made unit.
+fn check_pose(p: &[f64; 7]) -> Result<(), String> {
+    if !p.iter().all(|v| v.is_finite()) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
+        return Err("a pose is [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into());
+    }
+    Ok(())
+}
+
+impl RobotHandInfo {
+    /// The placement, every link's parent and every visual's origin, sizes and mesh URL.
+    fn check(&self) -> Result<(), String> {
+        check_pose(&self.placement).map_err(|m| format!("field `robot_hand.placement`: {m}"))?;
+        let n = self.links.len();
+        for (i, l) in self.links.iter().enumerate() {
+            let at = format!("robot_hand.links[{i}]");
+            if let Some(p) = l.parent {
+                if p >= n || p == i {
+                    return Err(format!("field `{at}.parent`: {p} is not another link (0..{n})"));
+                }
+            }
+            for (j, v) in l.visuals.iter().enumerate() {
+                let at = format!("{at}.visuals[{j}]");
+                check_pose(&v.origin).map_err(|m| format!("field `{at}.origin`: {m}"))?;
+                let (sizes, scales) = v.geometry.numbers();
+                if !sizes.iter().all(|x| x.is_finite() && *x >= 0.0) || !scales.iter().all(|x| x.is_finite()) {
+                    return Err(format!("field `{at}`: sizes must be finite and non-negative, scales finite"));
+                }
+                if let HandGeometry::Mesh { url, .. } = &v.geometry {
+                    if !url.starts_with('/') || url.starts_with("//") || url.chars().any(|c| c.is_whitespace()) {
+                        return Err(format!(
+                            "field `{at}.url`: `{url}` is not a path on the view's server (`/mesh/…`)"
+                        ));
+                    }
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -410,8 +609,12 @@ impl Session {
                 );
             }
         }
+        if let Some(h) = &self.header.robot_hand {
+            h.check()?;
+        }
+        let hand_links = self.header.robot_hand.as_ref().map(|h| h.links.len());
         for (k, f) in self.frames.iter().enumerate() {
-            f.check(k)?;
+            f.check(k, hand_links)?;
         }
         Ok(())
     }
@@ -438,8 +641,17 @@ impl Session {
         if let Some(r) = &mut self.header.robot {
             unit(&mut r.placement);
         }
+        if let Some(h) = &mut self.header.robot_hand {
+            unit(&mut h.placement);
+            for v in h.links.iter_mut().flat_map(|l| l.visuals.iter_mut()) {
+                unit(&mut v.origin);
+            }
+        }
         for f in &mut self.frames {
             for p in [&mut f.object, &mut f.truth, &mut f.robot_object].into_iter().flatten() {
+                unit(p);
+            }
+            for p in &mut f.robot_hand {
                 unit(p);
             }
         }
@@ -454,8 +666,8 @@ impl Session {
 
     /// Lay a layer session over this one: frame k of the layer overlays frame k here
     /// ([`Frame::overlay`]); frames beyond this session's end are appended; the layer's
-    /// object, fingertip radius, force unit and robot replace this session's when given,
-    /// and its sources are added.
+    /// object, fingertip radius, force unit, robot and robot hand replace this session's
+    /// when given, and its sources are added.
     pub fn overlay(&mut self, layer: &Session) {
         let h = &layer.header;
         if h.object.is_some() {
@@ -469,6 +681,9 @@ impl Session {
         }
         if h.robot.is_some() {
             self.header.robot = h.robot.clone();
+        }
+        if h.robot_hand.is_some() {
+            self.header.robot_hand = h.robot_hand.clone();
         }
         self.header.sources.extend(h.sources.iter().cloned());
         for (k, f) in layer.frames.iter().enumerate() {

@@ -9,6 +9,12 @@
 //! timeline moves the object (in the scene and on screen), and that the screenshot is
 //! not blank and shows the object's colour where the page says the object is.
 //!
+//! A third test shows the Allegro hand of the fixtures (`waldo view --urdf … --joints Q.csv
+//! --human HUMAN.csv`) playing a short joint trajectory it writes, and checks that the
+//! page loaded and drew the hand's OBJ meshes, posed every link, drew the human hand's
+//! bones, and that scrubbing the timeline moves a fingertip link; a fourth, without the
+//! browser, checks the exported session and the strict reading of Q.csv.
+//!
 //! Without Chromium the test fails under `CI=true` (`.ci/run` installs it) and is
 //! skipped, loudly, elsewhere. `WALDO_VIEW_DIR=DIR` shows that folder instead of the
 //! made-up one (a `waldo demo` run); `WALDO_WRITE_DOCS=NAME` also writes the screenshots
@@ -552,4 +558,178 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
         }
     }
     drop(server);
+}
+
+// ------------------------------------------------------------------ a URDF robot hand
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures")
+}
+
+const ALLEGRO: &str = "robots/allegro_hand/allegro_hand_right.urdf";
+const HUMAN: &str = "human/mediapipe_right_sequence.csv";
+const Q_ROWS: usize = 20;
+
+/// The Allegro fixture, or `None` (skip, loudly) when the fixtures are not beside the repository.
+fn allegro_or_skip() -> Option<PathBuf> {
+    let p = fixtures().join(ALLEGRO);
+    if !p.is_file() {
+        eprintln!("SKIPPED: no fixture {} (the shared fixtures beside the repository)", p.display());
+        return None;
+    }
+    Some(p)
+}
+
+/// A short joint trajectory of a URDF hand as `waldo retarget` writes it: every movable
+/// joint from 10 % to 70 % of its range over `Q_ROWS` rows at 30 Hz.
+fn write_q(urdf: &Path, out: &Path) {
+    let model = waldo_robot::read_urdf(urdf).unwrap();
+    let mut text = String::from("frame,t");
+    for &j in &model.movable {
+        text.push(',');
+        text.push_str(&model.joints[j].name);
+    }
+    text.push('\n');
+    for k in 0..Q_ROWS {
+        let s = k as f64 / (Q_ROWS - 1) as f64;
+        text.push_str(&format!("{k},{}", k as f64 / 30.0));
+        for &j in &model.movable {
+            let joint = &model.joints[j];
+            let (lo, hi) = (joint.file_lower, joint.file_upper);
+            text.push_str(&format!(",{}", lo + (hi - lo) * (0.1 + 0.6 * s)));
+        }
+        text.push('\n');
+    }
+    std::fs::write(out, text).unwrap();
+}
+
+#[test]
+fn a_urdf_hand_is_drawn_with_its_meshes_and_scrubbing_moves_a_fingertip() {
+    let Some(bin) = chromium_or_skip() else { return };
+    let Some(urdf) = allegro_or_skip() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.csv");
+    write_q(&urdf, &q);
+    let human = fixtures().join(HUMAN);
+    let mut server = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["view", "--urdf", urdf.to_str().unwrap(), "--joints", q.to_str().unwrap()])
+            .args(["--human", human.to_str().unwrap(), "--port", "0", "--no-open"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let mut first = String::new();
+    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    let url = first
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
+        .to_string();
+
+    let last = Q_ROWS - 1;
+    let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
+    let sk = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={last}")));
+    eprintln!("frame 0: {s0}\nframe {last}: {sk}");
+    for s in [&s0, &sk] {
+        assert_eq!(s["status"], "ready", "the page is not ready: {s}");
+        assert_eq!(s["frames"], Q_ROWS, "{s}");
+        assert_eq!(s["robotHandLinks"], 23, "every link of the Allegro hand is posed: {s}");
+        assert_eq!((s["meshesPending"].as_u64(), s["meshesFailed"].as_u64()), (Some(0), Some(0)), "{s}");
+        // 21 visuals with a mesh (10 files, fetched once each).
+        assert!(s["robotHandMeshes"].as_u64().unwrap() >= 21, "the meshes were not drawn: {s}");
+        assert_eq!(s["handSegments"], 23, "the human hand's bones: {s}");
+    }
+    assert_eq!((s0["frame"].as_u64(), sk["frame"].as_u64()), (Some(0), Some(last as u64)));
+    let tip = |s: &serde_json::Value| -> Vec<f64> {
+        let p = &s["robotHandLeaves"]["link_3.0_tip"];
+        p.as_array()
+            .unwrap_or_else(|| panic!("no index fingertip in {s}"))
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let moved: f64 = tip(&s0).iter().zip(tip(&sk)).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    assert!(moved > 20.0, "scrubbing to frame {last} moved the index fingertip only {moved} mm");
+    // The hand stands beside the human hand, beyond its little finger (−z).
+    assert!(tip(&s0)[2] < -60.0, "{:?}", tip(&s0));
+
+    // The screenshot is a drawn scene.
+    let shots = tempfile::tempdir().unwrap();
+    let shot = shots.path().join("hand.png");
+    run_chromium(&bin, &[format!("--screenshot={}", shot.display())], &format!("{url}?frame={last}"));
+    let (w, h, px) = decode_png(&shot);
+    assert_eq!((w, h), (1280, 800));
+    let grey_blue = |p: &[u8; 3]| {
+        let [r, g, b] = p.map(|v| v as i32);
+        b > r + 20 && b > g && b > 60
+    };
+    assert!(px.iter().filter(|p| grey_blue(p)).count() > 5000, "no robot hand colour in the screenshot");
+    assert!(px.iter().filter(|p| is_dark(**p)).count() > 100, "no human hand lines in the screenshot");
+    drop(server);
+}
+
+#[test]
+fn a_urdf_view_exports_its_session_and_reads_q_strictly() {
+    let Some(urdf) = allegro_or_skip() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.csv");
+    write_q(&urdf, &q);
+    let human = fixtures().join(HUMAN);
+    let out = dir.path().join("s.json");
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_waldo")).arg("view").args(args).output().unwrap();
+    let (u, qs, hs, os) = (urdf.to_str().unwrap(), q.to_str().unwrap(), human.to_str().unwrap(), out.to_str().unwrap());
+    let o = run(&["--urdf", u, "--joints", qs, "--human", hs, "--export", os]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    assert_eq!(s["format"], "waldo-session/1");
+    let hand = &s["robot_hand"];
+    assert_eq!((hand["name"].as_str(), hand["links"].as_array().unwrap().len()), (Some("allegro_right"), 23));
+    let urls: std::collections::BTreeSet<&str> = hand["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|l| l["visuals"].as_array().into_iter().flatten())
+        .filter_map(|v| v["url"].as_str())
+        .collect();
+    assert_eq!(urls.len(), 10, "{urls:?}");
+    assert!(urls.iter().all(|u| u.starts_with("/mesh/") && u.ends_with(".obj")), "{urls:?}");
+    let frames = s["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), Q_ROWS);
+    for f in frames {
+        assert_eq!(f["robot_hand"].as_array().unwrap().len(), 23);
+        assert_eq!(f["commanded"].as_array().unwrap().len(), 6, "the human hand's bones");
+    }
+    // The human hand's frame at t = k / 30 is landmark frame k: its wrist at the origin,
+    // its middle knuckle up the view's x.
+    let middle = frames[5]["commanded"][2].as_array().unwrap();
+    let m: Vec<f64> = middle.iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(&m[..3], &[0.0, 0.0, 0.0]);
+    assert!(m[3] > 60.0 && m[4].abs() < 1e-9 && m[5].abs() < 1e-9, "{m:?}");
+
+    // Q.csv read strictly: one line naming the file, its line and column.
+    let text = std::fs::read_to_string(&q).unwrap();
+    let bad = dir.path().join("bad.csv");
+    let refused = |content: String, want: &str| {
+        std::fs::write(&bad, content).unwrap();
+        let o = run(&["--urdf", u, "--joints", bad.to_str().unwrap(), "--export", os]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: ") && err.contains("bad.csv: ") && err.contains(want), "{err}");
+    };
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut row: Vec<String> = lines[3].split(',').map(str::to_string).collect();
+    row[3] = "1.9".into(); // joint_1.0 (upper limit 1.61)
+    lines[3] = row.join(",");
+    refused(lines.join("\n"), "line 4, column `joint_1.0`: 1.9 rad is outside the joint's limits");
+    refused(text.replacen("joint_3.0", "joint_3.0_tip", 1), "line 1, column `joint_3.0_tip`: a fixed joint");
+    refused(text.replacen("joint_3.0", "pinky", 1), "line 1, column `pinky`: not a joint of `allegro_right`");
+    refused(text.replacen(",0.1,", ",inf,", 1), "is not a finite number");
+    // A DIR and --urdf, or --urdf without --joints: a usage error.
+    let o = run(&["somewhere", "--urdf", u, "--joints", qs]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&["--urdf", u]);
+    assert_eq!(o.status.code(), Some(2));
 }

@@ -1,6 +1,8 @@
 //! `waldo view DIR`: the live 3D view of a folder written by `waldo demo` or `waldo
 //! simulate`, served on this machine (127.0.0.1 unless `--bind` says otherwise), and the
-//! folder's static plots (`--plots OUT`).
+//! folder's static plots (`--plots OUT`); `waldo view --urdf HAND.urdf --joints Q.csv
+//! [--human HUMAN.csv]`: a URDF robot hand playing a joint trajectory (`waldo retarget`'s)
+//! beside the human hand's MediaPipe landmarks.
 
 use std::io::Write;
 use std::net::IpAddr;
@@ -9,29 +11,43 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use waldo_view::{
-    serve, session_from_folder, write_folder_plots, FolderOptions, Frame, LiveSession, ServeOptions, ViewError,
-    DEFAULT_PORT,
+    serve, serve_with_meshes, session_from_folder, session_from_urdf, write_folder_plots, FolderOptions, Frame,
+    Landmarks, LiveSession, MeshFiles, ServeOptions, Session, UrdfOptions, ViewError, DEFAULT_PORT,
 };
 
 #[derive(Args)]
 pub struct ViewArgs {
-    /// A folder written by `waldo demo` or `waldo simulate`.
-    pub dir: PathBuf,
+    /// A folder written by `waldo demo` or `waldo simulate` (not with --urdf).
+    #[arg(required_unless_present = "urdf", conflicts_with = "urdf")]
+    pub dir: Option<PathBuf>,
+    /// A URDF robot hand to show playing --joints (its OBJ and STL meshes drawn, capsules
+    /// where it has none), instead of a folder.
+    #[arg(long, value_name = "HAND.urdf", requires = "joints")]
+    pub urdf: Option<PathBuf>,
+    /// The joint trajectory the --urdf hand plays (`waldo retarget`'s CSV: frame, t, then
+    /// its movable joints by name; radians, metres for prismatic joints).
+    #[arg(long, value_name = "Q.csv", requires = "urdf")]
+    pub joints: Option<PathBuf>,
+    /// MediaPipe landmarks (CSV frame, joint, x, y, z; metres, wrist frame) drawn as the
+    /// human hand's bones beside the --urdf hand, at each row's time.
+    #[arg(long, value_name = "HUMAN.csv", requires = "urdf")]
+    pub human: Option<PathBuf>,
     /// Which demonstration (NAME of demo_NAME.csv); default: the first with a robot
     /// program, else with a tracked trajectory, else the first by name.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "urdf")]
     pub demo: Option<String>,
     /// The hand profile for the commanded hand (default: the folder's calibrated
     /// profile, else truth_hand.json, else the defaults).
-    #[arg(long, value_name = "HAND.json")]
+    #[arg(long, value_name = "HAND.json", conflicts_with = "urdf")]
     pub hand: Option<PathBuf>,
     /// The object trajectory to show (default: the demo's tracked one, else its truth).
-    #[arg(long, value_name = "TRAJ.csv")]
+    #[arg(long, value_name = "TRAJ.csv", conflicts_with = "urdf")]
     pub trajectory: Option<PathBuf>,
     /// A robot program (waldo-program/1) to show beside the hand.
-    #[arg(long, value_name = "PROGRAM.json")]
+    #[arg(long, value_name = "PROGRAM.json", conflicts_with = "urdf")]
     pub program: Option<PathBuf>,
-    /// A waldo-session/1 layer file laid over the folder's session.
+    /// A waldo-session/1 layer file laid over the session (the folder's, or the --urdf
+    /// hand's).
     #[arg(long, value_name = "SESSION.json")]
     pub layer: Option<PathBuf>,
     /// Port to listen on (0: any free port).
@@ -45,14 +61,49 @@ pub struct ViewArgs {
     #[arg(long)]
     pub no_open: bool,
     /// Write the folder's static plots (SVG) into OUT and exit.
-    #[arg(long, value_name = "OUT")]
+    #[arg(long, value_name = "OUT", conflicts_with = "urdf")]
     pub plots: Option<PathBuf>,
     /// Write the assembled session (waldo-session/1 JSON) to FILE and exit.
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
 }
 
+/// The session of `--urdf`, its mesh files, and notes.
+fn urdf_session(a: &ViewArgs, urdf: &std::path::Path) -> Result<(Session, MeshFiles, Vec<String>)> {
+    let joints = a.joints.as_deref().context("--urdf needs --joints Q.csv")?;
+    let human: Option<Vec<Landmarks>> = a
+        .human
+        .as_deref()
+        .map(|p| {
+            waldo_retarget::read_landmarks(p)
+                .map(|frames| frames.iter().map(|f| Landmarks { t: f.t, points: f.points }).collect())
+        })
+        .transpose()?;
+    let opts = UrdfOptions { urdf, joints, human: human.as_deref().zip(a.human.as_deref()), placement: None };
+    let made = session_from_urdf(&opts)?;
+    let mut session = made.session;
+    if let Some(lp) = &a.layer {
+        let layer = Session::read(lp)?;
+        session.overlay(&layer);
+        // The layer's robot hand, if it has one, must fit the trajectory's frames.
+        session.validate().map_err(|m| anyhow::anyhow!("{}: laid over {}: {m}", lp.display(), urdf.display()))?;
+        session.header.sources.push(format!("layers: {}", lp.display()));
+    }
+    Ok((session, made.meshes, made.notes))
+}
+
 pub fn run(a: ViewArgs) -> Result<()> {
+    if let Some(urdf) = a.urdf.clone() {
+        let (session, meshes, notes) = urdf_session(&a, &urdf)?;
+        for n in &notes {
+            errln!("note: {n}");
+        }
+        let hand = session.header.robot_hand.as_ref().map(|h| h.name.clone()).unwrap_or_default();
+        let what =
+            format!("{hand} playing {}", a.joints.as_deref().map(|p| p.display().to_string()).unwrap_or_default());
+        return show(&a, session, meshes, &what);
+    }
+    let dir = a.dir.clone().context("a folder (DIR) or --urdf HAND.urdf --joints Q.csv")?;
     let opts = FolderOptions {
         demo: a.demo.clone(),
         hand: a.hand.clone(),
@@ -65,11 +116,11 @@ pub fn run(a: ViewArgs) -> Result<()> {
         // All the plots, or none: they are drawn into a staging folder, moved into `out`
         // only when every one has been written.
         let stage = waldo_io::StagedDir::new(out)?;
-        let written = write_folder_plots(&a.dir, &opts, stage.path()).context("plots")?;
+        let written = write_folder_plots(&dir, &opts, stage.path()).context("plots")?;
         if written.is_empty() {
             anyhow::bail!(
                 "{}: no data to plot (calibration.csv, separation_report.json, demo_NAME_*.csv)",
-                a.dir.display()
+                dir.display()
             );
         }
         let written: Vec<_> = written.iter().map(|p| stage.final_path(p)).collect();
@@ -79,31 +130,38 @@ pub fn run(a: ViewArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let folder = session_from_folder(&a.dir, &opts)?;
+    let folder = session_from_folder(&dir, &opts)?;
     for n in &folder.notes {
         errln!("note: {n}");
     }
-    if let Some(file) = &a.export {
-        folder.session.write(file)?;
-        outln!("{}", file.display())?;
-        return Ok(());
-    }
-    let frames = folder.session.frames.len();
     let what = match &folder.demo {
         Some(d) if folder.demos.len() > 1 => format!("demo {d} of {}", folder.demos.join(", ")),
         Some(d) => format!("demo {d}"),
         None => "session".into(),
     };
+    show(&a, folder.session, MeshFiles::default(), &what)
+}
+
+/// Export the session (`--export`), or serve it until stopped.
+fn show(a: &ViewArgs, session: Session, meshes: MeshFiles, what: &str) -> Result<()> {
+    if let Some(file) = &a.export {
+        session.write(file)?;
+        outln!("{}", file.display())?;
+        return Ok(());
+    }
+    let frames = session.frames.len();
     let server =
-        serve(LiveSession::finished(folder.session), &ServeOptions { bind: a.bind, port: a.port }).map_err(|e| {
-            let in_use = matches!(&e, ViewError::Bind { source, .. } if source.kind() == std::io::ErrorKind::AddrInUse);
-            let e = anyhow::Error::new(e);
-            if in_use {
-                e.context(format!("port {} is taken (another `waldo view`? --port 0 picks a free one)", a.port))
-            } else {
-                e
-            }
-        })?;
+        serve_with_meshes(LiveSession::finished(session), meshes, &ServeOptions { bind: a.bind, port: a.port })
+            .map_err(|e| {
+                let in_use =
+                    matches!(&e, ViewError::Bind { source, .. } if source.kind() == std::io::ErrorKind::AddrInUse);
+                let e = anyhow::Error::new(e);
+                if in_use {
+                    e.context(format!("port {} is taken (another `waldo view`? --port 0 picks a free one)", a.port))
+                } else {
+                    e
+                }
+            })?;
     if !a.bind.is_loopback() {
         errln!("warning: listening on {}: anyone who can reach this machine can see the session", server.addr());
     }
