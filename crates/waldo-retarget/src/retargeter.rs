@@ -39,6 +39,8 @@ pub struct Retargeter {
     pub last_report: SolveReport,
     /// The unfiltered solution's tree coordinates.
     solution_q: Vec<f64>,
+    /// The tree coordinates' limits.
+    coord_limits: Vec<[f64; 2]>,
 }
 
 impl Retargeter {
@@ -142,6 +144,7 @@ impl Retargeter {
             projected: vec![false; n_pairs],
             last_report: SolveReport { iterations: 0, value: 0.0 },
             solution_q,
+            coord_limits: model.coord_limits(),
             model,
         })
     }
@@ -224,9 +227,8 @@ impl Retargeter {
             None => self.filtered = Some(self.solution_q.clone()),
         }
         // Inside the coordinate limits exactly (the filter's arithmetic may round out).
-        let limits = self.model.coord_limits();
         let y = self.filtered.as_mut().expect("set above");
-        for (yk, l) in y.iter_mut().zip(&limits) {
+        for (yk, l) in y.iter_mut().zip(&self.coord_limits) {
             *yk = yk.clamp(l[0], l[1]);
         }
         y
