@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Point3;
 use waldo_retarget::{parse_landmarks, read_landmarks, HumanFrame, RetargetConfig, Retargeter};
-use waldo_robot::{forward_kinematics, parse_urdf, TreeData};
+use waldo_robot::{forward_kinematics, TreeData};
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures")
@@ -67,7 +67,7 @@ fn allegro_vector_retargeting_stays_inside_the_limits_and_beats_dex_retargetings
     for f in &frames {
         let q = r.retarget(f).to_vec();
         assert_inside_limits(&r, &q);
-        assert_inside_limits(&r, &r.solution().to_vec());
+        assert_inside_limits(&r, r.solution());
         forward_kinematics(&m, &mut d, r.solution());
         for (k, (&tip, landmark)) in tips.iter().zip([4, 8, 12, 16]).enumerate() {
             let robot = d.link_poses[tip].translation.vector - d.link_poses[wrist].translation.vector;

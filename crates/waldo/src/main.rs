@@ -30,7 +30,7 @@ enum Command {
     Hand(cmd::hand::HandCommand),
     /// The whole path on the simulated glove wearer.
     Demo(cmd::demo::DemoArgs),
-    /// The live 3D view of a demo folder, and its static plots.
+    /// The live 3D view of a demo folder or of a URDF hand playing a joint trajectory, and the static plots.
     View(cmd::view::ViewArgs),
     /// Turn a demonstrated object motion into a robot program (Ch. 7).
     Plan(cmd::plan::PlanArgs),
