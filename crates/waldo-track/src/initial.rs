@@ -2,8 +2,9 @@
 //! the same grasp configuration as the user's hand"): commanded tips, scene ⇒ the object
 //! at the scene's pose, the fingers in contact moved along the surface until that pose
 //! is their equilibrium (zero net force and moment, Eq. 6-1, 6-2), the offsets of
-//! `compensate_offsets` (the first record's unbalanced spring displacements), and the
-//! virtual postures (Step F's placement).
+//! `compensate_offsets` (the first record's unbalanced spring displacements; a listed
+//! finger whose commanded tip misses the surface taken to press like the others), and
+//! the virtual postures (Step F's placement).
 
 use nalgebra::{Point3, Vector3, SVD};
 use waldo_hand::Finger;
@@ -14,13 +15,25 @@ use crate::finish::place_virtual_fingers;
 use crate::model::TrackModel;
 use crate::state::{FingerState, TrackState};
 
+/// How far a finger the scene lists in contact may start from the object, in
+/// fingertip radii: its commanded fingertip point at most 3r from the surface (its cap
+/// 2r clear of it, half as far again as Step B's release distance, Sec. 6.3.2). Nearer,
+/// it is a calibration error in a grasp the scene says is there, and the finger starts
+/// in contact (pressing, with [`TrackOptions::compensate_offsets`]); farther, a scene
+/// error (the finger is not on the object): it is left out of the initial contacts, as
+/// if unlisted, and Step B picks it up when it comes within r.
+///
+/// [`TrackOptions::compensate_offsets`]: crate::TrackOptions::compensate_offsets
+pub const LISTED_CONTACT_REACH: f64 = 3.0;
+
 /// The most sweeps an SVD may take (nalgebra's own default has no bound; a few tens
 /// suffice for these 6 × 6 and 3n × 3n matrices).
 const SVD_ITERATIONS: usize = 1000;
 
 /// The first record: the object at the scene's pose, each taking-part finger in
-/// contact when the scene lists it, or (no list) when its commanded tip is within r of
-/// the surface.
+/// contact when the scene lists it (and its commanded tip is within
+/// [`LISTED_CONTACT_REACH`] r of the surface), or (no list) when its commanded tip is
+/// within r of the surface.
 pub(crate) fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
     let r = m.scene.fingertip_radius;
     d.pose = m.scene.pose;
@@ -32,7 +45,8 @@ pub(crate) fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
         let st = &mut d.fingers[i];
         *st = FingerState::default();
         let wanted = match m.scene.contacts {
-            Some(list) => list[i],
+            // Sec. 6.4.1: the scene's grasp, within reach of it.
+            Some(list) => list[i] && sp.distance <= LISTED_CONTACT_REACH * r,
             None => sp.distance <= r,
         };
         if m.options.fingers[i] && wanted {
@@ -41,9 +55,12 @@ pub(crate) fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
             touch_at(st, &sp, r);
         }
     }
-    balance_initial_contacts(m, d);
+    // A listed finger that does not press is taken to press like the others, when the
+    // offsets can make it do so; otherwise it pushes on nothing (Sec. 6.3.1).
+    let assumed = if m.options.compensate_offsets { assumed_presses(m, d) } else { [None; 5] };
+    balance_initial_contacts(m, d, &assumed);
     if m.options.compensate_offsets {
-        initial_offsets(m, d);
+        initial_offsets(m, d, &assumed);
     }
     // Postures for the fingers in contact, and the fingertip contact points.
     d.start_virtual_joints = d.virtual_joints;
@@ -51,8 +68,46 @@ pub(crate) fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
     place_virtual_fingers(m, d, true);
 }
 
+/// The commanded tips (object frame) that the listed fingers in contact which do not
+/// press are taken to have (with [`TrackOptions::compensate_offsets`]): a finger the
+/// scene lists is on the object (Sec. 6.4.1), so one whose commanded fingertip point
+/// is r or more from the surface (within [`LISTED_CONTACT_REACH`] r: Step B's pick-up
+/// distance missed, Sec. 6.3.2) is a calibration error of the glove, not a finger in
+/// the air. It is taken to press as deep as the fingers that do press, on the average
+/// (s̄ = the mean of r − sdf over them), along its normal where its commanded tip
+/// projects: d = p + (r − s̄) n. The balance and the offsets then treat it as pressing
+/// there, so its offset brings it in from the first record and the set stays balanced.
+/// `None` for every other finger, and for all of them when no contact presses.
+///
+/// [`TrackOptions::compensate_offsets`]: crate::TrackOptions::compensate_offsets
+fn assumed_presses(m: &TrackModel, d: &TrackState) -> [Option<Point3<f64>>; 5] {
+    let r = m.scene.fingertip_radius;
+    let mut assumed = [None; 5];
+    let Some(listed) = m.scene.contacts else { return assumed };
+    let sdf: [f64; 5] = d.commanded.map(|c| m.scene.object.sdf(&d.pose.inverse_transform_point(&c)));
+    let (mut depth, mut pressing) = (0.0, 0usize);
+    for i in 0..5 {
+        if d.fingers[i].contact && sdf[i] < r {
+            depth += r - sdf[i];
+            pressing += 1;
+        }
+    }
+    if pressing == 0 {
+        return assumed;
+    }
+    let depth = depth / pressing as f64;
+    for i in 0..5 {
+        let f = &d.fingers[i];
+        if f.contact && listed[i] && sdf[i] >= r {
+            assumed[i] = Some(f.contact_obj + f.normal_obj * (r - depth));
+        }
+    }
+    assumed
+}
+
 /// The initial contacts are placed so that the scene's pose is the equilibrium of the
-/// first record's commanded tips: the object starts at rest where the scene puts it
+/// first record's commanded tips (those of `assumed`, [`assumed_presses`], in place of
+/// the commanded ones): the object starts at rest where the scene puts it
 /// (Sec. 6.4.1 places the model's fingers "in the same grasp configuration as the
 /// user's hand"). The commanded tips alone do not say where on the object the fingers
 /// touch — the projection onto the offset surface is right only for a squeeze along
@@ -62,7 +117,7 @@ pub(crate) fn initial_contacts(m: &TrackModel, d: &mut TrackState) {
 /// that is six equations in six unknowns; with more, the least displacement; with one
 /// nothing is done (one finger cannot hold an object at rest). If a finger would move
 /// by more than its commanded tip's depth, the projections are kept.
-fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
+fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState, assumed: &[Option<Point3<f64>>; 5]) {
     use nalgebra::{SMatrix, SVector};
     let r = m.scene.fingertip_radius;
     let shape = &m.scene.object;
@@ -70,7 +125,7 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
     let mut n = 0;
     let mut comm = [Point3::origin(); 5];
     for i in 0..5 {
-        comm[i] = d.pose.inverse_transform_point(&d.commanded[i]);
+        comm[i] = assumed[i].unwrap_or_else(|| d.pose.inverse_transform_point(&d.commanded[i]));
         if d.fingers[i].contact && shape.sdf(&comm[i]) < r {
             idx[n] = i;
             n += 1;
@@ -151,8 +206,11 @@ fn balance_initial_contacts(m: &TrackModel, d: &mut TrackState) {
 /// scene's pose), u = the nearest balanced set (Σ u_f = 0, Σ (d_curr − centroid) × u_f
 /// = 0, the orthogonal projection of w onto that subspace: a squeeze), and the offset
 /// o_f = w_f − u_f is subtracted from the finger's commanded tip from then on. A
-/// consistent first record (already balanced) gives zero offsets.
-fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
+/// consistent first record (already balanced) gives zero offsets. A listed finger
+/// that does not press takes part with its assumed press ([`assumed_presses`]) in
+/// place of w_f: u is projected from that, and its offset o_f = w_f − u_f takes its
+/// commanded tip from where it is to there (a squeeze like the others').
+fn initial_offsets(m: &TrackModel, d: &mut TrackState, assumed: &[Option<Point3<f64>>; 5]) {
     use nalgebra::{SMatrix, SVector};
     let mut idx = [0usize; 5];
     let mut n = 0;
@@ -187,7 +245,10 @@ fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
                 jac[(3 + a, 3 * k + b)] = cx[(a, b)];
             }
         }
-        let wf = d.commanded[i] - tips[i];
+        let wf = match assumed[i] {
+            Some(a) => d.pose * a - tips[i],
+            None => d.commanded[i] - tips[i],
+        };
         w.fixed_rows_mut::<3>(3 * k).copy_from(&wf);
     }
     let jjt = jac * jac.transpose();
@@ -198,8 +259,11 @@ fn initial_offsets(m: &TrackModel, d: &mut TrackState) {
     };
     let unbalanced = jac.transpose() * (inv * (jac * w));
     for k in 0..n {
-        let o = unbalanced.fixed_rows::<3>(3 * k).into_owned();
         let i = idx[k];
+        let mut o = unbalanced.fixed_rows::<3>(3 * k).into_owned();
+        if let Some(a) = assumed[i] {
+            o += d.commanded[i] - d.pose * a; // from the commanded tip to the assumed one
+        }
         d.offsets[i] = o;
         d.commanded[i] -= o;
         d.measured[i] -= o;

@@ -69,7 +69,9 @@
 //! - The commanded hand is filtered ([`TipFilter`], default Brown's zero-lag double
 //!   exponential smoothing, τ = 50 ms; contact is decided on the unfiltered record), and
 //!   the first record's unbalanced spring displacements are subtracted from every
-//!   record (`compensate_offsets`, default on; zero for a consistent first record).
+//!   record (`compensate_offsets`, default on; zero for a consistent first record); a
+//!   finger the scene lists whose commanded tip misses the pick-up distance r (by up to
+//!   2r) is taken to press like the others, and its offset brings it in.
 //! - A whole recording whose hand holds still over its first 0.2 s starts (grasp,
 //!   offsets, filter) from the mean of those records, not from one noisy record
 //!   (`start_window_s`, [`run::start_record`]); a start that moves, or a noise-free

@@ -44,8 +44,19 @@ pub struct TrackOptions {
     /// the object at the first record, and the motion is tracked from where the scene
     /// puts it (on the simulated wearer with a rod-calibrated profile: absolute centre
     /// error 6.5 → 0.85 mm on the sphere demo, motion error unchanged). A consistent
-    /// first record has zero offsets, so this changes nothing there. On by default;
-    /// off is the thesis.
+    /// first record has zero offsets, so this changes nothing there.
+    ///
+    /// A finger the scene lists in contact (Sec. 6.4.1) whose commanded fingertip point
+    /// misses Step B's pick-up distance (r or more from the surface, up to
+    /// [`LISTED_CONTACT_REACH`](crate::initial::LISTED_CONTACT_REACH) = 3r; Sec. 6.3.2)
+    /// is taken to press like the fingers that do, as deep as they do on the average,
+    /// along its normal; its offset brings it there, the set balanced as above, so it
+    /// pushes from the first record on and stays in contact while the hand holds it
+    /// there (on the sphere demo with the middle's base off, 3 mm beyond r: 0.82 mm,
+    /// 0.010 rad RMS and the object thrown 0.7 mm at the first record → 0.066 mm,
+    /// 0.003 rad, not thrown). Off, such a finger starts in contact but pushes only
+    /// where its command presses, and Step B releases it beyond 2r. Fingers the scene
+    /// does not list are not touched. On by default; off is the thesis.
     pub compensate_offsets: bool,
     /// Where a finger that slides (Step C) comes to rest.
     pub slide_to: SlideTo,

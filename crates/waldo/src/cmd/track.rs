@@ -76,8 +76,9 @@ pub struct TrackArgs {
     #[arg(long, default_value_t = TrackOptions::default().roll_passes, allow_negative_numbers = true)]
     pub roll_passes: usize,
     /// The first record's unbalanced spring displacements (a profile's relative
-    /// fingertip errors): `compensate` subtracts them from every record (default),
-    /// `keep` leaves them (the thesis).
+    /// fingertip errors): `compensate` subtracts them from every record (default), and
+    /// a finger the scene lists whose commanded fingertip misses the surface (by up to
+    /// 2r) is brought in to press like the others; `keep` leaves them (the thesis).
     #[arg(long, value_enum, default_value_t = OffsetsArg::Compensate)]
     pub initial_offsets: OffsetsArg,
     /// When the hand holds still over the recording's first this many milliseconds,
