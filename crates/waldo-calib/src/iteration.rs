@@ -467,7 +467,7 @@ impl Fit {
             .iter()
             .map(|s| {
                 forward_kinematics_record(&model, &mut self.data, &s.record);
-                let (d, _) = s.residual(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
+                let d = s.error(&(self.data.tip(Finger::Thumb) - self.data.tip(s.pair)));
                 let separation_mm = (s.separation > 0.0).then_some(s.separation);
                 RowClosure {
                     line: s.line,

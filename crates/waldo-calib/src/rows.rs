@@ -18,18 +18,48 @@ pub(crate) struct Sample {
 }
 
 impl Sample {
-    /// The row's residual from the closure Δd = d_T − d_f: Δd itself for a pinch, and
-    /// Δd − s·Δd/‖Δd‖ (the closure less the rod) for a rod of length s; with the
-    /// matrix that maps ∂Δd to ∂residual, I − (s/‖Δd‖)(I − u uᵀ), u = Δd/‖Δd‖.
+    /// The row's fitted residual from the closure Δd = d_T − d_f, with the matrix that
+    /// maps ∂Δd to ∂residual (`None`: the identity). A pinch: Δd itself. A rod of length
+    /// s: the scalar ‖Δd‖ − s in the first component (the others 0), mapped by e₁uᵀ,
+    /// u = Δd/‖Δd‖; the same cost as the vector Δd − s·u, which the report shows
+    /// ([`Sample::error`]).
+    ///
+    /// The vector form's own derivative, I − (s/‖Δd‖)(I − u uᵀ), grows as s/‖Δd‖: a rod
+    /// row whose tips come near each other got a Jacobian row without bound, which took
+    /// the Marquardt scale of every column (a row at 1e-10 mm gave the scaled Jacobian a
+    /// singular value ratio of 3.7e-14, a false rank loss), and a Gauss–Newton curvature
+    /// across the rod that grows without bound where the true one is negative (the cost
+    /// (‖Δd‖ − s)² peaks at Δd = 0), so that the fit walked onto Δd = 0 instead of past
+    /// it. The scalar's map has norm 1 whatever ‖Δd‖. At Δd = 0 exactly, where ‖Δd‖ has
+    /// no derivative, the residual is −s and the row's derivative is taken as 0.
     #[inline]
     pub(crate) fn residual(&self, d: &Vector3<f64>) -> (Vector3<f64>, Option<Matrix3<f64>>) {
-        let r = d.norm();
-        if self.separation == 0.0 || r == 0.0 {
+        if self.separation == 0.0 {
             return (*d, None);
         }
-        let u = d / r;
-        let k = self.separation / r;
-        (d - u * self.separation, Some(Matrix3::identity() * (1.0 - k) + u * u.transpose() * k))
+        let r = d.norm();
+        let e = Vector3::new(r - self.separation, 0.0, 0.0);
+        if r == 0.0 {
+            return (e, Some(Matrix3::zeros()));
+        }
+        let mut map = Matrix3::zeros();
+        map.set_row(0, &(d / r).transpose());
+        (e, Some(map))
+    }
+
+    /// The row's error vector as reported (`delta_mm`, docs/commands.md): Δd for a pinch,
+    /// Δd − s·Δd/‖Δd‖ (the closure less the rod, along it) for a rod of length s; its
+    /// norm is the fitted residual's. At Δd = 0 the rod has no direction and the error
+    /// is the fitted residual (−s, 0, 0).
+    pub(crate) fn error(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        let r = d.norm();
+        if self.separation == 0.0 {
+            *d
+        } else if r == 0.0 {
+            Vector3::new(-self.separation, 0.0, 0.0)
+        } else {
+            d - d * (self.separation / r)
+        }
     }
 }
 
@@ -109,5 +139,30 @@ pub(crate) fn row_place(line: u64, k: usize) -> String {
         format!("on line {line} of the recording")
     } else {
         format!("in row {} of those used (it has no line in a file)", k + 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rod_residual_has_a_bounded_derivative_near_zero_closure() {
+        let s = Sample { record: GloveRecord::default(), pair: Finger::Index, line: 2, separation: 12.5 };
+        for r in [30.0, 12.5, 1.0, 1e-10, 1e-100] {
+            let d = Vector3::new(2.0, -1.0, 2.0) * (r / 3.0);
+            let (e, map) = s.residual(&d);
+            let map = map.expect("a rod row maps the closure's derivative");
+            // The cost is (‖Δd‖ − s)², the reported error the closure less the rod.
+            assert!((e.norm() - (d.norm() - 12.5).abs()).abs() < 1e-12, "{r}: {e}");
+            assert!((s.error(&d).norm() - e.norm()).abs() < 1e-12, "{r}");
+            assert!((map.norm() - 1.0).abs() < 1e-12, "{r}: ‖map‖ = {}", map.norm());
+        }
+        let (e, map) = s.residual(&Vector3::zeros());
+        assert_eq!((e, map), (Vector3::new(-12.5, 0.0, 0.0), Some(Matrix3::zeros())));
+        let pinch = Sample { separation: 0.0, ..s };
+        let d = Vector3::new(1.0, 2.0, 3.0);
+        assert_eq!(pinch.residual(&d), (d, None));
+        assert_eq!(pinch.error(&d), d);
     }
 }

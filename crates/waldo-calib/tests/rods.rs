@@ -139,3 +139,29 @@ fn too_few_rods_leave_the_guards_held_and_the_well_where_it_is() {
         c.report.stop
     );
 }
+
+/// A rod row whose tips meet under the profile (the wearer's thumb pressed onto the
+/// finger past a short rod, or a fit that brought them together) is no rank loss: its
+/// residual ‖Δd‖ − rod has a bounded derivative there. Fitted as the vector Δd − s·u,
+/// the row's Jacobian grew as rod/‖Δd‖ and took the Marquardt scale of every column: a
+/// real recording whose fit brought one 12.5 mm rod row to 1e-10 mm failed as
+/// degenerate (σmin/σmax 3.7e-14). Here the row starts at about 1e-9 mm.
+#[test]
+fn a_rod_row_whose_tips_meet_is_not_degenerate() {
+    use waldo_calib::synth::{pinch_recording, SynthOptions};
+    let start = HandProfile::default();
+    let synth = |n, seed| SynthOptions { rows_per_pair: n, seed, ..Default::default() };
+    let mut rows = pinch_recording(&start, &[Finger::Index], &synth(40, 5)).rows;
+    // A perfect pinch under the starting profile, recorded as a 12.5 mm rod.
+    let mut rod = pinch_recording(&start, &[Finger::Index], &synth(1, 6)).rows[0];
+    rod.separation_mm = Some(12.5);
+    rod.line = rows.len() as u64 + 2;
+    rows.push(rod);
+    let cal = calibrate(&rows, &start, &CalibOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(cal.report.singular_ratio > 1e-6, "σmin/σmax {:e}", cal.report.singular_ratio);
+    // The fit leaves the rod row's cusp (its error is 12.5 mm there) rather than settling
+    // on it.
+    let r = cal.report.rows.iter().find(|r| r.separation_mm.is_some()).unwrap();
+    assert!(r.closure_mm < 12.0, "rod row error {} mm", r.closure_mm);
+    assert!(cal.report.converged, "{:?}", cal.report.stop);
+}
