@@ -44,6 +44,9 @@ pub enum CalibError {
     /// thumb–index closure too large to square (1.0e200 mm) on line 5 of the recording`.
     #[error("the {what} profile {detail}")]
     NonFinite { what: &'static str, detail: String },
+    /// A re-zero cannot be done (no records, a hand not held still).
+    #[error("re-zero: {0}")]
+    Rezero(String),
     /// The iteration limit was reached without any reduction of the cost.
     #[error("the fit made no progress in {iterations} iterations (RMS closure stays {rms_mm:.3} mm)")]
     NoProgress { iterations: usize, rms_mm: f64 },

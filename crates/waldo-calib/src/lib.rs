@@ -19,6 +19,8 @@
 //!   well; text via `Display`, JSON via serde.
 //! - [`separation`]: the rod test of Figure 4-2 (computed vs known tip separation per
 //!   rod, regression slope through the origin).
+//! - [`rezero`]: a calibrated profile brought to a later session of the glove from two
+//!   recordings of the flat hand (the re-seat and drift shift taken up by the offsets).
 //! - `synth` (feature `synth`): simulated calibration recordings from a known hand,
 //!   for tests and benchmarks.
 //!
@@ -36,6 +38,7 @@ pub mod fit;
 mod iteration;
 pub mod qr;
 pub mod report;
+pub mod rezero;
 mod rows;
 pub mod select;
 pub mod separation;
@@ -48,6 +51,7 @@ pub use fit::{
     WELL_SCALE_RANGE,
 };
 pub use report::{Mode, PairReport, ParamReport, Report, RodsReport, RowClosure, Stop, PRESSED_RHO};
+pub use rezero::{rezero, RezeroReport};
 pub use select::{parse_param, Method, Selection};
 pub use separation::{
     separation_test, RodReport, SeparationFile, SeparationReport, SeparationSeries, MAX_REPORT_FIGURE,

@@ -85,6 +85,6 @@ pub use kinematics::{
 pub use model::HandModel;
 pub use profile::{HandProfile, ParamId, ParamKind, MAX_PROFILE_ANGLE, MAX_PROFILE_LENGTH_MM};
 pub use sensors::{
-    joints_from_sensors, sensors_from_joints, thumb_mctwist_of, FingerJoints, GloveRecord, HandJoints, Sensor,
-    ThumbJoints, MAX_RAW_SENSOR, MAX_SEPARATION_MM, SENSOR_COUNT, SENSOR_NAMES,
+    joints_from_sensors, sensor_gains, sensors_from_joints, thumb_mctwist_of, FingerJoints, GloveRecord, HandJoints,
+    Sensor, ThumbJoints, MAX_RAW_SENSOR, MAX_SEPARATION_MM, SENSOR_COUNT, SENSOR_NAMES,
 };

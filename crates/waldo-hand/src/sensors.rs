@@ -224,6 +224,29 @@ pub fn joints_from_sensors(p: &HandProfile, s: &GloveRecord) -> HandJoints {
     HandJoints { thumb, fingers }
 }
 
+/// Each sensor's joint angle per raw unit under a profile, in magnitude: its own gain
+/// (the thumb's diagonal ones, without the cross gains), the abduction sensors' the
+/// gain of the joint they chain into (Sec. 4.2.2.2), 1 for the sensors the model does
+/// not use and for a zero gain.
+pub fn sensor_gains(p: &HandProfile) -> [f64; SENSOR_COUNT] {
+    use Sensor::*;
+    let mut g = [1.0; SENSOR_COUNT];
+    g[ThumbRotation as usize] = p.thumb.gain.tr;
+    g[ThumbMpj as usize] = p.thumb.gain.mpj;
+    g[ThumbIj as usize] = p.thumb.gain.ij;
+    g[ThumbIndexAbduction as usize] = p.thumb.gain.abd;
+    for (k, f) in [&p.index, &p.middle, &p.ring, &p.pinky].iter().enumerate() {
+        let [m, pi, d] = Sensor::flexion(k);
+        g[m as usize] = f.gain.mpj;
+        g[pi as usize] = f.gain.pij;
+        g[d as usize] = f.gain.dij;
+    }
+    g[MiddleIndexAbduction as usize] = p.index.gain.abd;
+    g[RingMiddleAbduction as usize] = p.middle.gain.abd;
+    g[PinkyRingAbduction as usize] = p.ring.gain.abd;
+    g.map(|x: f64| if x.abs() > 1e-9 { x.abs() } else { 1.0 })
+}
+
 /// Why joint angles cannot be turned back into sensor values.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SensorInverseError {
