@@ -13,7 +13,7 @@ use waldo_hand::HandModel;
 
 use crate::error::GloveError;
 use crate::playback::play;
-pub use crate::playback::{Demo, DemoOptions, DemoReport, RollingPath};
+pub use crate::playback::{Demo, DemoOptions, DemoReport, RollingPath, SqueezeVariation};
 
 /// The names of the scripted demonstrations, in file order.
 pub const DEMO_NAMES: [&str; 4] = ["sphere", "pencil", "regrasp", "slide"];
@@ -45,4 +45,10 @@ pub fn slide(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> 
 /// Every demonstration, in [`DEMO_NAMES`] order.
 pub fn all(model: &HandModel, opts: &DemoOptions) -> Result<Vec<Demo>, GloveError> {
     crate::scripts::all().iter().map(|s| play(s, model, opts)).collect()
+}
+
+/// Every demonstration, the k-th (in [`DEMO_NAMES`] order) with the options `opts(k)`:
+/// e.g. a person's squeeze that differs from one grasp to the next.
+pub fn all_with(model: &HandModel, opts: impl Fn(usize) -> DemoOptions) -> Result<Vec<Demo>, GloveError> {
+    crate::scripts::all().iter().enumerate().map(|(k, s)| play(s, model, &opts(k))).collect()
 }

@@ -13,7 +13,11 @@
 //! - [`wearer`]: the simulated person: a true [`waldo_hand::HandProfile`] drawn within
 //!   the thesis's biological ranges, and the glove's sensor model (noise, quantisation at
 //!   0.2°–0.85°, the thumb's cross-coupled sensors, a saturating TR sensor, soft
-//!   fingertips) — [`Wearer`], [`Imperfections`].
+//!   fingertips; for the realistic wearer also abduction–flexion coupling and a
+//!   non-linearity per sensor) — [`Wearer`], [`Imperfections`].
+//! - [`glove`]: the glove over a session, the effects that need time: hysteresis,
+//!   drift, re-seating between sessions, tremor — [`GloveSession`].
+//! - [`flat`]: the flat hand, the quick pose a session starts with for a re-zero.
 //! - [`hand`]: what the pinches and the demonstrations share about the wearer's hand:
 //!   the thumb's joint ranges, the hand's common length factor, postures as its sensor
 //!   model reproduces them.
@@ -51,6 +55,8 @@
 
 pub mod demo;
 pub mod error;
+pub mod flat;
+pub mod glove;
 pub mod hand;
 pub mod pinch;
 pub mod set;
@@ -67,9 +73,10 @@ pub(crate) mod script;
 pub(crate) mod scripts;
 pub(crate) mod spin;
 
-pub use demo::{Demo, DemoOptions, DemoReport, RollingPath};
+pub use demo::{Demo, DemoOptions, DemoReport, RollingPath, SqueezeVariation};
 pub use error::GloveError;
+pub use glove::GloveSession;
 pub use simulated::{Motion, Posture, SimulatedSource};
 pub use source::{record, record_to_csv, GloveSource, Pacing, RecordSummary, ReplaySource, SourceError, TimedRecord};
 pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
-pub use wearer::{draw_true_profile, Imperfections, ProfileDraw, SensorModel, Wearer};
+pub use wearer::{draw_true_profile, GloveDraw, Imperfections, ProfileDraw, SensorModel, Wearer};

@@ -10,8 +10,9 @@
 //!   `separation_mm` column filled.
 //!
 //! Poses are drawn at random within the biological joint ranges, kept when the pads face
-//! each other, then thinned to the most diverse set (farthest-point selection in joint
-//! space) and ordered into a short tour, as a person rolling the fingertips would pass
+//! each other, then thinned to the most diverse set (farthest-point selection in the
+//! space of the glove's readings, decoded under the default profile: what a real system
+//! could select by, never the hidden joint angles) and ordered into a short tour, as a person rolling the fingertips would pass
 //! through them. The DIJ/PIJ ratio of the touching finger varies pose to pose (0.55 to
 //! 0.8 around the model's 2/3), as real fingers do; this also keeps the DIJ and PIJ
 //! parameters apart for calibration. The finger's posture is drawn, the thumb's comes
@@ -21,8 +22,8 @@ use nalgebra::{Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use waldo_hand::{
-    forward_kinematics, thumb_ik, Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, ThumbIkOptions,
-    ThumbJoints,
+    forward_kinematics, thumb_ik, Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, HandProfile,
+    ThumbIkOptions, ThumbJoints,
 };
 
 use crate::error::GloveError;
@@ -130,7 +131,7 @@ fn draw_candidates(
         // (the pinchable region of a small finger is small), which the diversity
         // selection below spreads out again.
         let perturb = if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
-        let (fj, ratio, reference) = match perturb {
+        let (fj, _ratio, reference) = match perturb {
             None => {
                 let ratio = uniform(rng, (0.55, 0.8));
                 let pij = uniform(rng, (0.2, limits.pij.1));
@@ -219,16 +220,22 @@ fn draw_candidates(
         if !facing {
             continue;
         }
+        // The diversity key from what a real system has, the glove's readings (decoded
+        // under the default profile, noise aside), never the hidden joint angles.
+        let Ok(seen) = wearer.sensed(&joints) else { continue };
+        let seen = waldo_hand::joints_from_sensors(&HandProfile::default(), &seen);
+        let (st, sf) = (seen.thumb, seen.fingers[k]);
         let norm = |v: f64, (lo, hi): (f64, f64)| (v - lo) / (hi - lo);
+        let seen_ratio = if sf.pij.abs() > 1e-6 { sf.dij / sf.pij } else { 2.0 / 3.0 };
         let key = [
-            norm(th.tr, THUMB_RANGES[0]),
-            norm(th.abd, THUMB_RANGES[1]),
-            norm(th.mpj, THUMB_RANGES[2]),
-            norm(th.ij, THUMB_RANGES[3]),
-            norm(fj.abd, limits.abd),
-            norm(fj.mpj, limits.mpj),
-            norm(fj.pij, limits.pij),
-            norm(ratio, (0.55, 0.8)) * 0.5,
+            norm(st.tr, THUMB_RANGES[0]),
+            norm(st.abd, THUMB_RANGES[1]),
+            norm(st.mpj, THUMB_RANGES[2]),
+            norm(st.ij, THUMB_RANGES[3]),
+            norm(sf.abd, limits.abd),
+            norm(sf.mpj, limits.mpj),
+            norm(sf.pij, limits.pij),
+            norm(seen_ratio.clamp(0.4, 1.0), (0.55, 0.8)) * 0.5,
         ];
         out.push(Candidate { joints, truth: PinchTruth { pair, separation_mm: rod, thumb_tip, finger_tip }, key });
     }

@@ -66,11 +66,40 @@ pub struct DemoOptions {
     pub substeps: usize,
     /// Fingertip radius r (mm).
     pub fingertip_radius: f64,
+    /// How the person's squeeze varies over the grasp (none: the script's own).
+    pub squeeze: Option<SqueezeVariation>,
 }
 
 impl Default for DemoOptions {
     fn default() -> Self {
-        DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0 }
+        DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0, squeeze: None }
+    }
+}
+
+/// A person's grip squeeze is not the script's: it is firmer or looser from one grasp
+/// to the next and wanders slowly while holding. The whole squeeze (every chord, push
+/// and drag) is scaled by one positive factor at each record, which keeps it balanced
+/// (zero net force and moment, so the object's true motion is unchanged) and keeps each
+/// contact's friction use tan ψ; only how far the measured fingertips sit inside the
+/// object changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqueezeVariation {
+    /// This grasp's squeeze relative to the script's.
+    pub factor: f64,
+    /// Relative amplitude of the slow wander (three sines of 0.3–1.4 Hz, weights 0.5,
+    /// 0.3, 0.2, so |wander| ≤ this).
+    pub wander: f64,
+    /// The sines' phases (rad).
+    pub phases: [f64; 3],
+}
+
+impl SqueezeVariation {
+    /// The squeeze factor at time t (s), never below a tenth of `factor`.
+    pub fn at(&self, t: f64) -> f64 {
+        use std::f64::consts::TAU;
+        let [a, b, c] = self.phases;
+        let w = 0.5 * (TAU * 0.31 * t + a).sin() + 0.3 * (TAU * 0.73 * t + b).sin() + 0.2 * (TAU * 1.37 * t + c).sin();
+        self.factor * (1.0 + self.wander * w).max(0.1)
     }
 }
 
@@ -232,6 +261,8 @@ struct Player<'a> {
     /// Substeps per second and the substep h (s).
     steps_per_s: f64,
     h: f64,
+    /// The person's squeeze variation.
+    squeeze: Option<SqueezeVariation>,
 }
 
 impl Player<'_> {
@@ -342,6 +373,7 @@ fn start<'a>(
         records,
         steps_per_s,
         h: 1.0 / steps_per_s,
+        squeeze: opts.squeeze,
     };
     let mut contact_flag = [false; 5];
     for d in &digits {
@@ -608,8 +640,12 @@ fn grip_squeeze(
             )));
         }
     }
-    let w = squeeze(tips, normals, &chords, script.push, drag(script, t, normals))
+    let mut w = squeeze(tips, normals, &chords, script.push, drag(script, t, normals))
         .map_err(|m| p.sim(format!("{m} at t = {t:.2} s")))?;
+    if let Some(v) = p.squeeze {
+        let f = v.at(t);
+        w.iter_mut().for_each(|wi| *wi *= f);
+    }
     let report = &mut s.report;
     for f in Finger::ALL {
         let wi = w[f.index()];

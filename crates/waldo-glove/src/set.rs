@@ -12,33 +12,111 @@ use waldo_hand::{Finger, GloveRecording, HandModel, HandProfile};
 
 use waldo_io::{layout, DemoFile, DemoFolder};
 
-use crate::demo::{Demo, DemoOptions};
+use crate::demo::{Demo, DemoOptions, SqueezeVariation};
 use crate::error::GloveError;
+use crate::flat::{flat_motion, FlatOptions};
+use crate::glove::GloveSession;
 use crate::pinch::{PinchOptions, PinchSet};
 use crate::simulated::{Motion, SimulatedSource};
 use crate::source::{record, Pacing};
-use crate::wearer::{Imperfections, ProfileDraw, Wearer};
+use crate::wearer::{GloveDraw, Imperfections, ProfileDraw, SensorModel, Wearer};
+use rand::Rng;
 
 /// Options of a simulated data set.
+///
+/// A set is two sessions of the glove. The first, the calibration's: the pinches, the
+/// rods, then the flat hand. The glove is then taken off and put on again (re-seated),
+/// and the second session holds each demonstration after a flat hand, then a flat hand
+/// and a rod test held out from the calibration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SetOptions {
     pub seed: u64,
-    /// The glove's imperfections (noise, quantisation, TR saturation, soft fingertips).
+    /// The wearer's imperfections ([`Imperfections`]).
     pub imperfections: Imperfections,
     pub draw: ProfileDraw,
+    /// The per-sensor effects of the glove drawn in these ranges (the realistic
+    /// wearer); `None`: the default glove of [`SensorModel::for_profile`] (the ideal
+    /// wearer's).
+    pub glove: Option<GloveDraw>,
     pub pinch: PinchOptions,
     pub demo: DemoOptions,
+    /// The flat hand.
+    pub flat: FlatOptions,
+    /// Poses per rod and finger of the held-out rod test.
+    pub holdout_poses_per_rod: usize,
+    /// With `squeeze_variation` on: each grasp's squeeze factor is drawn in this range,
+    /// and it wanders by this relative amplitude while held.
+    pub squeeze_factor: (f64, f64),
+    pub squeeze_wander: f64,
+    /// The pause between two recordings of a session (s).
+    pub pause_s: f64,
 }
 
 impl SetOptions {
-    /// The defaults with this seed; `noise_free` switches every imperfection off.
+    /// The ideal wearer with this seed (a glove the calibration's linear model
+    /// describes, [`Imperfections::ideal`]); `noise_free` switches every imperfection
+    /// off.
     pub fn new(seed: u64, noise_free: bool) -> Self {
+        // The ideal person lays the hand flat the same way every time.
+        let flat = FlatOptions { repeat_deg: (0.0, 0.0), ..FlatOptions::default() };
         SetOptions {
             seed,
-            imperfections: if noise_free { Imperfections::none() } else { Imperfections::all() },
+            imperfections: if noise_free { Imperfections::none() } else { Imperfections::ideal() },
             draw: ProfileDraw::default(),
+            glove: None,
             pinch: PinchOptions::default(),
             demo: DemoOptions::default(),
+            flat,
+            holdout_poses_per_rod: 30,
+            squeeze_factor: (0.8, 1.2),
+            squeeze_wander: 0.15,
+            pause_s: 5.0,
+        }
+    }
+
+    /// The realistic wearer with this seed: every imperfection of [`Imperfections::all`],
+    /// the glove's per-sensor effects drawn ([`GloveDraw`]).
+    pub fn realistic(seed: u64) -> Self {
+        SetOptions {
+            imperfections: Imperfections::all(),
+            glove: Some(GloveDraw::default()),
+            flat: FlatOptions::default(),
+            ..Self::new(seed, false)
+        }
+    }
+}
+
+/// Which simulated wearer (`--wearer`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WearerKind {
+    /// Every imperfection ([`SetOptions::realistic`]): the default.
+    #[default]
+    Realistic,
+    /// The glove that the calibration's linear model describes ([`Imperfections::ideal`]).
+    Ideal,
+    /// No imperfection at all.
+    NoiseFree,
+}
+
+impl WearerKind {
+    pub const NAMES: [&'static str; 3] = ["realistic", "ideal", "noise-free"];
+
+    /// The kind called `name` (one of [`Self::NAMES`]).
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "realistic" => Some(WearerKind::Realistic),
+            "ideal" => Some(WearerKind::Ideal),
+            "noise-free" => Some(WearerKind::NoiseFree),
+            _ => None,
+        }
+    }
+
+    /// The set options of this wearer with `seed`.
+    pub fn options(self, seed: u64) -> SetOptions {
+        match self {
+            WearerKind::Realistic => SetOptions::realistic(seed),
+            WearerKind::Ideal => SetOptions::new(seed, false),
+            WearerKind::NoiseFree => SetOptions::new(seed, true),
         }
     }
 }
@@ -63,6 +141,8 @@ pub struct SetSummary {
     pub calibration_truth_rms_mm: f64,
     /// RMS of (tip distance − rod length) of the separation rows under the truth (mm).
     pub separation_truth_rms_mm: f64,
+    /// The same of the held-out rod test.
+    pub holdout_truth_rms_mm: f64,
     pub demos: Vec<Demo>,
 }
 
@@ -78,18 +158,61 @@ fn noise_seed(seed: u64, k: u64) -> u64 {
     seed ^ 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k + 1)
 }
 
-/// The glove recording of a motion through the wearer's sensor model.
+/// The glove recording of a motion through the wearer's sensor model, in a first
+/// session of its own.
 pub fn glove_recording(wearer: &Wearer, motion: &Motion, seed: u64) -> Result<GloveRecording, GloveError> {
     let mut src = SimulatedSource::new(wearer.clone(), motion.clone(), seed, Pacing::AsFastAsPossible);
     let (rec, _) = record(&mut src, None)?;
     Ok(rec)
 }
 
-/// The wearer of a set: the true profile drawn from the seed, the glove's imperfections.
+/// The glove recording of a motion as the next recording of `session`, whose clock then
+/// moves past it and a pause of `pause_s`.
+pub fn session_recording(
+    wearer: &Wearer,
+    session: &mut GloveSession,
+    motion: &Motion,
+    seed: u64,
+    pause_s: f64,
+) -> Result<GloveRecording, GloveError> {
+    let mut src =
+        SimulatedSource::in_session(wearer.clone(), session.clone(), motion.clone(), seed, Pacing::AsFastAsPossible);
+    let (rec, _) = record(&mut src, None)?;
+    *session = src.into_session(pause_s);
+    Ok(rec)
+}
+
+/// The wearer of a set: the true profile drawn from the seed, the glove (drawn for the
+/// realistic wearer), the flat hand, the imperfections.
 pub fn wearer(opts: &SetOptions) -> Wearer {
-    let mut w = Wearer::draw(&opts.draw, &mut stream(opts.seed, 1));
+    let rng = &mut stream(opts.seed, 1);
+    let mut w = Wearer::draw(&opts.draw, rng);
+    if let Some(g) = &opts.glove {
+        w.sensors = SensorModel::draw(&w.profile, g, rng);
+    }
+    w.flat = crate::flat::draw_flat(&opts.flat, &mut stream(opts.seed, 5));
     w.imperfections = opts.imperfections;
     w
+}
+
+/// The held-out rod test of a set's wearer (poses of their own, fewer per rod).
+pub fn holdout_set(wearer: &Wearer, opts: &SetOptions) -> Result<PinchSet, GloveError> {
+    let pinch = PinchOptions { poses_per_rod: opts.holdout_poses_per_rod, ..opts.pinch.clone() };
+    crate::pinch::separation(wearer, &pinch, &mut stream(opts.seed, 4))
+}
+
+/// The demonstration options of the k-th demonstration: the person's squeeze of that
+/// grasp when it varies.
+pub fn demo_options(opts: &SetOptions, k: usize) -> DemoOptions {
+    let mut d = opts.demo;
+    if opts.imperfections.squeeze_variation {
+        let rng = &mut stream(opts.seed, 20 + k as u64);
+        let (lo, hi) = opts.squeeze_factor;
+        let factor = if hi > lo { rng.gen_range(lo..=hi) } else { lo };
+        let phases = [(); 3].map(|_| rng.gen_range(0.0..std::f64::consts::TAU));
+        d.squeeze = Some(SqueezeVariation { factor, wander: opts.squeeze_wander, phases });
+    }
+    d
 }
 
 /// The calibration pinches of a set's wearer.
@@ -107,7 +230,8 @@ pub fn pinch_distances(profile: &HandProfile, rec: &GloveRecording) -> Vec<(Fing
     waldo_hand::pair_distances(profile, &rec.rows)
 }
 
-fn rms(v: impl Iterator<Item = f64>) -> f64 {
+/// The root mean square of some values (0 for none).
+pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v {
         s += x * x;
@@ -127,6 +251,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     let profile = wearer.profile;
     let mut files = Vec::new();
     let scale = crate::hand::hand_scale(&profile);
+    let pause = opts.pause_s;
 
     let folder = DemoFolder::new(dir);
     profile.write(&folder.file(layout::TRUTH_HAND))?;
@@ -135,8 +260,10 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         about: format!("the wearer's true hand profile (waldo-hand/1), what calibration should find; lengths {scale:.3} × the defaults"),
     });
 
+    // Session 1: the calibration's.
+    let mut session = GloveSession::new(&wearer, 0, &mut stream(opts.seed, 10));
     let cal = calibration_set(&wearer, opts)?;
-    let cal_rec = glove_recording(&wearer, &cal.motion, noise_seed(opts.seed, 0))?;
+    let cal_rec = session_recording(&wearer, &mut session, &cal.motion, noise_seed(opts.seed, 0), pause)?;
     cal_rec.write(&folder.file(layout::CALIBRATION))?;
     let cal_rms = rms(pinch_distances(&profile, &cal_rec).into_iter().map(|(_, d, _)| d));
     let pairs: Vec<&str> = opts.pinch.pairs.iter().map(|f| f.name()).collect();
@@ -150,7 +277,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
     });
 
     let sep = separation_set(&wearer, opts)?;
-    let sep_rec = glove_recording(&wearer, &sep.motion, noise_seed(opts.seed, 1))?;
+    let sep_rec = session_recording(&wearer, &mut session, &sep.motion, noise_seed(opts.seed, 1), pause)?;
     sep_rec.write(&folder.file(layout::SEPARATION))?;
     let sep_rms = rms(pinch_distances(&profile, &sep_rec).into_iter().map(|(_, d, s)| d - s.unwrap_or(0.0)));
     files.push(SetFile {
@@ -163,14 +290,40 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         ),
     });
 
+    let flat = |k: u64| flat_motion(&wearer.flat, &opts.flat, &mut stream(opts.seed, 30 + k));
+    let rec = session_recording(&wearer, &mut session, &flat(0), noise_seed(opts.seed, 100), pause)?;
+    rec.write(&folder.file(layout::FLAT))?;
+    files.push(SetFile {
+        name: layout::FLAT.into(),
+        about: format!(
+            "the flat hand on a table at the end of the calibration session ({} s): the reference of a re-zero",
+            opts.flat.seconds
+        ),
+    });
+
+    // Session 2: the glove put on again, each demonstration after a flat hand, then a
+    // rod test held out from the calibration.
+    let mut session = GloveSession::new(&wearer, 1, &mut stream(opts.seed, 11));
     let model = HandModel::new(profile);
-    let demos = crate::demo::all(&model, &opts.demo)?;
+    let demos = crate::demo::all_with(&model, |k| demo_options(opts, k))?;
     for (k, d) in demos.iter().enumerate() {
-        let rec = glove_recording(&wearer, &d.motion, noise_seed(opts.seed, 2 + k as u64))?;
+        let rec = session_recording(
+            &wearer,
+            &mut session,
+            &flat(1 + k as u64),
+            noise_seed(opts.seed, 110 + k as u64),
+            pause,
+        )?;
+        rec.write(&folder.demo(&d.name, DemoFile::Flat))?;
+        let rec = session_recording(&wearer, &mut session, &d.motion, noise_seed(opts.seed, 2 + k as u64), pause)?;
         rec.write(&folder.demo(&d.name, DemoFile::Glove))?;
         d.scene.write(&folder.demo(&d.name, DemoFile::Scene))?;
         d.write_truth(&folder.demo(&d.name, DemoFile::Truth))?;
         let secs = d.truth.rows.last().map_or(0.0, |r| r.t);
+        files.push(SetFile {
+            name: DemoFile::Flat.name(&d.name),
+            about: "the flat hand just before the demonstration, in the session after the calibration's".into(),
+        });
         files.push(SetFile {
             name: DemoFile::Glove.name(&d.name),
             about: format!(
@@ -192,6 +345,24 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         });
     }
 
+    let rec = session_recording(&wearer, &mut session, &flat(9), noise_seed(opts.seed, 120), pause)?;
+    rec.write(&folder.file(layout::SEPARATION_HOLDOUT_FLAT))?;
+    files.push(SetFile {
+        name: layout::SEPARATION_HOLDOUT_FLAT.into(),
+        about: "the flat hand just before the held-out rod test".into(),
+    });
+    let hold = holdout_set(&wearer, opts)?;
+    let hold_rec = session_recording(&wearer, &mut session, &hold.motion, noise_seed(opts.seed, 121), pause)?;
+    hold_rec.write(&folder.file(layout::SEPARATION_HOLDOUT))?;
+    let hold_rms = rms(pinch_distances(&profile, &hold_rec).into_iter().map(|(_, d, s)| d - s.unwrap_or(0.0)));
+    files.push(SetFile {
+        name: layout::SEPARATION_HOLDOUT.into(),
+        about: format!(
+            "a rod test held out from the calibration, after the demonstrations: the same rods, {} poses each, new poses; RMS (tip distance − rod) under the true profile {hold_rms:.2} mm",
+            opts.holdout_poses_per_rod
+        ),
+    });
+
     files.push(SetFile { name: layout::README.into(), about: "this list".into() });
     write_readme(dir, opts, &files)?;
     Ok(SetSummary {
@@ -200,6 +371,7 @@ pub fn write_set(dir: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError
         profile,
         calibration_truth_rms_mm: cal_rms,
         separation_truth_rms_mm: sep_rms,
+        holdout_truth_rms_mm: hold_rms,
         demos,
     })
 }
@@ -213,8 +385,24 @@ fn write_readme(dir: &Path, opts: &SetOptions, files: &[SetFile]) -> Result<(), 
         readme,
         "Made by `waldo simulate --seed {}{}`: one simulated glove wearer, deterministic in the seed. Imperfections: {}.\n",
         opts.seed,
-        if opts.imperfections == Imperfections::none() { " --noise-free" } else { "" },
+        match (opts.imperfections == Imperfections::none(), opts.glove.is_some()) {
+            (true, _) => " --wearer noise-free".to_string(),
+            (false, false) => " --wearer ideal".to_string(),
+            (false, true) => {
+                let off: Vec<&str> = Imperfections::NAMES.iter().copied().filter(|n| !opts.imperfections.on().contains(n)).collect();
+                if off.is_empty() { String::new() } else { format!(" --without {}", off.join(",")) }
+            }
+        },
         describe(&opts.imperfections)
+    );
+    let _ = writeln!(
+        readme,
+        "Two sessions of the glove: the calibration's (`{}`, `{}`, `{}`), then, the glove put on again, each demonstration after a flat hand, and a held-out rod test (`{}` after `{}`).\n",
+        layout::CALIBRATION,
+        layout::SEPARATION,
+        layout::FLAT,
+        layout::SEPARATION_HOLDOUT,
+        layout::SEPARATION_HOLDOUT_FLAT
     );
     for f in files.iter().filter(|f| f.name != layout::README) {
         let _ = writeln!(readme, "- `{}`: {}", f.name, f.about);
@@ -223,22 +411,10 @@ fn write_readme(dir: &Path, opts: &SetOptions, files: &[SetFile]) -> Result<(), 
 }
 
 fn describe(i: &Imperfections) -> String {
-    let mut v = Vec::new();
-    if i.noise {
-        v.push("sensor noise");
-    }
-    if i.quantisation {
-        v.push("quantisation (0.2°–0.85°)");
-    }
-    if i.tr_nonlinear {
-        v.push("saturating thumb TR sensor");
-    }
-    if i.deformation {
-        v.push("soft fingertips in pinches");
-    }
-    if v.is_empty() {
+    let on = i.on();
+    if on.is_empty() {
         "none (noise-free records)".into()
     } else {
-        v.join(", ")
+        on.join(", ")
     }
 }

@@ -21,8 +21,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use waldo_hand::{
-    sensors_from_joints, thumb_mctwist_of, GloveRecord, HandJoints, HandProfile, ParamId, ParamKind, Sensor,
-    SENSOR_COUNT,
+    sensors_from_joints, thumb_mctwist_of, FingerJoints, GloveRecord, HandJoints, HandProfile, ParamId, ParamKind,
+    Sensor, ThumbJoints, SENSOR_COUNT,
 };
 
 use crate::error::GloveError;
@@ -94,7 +94,14 @@ pub fn draw_true_profile(draw: &ProfileDraw, rng: &mut ChaCha8Rng) -> HandProfil
     p
 }
 
-/// Which of the glove's imperfections the simulation applies.
+/// Which of the wearer's imperfections the simulation applies.
+///
+/// The first four are the glove of the ideal wearer ([`Imperfections::ideal`]): a
+/// linear sensor model that the calibration's own model matches, with noise,
+/// quantisation, the saturating TR sensor and soft fingertips. The rest make the glove
+/// and the person differ from any model waldo fits (each sized in [`SensorModel`] and
+/// [`crate::glove::GloveSession`]): the realistic wearer has all of them
+/// ([`Imperfections::all`], the default).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Imperfections {
     /// Gaussian sensor noise.
@@ -105,16 +112,96 @@ pub struct Imperfections {
     pub tr_nonlinear: bool,
     /// Soft fingertips in pinches and rod tests.
     pub deformation: bool,
+    /// Abduction sensors that read part of the flexion of the knuckles beside them.
+    pub coupling: bool,
+    /// A smooth (quadratic) non-linearity of every sensor about the middle of its range.
+    pub nonlinearity: bool,
+    /// Hysteresis of every sensor (a play of ±0.5–1°).
+    pub hysteresis: bool,
+    /// Slow drift of every sensor as the glove warms up (1–2° in the first 30 s of a
+    /// session, settling).
+    pub drift: bool,
+    /// The glove taken off and put on again between sessions: every sensor shifted.
+    pub reseat: bool,
+    /// Physiological tremor (8–12 Hz) of every joint.
+    pub tremor: bool,
+    /// A grip squeeze that varies over a grasp and from one grasp to the next.
+    pub squeeze_variation: bool,
 }
 
 impl Imperfections {
-    /// Every imperfection on (the default).
+    /// Every imperfection on: the realistic wearer (the default).
     pub fn all() -> Self {
-        Imperfections { noise: true, quantisation: true, tr_nonlinear: true, deformation: true }
+        Imperfections {
+            noise: true,
+            quantisation: true,
+            tr_nonlinear: true,
+            deformation: true,
+            coupling: true,
+            nonlinearity: true,
+            hysteresis: true,
+            drift: true,
+            reseat: true,
+            tremor: true,
+            squeeze_variation: true,
+        }
+    }
+    /// The ideal wearer: a glove that the calibration's linear sensor model describes,
+    /// with noise, quantisation, the saturating TR sensor and soft fingertips.
+    pub fn ideal() -> Self {
+        Imperfections { noise: true, quantisation: true, tr_nonlinear: true, deformation: true, ..Self::none() }
     }
     /// Noise-free: the records are the true profile's exact sensor values.
     pub fn none() -> Self {
-        Imperfections { noise: false, quantisation: false, tr_nonlinear: false, deformation: false }
+        Imperfections {
+            noise: false,
+            quantisation: false,
+            tr_nonlinear: false,
+            deformation: false,
+            coupling: false,
+            nonlinearity: false,
+            hysteresis: false,
+            drift: false,
+            reseat: false,
+            tremor: false,
+            squeeze_variation: false,
+        }
+    }
+    /// The imperfections by name, as `--without` takes them.
+    pub const NAMES: [&'static str; 11] = [
+        "noise",
+        "quantisation",
+        "tr-saturation",
+        "soft-tips",
+        "coupling",
+        "nonlinearity",
+        "hysteresis",
+        "drift",
+        "reseat",
+        "tremor",
+        "squeeze-variation",
+    ];
+    /// The switch of the imperfection called `name` (one of [`Self::NAMES`]).
+    pub fn switch(&mut self, name: &str) -> Option<&mut bool> {
+        Some(match name {
+            "noise" => &mut self.noise,
+            "quantisation" => &mut self.quantisation,
+            "tr-saturation" => &mut self.tr_nonlinear,
+            "soft-tips" => &mut self.deformation,
+            "coupling" => &mut self.coupling,
+            "nonlinearity" => &mut self.nonlinearity,
+            "hysteresis" => &mut self.hysteresis,
+            "drift" => &mut self.drift,
+            "reseat" => &mut self.reseat,
+            "tremor" => &mut self.tremor,
+            "squeeze-variation" => &mut self.squeeze_variation,
+            _ => return None,
+        })
+    }
+    /// The names of the imperfections switched on.
+    pub fn on(&self) -> Vec<&'static str> {
+        let mut c = *self;
+        Self::NAMES.iter().copied().filter(|n| *c.switch(n).expect("a known name")).collect()
     }
 }
 
@@ -137,6 +224,14 @@ pub const RESOLUTION_DEG: [f64; SENSOR_COUNT] = [
 ];
 
 /// The glove's sensor model.
+///
+/// Raw values are the true profile's linear sensor model inverted (Eq. 4-12, so the
+/// thumb's cross-coupled sensors are the true profile's), then, as switched on in
+/// [`Imperfections`]: the abduction sensors' coupling to the flexion beside them, a
+/// quadratic non-linearity per sensor, the TR sensor's saturation, noise and
+/// quantisation. The effects that need time (hysteresis, drift, re-seating, tremor)
+/// are a session's ([`crate::glove::GloveSession`]), sized here. Angles here are
+/// joint angles; a sensor's raw change for an angle is the angle over its [`Self::gain`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorModel {
     /// Quantisation step of each raw sensor (raw units).
@@ -151,12 +246,82 @@ pub struct SensorModel {
     pub tr_centre: f64,
     /// The palm arch and wrist sensors, which the hand model does not use.
     pub unused: [f64; 3],
+    /// Each sensor's joint angle per raw unit under the true profile (its own gain; 1
+    /// for the unused sensors).
+    pub gain: [f64; SENSOR_COUNT],
+    /// Each sensor's raw value at the middle of its joint's range ([`MID_RANGE`]).
+    pub centre: [f64; SENSOR_COUNT],
+    /// The abduction sensors (thumb–index, middle–index, ring–middle, pinky–ring) read
+    /// this share of the mean flexion (MPJ) of the knuckles beside them, as a joint
+    /// angle: the sensor spans the gap between two knuckles, which opens as they flex.
+    pub coupling: [f64; 4],
+    /// Each sensor reads its joint angle a as a + β·(a − a_mid)² (β in 1/rad): a smooth
+    /// non-linearity that a linear calibration takes up only in part.
+    pub nonlinearity: [f64; SENSOR_COUNT],
+    /// Each sensor's hysteresis: the half-width of its play (raw units).
+    pub hysteresis: [f64; SENSOR_COUNT],
+    /// The drift of a session: each sensor settles by a (signed) amount drawn in this
+    /// range of degrees, exponentially with [`Self::drift_tau_s`].
+    pub drift_deg: (f64, f64),
+    /// Time constant of the drift (s): 1 − e^(−30/τ) of the amount in the first 30 s.
+    pub drift_tau_s: f64,
+    /// The shift of every sensor (degrees, signed, drawn in this range) each time the
+    /// glove is put on again: every session after the first.
+    pub reseat_deg: (f64, f64),
+    /// Physiological tremor: amplitude (degrees) and frequency range (Hz) of every joint.
+    pub tremor_deg: f64,
+    pub tremor_hz: (f64, f64),
+}
+
+/// The joint angles (rad) about which [`SensorModel::nonlinearity`] bends each sensor:
+/// the middle of each joint's working range.
+pub const MID_RANGE: HandJoints = HandJoints {
+    thumb: ThumbJoints { tr: 0.8, abd: 0.3, mctwist: 0.0, mpj: 0.4, ij: 0.5 },
+    fingers: [FingerJoints { abd: 0.0, mpj: 0.6, pij: 0.8, dij: 0.5 }; 4],
+};
+
+/// The knuckles beside each abduction sensor of [`SensorModel::coupling`]: the sensor
+/// and the fingers (index 0 = index … 3 = pinky) whose MPJ flexion it reads.
+pub const COUPLED: [(Sensor, [usize; 2]); 4] = [
+    (Sensor::ThumbIndexAbduction, [0, 0]),
+    (Sensor::MiddleIndexAbduction, [0, 1]),
+    (Sensor::RingMiddleAbduction, [1, 2]),
+    (Sensor::PinkyRingAbduction, [2, 3]),
+];
+
+/// The magnitude ranges the per-sensor effects of a drawn glove are drawn in (signs at
+/// random where an effect has one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GloveDraw {
+    /// Abduction–flexion coupling (share).
+    pub coupling: (f64, f64),
+    /// |β| of the non-linearity (1/rad).
+    pub nonlinearity: (f64, f64),
+    /// Hysteresis half-width (degrees).
+    pub hysteresis_deg: (f64, f64),
+    /// The TR sensor's saturation w as a joint angle (rad): at 0.8 rad either side of
+    /// its linear point the sensed angle falls short by 0.8 − w·tanh(0.8/w) (0.10 rad
+    /// for w = 1.2; the ideal wearer's w = 2 gives 0.02).
+    pub tr_saturation_rad: f64,
+}
+
+impl Default for GloveDraw {
+    fn default() -> Self {
+        GloveDraw {
+            coupling: (0.05, 0.15),
+            nonlinearity: (0.05, 0.15),
+            hysteresis_deg: (0.5, 1.0),
+            tr_saturation_rad: 1.2,
+        }
+    }
 }
 
 impl SensorModel {
-    /// The default glove for a wearer with this true profile: steps from
-    /// [`RESOLUTION_DEG`] under the default gains, noise of half a step, the TR sensor
-    /// linear at a TR angle of 0.8 rad with w = 2.
+    /// The default glove for a wearer with this true profile (the ideal wearer's): steps
+    /// from [`RESOLUTION_DEG`] under the default gains, noise of half a step, the TR
+    /// sensor linear at a TR angle of 0.8 rad with w = 2, and the mid-points of the other effects' ranges
+    /// ([`GloveDraw`]: 10 % coupling, β = +0.1/rad, ±0.75° play), drift of 2–4° with
+    /// τ = 60 s, re-seating by 1–3°, tremor of 0.1° at 8–12 Hz.
     pub fn for_profile(p: &HandProfile) -> Self {
         let d = HandProfile::default();
         let default_gain = |s: Sensor| -> f64 {
@@ -179,7 +344,47 @@ impl SensorModel {
         }
         let noise_sd = step.map(|q| 0.5 * q);
         let tr_centre = (0.8 - p.thumb.offset.tr) / p.thumb.gain.tr;
-        SensorModel { step, noise_sd, tr_saturation: 2.0, tr_centre, unused: [0.2, 0.0, 0.0] }
+        let gain = waldo_hand::sensor_gains(p);
+        let unused = [0.2, 0.0, 0.0];
+        let centre = sensors_from_joints(p, &MID_RANGE, unused).map(|s| s.0).unwrap_or([0.0; SENSOR_COUNT]);
+        let g = GloveDraw::default();
+        let mid = |r: (f64, f64)| 0.5 * (r.0 + r.1);
+        let hysteresis = std::array::from_fn(|k| mid(g.hysteresis_deg).to_radians() / gain[k]);
+        SensorModel {
+            step,
+            noise_sd,
+            tr_saturation: 2.0,
+            tr_centre,
+            unused,
+            gain,
+            centre,
+            coupling: [mid(g.coupling); 4],
+            nonlinearity: [mid(g.nonlinearity); SENSOR_COUNT],
+            hysteresis,
+            drift_deg: (2.0, 4.0),
+            drift_tau_s: 60.0,
+            reseat_deg: (1.0, 3.0),
+            tremor_deg: 0.1,
+            tremor_hz: (8.0, 12.0),
+        }
+    }
+
+    /// A glove drawn for this true profile (the realistic wearer's): [`Self::for_profile`]
+    /// with each sensor's coupling, non-linearity (and its sign) and hysteresis drawn in
+    /// `draw`'s ranges, and its TR saturation.
+    pub fn draw(p: &HandProfile, draw: &GloveDraw, rng: &mut ChaCha8Rng) -> Self {
+        let mut m = Self::for_profile(p);
+        m.tr_saturation = draw.tr_saturation_rad / p.thumb.gain.tr.abs().max(1e-9);
+        let mut u = |r: (f64, f64)| rng.gen_range(r.0..=r.1);
+        for c in m.coupling.iter_mut() {
+            *c = u(draw.coupling);
+        }
+        for k in 0..SENSOR_COUNT {
+            let sign = if u((0.0, 1.0)) < 0.5 { -1.0 } else { 1.0 };
+            m.nonlinearity[k] = sign * u(draw.nonlinearity);
+            m.hysteresis[k] = u(draw.hysteresis_deg).to_radians() / m.gain[k];
+        }
+        m
     }
 }
 
@@ -229,6 +434,8 @@ pub struct Wearer {
     pub sensors: SensorModel,
     pub deformation: Deformation,
     pub imperfections: Imperfections,
+    /// The person's own flat hand on a table (`crate::flat`): repeatable, not zero.
+    pub flat: HandJoints,
 }
 
 impl Wearer {
@@ -239,6 +446,7 @@ impl Wearer {
             profile,
             deformation: Deformation::default(),
             imperfections: Imperfections::all(),
+            flat: crate::flat::FLAT,
         }
     }
 
@@ -247,16 +455,45 @@ impl Wearer {
         Self::new(draw_true_profile(draw, rng))
     }
 
-    /// The glove record of one true posture: the true profile's sensor values (Eq. 4-12
-    /// inverted), then the TR saturation, noise and quantisation as switched on.
+    /// The glove record of one true posture, without the effects that need a session's
+    /// time (hysteresis, drift, re-seating, tremor: [`crate::glove::GloveSession`]):
+    /// [`Self::sensed`], then noise and quantisation as switched on.
     pub fn record(&self, joints: &HandJoints, rng: &mut ChaCha8Rng) -> Result<GloveRecord, GloveError> {
+        let s = self.sensed(joints)?;
+        self.digitise(s, rng)
+    }
+
+    /// The raw values of one true posture before noise: the true profile's sensor
+    /// values (Eq. 4-12 inverted), then the abduction coupling, each sensor's
+    /// non-linearity and the TR saturation as switched on. Deterministic.
+    pub fn sensed(&self, joints: &HandJoints) -> Result<GloveRecord, GloveError> {
         let mut s = sensors_from_joints(&self.profile, joints, self.sensors.unused)?;
-        let imp = &self.imperfections;
+        let (imp, m) = (&self.imperfections, &self.sensors);
+        if imp.coupling {
+            for (k, (sensor, [a, b])) in COUPLED.iter().enumerate() {
+                let flex = 0.5 * (joints.fingers[*a].mpj + joints.fingers[*b].mpj);
+                let i = *sensor as usize;
+                s.0[i] += m.coupling[k] * flex / m.gain[i];
+            }
+        }
+        if imp.nonlinearity {
+            for k in 0..SENSOR_COUNT - 3 {
+                // a + β(a − a_mid)² as a joint angle, in raw units: s + β·g·(s − c)².
+                let d = s.0[k] - m.centre[k];
+                s.0[k] += m.nonlinearity[k] * m.gain[k] * d * d;
+            }
+        }
         if imp.tr_nonlinear {
-            let (c, w) = (self.sensors.tr_centre, self.sensors.tr_saturation);
+            let (c, w) = (m.tr_centre, m.tr_saturation);
             let v = s.get(Sensor::ThumbRotation);
             s.set(Sensor::ThumbRotation, c + w * ((v - c) / w).tanh());
         }
+        Ok(s)
+    }
+
+    /// Noise and quantisation of raw values as switched on; every value checked finite.
+    pub fn digitise(&self, mut s: GloveRecord, rng: &mut ChaCha8Rng) -> Result<GloveRecord, GloveError> {
+        let imp = &self.imperfections;
         for k in 0..SENSOR_COUNT {
             let mut v = s.0[k];
             if imp.noise {

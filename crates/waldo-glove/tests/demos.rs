@@ -159,3 +159,40 @@ fn scene_and_truth_files_round_trip() {
     assert_eq!(Trajectory::read(&tp).unwrap(), d.truth);
     assert_eq!(waldo_scene::truth::read_true_tips(&tp).unwrap(), d.true_tips);
 }
+
+/// A person's varying squeeze: the object's true motion is the script's, the squeeze
+/// stays balanced, and the measured fingertips sit deeper or shallower with the factor.
+#[test]
+fn a_varying_squeeze_keeps_the_truth_and_stays_balanced() {
+    let (_, m) = model(3);
+    let opts = DemoOptions { substeps: 4, ..DemoOptions::default() };
+    let v = waldo_glove::SqueezeVariation { factor: 1.2, wander: 0.15, phases: [0.3, 1.1, 2.0] };
+    let plain = demo::sphere(&m, &opts).unwrap();
+    let varied = demo::sphere(&m, &DemoOptions { squeeze: Some(v), ..opts }).unwrap();
+    assert_eq!(plain.truth, varied.truth, "the true object motion does not change");
+    assert_eq!(plain.true_tips, varied.true_tips);
+    let mut data = HandData::new();
+    let (mut worst_f, mut ratios) = (0.0f64, Vec::new());
+    for k in 0..plain.truth.rows.len() {
+        let tips = |d: &Demo, data: &mut HandData| {
+            forward_kinematics(&m, data, &d.motion.postures[k].joints);
+            data.tips()
+        };
+        let (a, b) = (tips(&plain, &mut data), tips(&varied, &mut data));
+        let truth = &plain.true_tips[k];
+        let mut f = Vector3::zeros();
+        for i in 0..5 {
+            let (wa, wb) = (a[i] - truth[i], b[i] - truth[i]);
+            f += wb;
+            if wa.norm() > 0.5 {
+                ratios.push((wb.norm() / wa.norm(), v.at(plain.truth.rows[k].t)));
+            }
+        }
+        worst_f = worst_f.max(f.norm());
+    }
+    assert!(worst_f < 1e-5, "unbalanced by {worst_f} mm");
+    assert!(!ratios.is_empty());
+    for (got, want) in ratios {
+        assert!((got - want).abs() < 0.02 * want, "squeeze ratio {got} vs the factor {want}");
+    }
+}

@@ -22,14 +22,23 @@ fn a_set_is_complete_deterministic_and_replays_exactly() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     // Coarser integration steps than the default (the physics tests check convergence);
     // the set is otherwise the default.
-    let mut opts = SetOptions::new(7, false);
+    let mut opts = SetOptions::realistic(7);
     opts.demo.substeps = 4;
     let summary = write_set(a.path(), &opts).unwrap();
     write_set(b.path(), &opts).unwrap();
     let (fa, fb) = (files(a.path()), files(b.path()));
-    let mut want = vec!["README.md", "calibration.csv", "separation.csv", "truth_hand.json"];
+    let mut want = vec![
+        "README.md",
+        "calibration.csv",
+        "flat.csv",
+        "separation.csv",
+        "separation_holdout.csv",
+        "separation_holdout_flat.csv",
+        "truth_hand.json",
+    ];
     for name in waldo_glove::demo::DEMO_NAMES {
         want.push(Box::leak(format!("demo_{name}.csv").into_boxed_str()));
+        want.push(Box::leak(format!("demo_{name}_flat.csv").into_boxed_str()));
         want.push(Box::leak(format!("demo_{name}_scene.json").into_boxed_str()));
         want.push(Box::leak(format!("demo_{name}_truth.csv").into_boxed_str()));
     }
@@ -76,5 +85,6 @@ fn a_set_is_complete_deterministic_and_replays_exactly() {
     write_set(c.path(), &other).unwrap();
     let fc = files(c.path());
     assert!(fc["truth_hand.json"] != fa["truth_hand.json"] && fc["calibration.csv"] != fa["calibration.csv"]);
-    assert!(String::from_utf8(fc["README.md"].clone()).unwrap().contains("--noise-free"));
+    assert!(String::from_utf8(fc["README.md"].clone()).unwrap().contains("--wearer noise-free"));
+    assert!(readme.contains("Two sessions of the glove"), "{readme}");
 }

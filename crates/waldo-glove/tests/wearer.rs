@@ -40,8 +40,8 @@ fn truth_closes_the_pinches_exactly_without_deformation_and_to_the_floor_with_it
         eprintln!("seed {seed}: deformation only: RMS {r:.3} mm, peak {peak:.3} mm");
         assert!((1.6..=2.4).contains(&r) && peak <= 3.5, "RMS {r}, peak {peak}");
 
-        // Everything on: noise, quantisation and the TR saturation on top.
-        let o = options(seed, Imperfections::all());
+        // The ideal wearer: noise, quantisation and the TR saturation on top.
+        let o = options(seed, Imperfections::ideal());
         let w = wearer(&o);
         let cal = calibration_set(&w, &o).unwrap();
         let rec = glove_recording(&w, &cal.motion, 1).unwrap();
@@ -97,4 +97,37 @@ fn pinch_poses_are_diverse() {
         let least = if pair == Finger::Ring { 0.2 } else { 0.4 };
         assert!(tr > least && mpj > least && fm > least, "{pair}: {tr} {mpj} {fm}");
     }
+}
+
+#[test]
+fn every_imperfection_of_the_realistic_wearer_is_wired_and_the_glove_is_not_the_model() {
+    use rand::SeedableRng;
+    use waldo_glove::set::session_recording;
+    use waldo_glove::GloveSession;
+    let base = SetOptions::realistic(5);
+    let recording = |imp: Imperfections| {
+        let o = SetOptions { imperfections: imp, ..base.clone() };
+        let w = wearer(&o);
+        let cal = calibration_set(&w, &o).unwrap();
+        // A later session (re-seated), so that every effect of the glove shows.
+        let mut session = GloveSession::new(&w, 1, &mut rand_chacha::ChaCha8Rng::seed_from_u64(11));
+        (w.profile, session_recording(&w, &mut session, &cal.motion, 3, 0.0).unwrap())
+    };
+    let (_, none) = recording(Imperfections::none());
+    for name in Imperfections::NAMES {
+        if name == "squeeze-variation" {
+            continue; // the demonstrations' (tests/demos.rs)
+        }
+        let mut imp = Imperfections::none();
+        *imp.switch(name).unwrap() = true;
+        let (_, rec) = recording(imp);
+        assert!(rec.rows != none.rows, "{name} alone changes nothing");
+    }
+    // With every imperfection on, the true profile no longer describes the glove: its
+    // closure of the pinches is far above the soft pads' 2 mm, as the thesis's
+    // offsets-only calibrations were (Sec. 4.2.1.4: 11–25 mm).
+    let (truth, all) = recording(Imperfections::all());
+    let d: Vec<f64> = pinch_distances(&truth, &all).iter().map(|x| x.1).collect();
+    eprintln!("the realistic wearer's pinches under the true hand: {:.2} mm RMS", rms(&d));
+    assert!((4.0..30.0).contains(&rms(&d)), "{}", rms(&d));
 }

@@ -6,12 +6,16 @@
 //! | `truth_hand.json` | simulate | the simulated wearer's true hand (`waldo-hand/1`) |
 //! | `calibration.csv` | simulate | the calibration pinches (glove CSV, `pair` filled) |
 //! | `separation.csv` | simulate | the rod test (glove CSV, `separation_mm` filled) |
+//! | `flat.csv` | simulate | the flat hand at the end of the calibration session |
+//! | `separation_holdout.csv`, `separation_holdout_flat.csv` | simulate | a rod test of a later session, held out from the fit, and the flat hand before it |
+//! | `demo_NAME_flat.csv` | simulate | the flat hand just before the demonstration |
 //! | `demo_NAME.csv` | simulate | a demonstration's glove recording |
 //! | `demo_NAME_scene.json` | simulate | its scene (`waldo-scene/1`) |
 //! | `demo_NAME_truth.csv` | simulate | its true object trajectory, with the true fingertips |
 //! | `README.md` | simulate | what each file is |
 //! | `hand.json` | demo | the calibrated hand |
 //! | `calibration_report.json` | demo | the calibration's report |
+//! | `hand_holdout.json`, `demo_NAME_hand.json` | demo, rezero | the hand re-zeroed for the held-out rods, for a demonstration |
 //! | `separation_report.json` | demo | the rod test under each hand the folder holds |
 //! | `demo_NAME_tracked.csv` | demo | the tracked object trajectory |
 //! | `demo_NAME_session.json` | demo | the virtual hand and contact forces (`waldo-session/1` layer) |
@@ -36,6 +40,15 @@ pub const CALIBRATION_REPORT: &str = "calibration_report.json";
 pub const SEPARATION: &str = "separation.csv";
 /// The rod test's report.
 pub const SEPARATION_REPORT: &str = "separation_report.json";
+/// The flat hand recorded at the end of the calibration session: the reference of a
+/// re-zero (`waldo rezero`).
+pub const FLAT: &str = "flat.csv";
+/// A rod recording of a later session, held out from the calibration.
+pub const SEPARATION_HOLDOUT: &str = "separation_holdout.csv";
+/// The flat hand recorded just before [`SEPARATION_HOLDOUT`].
+pub const SEPARATION_HOLDOUT_FLAT: &str = "separation_holdout_flat.csv";
+/// The hand profile re-zeroed for [`SEPARATION_HOLDOUT`].
+pub const HAND_HOLDOUT: &str = "hand_holdout.json";
 /// What each file of a simulated set is.
 pub const README: &str = "README.md";
 /// The folder of static plots.
@@ -67,6 +80,11 @@ pub enum DemoFile {
     Session,
     /// `demo_NAME_execution.json`: the program's simulated run.
     Execution,
+    /// `demo_NAME_flat.csv`: the flat hand recorded just before the demonstration, for
+    /// a re-zero against [`FLAT`].
+    Flat,
+    /// `demo_NAME_hand.json`: the hand profile re-zeroed for the demonstration.
+    Hand,
 }
 
 impl DemoFile {
@@ -80,6 +98,8 @@ impl DemoFile {
             DemoFile::Program => "_program.json",
             DemoFile::Session => "_session.json",
             DemoFile::Execution => "_execution.json",
+            DemoFile::Flat => "_flat.csv",
+            DemoFile::Hand => "_hand.json",
         }
     }
 

@@ -250,7 +250,7 @@ impl Operator {
     pub fn new(seed: u64, behaviour: Behaviour, feedback: bool) -> Result<Self, String> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut wearer = Wearer::draw(&ProfileDraw::default(), &mut rng);
-        wearer.imperfections = Imperfections { deformation: false, ..Imperfections::all() };
+        wearer.imperfections = Imperfections { deformation: false, ..Imperfections::ideal() };
         let path = PinchPath::new(&wearer)?;
         // Pressing one finger against a wall starts nearer: the robot's reach on that side.
         let start = if matches!(behaviour, Behaviour::Press { .. }) { 95.0 } else { 110.0 };
