@@ -1,5 +1,5 @@
-//! The error budget of the tracking on one simulated wearer: each glove imperfection
-//! alone, tracked under the true hand and under the hand calibrated from the wearer's
+//! The error budget of the tracking on one ideal simulated wearer (`--wearer ideal`; the
+//! realistic wearer's budget is `wearer_study`): each of its glove imperfections alone, tracked under the true hand and under the hand calibrated from the wearer's
 //! pinches and rods with every imperfection (except on the "all but soft pads" line,
 //! whose hand is calibrated from pinches and rods recorded without the pads' deformation).
 //!
@@ -28,8 +28,8 @@ fn main() {
         ("quantisation only", Imperfections { quantisation: true, ..none }),
         ("noise + quantisation", Imperfections { noise: true, quantisation: true, ..none }),
         ("TR saturation only", Imperfections { tr_nonlinear: true, ..none }),
-        ("all but soft pads", Imperfections { deformation: false, ..Imperfections::all() }),
-        ("all", Imperfections::all()),
+        ("all but soft pads", Imperfections { deformation: false, ..Imperfections::ideal() }),
+        ("all", Imperfections::ideal()),
     ];
     let dirs: Vec<_> = cases
         .iter()

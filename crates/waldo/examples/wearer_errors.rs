@@ -1,6 +1,7 @@
 //! Tracking errors on the simulated wearer's demonstrations against their truth:
 //! noise-free records under the true profile (the default options, and unfiltered: the
-//! algorithm's own error), and records with every glove imperfection under the profile
+//! algorithm's own error), and records with every imperfection of the ideal wearer's
+//! glove (`--wearer ideal`) under the profile
 //! calibrated from the wearer's own pinches and rods (as `waldo demo` does).
 //!
 //! `cargo run --release -p waldo --example wearer_errors -- [SEED]` (default 3, the

@@ -1,4 +1,5 @@
-//! The tracking errors of many simulated wearers (seeds), every glove imperfection on,
+//! The tracking errors of many ideal simulated wearers (seeds; `--wearer ideal`, every
+//! imperfection of that glove on; the realistic wearers are `wearer_study`'s),
 //! under the hand calibrated from each wearer's own pinches and rods (as `waldo demo`
 //! does), for the tracker's option variants: how general a figure measured on one
 //! wearer is.

@@ -38,6 +38,8 @@ enum Command {
     Execute(cmd::plan::ExecuteArgs),
     /// Fit a hand profile to a calibration recording (Sec. 4.2).
     Calibrate(cmd::calibrate::CalibrateArgs),
+    /// Bring a calibrated hand to a later session of the glove from two flat-hand recordings.
+    Rezero(cmd::rezero::RezeroArgs),
     /// Calculated vs known thumb-finger separation of a rod recording (Figure 4-2).
     Separation(cmd::calibrate::SeparationArgs),
     /// The object motion a glove recording intends, on a virtual object (Ch. 6).
@@ -98,6 +100,7 @@ fn main() -> ExitCode {
         Command::Plan(a) => cmd::plan::run_plan(a),
         Command::Execute(a) => cmd::plan::run_execute(a),
         Command::Calibrate(a) => cmd::calibrate::calibrate(a),
+        Command::Rezero(a) => cmd::rezero::run(a),
         Command::Separation(a) => cmd::calibrate::separation(a),
         Command::Track(a) => cmd::track::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),

@@ -16,11 +16,12 @@ fn demo(out: &std::path::Path, args: &[&str]) -> Value {
     serde_json::from_slice(&o.stdout).expect("one JSON document")
 }
 
-/// The targets every wearer's report must meet.
-fn assert_targets(r: &Value, who: &str) {
+/// The targets the ideal wearer's report must meet (a glove that the calibration's
+/// linear model describes: the figures of a perfect calibration at the data's floor).
+fn assert_ideal_targets(r: &Value, who: &str) {
     let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{who}: {k}: {r}"));
     // Calibration at the data's noise floor (the truth's own closure includes ~2 mm of
-    // soft-fingertip deformation), and the rod test shows the right size.
+    // soft-fingertip deformation), and the held-out rod test shows the right size.
     assert!(r["calibration_converged"].as_bool().unwrap(), "{who}: {r}");
     assert!(f("calibration_rms_mm") <= 1.1 * f("calibration_truth_rms_mm"), "{who}: {r}");
     assert!(f("calibration_rms_mm") <= 4.0, "{who}: {r}");
@@ -29,9 +30,45 @@ fn assert_targets(r: &Value, who: &str) {
     // 2 mm and 0.05 rad; the absolute pose never worse than the thesis (7.7 mm, 0.20 rad).
     assert!(f("tracking_motion_rms_mm") <= 2.0 && f("tracking_motion_rms_rad") <= 0.05, "{who}: {r}");
     assert!(f("tracking_rms_mm") <= 7.7 && f("tracking_rms_rad") <= 0.20, "{who}: {r}");
-    // The robot holds the object and reproduces the demonstration in its plane.
+    assert_robot(r, who);
+}
+
+/// The robot holds the object and reproduces the demonstration in its plane.
+fn assert_robot(r: &Value, who: &str) {
+    let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{who}: {k}: {r}"));
     assert!(r["robot_dropped_at"].is_null(), "{who}: {r}");
     assert!(f("robot_rms_mm") <= 1.0 && f("robot_rms_rad") <= 0.02, "{who}: {r}");
+}
+
+/// The realistic wearer (the default): every figure within about 1.5× of what wearers
+/// 1–5 give today (docs/wearer.md), so that a regression of a few times fails. Over
+/// wearers 1–5: pinch closure 2.3–3.4 mm (two-finger 1.7–2.2), held-out rod slope
+/// 0.96–1.03 with 2.1–3.2 mm error; motion from the start on the sphere 1.3–2.6 mm and
+/// 0.05–0.12 rad, the regrasp 1.3–3.4 mm / 0.04–0.12, the slide 1.0–3.0 mm / 0.10–0.12,
+/// the pencil 1.1–5.7 mm (its roll, 0.5–1.3 rad, is below the glove's resolution:
+/// docs/limits.md).
+fn assert_realistic_targets(r: &Value, who: &str) {
+    let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{who}: {k}: {r}"));
+    assert_eq!(r["wearer"], "realistic", "{who}");
+    assert!(f("calibration_rms_mm") <= 4.5, "{who}: {r}");
+    assert!(f("calibration_two_finger_rms_mm") <= 3.5, "{who}: {r}");
+    assert!((f("separation_slope") - 1.0).abs() <= 0.08, "{who}: {r}");
+    assert!(f("separation_error_mm") <= 5.0, "{who}: {r}");
+    // The true hand's own rod error on the same held-out rows is larger: the glove is not
+    // its linear model, and waldo's calibration describes it better.
+    assert!(f("separation_error_mm") < f("separation_truth_error_mm"), "{who}: {r}");
+    let limits = [("sphere", 3.5, 0.16), ("regrasp", 4.5, 0.17), ("slide", 4.5, 0.18), ("pencil", 8.0, 1.8)];
+    let tracking = r["tracking"].as_array().unwrap();
+    assert_eq!(tracking.len(), 4, "{who}: {r}");
+    for (name, mm, rad) in limits {
+        let t = tracking.iter().find(|t| t["demonstration"] == name).unwrap_or_else(|| panic!("{who}: {name}"));
+        let g = |k: &str| t[k].as_f64().unwrap_or_else(|| panic!("{who}: {name}: {k}"));
+        assert!(g("motion_rms_mm") <= mm && g("motion_rms_rad") <= rad, "{who}: {name}: {t}");
+        assert!(g("rms_mm") <= mm + 1.5 && g("rms_rad") <= rad + 0.02, "{who}: {name}: {t}");
+    }
+    // The chosen demonstration's figures are the sphere's, and never worse than the thesis.
+    assert!(f("tracking_rms_mm") <= 7.7 && f("tracking_rms_rad") <= 0.20, "{who}: {r}");
+    assert_robot(r, who);
 }
 
 #[test]
@@ -39,18 +76,26 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let r = demo(&out, &[]);
-    assert_targets(&r, "the demo");
+    assert_realistic_targets(&r, "the demo");
     // Every intermediate file is in the folder.
     for name in [
         "truth_hand.json",
         "calibration.csv",
         "separation.csv",
+        "flat.csv",
+        "separation_holdout.csv",
+        "separation_holdout_flat.csv",
         "hand.json",
+        "hand_holdout.json",
         "calibration_report.json",
+        "separation_report.json",
         "demo_sphere.csv",
+        "demo_sphere_flat.csv",
+        "demo_sphere_hand.json",
         "demo_sphere_scene.json",
         "demo_sphere_truth.csv",
         "demo_sphere_tracked.csv",
+        "demo_slide_tracked.csv",
         "demo_sphere_program.json",
         "demo_sphere_session.json",
         "plots/plot_calibration.svg",
@@ -58,18 +103,44 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
     ] {
         assert!(out.join(name).is_file(), "{name} missing");
     }
+    // The re-zero is what keeps the later session's rods right: without it the held-out
+    // rod error is several times larger (wearer 1: 8.2 against 2.6 mm).
+    let plain = demo(&dir.path().join("plain"), &["--no-rezero"]);
+    let e = |r: &Value| r["separation_error_mm"].as_f64().unwrap();
+    assert!(e(&plain) >= 2.0 * e(&r), "re-zero {} mm, without {} mm", e(&r), e(&plain));
+    assert!(plain["rezero_max_shift_deg"].is_null() && r["rezero_max_shift_deg"].as_f64().unwrap() > 1.0);
 }
 
-/// Other wearers (seeds): the figures hold in general, not on one hand. Over wearers
-/// 1–12 (`examples/wearer_sweep.rs`) the sphere's motion stays within 1.2 mm and its
-/// rotation within 0.05 rad on ten; wearers 10 and 11 reach 0.063 and 0.051 rad (the
-/// calibrated fingertips stay 1–2 mm off relative to each other, comparable to the grip
-/// squeeze).
+/// The ideal wearer keeps the figures of a glove that the calibration's model
+/// describes.
+#[test]
+fn the_ideal_wearer_meets_the_floor_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = demo(&dir.path().join("demo"), &["--wearer", "ideal"]);
+    assert_eq!(r["wearer"], "ideal");
+    assert_ideal_targets(&r, "the ideal wearer");
+    // An unknown wearer or imperfection is a one-line error.
+    for (args, want) in
+        [(["--wearer", "perfect"], "no wearer `perfect`"), (["--without", "jitter"], "no imperfection `jitter`")]
+    {
+        let o = Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["demo", "--out", dir.path().join("bad").to_str().unwrap()])
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+        assert!(!dir.path().join("bad").exists());
+    }
+}
+
+/// Other wearers (seeds): the figures hold in general, not on one hand (over wearers
+/// 1–12, `examples/wearer_study.rs` and docs/wearer.md).
 #[test]
 fn the_demo_holds_on_other_wearers() {
     for seed in ["2", "3", "4", "5"] {
         let dir = tempfile::tempdir().unwrap();
         let r = demo(&dir.path().join("demo"), &["--seed", seed]);
-        assert_targets(&r, &format!("seed {seed}"));
+        assert_realistic_targets(&r, &format!("seed {seed}"));
     }
 }

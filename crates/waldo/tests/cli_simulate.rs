@@ -28,13 +28,20 @@ fn simulate_writes_the_same_set_for_the_same_seed() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).expect("one JSON document on stdout");
     assert_eq!(v["seed"], 11);
-    assert_eq!(v["files"].as_array().unwrap().len(), 16);
-    assert!(v["calibration_truth_rms_mm"].as_f64().unwrap() < 4.0);
+    // Two sessions: calibration, rods, a flat hand; then each demonstration after a flat
+    // hand, and a flat hand and the held-out rods.
+    assert_eq!(v["files"].as_array().unwrap().len(), 23);
+    assert_eq!(v["wearer"], "realistic");
+    assert_eq!(v["imperfections"].as_array().unwrap().len(), 11);
+    // The realistic glove is not its linear model: the true hand no longer closes the
+    // pinches to the soft pads' floor.
+    let truth = v["calibration_truth_rms_mm"].as_f64().unwrap();
+    assert!((4.0..30.0).contains(&truth), "{truth}");
     assert_eq!(v["demos"].as_array().unwrap().len(), 4);
     let o = waldo(&["simulate", "--out", b.to_str().unwrap(), "--seed", "11"]);
     assert!(o.status.success());
     let (fa, fb) = (files(&a), files(&b));
-    assert_eq!(fa.len(), 16);
+    assert_eq!(fa.len(), 23);
     for (name, bytes) in &fa {
         assert!(fb[name] == *bytes, "{name} differs between two runs of the same seed");
     }
@@ -49,6 +56,13 @@ fn simulate_writes_the_same_set_for_the_same_seed() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["rows"].as_array().unwrap().len(), 240);
+    // The ideal wearer: the true hand closes the pinches to the soft pads' floor.
+    let c = dir.path().join("c");
+    let o = waldo(&["simulate", "--out", c.to_str().unwrap(), "--seed", "11", "--wearer", "ideal", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["wearer"], "ideal");
+    assert!(v["calibration_truth_rms_mm"].as_f64().unwrap() < 4.0);
 }
 
 #[test]

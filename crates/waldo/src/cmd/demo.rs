@@ -13,10 +13,11 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_calib::{calibrate, separation_test, CalibOptions, SeparationFile, SeparationSeries};
+use waldo_calib::{calibrate, rezero, separation_test, CalibOptions, SeparationFile, SeparationSeries};
 use waldo_glove::demo::DEMO_NAMES;
-use waldo_glove::set::{write_set, SetOptions};
-use waldo_hand::{GloveRecording, HandProfile};
+use waldo_glove::set::{rms, write_set, SetOptions, WearerKind};
+use waldo_glove::Imperfections;
+use waldo_hand::{Finger, GloveRecording, HandProfile};
 use waldo_io::{layout, DemoFile, DemoFolder, StagedDir};
 use waldo_plan::{run_program, PlanOptions};
 use waldo_robot::RobotModel;
@@ -38,6 +39,24 @@ pub struct DemoArgs {
     /// Which demonstration to plan for the robot.
     #[arg(long, default_value = "sphere")]
     pub demonstration: String,
+    /// The simulated wearer: `realistic` (every imperfection of a person in a real
+    /// glove), `ideal` (a glove that the calibration's linear model describes), or
+    /// `noise-free`.
+    #[arg(long, default_value = "realistic", value_parser = parse_wearer_arg)]
+    pub wearer: WearerKind,
+    /// Imperfections of the realistic wearer to switch off, e.g. `drift,reseat` (names:
+    /// noise, quantisation, tr-saturation, soft-tips, coupling, nonlinearity,
+    /// hysteresis, drift, reseat, tremor, squeeze-variation).
+    #[arg(long, value_delimiter = ',', value_name = "NAME")]
+    pub without: Vec<String>,
+    /// Track with the calibrated profile as it is, without re-zeroing it from the flat
+    /// hands for the demonstration's session.
+    #[arg(long)]
+    pub no_rezero: bool,
+    /// Calibrate from the pinches alone (the thesis's method, Sec. 4.2.2.4), without the
+    /// rods that give the hand its size.
+    #[arg(long)]
+    pub pinches_only: bool,
     /// Print one JSON document (the report) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -45,26 +64,61 @@ pub struct DemoArgs {
     pub live: crate::cmd::view::LiveViewArgs,
 }
 
+pub(crate) fn parse_wearer_arg(s: &str) -> Result<WearerKind, String> {
+    WearerKind::parse(s).ok_or_else(|| format!("no wearer `{s}` (one of {})", WearerKind::NAMES.join(", ")))
+}
+
+/// The set options of a demo run: the wearer, with `without`'s imperfections off.
+pub fn wearer_options(seed: u64, wearer: WearerKind, without: &[String]) -> Result<SetOptions> {
+    let mut opts = wearer.options(seed);
+    for name in without {
+        match opts.imperfections.switch(name.trim()) {
+            Some(on) => *on = false,
+            None => bail!("--without: no imperfection `{name}` (one of {})", Imperfections::NAMES.join(", ")),
+        }
+    }
+    Ok(opts)
+}
+
 /// The figures of one run of the demo.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct DemoReport {
     pub out: String,
     pub seed: u64,
+    /// The simulated wearer and the imperfections switched on.
+    pub wearer: String,
+    pub imperfections: Vec<String>,
     /// The true hand's own closure of the pinches (the data's noise floor), mm RMS.
     pub calibration_truth_rms_mm: f64,
     /// The calibrated profile's closure of the pinches, mm RMS, overall and per pair.
     pub calibration_rms_mm: f64,
     pub calibration_pairs: Vec<(String, f64)>,
     pub calibration_iterations: usize,
+    /// The two-fingered calibration of Sec. 4.2.1 (thumb–index pinches alone, no rods):
+    /// its closure, and the true hand's closure of the same rows (mm RMS).
+    pub calibration_two_finger_rms_mm: f64,
+    pub calibration_two_finger_truth_rms_mm: f64,
     pub calibration_converged: bool,
-    /// Rod test under the calibrated profile: slope through the origin.
+    /// The rod test held out from the fit (a later session, re-zeroed unless
+    /// `--no-rezero`): slope through the origin, RMS residual about it and RMS error (mm).
     pub separation_slope: Option<f64>,
+    pub separation_residual_mm: f64,
+    pub separation_error_mm: f64,
+    /// The same under the true hand (the glove's own floor).
+    pub separation_truth_slope: Option<f64>,
+    pub separation_truth_error_mm: f64,
+    /// The rods that were fitted, under the calibrated hand: not an evaluation.
+    pub separation_fitted_slope: Option<f64>,
+    /// The re-zero of the demonstration's session: the largest offset change (degrees).
+    pub rezero_max_shift_deg: Option<f64>,
     /// Tracking against the true object motion.
     pub tracking_rms_mm: f64,
     pub tracking_rms_rad: f64,
     pub tracking_motion_rms_mm: f64,
     pub tracking_motion_rms_rad: f64,
     pub us_per_step: f64,
+    /// Every demonstration's tracking, the chosen one among them.
+    pub tracking: Vec<DemoTracking>,
     /// Planner: frames where the demonstration could not be followed, and the plane's drops.
     pub plan_frames_deviating: usize,
     pub plan_out_of_plane_rms_mm: f64,
@@ -79,6 +133,32 @@ pub struct DemoReport {
     pub seconds: Vec<(String, f64)>,
     /// The plots written (SVG).
     pub plots: Vec<String>,
+}
+
+/// The tracking of one demonstration against its true object motion.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DemoTracking {
+    pub demonstration: String,
+    /// Absolute (mm RMS over every frame, rad RMS).
+    pub rms_mm: f64,
+    pub rms_rad: f64,
+    /// The motion from the start (the thesis's measure, Sec. 6.4.2).
+    pub motion_rms_mm: f64,
+    pub motion_rms_rad: f64,
+    /// The motion from the start under the true hand profile, as the glove reads it.
+    pub truth_motion_rms_mm: f64,
+    pub truth_motion_rms_rad: f64,
+}
+
+/// How `waldo demo` runs.
+#[derive(Debug, Clone)]
+pub struct DemoSettings {
+    /// The simulated wearer.
+    pub set: SetOptions,
+    /// Re-zero the calibrated hand for each recording of the later session.
+    pub rezero: bool,
+    /// Calibrate from the pinches alone (the thesis's method), without the rods.
+    pub pinches_only: bool,
 }
 
 struct Stages {
@@ -123,10 +203,12 @@ impl Stages {
 /// recording's time; the view is returned to keep serving.
 pub fn run_demo(
     out: &Path,
-    seed: u64,
+    settings: &DemoSettings,
     demonstration: &str,
     view: Option<&crate::cmd::view::LiveViewArgs>,
 ) -> Result<(DemoReport, Option<crate::cmd::view::LiveTrack>)> {
+    let set_opts = &settings.set;
+    let seed = set_opts.seed;
     if !DEMO_NAMES.contains(&demonstration) {
         bail!(
             "--demonstration: no demonstration `{demonstration}` (the simulated wearer's are {})",
@@ -140,7 +222,7 @@ pub fn run_demo(
     let mut st = Stages::new(6);
 
     st.begin("simulating the glove wearer");
-    let set = write_set(&work, &SetOptions::new(seed, false)).context("simulating the wearer")?;
+    let set = write_set(&work, set_opts).context("simulating the wearer")?;
     st.end("simulate");
 
     st.begin("calibrating the hand from the pinches (Sec. 4.2.2.4)");
@@ -150,8 +232,10 @@ pub fn run_demo(
     let cal_rec = GloveRecording::read(&folder.file(layout::CALIBRATION))?;
     let sep = GloveRecording::read(&folder.file(layout::SEPARATION))?;
     let mut rows = cal_rec.rows.clone();
-    rows.extend(sep.rows.iter().copied());
-    let opts = CalibOptions { rods_scale: true, ..CalibOptions::default() };
+    if !settings.pinches_only {
+        rows.extend(sep.rows.iter().copied());
+    }
+    let opts = CalibOptions { rods_scale: !settings.pinches_only, ..CalibOptions::default() };
     let fit = calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?;
     let hand_path = folder.file(layout::HAND);
     fit.profile.write(&hand_path)?;
@@ -159,57 +243,115 @@ pub fn run_demo(
         &folder.file(layout::CALIBRATION_REPORT),
         format!("{}\n", serde_json::to_string_pretty(&fit.report.to_json())?).as_bytes(),
     )?;
-    // The rod test under the calibrated hand and under the true one, for the plots.
-    let separation = separation_test(&sep.rows, &fit.profile).context("the rod test of the calibrated hand")?;
-    let truth_separation = separation_test(&sep.rows, &set.profile).context("the rod test of the true hand")?;
-    let mut report = SeparationFile::new(layout::SEPARATION);
+    // The two-fingered calibration of Sec. 4.2.1 (thumb and index pinches alone), for its
+    // closure; and the true hand's closure of the same rows.
+    let index_rows: Vec<_> = cal_rec.rows.iter().filter(|r| r.pair == Some(Finger::Index)).copied().collect();
+    let two = calibrate(&index_rows, &HandProfile::default(), &CalibOptions::default())
+        .context("the two-finger calibration")?;
+    let truth_two = rms(waldo_hand::pair_distances(&set.profile, &index_rows).iter().map(|d| d.1));
+    // The rods that were fitted, and the held-out rod test of the later session (the
+    // evaluation), under the calibrated hand re-zeroed for that session, and the true one.
+    let fitted = separation_test(&sep.rows, &fit.profile).context("the rod test of the calibrated hand")?;
+    let reference = GloveRecording::read(&folder.file(layout::FLAT))?;
+    let rezeroed = |flat: &Path, out: &Path| -> Result<(HandProfile, Option<f64>)> {
+        if !settings.rezero {
+            fit.profile.write(out)?;
+            return Ok((fit.profile, None));
+        }
+        let now = GloveRecording::read(flat)?;
+        let (p, r) = rezero(&fit.profile, &reference.rows, &now.rows)
+            .with_context(|| format!("re-zeroing {} for {}", layout::HAND, flat.display()))?;
+        p.write(out)?;
+        Ok((p, Some(r.max_shift_deg)))
+    };
+    let (hold_hand, _) = rezeroed(&folder.file(layout::SEPARATION_HOLDOUT_FLAT), &folder.file(layout::HAND_HOLDOUT))?;
+    let hold = GloveRecording::read(&folder.file(layout::SEPARATION_HOLDOUT))?;
+    let separation = separation_test(&hold.rows, &hold_hand).context("the held-out rod test")?;
+    let truth_separation = separation_test(&hold.rows, &set.profile).context("the rod test of the true hand")?;
+    let mut report = SeparationFile::new(layout::SEPARATION_HOLDOUT);
     report.series.push(SeparationSeries {
-        label: format!("calibrated ({})", layout::HAND),
-        hand: layout::HAND.into(),
+        label: format!("calibrated, held-out session ({})", layout::HAND_HOLDOUT),
+        hand: layout::HAND_HOLDOUT.into(),
         report: separation.clone(),
     });
     report.series.push(SeparationSeries {
         label: format!("true hand ({})", layout::TRUTH_HAND),
         hand: layout::TRUTH_HAND.into(),
-        report: truth_separation,
+        report: truth_separation.clone(),
     });
     report.write(&folder.file(layout::SEPARATION_REPORT))?;
     st.end("calibrate");
 
-    st.begin("tracking the demonstration (Ch. 6)");
+    st.begin("tracking the demonstrations (Ch. 6)");
+    // Every demonstration under the calibrated hand re-zeroed for it, and under the true
+    // hand (the glove's own floor); the chosen one also into the view layer and the live
+    // view.
+    let mut tracking = Vec::new();
+    let mut live = None;
+    let (mut errors, mut us_per_step, mut rezero_shift) = (None, 0.0, None);
+    for name in DEMO_NAMES {
+        let chosen = name == demonstration;
+        let demo_csv = folder.demo(name, DemoFile::Glove);
+        let scene = Scene::read(&folder.demo(name, DemoFile::Scene))?;
+        let rec = GloveRecording::read(&demo_csv)?;
+        let truth = Trajectory::read(&folder.demo(name, DemoFile::Truth))?;
+        let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
+        if chosen {
+            if let Some(v) = view {
+                live = Some(crate::cmd::view::LiveTrack::start(v, &format!("waldo demo: {name}"), &scene)?);
+            }
+        }
+        let (demo_hand, shift) = rezeroed(&folder.demo(name, DemoFile::Flat), &folder.demo(name, DemoFile::Hand))?;
+        let model = TrackModel::new(scene.clone(), demo_hand, TrackOptions::default());
+        // The virtual hand and the contact forces go into a layer file for `waldo view`.
+        let mut layer = waldo_view::Session::new(&format!("virtual hand and contacts: {name}"));
+        let mut scratch = waldo_hand::HandData::new();
+        let run = waldo_track::run::track_rows_with(&model, &rec.rows, &mut |k, state, r| {
+            if !chosen {
+                return;
+            }
+            let t = rec.rows[k].t.unwrap_or(k as f64 / 100.0);
+            layer.frames.push(crate::cmd::view::tracker_frame(&model, t, state, r, &mut scratch));
+            if let Some(v) = live.as_mut() {
+                v.push(&model, &rec.rows[k], k, state, r);
+            }
+        })
+        .with_context(|| demo_csv.display().to_string())?;
+        run.trajectory.write(&folder.demo(name, DemoFile::Tracked))?;
+        let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
+        let e = compare(&est, &tru);
+        let floor = TrackModel::new(scene, set.profile, TrackOptions::default());
+        let floor_run = waldo_track::run::track_rows(&floor, &rec.rows)
+            .with_context(|| format!("{} under the true hand", demo_csv.display()))?;
+        let est: Vec<_> = floor_run.trajectory.rows.iter().map(|r| r.pose).collect();
+        let f = compare(&est, &tru);
+        tracking.push(DemoTracking {
+            demonstration: name.into(),
+            rms_mm: e.rms_all_mm,
+            rms_rad: e.rms_rad,
+            motion_rms_mm: e.motion_rms_all_mm,
+            motion_rms_rad: e.motion_rms_rad,
+            truth_motion_rms_mm: f.motion_rms_all_mm,
+            truth_motion_rms_rad: f.motion_rms_rad,
+        });
+        if chosen {
+            layer.write(&folder.demo(name, DemoFile::Session))?;
+            errors = Some(e);
+            us_per_step = run.us_per_step;
+            rezero_shift = shift;
+        }
+    }
+    let errors = errors.expect("the chosen demonstration is one of DEMO_NAMES");
     let demo_csv = folder.demo(demonstration, DemoFile::Glove);
     let scene_path = folder.demo(demonstration, DemoFile::Scene);
-    let truth_path = folder.demo(demonstration, DemoFile::Truth);
-    let scene = Scene::read(&scene_path)?;
-    let rec = GloveRecording::read(&demo_csv)?;
-    let mut live = match view {
-        Some(v) => Some(crate::cmd::view::LiveTrack::start(v, &format!("waldo demo: {demonstration}"), &scene)?),
-        None => None,
-    };
-    let model = TrackModel::new(scene, fit.profile, TrackOptions::default());
-    // The virtual hand and the contact forces go into a layer file for `waldo view`.
-    let mut layer = waldo_view::Session::new(&format!("virtual hand and contacts: {demonstration}"));
-    let mut scratch = waldo_hand::HandData::new();
-    let run = waldo_track::run::track_rows_with(&model, &rec.rows, &mut |k, state, r| {
-        let t = rec.rows[k].t.unwrap_or(k as f64 / 100.0);
-        layer.frames.push(crate::cmd::view::tracker_frame(&model, t, state, r, &mut scratch));
-        if let Some(v) = live.as_mut() {
-            v.push(&model, &rec.rows[k], k, state, r);
-        }
-    })
-    .with_context(|| demo_csv.display().to_string())?;
-    layer.write(&folder.demo(demonstration, DemoFile::Session))?;
     let tracked_path = folder.demo(demonstration, DemoFile::Tracked);
-    run.trajectory.write(&tracked_path)?;
-    let truth = Trajectory::read(&truth_path)?;
-    let est: Vec<_> = run.trajectory.rows.iter().map(|r| r.pose).collect();
-    let tru: Vec<_> = truth.rows.iter().map(|r| r.pose).collect();
-    let errors = compare(&est, &tru);
     st.end("track");
 
     st.begin("planning for Dexter (Ch. 7)");
     let robot = RobotModel::dexter();
-    let plan = plan_files(&tracked_path, &scene_path, &demo_csv, Some(&hand_path), &robot, &PlanOptions::default())?;
+    let demo_hand_path = folder.demo(demonstration, DemoFile::Hand);
+    let plan =
+        plan_files(&tracked_path, &scene_path, &demo_csv, Some(&demo_hand_path), &robot, &PlanOptions::default())?;
     let program_path = folder.demo(demonstration, DemoFile::Program);
     plan.program.write(&program_path, &robot)?;
     st.end("plan");
@@ -231,17 +373,28 @@ pub fn run_demo(
     let report = DemoReport {
         out: out.display().to_string(),
         seed,
+        wearer: wearer_name(set_opts).into(),
+        imperfections: set_opts.imperfections.on().into_iter().map(String::from).collect(),
         calibration_truth_rms_mm: set.calibration_truth_rms_mm,
         calibration_rms_mm: r.rms_mm,
         calibration_pairs: r.pairs.iter().map(|(name, p)| (name.clone(), p.rms_mm)).collect(),
         calibration_iterations: r.iterations,
+        calibration_two_finger_rms_mm: two.report.rms_mm,
+        calibration_two_finger_truth_rms_mm: truth_two,
         calibration_converged: r.converged,
         separation_slope: separation.slope,
+        separation_residual_mm: separation.rms_residual_mm,
+        separation_error_mm: separation.rms_error_mm,
+        separation_truth_slope: truth_separation.slope,
+        separation_truth_error_mm: truth_separation.rms_error_mm,
+        separation_fitted_slope: fitted.slope,
+        rezero_max_shift_deg: rezero_shift,
         tracking_rms_mm: errors.rms_all_mm,
         tracking_rms_rad: errors.rms_rad,
         tracking_motion_rms_mm: errors.motion_rms_all_mm,
         tracking_motion_rms_rad: errors.motion_rms_rad,
-        us_per_step: run.us_per_step,
+        us_per_step,
+        tracking,
         plan_frames_deviating: plan.deviation.frames_deviating,
         plan_out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
         robot_rms_mm: exec.against_demonstration.rms_mm,
@@ -255,8 +408,22 @@ pub fn run_demo(
     Ok((report, live))
 }
 
+/// The wearer's name for the report.
+fn wearer_name(o: &SetOptions) -> &'static str {
+    match (o.imperfections == Imperfections::none(), o.glove.is_some()) {
+        (true, _) => "noise-free",
+        (false, false) => "ideal",
+        (false, true) => "realistic",
+    }
+}
+
 pub fn run(a: DemoArgs) -> Result<()> {
-    let (r, live) = run_demo(&a.out, a.seed, &a.demonstration, a.live.view.then_some(&a.live))?;
+    let settings = DemoSettings {
+        set: wearer_options(a.seed, a.wearer, &a.without)?,
+        rezero: !a.no_rezero,
+        pinches_only: a.pinches_only,
+    };
+    let (r, live) = run_demo(&a.out, &settings, &a.demonstration, a.live.view.then_some(&a.live))?;
     let printed = if a.json { print_json(&json!(r)) } else { print_report(&a, &r) };
     if let Some(v) = live {
         v.finish_and_wait();
@@ -265,7 +432,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
 }
 
 fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
-    outln!("waldo demo (seed {}): every file is in {}", r.seed, r.out)?;
+    outln!("waldo demo (seed {}, the {} wearer): every file is in {}", r.seed, r.wearer, r.out)?;
     outln!()?;
     outln!("1. calibration (thumb against index, middle, ring; Sec. 4.2.2.4)")?;
     let pairs: Vec<String> = r.calibration_pairs.iter().map(|(p, v)| format!("{p} {v:.2}")).collect();
@@ -277,8 +444,19 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
         if r.calibration_converged { "" } else { ", NOT converged" },
         r.calibration_truth_rms_mm
     )?;
+    outln!(
+        "   two-finger calibration (thumb–index pinches alone, Sec. 4.2.1): {:.2} mm; the true hand's own: {:.2} mm",
+        r.calibration_two_finger_rms_mm,
+        r.calibration_two_finger_truth_rms_mm
+    )?;
     if let Some(s) = r.separation_slope {
-        outln!("   rod test: computed/known separation slope {s:.3} (Figure 4-2)")?;
+        outln!(
+            "   held-out rod test (a later session{}): slope {s:.3}, residual {:.2} mm, error {:.2} mm RMS (Figure 4-2); the true hand's error {:.2} mm",
+            if r.rezero_max_shift_deg.is_some() { ", re-zeroed" } else { "" },
+            r.separation_residual_mm,
+            r.separation_error_mm,
+            r.separation_truth_error_mm
+        )?;
     }
     outln!("2. tracking the {} demonstration (Ch. 6), {:.1} µs per step", a.demonstration, r.us_per_step)?;
     outln!(
@@ -288,6 +466,13 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
         r.tracking_motion_rms_mm,
         r.tracking_motion_rms_rad
     )?;
+    let others: Vec<String> = r
+        .tracking
+        .iter()
+        .filter(|t| t.demonstration != a.demonstration)
+        .map(|t| format!("{} {:.2} mm, {:.3} rad", t.demonstration, t.motion_rms_mm, t.motion_rms_rad))
+        .collect();
+    outln!("   the other demonstrations, motion from the start: {}", others.join("; "))?;
     outln!(
         "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
         r.plan_frames_deviating,

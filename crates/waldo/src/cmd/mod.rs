@@ -10,6 +10,7 @@ pub mod keypoints;
 pub mod plan;
 pub mod record;
 pub mod retarget;
+pub mod rezero;
 pub mod robot;
 pub mod simulate;
 pub mod teleop;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_glove::set::{write_set, SetOptions};
+use waldo_glove::set::{write_set, WearerKind};
 
 use crate::output::print_json;
 
@@ -19,8 +19,16 @@ pub struct SimulateArgs {
     /// Seed of the simulated wearer: the same seed gives the same bytes.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
-    /// Noise-free records: no sensor noise, quantisation, TR saturation or soft fingertips.
-    #[arg(long)]
+    /// The simulated wearer: `realistic` (every imperfection of a person in a real
+    /// glove), `ideal` (a glove that the calibration's linear model describes), or
+    /// `noise-free`.
+    #[arg(long, default_value = "realistic", value_parser = crate::cmd::demo::parse_wearer_arg)]
+    pub wearer: WearerKind,
+    /// Imperfections to switch off, e.g. `drift,reseat` (see `waldo demo --help`).
+    #[arg(long, value_delimiter = ',', value_name = "NAME")]
+    pub without: Vec<String>,
+    /// The same as `--wearer noise-free`.
+    #[arg(long, conflicts_with = "wearer")]
     pub noise_free: bool,
     /// Print one JSON document (the files and the truth's figures) on stdout.
     #[arg(long)]
@@ -28,7 +36,8 @@ pub struct SimulateArgs {
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
-    let opts = SetOptions::new(a.seed, a.noise_free);
+    let wearer = if a.noise_free { WearerKind::NoiseFree } else { a.wearer };
+    let opts = crate::cmd::demo::wearer_options(a.seed, wearer, &a.without)?;
     // The whole set, or nothing: written into a staging folder, moved into place at the end.
     let stage = waldo_io::StagedDir::new(&a.out)?;
     let mut s = write_set(stage.path(), &opts).with_context(|| format!("simulating into {}", a.out.display()))?;
@@ -53,17 +62,20 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         return print_json(&json!({
             "out": a.out.display().to_string(),
             "seed": a.seed,
-            "noise_free": a.noise_free,
+            "noise_free": wearer == WearerKind::NoiseFree,
+            "wearer": WearerKind::NAMES[wearer as usize],
+            "imperfections": opts.imperfections.on(),
             "files": s.files.iter().map(|f| f.name.clone()).collect::<Vec<_>>(),
             "calibration_truth_rms_mm": s.calibration_truth_rms_mm,
             "separation_truth_rms_mm": s.separation_truth_rms_mm,
+            "holdout_truth_rms_mm": s.holdout_truth_rms_mm,
             "demos": demos,
         }));
     }
     outln!(
-        "waldo simulate: seed {}{} into {}",
+        "waldo simulate: seed {}, the {} wearer, into {}",
         a.seed,
-        if a.noise_free { ", noise-free" } else { "" },
+        WearerKind::NAMES[wearer as usize],
         a.out.display()
     )?;
     for f in &s.files {
