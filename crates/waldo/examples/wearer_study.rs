@@ -17,20 +17,6 @@ use std::sync::Mutex;
 
 use serde_json::Value;
 
-const IMPERFECTIONS: [&str; 11] = [
-    "noise",
-    "quantisation",
-    "tr-saturation",
-    "soft-tips",
-    "coupling",
-    "nonlinearity",
-    "hysteresis",
-    "drift",
-    "reseat",
-    "tremor",
-    "squeeze-variation",
-];
-
 /// One run: the variant, the seed, the report or the error's last line.
 type Outcome = (usize, u64, Result<Value, String>);
 
@@ -47,7 +33,7 @@ fn variants() -> Vec<(String, Vec<String>)> {
         ("pinches only (thesis)".into(), vec!["--pinches-only".into()]),
         ("ideal wearer".into(), vec!["--wearer".into(), "ideal".into()]),
     ];
-    for name in IMPERFECTIONS {
+    for name in waldo_glove::Imperfections::NAMES {
         v.push((format!("without {name}"), vec!["--without".into(), name.into()]));
     }
     v
