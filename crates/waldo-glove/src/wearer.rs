@@ -568,4 +568,58 @@ mod tests {
             assert!((0.2 / 1.0 - 1e-9..=0.85 / 0.7 + 1e-9).contains(&deg), "{k}: {deg}");
         }
     }
+
+    #[test]
+    fn a_drawn_glove_is_within_its_documented_ranges() {
+        let p = draw_true_profile(&ProfileDraw::default(), &mut ChaCha8Rng::seed_from_u64(6));
+        let d = GloveDraw::default();
+        let m = SensorModel::draw(&p, &d, &mut ChaCha8Rng::seed_from_u64(2));
+        assert_eq!(m, SensorModel::draw(&p, &d, &mut ChaCha8Rng::seed_from_u64(2)), "seeded");
+        for c in m.coupling {
+            assert!((d.coupling.0..=d.coupling.1).contains(&c), "{c}");
+        }
+        let (mut pos, mut neg) = (0, 0);
+        for k in 0..SENSOR_COUNT {
+            let b = m.nonlinearity[k];
+            assert!((d.nonlinearity.0..=d.nonlinearity.1).contains(&b.abs()), "{k}: {b}");
+            if b > 0.0 {
+                pos += 1;
+            } else {
+                neg += 1;
+            }
+            let h = (m.hysteresis[k] * m.gain[k]).to_degrees();
+            assert!((d.hysteresis_deg.0 - 1e-9..=d.hysteresis_deg.1 + 1e-9).contains(&h), "{k}: {h}°");
+        }
+        assert!(pos > 0 && neg > 0, "both signs of non-linearity");
+        // TR: the sensed angle falls short by 0.8 − w·tanh(0.8/w) at 0.8 rad from its centre.
+        let w = m.tr_saturation * p.thumb.gain.tr.abs();
+        assert!((w - d.tr_saturation_rad).abs() < 1e-12);
+        assert!(((0.8 - w * (0.8 / w).tanh()) - 0.0999).abs() < 0.002);
+    }
+
+    #[test]
+    fn coupling_and_nonlinearity_read_as_documented() {
+        let p = HandProfile::default();
+        let mut w = Wearer::new(p);
+        let mut j = MID_RANGE;
+        j.fingers[0].mpj = 1.0;
+        j.fingers[1].mpj = 0.4;
+        w.imperfections = Imperfections::none();
+        let lin = w.sensed(&j).unwrap();
+        // Coupling alone: the middle–index abduction sensor reads κ × the mean MPJ of the
+        // index and the middle, as a joint angle; the flexion sensors are untouched.
+        w.imperfections = Imperfections { coupling: true, ..Imperfections::none() };
+        let c = w.sensed(&j).unwrap();
+        let k = Sensor::MiddleIndexAbduction as usize;
+        let want = w.sensors.coupling[1] * 0.7;
+        assert!(((c.0[k] - lin.0[k]) * w.sensors.gain[k] - want).abs() < 1e-12);
+        assert_eq!(c.0[Sensor::IndexMpj as usize], lin.0[Sensor::IndexMpj as usize]);
+        // The non-linearity alone: a + β(a − a_mid)² for the index MPJ.
+        w.imperfections = Imperfections { nonlinearity: true, ..Imperfections::none() };
+        let n = w.sensed(&j).unwrap();
+        let k = Sensor::IndexMpj as usize;
+        let beta = w.sensors.nonlinearity[k];
+        let angle = (n.0[k] - lin.0[k]) * w.sensors.gain[k];
+        assert!((angle - beta * (1.0f64 - MID_RANGE.fingers[0].mpj).powi(2)).abs() < 1e-12, "{angle}");
+    }
 }
