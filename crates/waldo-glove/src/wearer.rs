@@ -1,15 +1,19 @@
 //! The simulated glove wearer: a true hand drawn within the biological ranges of the
-//! thesis, and a CyberGlove sensor model with the imperfections the thesis reports.
+//! thesis, and a CyberGlove sensor model with the imperfections the thesis reports and
+//! those of a real glove that no linear model describes (`docs/wearer.md`).
 //!
 //! - [`draw_true_profile`]: bone lengths scaled by one common factor and per bone (the
 //!   relative bone lengths vary little between people, Sec. 4.2.1.1), offsets, gains,
 //!   the thumb's cross gains (Sec. 4.2.1.2) and the middle and ring knuckle offsets
-//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (`docs/hand-model.md`,
-//!   the parameter vector p and the well radii ρ).
+//!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (the section "The parameter
+//!   vector p and the well radii ρ" of this repository's `docs/hand-model.md`).
 //! - [`SensorModel`]: what the glove does to the true joint angles: the linear sensor
 //!   model of the true profile inverted (so the cross-coupling of the thumb sensors is the
 //!   true profile's), a saturating thumb TR sensor (Sec. 4.2.2.4, 6.4.2), Gaussian noise,
-//!   and quantisation at 0.2°–0.85° per step (Sec. 5.1.1, 4.2.1.4).
+//!   and quantisation at 0.2°–0.85° per step (Sec. 5.1.1, 4.2.1.4); for the realistic
+//!   wearer ([`SensorModel::draw`]) also abduction–flexion coupling and a non-linearity
+//!   per sensor, and the sizes of the effects that need a session's time
+//!   ([`crate::glove::GloveSession`]: hysteresis, drift, re-seating, tremor).
 //! - [`Deformation`]: soft fingertips, which let the measured tips of a pinch pass each
 //!   other by about 2 mm RMS, 3 mm peak (Sec. 4.2.1.4).
 //!
@@ -273,6 +277,10 @@ pub struct SensorModel {
     pub tremor_hz: (f64, f64),
 }
 
+/// The sensors that the hand model reads: all but the palm arch and the wrist, the last
+/// three.
+pub(crate) const USED: usize = SENSOR_COUNT - 3;
+
 /// The joint angles (rad) about which [`SensorModel::nonlinearity`] bends each sensor:
 /// the middle of each joint's working range.
 pub const MID_RANGE: HandJoints = HandJoints {
@@ -477,7 +485,7 @@ impl Wearer {
             }
         }
         if imp.nonlinearity {
-            for k in 0..SENSOR_COUNT - 3 {
+            for k in 0..USED {
                 // a + β(a − a_mid)² as a joint angle, in raw units: s + β·g·(s − c)².
                 let d = s.0[k] - m.centre[k];
                 s.0[k] += m.nonlinearity[k] * m.gain[k] * d * d;
