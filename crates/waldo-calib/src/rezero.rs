@@ -12,7 +12,7 @@
 //! what the flat hand does not repeat (about 0.5° at the fingers, 1.5° at the thumb)
 //! is what is left.
 
-use waldo_hand::{joints_from_sensors, GloveRecord, GloveRow, HandJoints, HandProfile, Sensor, SENSOR_COUNT};
+use waldo_hand::{GloveRecord, GloveRow, HandProfile, Sensor, SENSOR_COUNT};
 
 use crate::error::CalibError;
 
@@ -123,15 +123,11 @@ pub fn shift_offsets(p: &HandProfile, r: &GloveRecord, n: &GloveRecord) -> HandP
     q
 }
 
-/// The joint angles of a record under a profile, for checks.
-pub fn decode(p: &HandProfile, s: &GloveRecord) -> HandJoints {
-    joints_from_sensors(p, s)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use waldo_hand::{joints_from_sensors as decode, HandJoints};
 
     fn profile() -> HandProfile {
         let mut p = HandProfile::default();

@@ -25,8 +25,7 @@ use waldo_hand::{GloveRecord, HandJoints, SENSOR_COUNT};
 use crate::error::GloveError;
 use crate::wearer::{Imperfections, Wearer};
 
-/// The sensors that the hand model reads (the palm arch and wrist are left alone).
-const USED: usize = SENSOR_COUNT - 3;
+use crate::wearer::USED;
 
 /// One session of the glove: its clock, re-seat shift, drift and hysteresis state.
 #[derive(Debug, Clone, PartialEq)]

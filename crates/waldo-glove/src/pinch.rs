@@ -131,7 +131,7 @@ fn draw_candidates(
         // (the pinchable region of a small finger is small), which the diversity
         // selection below spreads out again.
         let perturb = if out.len() >= 5 && rng.gen_bool(0.75) { Some(&out[rng.gen_range(0..out.len())]) } else { None };
-        let (fj, _ratio, reference) = match perturb {
+        let (fj, reference) = match perturb {
             None => {
                 let ratio = uniform(rng, (0.55, 0.8));
                 let pij = uniform(rng, (0.2, limits.pij.1));
@@ -148,7 +148,7 @@ fn draw_candidates(
                     mpj: uniform(rng, THUMB_DRAW[2]),
                     ij: uniform(rng, THUMB_DRAW[3]),
                 };
-                (fj, ratio, reference)
+                (fj, reference)
             }
             Some(c) => {
                 let g = |rng: &mut ChaCha8Rng, sd: f64| -> f64 { sd * rng.gen_range(-1.0..=1.0) };
@@ -169,7 +169,7 @@ fn draw_candidates(
                     mpj: t0.mpj + g(rng, 0.3),
                     ij: t0.ij + g(rng, 0.3),
                 };
-                (fj, ratio, reference)
+                (fj, reference)
             }
         };
         let mut joints = HandJoints {

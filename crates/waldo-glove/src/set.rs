@@ -86,6 +86,21 @@ impl SetOptions {
     }
 }
 
+impl SetOptions {
+    /// The kind of wearer these options describe: no imperfection at all is the
+    /// noise-free one, a drawn glove the realistic one, the default glove the ideal one
+    /// (whatever single imperfections are switched off).
+    pub fn wearer_kind(&self) -> WearerKind {
+        if self.imperfections == Imperfections::none() {
+            WearerKind::NoiseFree
+        } else if self.glove.is_some() {
+            WearerKind::Realistic
+        } else {
+            WearerKind::Ideal
+        }
+    }
+}
+
 /// Which simulated wearer (`--wearer`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum WearerKind {
@@ -109,6 +124,11 @@ impl WearerKind {
             "noise-free" => Some(WearerKind::NoiseFree),
             _ => None,
         }
+    }
+
+    /// Its name, as `--wearer` takes it.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
     }
 
     /// The set options of this wearer with `seed`.
@@ -385,13 +405,14 @@ fn write_readme(dir: &Path, opts: &SetOptions, files: &[SetFile]) -> Result<(), 
         readme,
         "Made by `waldo simulate --seed {}{}`: one simulated glove wearer, deterministic in the seed. Imperfections: {}.\n",
         opts.seed,
-        match (opts.imperfections == Imperfections::none(), opts.glove.is_some()) {
-            (true, _) => " --wearer noise-free".to_string(),
-            (false, false) => " --wearer ideal".to_string(),
-            (false, true) => {
-                let off: Vec<&str> = Imperfections::NAMES.iter().copied().filter(|n| !opts.imperfections.on().contains(n)).collect();
-                if off.is_empty() { String::new() } else { format!(" --without {}", off.join(",")) }
-            }
+        {
+            let kind = opts.wearer_kind();
+            let default = kind.options(opts.seed).imperfections.on();
+            let on = opts.imperfections.on();
+            let off: Vec<&str> = default.iter().copied().filter(|n| !on.contains(n)).collect();
+            let wearer = if kind == WearerKind::Realistic { String::new() } else { format!(" --wearer {}", kind.name()) };
+            let without = if off.is_empty() { String::new() } else { format!(" --without {}", off.join(",")) };
+            wearer + &without
         },
         describe(&opts.imperfections)
     );

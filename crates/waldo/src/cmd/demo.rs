@@ -373,7 +373,7 @@ pub fn run_demo(
     let report = DemoReport {
         out: out.display().to_string(),
         seed,
-        wearer: wearer_name(set_opts).into(),
+        wearer: set_opts.wearer_kind().name().into(),
         imperfections: set_opts.imperfections.on().into_iter().map(String::from).collect(),
         calibration_truth_rms_mm: set.calibration_truth_rms_mm,
         calibration_rms_mm: r.rms_mm,
@@ -406,15 +406,6 @@ pub fn run_demo(
         plots: plots.iter().map(|p| p.display().to_string()).collect(),
     };
     Ok((report, live))
-}
-
-/// The wearer's name for the report.
-fn wearer_name(o: &SetOptions) -> &'static str {
-    match (o.imperfections == Imperfections::none(), o.glove.is_some()) {
-        (true, _) => "noise-free",
-        (false, false) => "ideal",
-        (false, true) => "realistic",
-    }
 }
 
 pub fn run(a: DemoArgs) -> Result<()> {

@@ -63,7 +63,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             "out": a.out.display().to_string(),
             "seed": a.seed,
             "noise_free": wearer == WearerKind::NoiseFree,
-            "wearer": WearerKind::NAMES[wearer as usize],
+            "wearer": wearer.name(),
             "imperfections": opts.imperfections.on(),
             "files": s.files.iter().map(|f| f.name.clone()).collect::<Vec<_>>(),
             "calibration_truth_rms_mm": s.calibration_truth_rms_mm,
@@ -72,12 +72,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             "demos": demos,
         }));
     }
-    outln!(
-        "waldo simulate: seed {}, the {} wearer, into {}",
-        a.seed,
-        WearerKind::NAMES[wearer as usize],
-        a.out.display()
-    )?;
+    outln!("waldo simulate: seed {}, the {} wearer, into {}", a.seed, wearer.name(), a.out.display())?;
     for f in &s.files {
         outln!("  {:<26} {}", f.name, f.about)?;
     }
