@@ -156,6 +156,112 @@ pub fn finger_ik(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64)
     Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
 }
 
+/// [`finger_ik`] for a finger whose DIJ is `dij_per_pij` times its PIJ instead of the
+/// model's 2/3 (Eq. 4-24 holds on average; a real finger's ratio varies from person to
+/// person and grasp to grasp, 0.5–0.9). The same construction (Eq. 4-25..4-36): the
+/// abduction from the tip's direction, PIJ = φ from the planar reach
+/// |l1 + l2 e^{iφ} + l3 e^{i(1 + k)φ}| = |r| on the first branch where it shrinks with φ,
+/// MPJ from the angle of r. At k = 2/3 it is [`finger_ik`].
+pub fn finger_ik_ratio(
+    model: &HandModel,
+    f: Finger,
+    tip: &Point3<f64>,
+    last_abd: f64,
+    dij_per_pij: f64,
+) -> Result<FingerIk, IkError> {
+    let k = dij_per_pij;
+    if !(k.is_finite() && (0.0..=2.0).contains(&k)) {
+        return Err(IkError::Unreachable {
+            finger: f,
+            tip: *tip,
+            why: format!("a DIJ/PIJ ratio of {k} is outside 0..2"),
+        });
+    }
+    let Some(_) = f.parallel_index() else {
+        return Err(IkError::Unreachable { finger: f, tip: *tip, why: "the thumb has no DIJ".into() });
+    };
+    if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
+        return Err(IkError::NotFinite { finger: f });
+    }
+    let p = model.profile().finger(f);
+    let [_, l1, l2, l3] = p.lengths;
+    let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
+    // Eq. 4-25 (corrected sign), as in finger_ik.
+    let h = d.x.hypot(d.z);
+    let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
+    let abd = if degenerate {
+        last_abd
+    } else if d.x == 0.0 {
+        -std::f64::consts::FRAC_PI_2 * d.z.signum()
+    } else {
+        (-d.z / d.x).atan()
+    };
+    let (sa, ca) = abd.sin_cos();
+    let (u, v) = (d.x * ca - d.z * sa, d.y);
+    let r2 = u * u + v * v;
+    let reach = |phi: f64| {
+        let (cx, cy) = chain(l1, l2, l3, phi, k);
+        cx * cx + cy * cy
+    };
+    // The first branch: φ from 0 to where the reach stops shrinking (at most π).
+    let n = 400;
+    let mut phi_max = std::f64::consts::PI;
+    let mut prev = reach(0.0);
+    for i in 1..=n {
+        let phi = std::f64::consts::PI * i as f64 / n as f64;
+        let r = reach(phi);
+        if r >= prev {
+            phi_max = std::f64::consts::PI * (i - 1) as f64 / n as f64;
+            break;
+        }
+        prev = r;
+    }
+    let unreachable = |why: String| IkError::Unreachable { finger: f, tip: *tip, why };
+    let full = l1 + l2 + l3;
+    if r2 > full * full * (1.0 + 1e-12) {
+        return Err(unreachable(format!(
+            "{:.3} mm from the knuckle, beyond the finger's reach of {:.3} mm",
+            r2.sqrt(),
+            full
+        )));
+    }
+    if r2 < reach(phi_max) * (1.0 - 1e-12) {
+        return Err(unreachable(format!(
+            "{:.3} mm from the knuckle, closer than the fully flexed reach of {:.3} mm",
+            r2.sqrt(),
+            reach(phi_max).sqrt()
+        )));
+    }
+    // Bisection on the decreasing reach: 80 halvings of π leave < 1e-23 rad.
+    let (mut lo, mut hi) = (0.0, phi_max);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if reach(mid) > r2 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let pij = 0.5 * (lo + hi);
+    let dij = k * pij;
+    let (cx, cy) = chain(l1, l2, l3, pij, k);
+    let mut mpj = v.atan2(u) - cy.atan2(cx); // Eq. 4-27, 4-36
+    if mpj > std::f64::consts::PI {
+        mpj -= std::f64::consts::TAU;
+    } else if mpj <= -std::f64::consts::PI {
+        mpj += std::f64::consts::TAU;
+    }
+    Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
+}
+
+/// The planar chain l1 + l2 e^{iφ} + l3 e^{i(1 + k)φ} (the phalanges in the finger's
+/// plane, MPJ = 0).
+fn chain(l1: f64, l2: f64, l3: f64, phi: f64, k: f64) -> (f64, f64) {
+    let (s1, c1) = phi.sin_cos();
+    let (s2, c2) = ((1.0 + k) * phi).sin_cos();
+    (l1 + l2 * c1 + l3 * c2, l2 * s1 + l3 * s2)
+}
+
 /// The unique γ in [0, γ_max] with reach_sq(γ) = r2 (reach_sq is decreasing there):
 /// Newton steps kept inside a shrinking bracket.
 fn solve_gamma(l1: f64, l2: f64, l3: f64, r2: f64, gmax: f64) -> f64 {
@@ -230,6 +336,22 @@ pub fn thumb_ik(
     opts: &ThumbIkOptions,
     data: &mut HandData,
 ) -> Result<ThumbIk, IkError> {
+    let p = model.profile();
+    thumb_ik_with(model, &|tr, abd| thumb_mctwist_of(p, tr, abd), tip, reference, opts, data)
+}
+
+/// [`thumb_ik`] for a thumb whose MCtwist is another function of TR and ABD than the
+/// sensor model's: `twist(tr, abd)` returns (MCtwist, ∂/∂TR, ∂/∂ABD), or `None` where it
+/// is undefined. A real thumb's pronation is not exactly linear in its sensors; this is
+/// how a simulated hand that departs from the model places its thumb.
+pub fn thumb_ik_with(
+    model: &HandModel,
+    twist: &dyn Fn(f64, f64) -> Option<(f64, f64, f64)>,
+    tip: &Point3<f64>,
+    reference: &ThumbJoints,
+    opts: &ThumbIkOptions,
+    data: &mut HandData,
+) -> Result<ThumbIk, IkError> {
     let finger = Finger::Thumb;
     if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
         return Err(IkError::NotFinite { finger });
@@ -238,7 +360,7 @@ pub fn thumb_ik(
     let q_ref = Vector4::new(reference.tr, reference.abd, reference.mpj, reference.ij);
     let mut q = q_ref;
     let joints_of = |q: &Vector4<f64>| -> Option<(ThumbJoints, f64, f64)> {
-        let (tw, dtr, dabd) = thumb_mctwist_of(model.profile(), q[0], q[1])?;
+        let (tw, dtr, dabd) = twist(q[0], q[1])?;
         Some((ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd))
     };
     let Some(_) = joints_of(&q) else {
@@ -253,7 +375,7 @@ pub fn thumb_ik(
     // which account for the constraint's curvature that a plain projection ignores.
     let mut prev: Option<(Vector4<f64>, f64, f64)> = None; // (n, s, t) of the last step
     for it in 0..opts.max_iterations {
-        let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+        let Some((j, dtr, dabd)) = joints_of(&q) else { break };
         thumb_forward_kinematics(model, data, &j);
         let e = tip.coords - data.thumb[4].translation.vector;
         let err = e.norm();
@@ -295,7 +417,7 @@ pub fn thumb_ik(
     // The pull has not fully settled: polish the tip alone with Gauss–Newton steps.
     let mut err = f64::INFINITY;
     for _ in 0..30 {
-        let (j, dtr, dabd) = joints_of(&q).expect("checked above");
+        let Some((j, dtr, dabd)) = joints_of(&q) else { break };
         thumb_forward_kinematics(model, data, &j);
         let e = tip.coords - data.thumb[4].translation.vector;
         err = e.norm();

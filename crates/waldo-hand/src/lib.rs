@@ -72,7 +72,9 @@ pub mod sensors;
 pub use data::{Frame, HandData};
 pub use error::HandError;
 pub use finger::Finger;
-pub use ik::{finger_ik, thumb_ik, FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions};
+pub use ik::{
+    finger_ik, finger_ik_ratio, thumb_ik, thumb_ik_with, FingerIk, FingerLimits, IkError, ThumbIk, ThumbIkOptions,
+};
 pub use io::{GloveCsvReader, GloveRecording, GloveRow, PROFILE_FORMAT};
 pub use jacobian::{
     finger_angular_jacobian, finger_joint_jacobian, length_jacobian, thumb_angular_jacobian, thumb_joint_jacobian,

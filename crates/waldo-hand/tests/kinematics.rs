@@ -5,10 +5,10 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 use proptest::prelude::*;
 use waldo_hand::{
-    finger_angular_jacobian, finger_ik, finger_joint_jacobian, forward_kinematics, forward_kinematics_record,
-    length_jacobian, thumb_angular_jacobian, thumb_ik, thumb_joint_jacobian, thumb_mctwist_of, tip_param_jacobian,
-    Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel, HandProfile, ParamId, ThumbIkOptions,
-    ThumbJoints, SENSOR_COUNT,
+    finger_angular_jacobian, finger_ik, finger_ik_ratio, finger_joint_jacobian, forward_kinematics,
+    forward_kinematics_record, length_jacobian, thumb_angular_jacobian, thumb_ik, thumb_ik_with, thumb_joint_jacobian,
+    thumb_mctwist_of, tip_param_jacobian, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel,
+    HandProfile, ParamId, ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
 };
 
 /// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
@@ -262,6 +262,57 @@ proptest! {
             let h = (target.x - pf.lengths[0]).hypot(target.z - pf.base_z);
             prop_assert!((sol.joints.abd - abd).abs() * h < 1e-9, "abd {} vs {abd} at h = {h:e} mm", sol.joints.abd);
         }
+    }
+
+    #[test]
+    fn finger_ik_at_any_dij_ratio_inverts_fk(pu in unit_vec(69), abd in -0.5..0.5f64, mpj in -0.6..1.6f64,
+                                            pij in 0.0..1.6f64, k in 0.5..0.9f64) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let mut d = HandData::new();
+        for f in Finger::PARALLEL {
+            let i = f.parallel_index().unwrap();
+            let mut j = HandJoints::default();
+            j.fingers[i] = FingerJoints { abd, mpj, pij, dij: k * pij };
+            forward_kinematics(&m, &mut d, &j);
+            let target = d.tip(f);
+            let sol = finger_ik_ratio(&m, f, &target, 0.0, k).unwrap();
+            let mut back = HandJoints::default();
+            back.fingers[i] = sol.joints;
+            forward_kinematics(&m, &mut d, &back);
+            let err = (d.tip(f) - target).norm();
+            prop_assert!(err < 1e-9, "{f} at k = {k}: |FK(IK(x)) − x| = {err:e} mm");
+            prop_assert!((sol.joints.dij - k * sol.joints.pij).abs() < 1e-12);
+            prop_assert!((sol.joints.pij - pij).abs() < 1e-6, "pij {} vs {pij}", sol.joints.pij);
+            prop_assert!((sol.joints.mpj - mpj).abs() < 1e-6);
+            // At the model's ratio it is the model's IK.
+            let a = finger_ik(&m, f, &target, 0.0).unwrap().joints;
+            let b = finger_ik_ratio(&m, f, &target, 0.0, 2.0 / 3.0).unwrap().joints;
+            prop_assert!((a.pij - b.pij).abs() < 1e-9 && (a.mpj - b.mpj).abs() < 1e-9 && (a.abd - b.abd).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn thumb_ik_with_a_bent_twist_reaches_its_target(pu in unit_vec(69), ju in unit_vec(5), c in -0.15..0.15f64) {
+        let profile = perturbed_profile(&pu);
+        let m = HandModel::new(profile);
+        let mut d = HandData::new();
+        // A twist that departs from the sensor model's quadratically in TR.
+        let twist = |tr: f64, abd: f64| {
+            let (tw, dtr, dabd) = thumb_mctwist_of(&profile, tr, abd)?;
+            Some((tw + c * (tr - 0.8).powi(2), dtr + 2.0 * c * (tr - 0.8), dabd))
+        };
+        let (tr, abd, mpj, ij) = (0.8 * ju[0], -0.4 + 0.6 * ju[1], 0.5 + 0.3 * ju[2], 0.45 + 0.3 * ju[3]);
+        let truth = ThumbJoints { tr, abd, mctwist: twist(tr, abd).unwrap().0, mpj, ij };
+        let mut j = HandJoints { thumb: truth, ..Default::default() };
+        forward_kinematics(&m, &mut d, &j);
+        let target = d.tip(Finger::Thumb);
+        let reference = ThumbJoints { tr: tr + 0.03, abd: abd - 0.03, mctwist: 0.0, mpj: mpj + 0.03, ij };
+        let sol = thumb_ik_with(&m, &twist, &target, &reference, &ThumbIkOptions::default(), &mut d).unwrap();
+        j.thumb = sol.joints;
+        forward_kinematics(&m, &mut d, &j);
+        prop_assert!((d.tip(Finger::Thumb) - target).norm() < 1e-9);
+        prop_assert!((twist(sol.joints.tr, sol.joints.abd).unwrap().0 - sol.joints.mctwist).abs() < 1e-12);
     }
 
     #[test]
