@@ -2,17 +2,16 @@
 //! scripts move. The tip's Jacobians in q are the hand's, by the chain rule
 //! (`rolling::tip_motion`).
 //!
-//! - A parallel finger has q = (ABD, MPJ, PIJ) with DIJ = 2/3 PIJ (Eq. 4-24), the
-//!   manifold that the finger IK of Sec. 4.3 solves on; so every true finger posture of
-//!   a demonstration is one the tracker's virtual hand can take.
+//! - A parallel finger has q = (ABD, MPJ, PIJ) with DIJ = k PIJ, k the finger's own
+//!   ratio (the model's 2/3 of Eq. 4-24 unless the wearer's hand departs from it,
+//!   [`crate::true_hand`]).
 //! - The thumb has q = (TR, ABD, MPJ, IJ); MCtwist follows TR and ABD through the sensor
-//!   model of the profile (`waldo_hand::thumb_mctwist_of`).
+//!   model of the profile (`waldo_hand::thumb_mctwist_of`) and the hand's own bend.
+//!
+//! The joints of q are [`crate::true_hand::TrueHand`]'s.
 
 use nalgebra::{Matrix3x4, Vector3, Vector4};
-use waldo_hand::{thumb_mctwist_of, Finger, FingerJoints, HandModel, ThumbJoints};
-
-/// DIJ = 2/3 PIJ (Eq. 4-24).
-pub(crate) const DIJ_PER_PIJ: f64 = 2.0 / 3.0;
+use waldo_hand::{Finger, FingerJoints, ThumbJoints};
 
 /// Number of free coordinates of a digit.
 #[cfg(test)]
@@ -24,24 +23,12 @@ pub(crate) fn q_len(f: Finger) -> usize {
     }
 }
 
-/// The thumb joints of q (MCtwist from the sensor model), with ∂MCtwist/∂TR, ∂/∂ABD.
-pub(crate) fn thumb_joints(model: &HandModel, q: &Vector4<f64>) -> (ThumbJoints, f64, f64) {
-    let (tw, dtr, dabd) =
-        thumb_mctwist_of(model.profile(), q[0], q[1]).expect("validated profiles have a regular thumb gain matrix");
-    (ThumbJoints { tr: q[0], abd: q[1], mctwist: tw, mpj: q[2], ij: q[3] }, dtr, dabd)
-}
-
-/// The joints of a parallel finger at q.
-pub(crate) fn finger_joints(q: &Vector4<f64>) -> FingerJoints {
-    FingerJoints { abd: q[0], mpj: q[1], pij: q[2], dij: DIJ_PER_PIJ * q[2] }
-}
-
 /// q of a thumb posture.
 pub(crate) fn thumb_q(j: &ThumbJoints) -> Vector4<f64> {
     Vector4::new(j.tr, j.abd, j.mpj, j.ij)
 }
 
-/// q of a parallel finger posture (its DIJ is taken to be 2/3 PIJ).
+/// q of a parallel finger posture (its DIJ follows from PIJ by the finger's ratio).
 pub(crate) fn finger_q(j: &FingerJoints) -> Vector4<f64> {
     Vector4::new(j.abd, j.mpj, j.pij, 0.0)
 }

@@ -14,7 +14,7 @@
 //! the first that plays through.
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3, Vector4};
-use waldo_hand::{finger_ik, thumb_ik, Finger, FingerLimits, HandData, HandModel, ThumbIkOptions, ThumbJoints};
+use waldo_hand::{Finger, FingerLimits, HandData, ThumbIkOptions, ThumbJoints};
 use waldo_scene::Shape;
 
 use crate::digit::{finger_q, thumb_q};
@@ -22,6 +22,7 @@ use crate::grip::{squeeze, tan_psi, Chord};
 use crate::hand::{hand_scale, THUMB_RANGES};
 use crate::rolling::tip_motion;
 use crate::script::{contact_normal, offset_point, scriptable, ContactScript, Script};
+use crate::true_hand::TrueHand;
 
 /// One way of holding the object at the start of a demonstration.
 #[derive(Debug, Clone)]
@@ -68,15 +69,15 @@ fn margin(v: f64, (lo, hi): (f64, f64)) -> f64 {
 
 /// How close the contact is to the wanted site on the fingertip: the cosine between the
 /// contact direction (tip frame) and the site direction.
-fn site_alignment(model: &HandModel, f: Finger, q: &Vector4<f64>, normal: &Vector3<f64>, site: &Vector3<f64>) -> f64 {
-    let k = tip_motion(model, f, q);
+fn site_alignment(hand: &TrueHand, f: Finger, q: &Vector4<f64>, normal: &Vector3<f64>, site: &Vector3<f64>) -> f64 {
+    let k = tip_motion(hand, f, q);
     -(k.rot.transpose() * normal).dot(&site.normalize())
 }
 
 /// The search for one script's grasp on one hand.
 struct Placer<'a> {
     script: &'a Script,
-    model: &'a HandModel,
+    hand: TrueHand<'a>,
     r: f64,
     limits: FingerLimits,
     opts: ThumbIkOptions,
@@ -102,7 +103,7 @@ impl Placer<'_> {
 
     /// The thumb: the best of its redundant postures at this contact.
     fn place_thumb(&mut self, c: &ContactScript, tip: &Point3<f64>, n: &Vector3<f64>) -> Option<Placement> {
-        let (model, opts, script) = (self.model, self.opts, self.script);
+        let (hand, opts, script) = (self.hand, self.opts, self.script);
         let r0 = script.thumb_reference;
         let mut best: Option<Placement> = None;
         for (dtr, dabd) in [
@@ -117,7 +118,7 @@ impl Placer<'_> {
             (-0.3, 0.3),
         ] {
             let reference = ThumbJoints { tr: r0.tr + dtr, abd: r0.abd + dabd, ..r0 };
-            let Ok(ik) = thumb_ik(model, tip, &reference, &opts, &mut self.data) else { continue };
+            let Ok(ik) = hand.thumb_ik(tip, &reference, &opts, &mut self.data) else { continue };
             let j = ik.joints;
             let m = [j.tr, j.abd, j.mpj, j.ij]
                 .iter()
@@ -131,14 +132,15 @@ impl Placer<'_> {
             // Reach to spare: into the object (the squeeze, the object moving away) and
             // along +x (the object's translations).
             let res = script.reserve_mm;
-            if thumb_ik(model, &(tip - n * res), &j, &opts, &mut self.data).is_err()
-                || thumb_ik(model, &(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data)
+            if hand.thumb_ik(&(tip - n * res), &j, &opts, &mut self.data).is_err()
+                || hand
+                    .thumb_ik(&(tip + Vector3::x() * (0.8 * res) - n * (0.4 * res)), &j, &opts, &mut self.data)
                     .is_err()
             {
                 continue;
             }
             let q = thumb_q(&j);
-            let site = site_alignment(model, Finger::Thumb, &q, n, &c.site);
+            let site = site_alignment(&hand, Finger::Thumb, &q, n, &c.site);
             if site < 0.3 {
                 continue;
             }
@@ -152,8 +154,8 @@ impl Placer<'_> {
 
     /// A parallel finger: its IK (the finger has no redundancy).
     fn place_finger(&mut self, c: &ContactScript, tip: &Point3<f64>, n: &Vector3<f64>) -> Option<Placement> {
-        let (model, limits, res) = (self.model, self.limits, self.script.reserve_mm);
-        let j = finger_ik(model, c.finger, tip, 0.0).ok()?.joints;
+        let (hand, limits, res) = (self.hand, self.limits, self.script.reserve_mm);
+        let j = hand.finger_ik(c.finger, tip, 0.0).ok()?.joints;
         if !limits.violations(&j).is_empty() {
             return None;
         }
@@ -161,17 +163,17 @@ impl Placer<'_> {
         if m < 0.15 || j.abd.abs() > 0.3 {
             return None;
         }
-        if finger_ik(model, c.finger, &(tip - n * (0.8 * res)), j.abd).is_err()
-            || finger_ik(model, c.finger, &(tip + n * (0.5 * res)), j.abd).is_err()
+        if hand.finger_ik(c.finger, &(tip - n * (0.8 * res)), j.abd).is_err()
+            || hand.finger_ik(c.finger, &(tip + n * (0.5 * res)), j.abd).is_err()
         {
             return None;
         }
         // The lever of the abduction: how far the tip is from the knuckle's y line; a
         // short lever turns small sideways motions into large abductions.
-        let fp = model.profile().finger(c.finger);
+        let fp = hand.model.profile().finger(c.finger);
         let lever = (tip.x - fp.lengths[0]).hypot(tip.z - fp.base_z);
         let q = finger_q(&j);
-        let site = site_alignment(model, c.finger, &q, n, &c.site);
+        let site = site_alignment(&hand, c.finger, &q, n, &c.site);
         if site < 0.4 || lever < 24.0 {
             return None;
         }
@@ -197,19 +199,19 @@ impl Placer<'_> {
 }
 
 /// Grasp candidates for a script on a hand, best first.
-pub(crate) fn candidates(script: &Script, model: &HandModel, r: f64) -> Vec<Grasp> {
+pub(crate) fn candidates(script: &Script, hand: TrueHand, r: f64) -> Vec<Grasp> {
     if !scriptable(&script.shape) {
         return Vec::new();
     }
     let mut placer = Placer {
         script,
-        model,
+        hand,
         r,
         limits: FingerLimits::default(),
         opts: ThumbIkOptions::default(),
         data: HandData::new(),
     };
-    let base = script.initial.translation.vector * hand_scale(model.profile());
+    let base = script.initial.translation.vector * hand_scale(hand.model.profile());
     let offsets = [
         Vector3::zeros(),
         Vector3::new(-5.0, 0.0, 0.0),

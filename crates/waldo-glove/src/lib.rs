@@ -63,6 +63,7 @@ pub mod pinch;
 pub mod set;
 pub mod simulated;
 pub mod source;
+pub mod true_hand;
 pub mod wearer;
 
 pub(crate) mod digit;
@@ -79,5 +80,6 @@ pub use error::GloveError;
 pub use glove::GloveSession;
 pub use simulated::{Motion, Posture, SimulatedSource};
 pub use source::{record, record_to_csv, GloveSource, Pacing, RecordSummary, ReplaySource, SourceError, TimedRecord};
+pub use true_hand::{HandDraw, HandQuirks, TrueHand};
 pub use waldo_scene::{Scene, SceneError, Shape, Trajectory, TrajectoryRow};
 pub use wearer::{draw_true_profile, GloveDraw, Imperfections, ProfileDraw, SensorModel, Wearer};

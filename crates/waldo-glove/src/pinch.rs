@@ -22,13 +22,14 @@ use nalgebra::{Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use waldo_hand::{
-    forward_kinematics, thumb_ik, Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, HandProfile,
+    forward_kinematics, Finger, FingerJoints, FingerLimits, HandData, HandJoints, HandModel, HandProfile,
     ThumbIkOptions, ThumbJoints,
 };
 
 use crate::error::GloveError;
-use crate::hand::{canonical, THUMB_RANGES};
+use crate::hand::THUMB_RANGES;
 use crate::simulated::{Motion, Posture};
+use crate::true_hand::{pinky_now, TrueHand};
 use crate::wearer::Wearer;
 
 /// The rods of the separation test (mm, Sec. 4.2.1.4).
@@ -120,6 +121,8 @@ fn draw_candidates(
     // Reachable targets converge in a few tens of iterations; give up early on the rest.
     let opts = ThumbIkOptions { max_iterations: 60, ..ThumbIkOptions::default() };
     let k = pair.parallel_index().expect("a finger pairs with the thumb");
+    let quirks = wearer.quirks();
+    let hand = TrueHand::new(model, quirks);
     let thumb_reach: f64 = 0.97 * model.profile().thumb.lengths.iter().sum::<f64>();
     let mut out: Vec<Candidate> = Vec::new();
     let max_attempts = want * 100;
@@ -202,13 +205,14 @@ fn draw_candidates(
         if target.coords.norm() > thumb_reach {
             continue;
         }
-        let Ok(ik) = thumb_ik(model, &target, &reference, &opts, &mut data) else { continue };
+        let Ok(ik) = hand.thumb_ik(&target, &reference, &opts, &mut data) else { continue };
         let th = ik.joints;
         if ![th.tr, th.abd, th.mpj, th.ij].iter().zip(THUMB_DRAW.iter()).all(|(v, (lo, hi))| v >= lo && v <= hi) {
             continue;
         }
         joints.thumb = th;
-        let Ok(joints) = canonical(model, &joints) else { continue };
+        let pinky = pinky_now(quirks.pinky_abd, rng);
+        let Ok(joints) = hand.posture(&joints, pinky) else { continue };
         forward_kinematics(model, &mut data, &joints);
         let thumb_tip = data.tip(Finger::Thumb);
         let thumb_pad = data.tip_frame(Finger::Thumb).rotation.matrix().column(1).into_owned();

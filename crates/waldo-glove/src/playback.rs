@@ -42,19 +42,20 @@
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{
-    finger_ik, forward_kinematics, thumb_ik, thumb_mctwist_of, Finger, FingerLimits, HandData, HandJoints, HandModel,
-    IkError, ThumbIkOptions,
+    forward_kinematics, thumb_mctwist_of, Finger, FingerLimits, HandData, HandJoints, HandModel, IkError,
+    ThumbIkOptions,
 };
 
-use crate::digit::{finger_joints, finger_q, thumb_joints, thumb_q};
+use crate::digit::{finger_q, thumb_q};
 use crate::error::GloveError;
 use crate::grasp::Grasp;
 use crate::grip::{squeeze, tan_psi, Chord};
-use crate::hand::{canonical, thumb_in_range};
+use crate::hand::thumb_in_range;
 use crate::rolling::{tip_motion, Rolling};
 use crate::script::{drag, in_contact_band, offset_point, radial, ramp, scriptable, wave_pose, PhaseKind, Script};
 use crate::simulated::{Motion, Posture};
 use crate::spin::{unit_rotation, SpinFree};
+use crate::true_hand::{HandQuirks, PinkyWander, TrueHand};
 use waldo_scene::{Scene, Surface, Trajectory, TrajectoryRow};
 
 /// Options of a demonstration run.
@@ -68,11 +69,23 @@ pub struct DemoOptions {
     pub fingertip_radius: f64,
     /// How the person's squeeze varies over the grasp (none: the script's own).
     pub squeeze: Option<SqueezeVariation>,
+    /// Where the person's hand departs from the model's kinematics in this grasp (the
+    /// model's own hand by default).
+    pub hand: HandQuirks,
+    /// The little finger's own abduction over the grasp (none: it moves with the ring's).
+    pub pinky: Option<PinkyWander>,
 }
 
 impl Default for DemoOptions {
     fn default() -> Self {
-        DemoOptions { rate_hz: 100.0, substeps: 10, fingertip_radius: 8.0, squeeze: None }
+        DemoOptions {
+            rate_hz: 100.0,
+            substeps: 10,
+            fingertip_radius: 8.0,
+            squeeze: None,
+            hand: HandQuirks::model(),
+            pinky: None,
+        }
     }
 }
 
@@ -184,7 +197,8 @@ impl Demo {
 /// order, the first that plays through (every pose reachable, joints in range).
 pub(crate) fn play(script: &Script, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
     check_inputs(model, opts)?;
-    let grasps = crate::grasp::candidates(script, model, opts.fingertip_radius);
+    let hand = TrueHand::new(model, opts.hand);
+    let grasps = crate::grasp::candidates(script, hand, opts.fingertip_radius);
     let mut last = GloveError::Simulation(format!("{}: no grasp of the object suits this hand", script.name));
     for g in grasps.iter().take(MAX_GRASP_TRIES) {
         match run(script, g, model, opts) {
@@ -217,7 +231,7 @@ const MAX_GRASP_TRIES: usize = 16;
 
 /// Run a script from a grasp on a wearer's true hand: the stages of the table above.
 pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
-    let (p, mut s) = start(script, grasp, model, opts)?;
+    let (p, mut s) = start(script, grasp, TrueHand::new(model, opts.hand), opts)?;
     for k in 0..p.records {
         // The substeps from the last record to this one.
         if k > 0 {
@@ -248,7 +262,8 @@ pub(crate) fn run(script: &Script, grasp: &Grasp, model: &HandModel, opts: &Demo
 /// What stays fixed while a script plays.
 struct Player<'a> {
     script: &'a Script,
-    model: &'a HandModel,
+    /// The wearer's true hand: the model's kinematics with the hand's departures.
+    hand: TrueHand<'a>,
     /// Fingertip radius r.
     r: f64,
     /// The object's pose at the start (the grasp's).
@@ -263,6 +278,8 @@ struct Player<'a> {
     h: f64,
     /// The person's squeeze variation.
     squeeze: Option<SqueezeVariation>,
+    /// The little finger's own abduction.
+    pinky: Option<PinkyWander>,
 }
 
 impl Player<'_> {
@@ -272,6 +289,11 @@ impl Player<'_> {
 
     fn ik(&self, what: String) -> impl FnOnce(IkError) -> GloveError + '_ {
         move |source| GloveError::Ik { what: format!("{}: {what}", self.script.name), source }
+    }
+
+    /// The little finger's own abduction at t (rad).
+    fn pinky_at(&self, t: f64) -> f64 {
+        self.pinky.map_or(0.0, |w| w.at(t))
     }
 
     fn time_of(&self, step: usize) -> f64 {
@@ -337,7 +359,7 @@ struct PlayState {
 fn start<'a>(
     script: &'a Script,
     grasp: &Grasp,
-    model: &'a HandModel,
+    hand: TrueHand<'a>,
     opts: &DemoOptions,
 ) -> Result<(Player<'a>, PlayState), GloveError> {
     let r = opts.fingertip_radius;
@@ -359,12 +381,12 @@ fn start<'a>(
             path: RollingPath { finger: c.finger, on_object_mm: 0.0, on_tip_mm: 0.0 },
         });
     }
-    let roll = Rolling { model, shape: script.shape, r, thumb_ref, thumb_pull: 0.5, stab: 20.0 };
+    let roll = Rolling { hand, shape: script.shape, r, thumb_ref, thumb_pull: 0.5, stab: 20.0 };
     let records = (script.duration * opts.rate_hz).round() as usize + 1;
     let steps_per_s = opts.rate_hz * opts.substeps as f64;
     let player = Player {
         script,
-        model,
+        hand,
         r,
         initial: grasp.initial,
         roll,
@@ -374,6 +396,7 @@ fn start<'a>(
         steps_per_s,
         h: 1.0 / steps_per_s,
         squeeze: opts.squeeze,
+        pinky: opts.pinky,
     };
     let mut contact_flag = [false; 5];
     for d in &digits {
@@ -448,7 +471,7 @@ fn spin_free(p: &Player, s: &PlayState, t: f64, p0: &Isometry3<f64>) -> Option<S
         .digits
         .iter()
         .filter(|d| !matches!(d.mode, Mode::Air { .. }))
-        .map(|d| tip_motion(p.model, d.finger, &d.q).tip)
+        .map(|d| tip_motion(&p.hand, d.finger, &d.q).tip)
         .collect();
     match held[..] {
         [a, b] => SpinFree::new(&|t| p.scripted(t), t, p.h, p0, &a, &b),
@@ -491,7 +514,7 @@ fn roll_tips(
 /// (Sec. 6.3.3); an airborne one lifted above it (a regrasp, Sec. 6.3.2); by IK, the
 /// thumb nearest its current posture.
 fn follow_paths(p: &Player, s: &mut PlayState, step: usize, p1: &Isometry3<f64>) -> Result<(), GloveError> {
-    let (model, r) = (p.model, p.r);
+    let (hand, r) = (p.hand, p.r);
     let t1 = p.time_of(step + 1);
     for d in s.digits.iter_mut() {
         let target = match d.mode {
@@ -510,17 +533,16 @@ fn follow_paths(p: &Player, s: &mut PlayState, step: usize, p1: &Isometry3<f64>)
         if let Some(tip) = target {
             d.q = match d.finger.parallel_index() {
                 None => {
-                    let (reference, _, _) = thumb_joints(model, &d.q);
+                    let (reference, _, _) = hand.thumb_joints(&d.q);
                     thumb_q(
-                        &thumb_ik(model, &tip, &reference, &p.thumb_opts, &mut s.data)
+                        &hand
+                            .thumb_ik(&tip, &reference, &p.thumb_opts, &mut s.data)
                             .map_err(p.ik("the scripted thumb".into()))?
                             .joints,
                     )
                 }
                 Some(_) => finger_q(
-                    &finger_ik(model, d.finger, &tip, d.q[0])
-                        .map_err(p.ik(format!("the scripted {}", d.finger)))?
-                        .joints,
+                    &hand.finger_ik(d.finger, &tip, d.q[0]).map_err(p.ik(format!("the scripted {}", d.finger)))?.joints,
                 ),
             };
         }
@@ -550,12 +572,16 @@ fn measure_rolling(p: &Player, s: &mut PlayState, p1: &Isometry3<f64>) -> Result
 /// pinky's abduction, the thumb's MCtwist) as the sensor model of the true profile makes
 /// them, so noise-free records decode to this hand; every joint checked in its range.
 fn true_hand(p: &Player, s: &mut PlayState, t: f64) -> Result<(HandJoints, [Point3<f64>; 5]), GloveError> {
-    let model = p.model;
+    let hand = p.hand;
     let mut joints = p.script.rest;
+    // The fingers at rest curl at the hand's own ratios too.
+    for (k, f) in joints.fingers.iter_mut().enumerate() {
+        f.dij = hand.ratio(k) * f.pij;
+    }
     for d in &s.digits {
         match d.finger.parallel_index() {
-            None => joints.thumb = thumb_joints(model, &d.q).0,
-            Some(i) => joints.fingers[i] = finger_joints(&d.q),
+            None => joints.thumb = hand.thumb_joints(&d.q).0,
+            Some(i) => joints.fingers[i] = hand.finger_joints(i, &d.q),
         }
         let ok = match d.finger.parallel_index() {
             None => thumb_in_range(&joints.thumb),
@@ -569,8 +595,8 @@ fn true_hand(p: &Player, s: &mut PlayState, t: f64) -> Result<(HandJoints, [Poin
             )));
         }
     }
-    let joints = canonical(model, &joints).map_err(|m| p.sim(m))?;
-    forward_kinematics(model, &mut s.data, &joints);
+    let joints = hand.posture(&joints, p.pinky_at(t)).map_err(|m| p.sim(m))?;
+    forward_kinematics(hand.model, &mut s.data, &joints);
     Ok((joints, s.data.tips()))
 }
 
@@ -673,7 +699,7 @@ fn commanded_hand(
     tips: &[Point3<f64>; 5],
     w: &[Vector3<f64>; 5],
 ) -> Result<(HandJoints, [Point3<f64>; 5]), GloveError> {
-    let model = p.model;
+    let hand = p.hand;
     let mut commanded = *joints;
     for d in &s.digits {
         let f = d.finger;
@@ -684,19 +710,21 @@ fn commanded_hand(
         let tip = tips[f.index()] + wi;
         match f.parallel_index() {
             None => {
-                let ik = thumb_ik(model, &tip, &joints.thumb, &p.thumb_opts, &mut s.data)
+                let ik = hand
+                    .thumb_ik(&tip, &joints.thumb, &p.thumb_opts, &mut s.data)
                     .map_err(p.ik(format!("commanded hand at t = {t:.2} s")))?;
                 commanded.thumb = ik.joints;
             }
             Some(i) => {
-                commanded.fingers[i] = finger_ik(model, f, &tip, joints.fingers[i].abd)
+                commanded.fingers[i] = hand
+                    .finger_ik(f, &tip, joints.fingers[i].abd)
                     .map_err(p.ik(format!("commanded hand at t = {t:.2} s")))?
                     .joints;
             }
         }
     }
-    let commanded = canonical(model, &commanded).map_err(|m| p.sim(m))?;
-    forward_kinematics(model, &mut s.data, &commanded);
+    let commanded = hand.posture(&commanded, p.pinky_at(t)).map_err(|m| p.sim(m))?;
+    forward_kinematics(hand.model, &mut s.data, &commanded);
     let cmd_tips = s.data.tips();
     for f in Finger::ALL {
         let want = tips[f.index()] + w[f.index()];

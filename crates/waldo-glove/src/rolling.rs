@@ -21,11 +21,12 @@
 use nalgebra::{Isometry3, Matrix3, Matrix3x4, Point3, UnitQuaternion, Vector3, Vector4};
 use waldo_hand::{
     finger_angular_jacobian, finger_forward_kinematics, finger_joint_jacobian, thumb_angular_jacobian,
-    thumb_forward_kinematics, thumb_joint_jacobian, thumb_sensed_jacobian, Finger, HandData, HandModel,
+    thumb_forward_kinematics, thumb_joint_jacobian, thumb_sensed_jacobian, Finger, HandData,
 };
 use waldo_scene::{Shape, Surface};
 
-use crate::digit::{finger_joints, solve_rates, thumb_joints, DIJ_PER_PIJ};
+use crate::digit::solve_rates;
+use crate::true_hand::TrueHand;
 
 /// An object motion: pose (base frame) as a smooth function of time.
 pub(crate) type PoseFn<'a> = dyn Fn(f64) -> Isometry3<f64> + 'a;
@@ -59,31 +60,35 @@ pub(crate) struct TipMotion {
 }
 
 /// The tip of digit f at q and its Jacobians in q.
-pub(crate) fn tip_motion(model: &HandModel, f: Finger, q: &Vector4<f64>) -> TipMotion {
+pub(crate) fn tip_motion(hand: &TrueHand, f: Finger, q: &Vector4<f64>) -> TipMotion {
+    let model = hand.model;
     let mut data = HandData::new();
     let (jp, jw) = match f.parallel_index() {
         None => {
-            // MCtwist rides on TR and ABD (A-12..A-16 through the sensor model).
-            let (j, dtr, dabd) = thumb_joints(model, q);
+            // MCtwist rides on TR and ABD (A-12..A-16 through the sensor model, and the
+            // hand's own bend).
+            let (j, dtr, dabd) = hand.thumb_joints(q);
             thumb_forward_kinematics(model, &mut data, &j);
             let jp = thumb_sensed_jacobian(&thumb_joint_jacobian(model, &data), dtr, dabd);
             (jp, thumb_sensed_jacobian(&thumb_angular_jacobian(model, &data), dtr, dabd))
         }
-        Some(_) => {
-            // DIJ = 2/3 PIJ (A-31..A-34). The flexion axes are one direction, so the
-            // angular column of PIJ and DIJ together is (1 + 2/3) times the PIJ axis.
-            finger_forward_kinematics(model, &mut data, f, &finger_joints(q));
+        Some(k) => {
+            // DIJ = k PIJ, the finger's own ratio (2/3 in the model, A-31..A-34). The
+            // flexion axes are one direction, so the angular column of PIJ and DIJ
+            // together is (1 + k) times the PIJ axis.
+            let ratio = hand.ratio(k);
+            finger_forward_kinematics(model, &mut data, f, &hand.finger_joints(k, q));
             let (j, w) = (finger_joint_jacobian(model, &data, f), finger_angular_jacobian(model, &data, f));
             let jp = Matrix3x4::from_columns(&[
                 j.column(0).into_owned(),
                 j.column(1).into_owned(),
-                j.column(2) + j.column(3) * DIJ_PER_PIJ,
+                j.column(2) + j.column(3) * ratio,
                 Vector3::zeros(),
             ]);
             let jw = Matrix3x4::from_columns(&[
                 w.column(0).into_owned(),
                 w.column(1).into_owned(),
-                w.column(2) * (1.0 + DIJ_PER_PIJ),
+                w.column(2) * (1.0 + ratio),
                 Vector3::zeros(),
             ]);
             (jp, jw)
@@ -95,7 +100,7 @@ pub(crate) fn tip_motion(model: &HandModel, f: Finger, q: &Vector4<f64>) -> TipM
 /// Settings of the rolling integrator.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Rolling<'a> {
-    pub model: &'a HandModel,
+    pub hand: TrueHand<'a>,
     /// The object (a scripted shape).
     pub shape: Shape,
     /// Fingertip radius r.
@@ -120,7 +125,7 @@ pub(crate) struct ContactPoint {
 impl Rolling<'_> {
     /// The contact of digit f at q against the object at `pose`.
     pub(crate) fn contact(&self, f: Finger, q: &Vector4<f64>, pose: &Isometry3<f64>) -> ContactPoint {
-        let k = tip_motion(self.model, f, q);
+        let k = tip_motion(&self.hand, f, q);
         let at = self.shape.closest_posed(pose, &k.tip);
         let c = k.tip - at.normal * self.r;
         ContactPoint {
@@ -138,7 +143,7 @@ impl Rolling<'_> {
         pose: &Isometry3<f64>,
         tw: &(Vector3<f64>, Vector3<f64>),
     ) -> Result<Vector4<f64>, String> {
-        let k = tip_motion(self.model, f, q);
+        let k = tip_motion(&self.hand, f, q);
         let at = self.shape.closest_posed(pose, &k.tip);
         let (n, d) = (at.normal, at.distance);
         let lever = -n * self.r; // c − p
@@ -188,7 +193,7 @@ mod tests {
     use super::*;
     use crate::digit::{finger_q, q_len};
     use nalgebra::Translation3;
-    use waldo_hand::{finger_ik, HandProfile};
+    use waldo_hand::{finger_ik, HandModel, HandProfile};
     use waldo_scene::Sphere;
 
     /// A single index fingertip rolling on a sphere that turns about an axis through
@@ -197,9 +202,10 @@ mod tests {
     #[test]
     fn a_rolling_fingertip_stays_on_and_does_not_slip() {
         let model = HandModel::new(HandProfile::default());
+        let hand = TrueHand::new(&model, crate::true_hand::HandQuirks::model());
         let f = Finger::Index;
         let q0 = finger_q(&finger_ik(&model, f, &Point3::new(120.0, 45.0, -5.0), 0.0).unwrap().joints);
-        let k0 = tip_motion(&model, f, &q0);
+        let k0 = tip_motion(&hand, f, &q0);
         // Put a sphere of radius 25 touching the tip's pad side.
         let pad = k0.rot.column(1).into_owned();
         let centre = k0.tip - pad * 33.0;
@@ -210,7 +216,7 @@ mod tests {
         };
         let run = |n: usize| -> (Vector4<f64>, f64, f64, f64) {
             let roll = Rolling {
-                model: &model,
+                hand,
                 shape: Shape::Sphere(Sphere { radius: 25.0 }),
                 r: 8.0,
                 thumb_ref: Vector4::zeros(),
@@ -233,7 +239,7 @@ mod tests {
         };
         let (qa, so, st, gap) = run(1000);
         let (qb, _, _, _) = run(2000);
-        let (tip_a, tip_b) = (tip_motion(&model, f, &qa).tip, tip_motion(&model, f, &qb).tip);
+        let (tip_a, tip_b) = (tip_motion(&hand, f, &qa).tip, tip_motion(&hand, f, &qb).tip);
         assert!(gap < 1e-6, "gap {gap}");
         assert!(so > 2.0, "the contact should travel: {so}");
         assert!((so - st).abs() / so < 1e-3, "object {so} vs tip {st}");
@@ -241,15 +247,15 @@ mod tests {
         assert_eq!(q_len(f), 3);
     }
 
-    fn fd_check(model: &HandModel, f: Finger, q: Vector4<f64>) {
-        let k = tip_motion(model, f, &q);
+    fn fd_check(hand: &TrueHand, f: Finger, q: Vector4<f64>) {
+        let k = tip_motion(hand, f, &q);
         let h = 1e-6;
         for i in 0..q_len(f) {
             let mut qp = q;
             qp[i] += h;
             let mut qm = q;
             qm[i] -= h;
-            let (kp, km) = (tip_motion(model, f, &qp), tip_motion(model, f, &qm));
+            let (kp, km) = (tip_motion(hand, f, &qp), tip_motion(hand, f, &qm));
             let dp = (kp.tip - km.tip) / (2.0 * h);
             assert!((dp - k.jp.column(i)).norm() < 1e-6, "{f} jp col {i}: {dp} vs {}", k.jp.column(i));
             // Angular velocity from dR Rᵀ (skew part).
@@ -267,9 +273,20 @@ mod tests {
         p.thumb.cross.mctwist_abd = -0.2;
         p.thumb.cross.abd_tr = 0.1;
         let model = HandModel::new(p);
-        fd_check(&model, Finger::Thumb, Vector4::new(0.7, 0.5, 0.3, 0.4));
-        for f in Finger::PARALLEL {
-            fd_check(&model, f, Vector4::new(0.1, 0.8, 0.9, 0.0));
+        // The model's hand, and one that departs from it (its own DIJ/PIJ ratios, a bent
+        // thumb twist): the chain rule through either.
+        let bent = crate::true_hand::HandQuirks {
+            dij_per_pij: [0.55, 0.62, 0.7, 0.8],
+            twist_tr2: 0.1,
+            twist_tr_abd: -0.08,
+            pinky_abd: 0.0,
+        };
+        for quirks in [crate::true_hand::HandQuirks::model(), bent] {
+            let hand = TrueHand::new(&model, quirks);
+            fd_check(&hand, Finger::Thumb, Vector4::new(0.7, 0.5, 0.3, 0.4));
+            for f in Finger::PARALLEL {
+                fd_check(&hand, f, Vector4::new(0.1, 0.8, 0.9, 0.0));
+            }
         }
     }
 }

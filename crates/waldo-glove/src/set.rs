@@ -19,6 +19,7 @@ use crate::glove::GloveSession;
 use crate::pinch::{PinchOptions, PinchSet};
 use crate::simulated::{Motion, SimulatedSource};
 use crate::source::{record, Pacing};
+use crate::true_hand::{draw_quirks, grasp_ratios, HandDraw, HandQuirks, PinkyWander};
 use crate::wearer::{GloveDraw, Imperfections, ProfileDraw, SensorModel, Wearer};
 use rand::Rng;
 
@@ -50,6 +51,9 @@ pub struct SetOptions {
     pub squeeze_wander: f64,
     /// The pause between two recordings of a session (s).
     pub pause_s: f64,
+    /// The person's hand departs from the model's kinematics within these ranges (the
+    /// realistic wearer); `None`: the model's own hand (the ideal wearer's).
+    pub hand: Option<HandDraw>,
 }
 
 impl SetOptions {
@@ -71,6 +75,7 @@ impl SetOptions {
             squeeze_factor: (0.8, 1.2),
             squeeze_wander: 0.15,
             pause_s: 5.0,
+            hand: None,
         }
     }
 
@@ -81,6 +86,7 @@ impl SetOptions {
             imperfections: Imperfections::all(),
             glove: Some(GloveDraw::default()),
             flat: FlatOptions::default(),
+            hand: Some(HandDraw::default()),
             ..Self::new(seed, false)
         }
     }
@@ -212,7 +218,15 @@ pub fn wearer(opts: &SetOptions) -> Wearer {
     }
     w.flat = crate::flat::draw_flat(&opts.flat, &mut stream(opts.seed, 5));
     w.imperfections = opts.imperfections;
+    if let Some(h) = person_hand(opts) {
+        w.hand = h;
+    }
     w
+}
+
+/// The person's departures from the model's kinematics, when the options draw them.
+fn person_hand(opts: &SetOptions) -> Option<HandQuirks> {
+    opts.hand.as_ref().map(|d| draw_quirks(d, &mut stream(opts.seed, 6)))
 }
 
 /// The held-out rod test of a set's wearer (poses of their own, fewer per rod).
@@ -222,9 +236,18 @@ pub fn holdout_set(wearer: &Wearer, opts: &SetOptions) -> Result<PinchSet, Glove
 }
 
 /// The demonstration options of the k-th demonstration: the person's squeeze of that
-/// grasp when it varies.
+/// grasp when it varies, and the person's hand in that grasp (each finger's DIJ/PIJ
+/// ratio of the grasp, the thumb's bend, the little finger's wander) as switched on.
 pub fn demo_options(opts: &SetOptions, k: usize) -> DemoOptions {
     let mut d = opts.demo;
+    if let (Some(draw), Some(person)) = (&opts.hand, person_hand(opts)) {
+        let rng = &mut stream(opts.seed, 40 + k as u64);
+        let grasp = HandQuirks { dij_per_pij: grasp_ratios(&person, draw, rng), ..person };
+        d.hand = grasp.switched(&opts.imperfections);
+        if d.hand.pinky_abd > 0.0 {
+            d.pinky = Some(PinkyWander::draw(d.hand.pinky_abd, rng));
+        }
+    }
     if opts.imperfections.squeeze_variation {
         let rng = &mut stream(opts.seed, 20 + k as u64);
         let (lo, hi) = opts.squeeze_factor;

@@ -30,6 +30,7 @@ use waldo_hand::{
 };
 
 use crate::error::GloveError;
+use crate::true_hand::HandQuirks;
 
 /// How the true hand is drawn around the defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,6 +132,13 @@ pub struct Imperfections {
     pub tremor: bool,
     /// A grip squeeze that varies over a grasp and from one grasp to the next.
     pub squeeze_variation: bool,
+    /// Each finger's own DIJ/PIJ ratio in the demonstrations, not the model's 2/3
+    /// (0.6–0.75 per finger, ±0.05 from one grasp to the next; [`crate::true_hand`]).
+    pub dij_ratio: bool,
+    /// The thumb's unsensed MCtwist bent away from the sensor model's linear law.
+    pub thumb_twist: bool,
+    /// The little finger's abduction moving partly on its own (±3–5°), unseen by the glove.
+    pub pinky_abduction: bool,
 }
 
 impl Imperfections {
@@ -148,6 +156,9 @@ impl Imperfections {
             reseat: true,
             tremor: true,
             squeeze_variation: true,
+            dij_ratio: true,
+            thumb_twist: true,
+            pinky_abduction: true,
         }
     }
     /// The ideal wearer: a glove that the calibration's linear sensor model describes,
@@ -169,10 +180,13 @@ impl Imperfections {
             reseat: false,
             tremor: false,
             squeeze_variation: false,
+            dij_ratio: false,
+            thumb_twist: false,
+            pinky_abduction: false,
         }
     }
     /// The imperfections by name, as `--without` takes them.
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 14] = [
         "noise",
         "quantisation",
         "tr-saturation",
@@ -184,6 +198,9 @@ impl Imperfections {
         "reseat",
         "tremor",
         "squeeze-variation",
+        "dij-ratio",
+        "thumb-twist",
+        "pinky-abduction",
     ];
     /// The switch of the imperfection called `name` (one of [`Self::NAMES`]).
     pub fn switch(&mut self, name: &str) -> Option<&mut bool> {
@@ -199,6 +216,9 @@ impl Imperfections {
             "reseat" => &mut self.reseat,
             "tremor" => &mut self.tremor,
             "squeeze-variation" => &mut self.squeeze_variation,
+            "dij-ratio" => &mut self.dij_ratio,
+            "thumb-twist" => &mut self.thumb_twist,
+            "pinky-abduction" => &mut self.pinky_abduction,
             _ => return None,
         })
     }
@@ -444,6 +464,9 @@ pub struct Wearer {
     pub imperfections: Imperfections,
     /// The person's own flat hand on a table (`crate::flat`): repeatable, not zero.
     pub flat: HandJoints,
+    /// Where the person's hand departs from the model's kinematics (the model's own hand
+    /// unless drawn: [`crate::true_hand::draw_quirks`]); [`Self::quirks`] applies the switches.
+    pub hand: HandQuirks,
 }
 
 impl Wearer {
@@ -455,7 +478,13 @@ impl Wearer {
             deformation: Deformation::default(),
             imperfections: Imperfections::all(),
             flat: crate::flat::FLAT,
+            hand: HandQuirks::model(),
         }
+    }
+
+    /// The hand's departures from the model as switched on in [`Self::imperfections`].
+    pub fn quirks(&self) -> HandQuirks {
+        self.hand.switched(&self.imperfections)
     }
 
     /// A wearer with a profile drawn by [`draw_true_profile`].

@@ -196,3 +196,64 @@ fn a_varying_squeeze_keeps_the_truth_and_stays_balanced() {
         assert!((got - want).abs() < 0.02 * want, "squeeze ratio {got} vs the factor {want}");
     }
 }
+
+/// A hand that departs from the model's kinematics (each finger's own DIJ/PIJ ratio, a
+/// bent thumb twist, the little finger's own abduction): the true fingertips still roll
+/// on the surface without slipping, the true joints carry the departures, and the glove
+/// reads only the sensed joints, so the model decodes the posture without them.
+#[test]
+fn a_hand_unlike_the_model_still_rolls_and_its_departures_are_unsensed() {
+    use waldo_glove::true_hand::{HandQuirks, PinkyWander, TrueHand};
+    let (w, m) = model(2);
+    let quirks =
+        HandQuirks { dij_per_pij: [0.58, 0.74, 0.62, 0.7], twist_tr2: 0.1, twist_tr_abd: -0.09, pinky_abd: 0.07 };
+    let opts = DemoOptions {
+        substeps: 4,
+        hand: quirks,
+        pinky: Some(PinkyWander { amplitude: 0.07, phases: [0.4, 2.0] }),
+        ..DemoOptions::default()
+    };
+    let plain = demo::sphere(&m, &DemoOptions { substeps: 4, ..DemoOptions::default() }).unwrap();
+    let d = demo::sphere(&m, &opts).unwrap();
+    let r = &d.report;
+    assert!(r.max_gap_mm <= 0.01, "gap {}", r.max_gap_mm);
+    for p in &r.rolling {
+        if p.on_object_mm.max(p.on_tip_mm) >= 0.1 {
+            assert!(p.mismatch() <= 0.01, "{}: {p:?}", p.finger);
+        }
+    }
+    assert!(r.max_ik_residual_mm < 1e-6, "commanded IK residual {}", r.max_ik_residual_mm);
+    let hand = TrueHand::new(&m, quirks);
+    let (mut pinky_max, mut bend_max) = (0.0f64, 0.0f64);
+    for (k, j) in d.true_joints.iter().enumerate() {
+        for i in 0..3 {
+            if j.fingers[i].pij > 0.05 {
+                assert!((j.fingers[i].dij / j.fingers[i].pij - quirks.dij_per_pij[i]).abs() < 1e-9);
+            }
+        }
+        // The glove's view of the posture: the model's unsensed joints.
+        let seen = joints_from_sensors(&w.profile, &w.sensed(j).unwrap());
+        let t = d.truth.rows[k].t;
+        assert!((j.fingers[3].abd - seen.fingers[3].abd - opts.pinky.unwrap().at(t)).abs() < 1e-9);
+        let (tw, _, _) = hand.twist(j.thumb.tr, j.thumb.abd).unwrap();
+        assert!((j.thumb.mctwist - tw).abs() < 1e-9);
+        pinky_max = pinky_max.max((j.fingers[3].abd - seen.fingers[3].abd).abs());
+        bend_max = bend_max.max((j.thumb.mctwist - seen.thumb.mctwist).abs());
+    }
+    eprintln!(
+        "pinky's own abduction up to {:.2}°, thumb bend up to {:.2}°",
+        pinky_max.to_degrees(),
+        bend_max.to_degrees()
+    );
+    assert!(pinky_max > 0.02 && bend_max > 0.002);
+    // The same object motion takes other joints than on the model's hand: the
+    // departures are not cosmetic.
+    let moved = plain
+        .true_joints
+        .iter()
+        .zip(&d.true_joints)
+        .map(|(a, b)| (a.fingers[0].pij - b.fingers[0].pij).abs().max((a.thumb.tr - b.thumb.tr).abs()))
+        .fold(0.0, f64::max);
+    eprintln!("joints moved by up to {moved:.3} rad");
+    assert!(moved > 0.01, "the joints moved by at most {moved} rad");
+}

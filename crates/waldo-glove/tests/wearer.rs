@@ -115,8 +115,10 @@ fn every_imperfection_of_the_realistic_wearer_is_wired_and_the_glove_is_not_the_
     };
     let (_, none) = recording(Imperfections::none());
     for name in Imperfections::NAMES {
-        if name == "squeeze-variation" {
-            continue; // the demonstrations' (tests/demos.rs)
+        // The demonstrations' (tests/demos.rs); the little finger's own abduction is unseen
+        // by the glove and the pinches do not use the little finger.
+        if ["squeeze-variation", "dij-ratio", "pinky-abduction"].contains(&name) {
+            continue;
         }
         let mut imp = Imperfections::none();
         *imp.switch(name).unwrap() = true;
