@@ -145,25 +145,7 @@ pub fn calibrate_with_progress(
     well.validate().map_err(|source| CalibError::Profile { what: "well-centre", source })?;
 
     let (pairs, used, skipped) = choose_rows(rows, opts.pairs.as_deref())?;
-    let mut selection = Selection::for_pairs(&pairs, opts.method);
-    // Rods of known length fix the hand's scale, which pinches alone cannot see: the
-    // length and gain held against the trivial solutions are then free.
-    let rods = opts.rods_scale && rods_fix_scale(&used);
-    if rods {
-        let [gain, length] = Selection::default_fixed(&pairs);
-        if opts.method.includes(waldo_hand::ParamKind::Length) {
-            selection.free(length)?;
-        }
-        if opts.method.includes(waldo_hand::ParamKind::Gain) {
-            selection.free(gain)?;
-        }
-    }
-    for id in &opts.fix {
-        selection.fix(*id);
-    }
-    for id in &opts.free {
-        selection.free(*id)?;
-    }
+    let (selection, rods) = selection_for(&pairs, &used, opts)?;
     let ids = selection.free_ids();
     if ids.is_empty() {
         return Err(CalibError::NothingFree);
@@ -224,6 +206,34 @@ pub fn calibrate_with_progress(
         r.fix_scale = rods;
     }
     Ok(Calibration { profile, report })
+}
+
+/// The parameters a calibration of these rows fits, and whether the rods fix the scale.
+pub(crate) fn selection_for(
+    pairs: &[Finger],
+    used: &[Sample],
+    opts: &CalibOptions,
+) -> Result<(Selection, bool), CalibError> {
+    let mut selection = Selection::for_pairs(pairs, opts.method);
+    // Rods of known length fix the hand's scale, which pinches alone cannot see: the
+    // length and gain held against the trivial solutions are then free.
+    let rods = opts.rods_scale && rods_fix_scale(used);
+    if rods {
+        let [gain, length] = Selection::default_fixed(pairs);
+        if opts.method.includes(waldo_hand::ParamKind::Length) {
+            selection.free(length)?;
+        }
+        if opts.method.includes(waldo_hand::ParamKind::Gain) {
+            selection.free(gain)?;
+        }
+    }
+    for id in &opts.fix {
+        selection.fix(*id);
+    }
+    for id in &opts.free {
+        selection.free(*id)?;
+    }
+    Ok((selection, rods))
 }
 
 /// The well centre with its lengths and knuckle offsets scaled by `s`.

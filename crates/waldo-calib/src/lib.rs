@@ -19,6 +19,8 @@
 //!   well; text via `Display`, JSON via serde.
 //! - [`separation`]: the rod test of Figure 4-2 (computed vs known tip separation per
 //!   rod, regression slope through the origin).
+//! - [`calibrate_coupled`]: the same fit with the glove's abduction–flexion coupling
+//!   ([`waldo_hand::GloveCoupling`]) fitted around it.
 //! - [`rezero`]: a calibrated profile brought to a later session of the glove from two
 //!   recordings of the flat hand (the re-seat and drift shift taken up by the offsets).
 //! - `synth` (feature `synth`): simulated calibration recordings from a known hand,
@@ -33,6 +35,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod coupling;
 pub mod error;
 pub mod fit;
 mod iteration;
@@ -45,6 +48,7 @@ pub mod separation;
 #[cfg(feature = "synth")]
 pub mod synth;
 
+pub use coupling::{calibrate_coupled, CouplingOptions, CouplingReport};
 pub use error::CalibError;
 pub use fit::{
     calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress, MIN_SCALE_ROD_LENGTHS, MIN_SCALE_ROD_ROWS,

@@ -85,8 +85,11 @@ pub use kinematics::{
     thumb_forward_kinematics,
 };
 pub use model::HandModel;
-pub use profile::{HandProfile, ParamId, ParamKind, MAX_PROFILE_ANGLE, MAX_PROFILE_LENGTH_MM};
+pub use profile::{
+    GloveCoupling, HandProfile, ParamId, ParamKind, MAX_COUPLING, MAX_PROFILE_ANGLE, MAX_PROFILE_LENGTH_MM,
+};
 pub use sensors::{
-    joints_from_sensors, sensor_gains, sensors_from_joints, thumb_mctwist_of, FingerJoints, GloveRecord, HandJoints,
-    Sensor, ThumbJoints, MAX_RAW_SENSOR, MAX_SEPARATION_MM, SENSOR_COUNT, SENSOR_NAMES,
+    decouple, joints_from_sensors, recouple, sensor_gains, sensors_from_joints, thumb_mctwist_of, FingerJoints,
+    GloveRecord, HandJoints, Sensor, ThumbJoints, COUPLED_SENSORS, MAX_RAW_SENSOR, MAX_SEPARATION_MM, SENSOR_COUNT,
+    SENSOR_NAMES,
 };

@@ -90,6 +90,48 @@ pub struct FingerParams {
     pub gain: FingerGain,
 }
 
+/// How much each abduction sensor of the glove reads of the flexion beside it, beyond the
+/// linear sensor model (docs/hand-model.md, "Glove coupling"): the value the model uses
+/// is the raw one less `c` times the mean raw MPJ value of the knuckles on either side
+/// (the index's alone for the thumb–index sensor). All zero (the default) is the linear
+/// model itself; `waldo calibrate --coupling` fits them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GloveCoupling {
+    /// thumb_index_abduction, of index_mpj.
+    pub thumb_index_abduction: f64,
+    /// middle_index_abduction, of the mean of index_mpj and middle_mpj.
+    pub middle_index_abduction: f64,
+    /// ring_middle_abduction, of the mean of middle_mpj and ring_mpj.
+    pub ring_middle_abduction: f64,
+    /// pinky_ring_abduction, of the mean of ring_mpj and pinky_mpj.
+    pub pinky_ring_abduction: f64,
+}
+
+impl GloveCoupling {
+    /// The field names, in [`Self::as_array`] order.
+    pub const NAMES: [&'static str; 4] =
+        ["thumb_index_abduction", "middle_index_abduction", "ring_middle_abduction", "pinky_ring_abduction"];
+
+    pub fn as_array(&self) -> [f64; 4] {
+        [self.thumb_index_abduction, self.middle_index_abduction, self.ring_middle_abduction, self.pinky_ring_abduction]
+    }
+
+    pub fn from_array(c: [f64; 4]) -> Self {
+        GloveCoupling {
+            thumb_index_abduction: c[0],
+            middle_index_abduction: c[1],
+            ring_middle_abduction: c[2],
+            pinky_ring_abduction: c[3],
+        }
+    }
+
+    /// Whether this is the linear sensor model (no coupling).
+    pub fn is_zero(&self) -> bool {
+        self.as_array().iter().all(|c| *c == 0.0)
+    }
+}
+
 /// The calibrated model of one person's hand.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HandProfile {
@@ -98,6 +140,9 @@ pub struct HandProfile {
     pub middle: FingerParams,
     pub ring: FingerParams,
     pub pinky: FingerParams,
+    /// The glove's abduction–flexion coupling; written only when not zero.
+    #[serde(default, skip_serializing_if = "GloveCoupling::is_zero")]
+    pub coupling: GloveCoupling,
 }
 
 impl Default for HandProfile {
@@ -121,6 +166,7 @@ impl Default for HandProfile {
             middle: parallel([88.0, 45.1, 29.7, 26.4], -20.0),
             ring: parallel([88.0, 43.5, 24.7, 19.7], -38.0),
             pinky: parallel([80.0, 35.0, 20.0, 18.0], -54.0),
+            coupling: GloveCoupling::default(),
         }
     }
 }
@@ -181,6 +227,14 @@ impl HandProfile {
         }
         if all_zero(ParamKind::Gain) {
             return Err(profile_err("(gains)".into(), "every gain is 0: no sensor moves any joint".into()));
+        }
+        for (name, c) in GloveCoupling::NAMES.iter().zip(self.coupling.as_array()) {
+            if !(c.is_finite() && c.abs() <= MAX_COUPLING) {
+                return Err(profile_err(
+                    format!("coupling.{name}"),
+                    format!("must be a finite number within ±{MAX_COUPLING}, got {c}"),
+                ));
+            }
         }
         if self.index.base_z != 0.0 {
             return Err(profile_err(
@@ -262,6 +316,10 @@ pub const MAX_PROFILE_LENGTH_MM: f64 = 1e3;
 /// unit) a profile may hold: far beyond any glove, small enough that the sensor model
 /// and the calibration's well stay finite.
 pub const MAX_PROFILE_ANGLE: f64 = 1e3;
+
+/// The largest magnitude of a coupling term (raw units per raw unit): a sensor that read
+/// more of its neighbours than of its own joint would be no abduction sensor.
+pub const MAX_COUPLING: f64 = 1.0;
 
 const THUMB_COUNT: usize = 17;
 const FINGER_COUNT: usize = 13;

@@ -195,6 +195,13 @@ const RING: usize = 2;
 /// the thumb's cross gains, the unsensed MCtwist, and the abduction chain from the ring.
 pub fn joints_from_sensors(p: &HandProfile, s: &GloveRecord) -> HandJoints {
     use Sensor::*;
+    let decoupled;
+    let s = if p.coupling.is_zero() {
+        s
+    } else {
+        decoupled = decouple(p, s);
+        &decoupled
+    };
     let t = &p.thumb;
     let s_tr = s.get(ThumbRotation);
     let s_abd = s.get(ThumbIndexAbduction);
@@ -222,6 +229,35 @@ pub fn joints_from_sensors(p: &HandProfile, s: &GloveRecord) -> HandJoints {
     fingers[RING].abd = ring_abd;
     fingers[3].abd = ring_abd + p.pinky.offset.abd + p.pinky.gain.abd * s_pr;
     HandJoints { thumb, fingers }
+}
+
+/// The abduction sensors and the MPJ sensors whose mean each reads (the thumb–index
+/// sensor the index's alone), in [`crate::GloveCoupling`] order.
+pub const COUPLED_SENSORS: [(Sensor, [Sensor; 2]); 4] = [
+    (Sensor::ThumbIndexAbduction, [Sensor::IndexMpj, Sensor::IndexMpj]),
+    (Sensor::MiddleIndexAbduction, [Sensor::IndexMpj, Sensor::MiddleMpj]),
+    (Sensor::RingMiddleAbduction, [Sensor::MiddleMpj, Sensor::RingMpj]),
+    (Sensor::PinkyRingAbduction, [Sensor::RingMpj, Sensor::PinkyMpj]),
+];
+
+/// The record the linear sensor model reads under a profile's glove coupling: each
+/// abduction sensor less its coupling times the mean of its neighbours' MPJ sensors
+/// (docs/hand-model.md, "Glove coupling"). The identity when the coupling is zero.
+pub fn decouple(p: &HandProfile, s: &GloveRecord) -> GloveRecord {
+    let mut out = *s;
+    for ((abd, [a, b]), c) in COUPLED_SENSORS.iter().zip(p.coupling.as_array()) {
+        out.set(*abd, s.get(*abd) - c * 0.5 * (s.get(*a) + s.get(*b)));
+    }
+    out
+}
+
+/// The inverse of [`decouple`]: the raw record whose decoupled values are `s`.
+pub fn recouple(p: &HandProfile, s: &GloveRecord) -> GloveRecord {
+    let mut out = *s;
+    for ((abd, [a, b]), c) in COUPLED_SENSORS.iter().zip(p.coupling.as_array()) {
+        out.set(*abd, s.get(*abd) + c * 0.5 * (s.get(*a) + s.get(*b)));
+    }
+    out
 }
 
 /// Each sensor's joint angle per raw unit under a profile, in magnitude: its own gain
@@ -310,7 +346,7 @@ pub fn sensors_from_joints(
     s.set(PalmArch, unused[0]);
     s.set(WristPitch, unused[1]);
     s.set(WristYaw, unused[2]);
-    Ok(s)
+    Ok(if p.coupling.is_zero() { s } else { recouple(p, &s) })
 }
 
 /// The MCtwist that the sensor model ties to given TR and ABD angles (Eq. 4-12): both

@@ -7,8 +7,8 @@ use proptest::prelude::*;
 use waldo_hand::{
     finger_angular_jacobian, finger_ik, finger_ik_ratio, finger_joint_jacobian, forward_kinematics,
     forward_kinematics_record, length_jacobian, thumb_angular_jacobian, thumb_ik, thumb_ik_with, thumb_joint_jacobian,
-    thumb_mctwist_of, tip_param_jacobian, Finger, FingerJoints, GloveRecord, HandData, HandJoints, HandModel,
-    HandProfile, ParamId, ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
+    thumb_mctwist_of, tip_param_jacobian, Finger, FingerJoints, GloveCoupling, GloveRecord, HandData, HandJoints,
+    HandModel, HandProfile, ParamId, ThumbIkOptions, ThumbJoints, SENSOR_COUNT,
 };
 
 /// A profile perturbed from the defaults by up to `scale`·ρ per parameter.
@@ -203,8 +203,10 @@ proptest! {
     }
 
     #[test]
-    fn parameter_jacobian_equals_finite_differences(pu in unit_vec(69), su in unit_vec(22)) {
-        let profile = perturbed_profile(&pu);
+    fn parameter_jacobian_equals_finite_differences(pu in unit_vec(69), su in unit_vec(22), cu in unit_vec(4)) {
+        // A glove coupling too: the gains multiply the decoupled values.
+        let mut profile = perturbed_profile(&pu);
+        profile.coupling = GloveCoupling::from_array([cu[0] * 0.2, cu[1] * 0.2, cu[2] * 0.2, cu[3] * 0.2]);
         let record = record_from(&su);
         let m = HandModel::new(profile);
         let mut d = HandData::new();
@@ -397,4 +399,34 @@ fn a_finger_curled_over_its_knuckle_is_reached() {
     assert!((d.tip(Finger::Middle) - target).norm() < 1e-9);
     assert!((sol.joints.mpj - mpj).abs() < 1e-6 && (sol.joints.pij - 3.0 * g).abs() < 1e-6);
     assert!((sol.joints.abd - abd).abs() * h < 1e-9);
+}
+
+proptest! {
+    /// The glove coupling: recouple inverts decouple, and sensors_from_joints inverts
+    /// joints_from_sensors on a coupled profile (the model's own joints back).
+    #[test]
+    fn coupled_sensor_model_inverts(pu in unit_vec(69), su in unit_vec(22), cu in unit_vec(4)) {
+        let mut p = perturbed_profile(&pu);
+        p.coupling = GloveCoupling::from_array([cu[0] * 0.3, cu[1] * 0.3, cu[2] * 0.3, cu[3] * 0.3]);
+        let s = record_from(&su);
+        let back = waldo_hand::recouple(&p, &waldo_hand::decouple(&p, &s));
+        for k in 0..SENSOR_COUNT {
+            prop_assert!((back.0[k] - s.0[k]).abs() < 1e-12);
+        }
+        let j = waldo_hand::joints_from_sensors(&p, &s);
+        let s2 = waldo_hand::sensors_from_joints(&p, &j, [s.0[19], s.0[20], s.0[21]]).unwrap();
+        let j2 = waldo_hand::joints_from_sensors(&p, &s2);
+        prop_assert!((j2.fingers[0].abd - j.fingers[0].abd).abs() < 1e-12);
+        prop_assert!((j2.thumb.abd - j.thumb.abd).abs() < 1e-12 && (j2.thumb.tr - j.thumb.tr).abs() < 1e-12);
+        for k in 0..SENSOR_COUNT {
+            prop_assert!((s2.0[k] - s.0[k]).abs() < 1e-9, "sensor {k}: {} vs {}", s2.0[k], s.0[k]);
+        }
+        // The coupling moves the abductions: a profile without it decodes otherwise.
+        if p.coupling.middle_index_abduction.abs() > 0.01 && (s.get(waldo_hand::Sensor::IndexMpj) + s.get(waldo_hand::Sensor::MiddleMpj)).abs() > 0.1 {
+            let mut q = p;
+            q.coupling = GloveCoupling::default();
+            let jq = waldo_hand::joints_from_sensors(&q, &s);
+            prop_assert!((jq.fingers[0].abd - j.fingers[0].abd).abs() > 1e-6);
+        }
+    }
 }

@@ -163,3 +163,44 @@ fn separation_reports_rods_and_draws_figure_4_2() {
     assert!(!o.status.success());
     assert!(last_stderr_line(&o).contains("separation_mm"), "{}", last_stderr_line(&o));
 }
+
+/// `--coupling`: on the realistic simulated wearer (abduction sensors that read part of
+/// the flexion beside them) the fit finds a coupling that lowers the closure, reports it,
+/// and writes it into the profile; the closure reported is the written profile's. Without
+/// the flag the profile has no coupling block.
+#[test]
+fn calibrate_with_coupling_fits_the_glove_and_writes_it() {
+    use waldo_glove::set::{calibration_set, glove_recording, wearer, SetOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let opts = SetOptions::realistic(3);
+    let w = wearer(&opts);
+    let rec = glove_recording(&w, &calibration_set(&w, &opts).unwrap().motion, 5).unwrap();
+    let path = dir.path().join("cal.csv");
+    rec.write(&path).unwrap();
+    let (plain, coupled) = (dir.path().join("plain.json"), dir.path().join("coupled.json"));
+    let run = |out: &Path, extra: &[&str]| -> Value {
+        let mut args = vec!["calibrate", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"];
+        args.extend_from_slice(extra);
+        let o = waldo(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let a = run(&plain, &[]);
+    let b = run(&coupled, &["--coupling"]);
+    assert!(a.get("coupling").is_none());
+    assert!(!std::fs::read_to_string(&plain).unwrap().contains("coupling"));
+    let c = &b["coupling"];
+    let (lin, fit) = (c["linear_rms_mm"].as_f64().unwrap(), c["rms_mm"].as_f64().unwrap());
+    eprintln!("closure {lin:.3} mm linear, {fit:.3} mm coupled: {c}");
+    assert!((lin - a["rms_mm"].as_f64().unwrap()).abs() < 1e-9);
+    assert!(fit < 0.95 * lin, "{c}");
+    assert!((fit - b["rms_mm"].as_f64().unwrap()).abs() < 1e-9);
+    let p = HandProfile::read(&coupled).unwrap();
+    assert!(!p.coupling.is_zero());
+    let rows = GloveRecording::read(&path).unwrap().rows;
+    let d = waldo_hand::pair_distances(&p, &rows);
+    let rms = (d.iter().map(|x| x.1 * x.1).sum::<f64>() / d.len() as f64).sqrt();
+    assert!((rms - fit).abs() < 1e-9, "{rms} vs {fit}");
+    // The thumb–index sensor reads the index's flexion on every simulated glove (5–15 %).
+    assert!(p.coupling.thumb_index_abduction > 0.02, "{:?}", p.coupling);
+}

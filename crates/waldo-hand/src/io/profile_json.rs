@@ -43,6 +43,20 @@ impl HandProfile {
                 merge(m.get_mut(f.name()).expect("default finger"), v);
             }
         }
+        // The glove coupling (docs/hand-model.md, "Glove coupling"): optional, every term
+        // defaulting to 0.
+        if let Some(v) = obj.get("coupling").filter(|v| !v.is_null()) {
+            let default = serde_json::to_value(crate::profile::GloveCoupling::default()).expect("coupling serialises");
+            if let Value::Object(o) = v {
+                if let Some(k) = o.keys().find(|k| !crate::profile::GloveCoupling::NAMES.contains(&k.as_str())) {
+                    return Err(profile_err(format!("coupling.{k}"), "unknown field".into()).in_file(path));
+                }
+            }
+            check_shape(v, &default, "coupling").map_err(|e| e.in_file(path))?;
+            let mut c = default;
+            merge(&mut c, v);
+            m.insert("coupling".into(), c);
+        }
         let mut profile: HandProfile =
             serde_json::from_value(merged).map_err(|e| FileError::field(path, "(profile)", e.to_string()))?;
         // -0.0 is the length 0 (x + 0.0 turns -0.0 into +0.0 and leaves every other x).
@@ -180,6 +194,27 @@ mod tests {
         p.ring.lengths[2] = 25.000000000001;
         let q = HandProfile::from_json_str(&p.to_json_string()).unwrap();
         assert_eq!(p, q);
+        // No coupling: no coupling field, as the contract's files are.
+        assert!(!p.to_json_string().contains("coupling"));
+        p.coupling.middle_index_abduction = 0.0731;
+        p.coupling.thumb_index_abduction = -0.012;
+        let text = p.to_json_string();
+        assert!(text.contains("\"coupling\""));
+        assert_eq!(HandProfile::from_json_str(&text).unwrap(), p);
+    }
+
+    #[test]
+    fn coupling_fields_are_checked() {
+        let base = r#"{"format": "waldo-hand/1", "coupling": "#;
+        let e = err_of(&format!("{base}{{\"ring_middle_abduction\": 0.1, \"pinky_ring\": 0.2}}}}"));
+        assert!(e.contains("coupling.pinky_ring") && e.contains("unknown field"), "{e}");
+        let e = err_of(&format!("{base}{{\"ring_middle_abduction\": \"a\"}}}}"));
+        assert!(e.contains("coupling.ring_middle_abduction"), "{e}");
+        let e = err_of(&format!("{base}{{\"ring_middle_abduction\": 3.0}}}}"));
+        assert!(e.contains("coupling.ring_middle_abduction") && e.contains("within"), "{e}");
+        let p = HandProfile::from_json_str(&format!("{base}{{\"ring_middle_abduction\": 0.1}}}}")).unwrap();
+        assert_eq!(p.coupling.ring_middle_abduction, 0.1);
+        assert_eq!(p.coupling.thumb_index_abduction, 0.0);
     }
 
     fn err_of(text: &str) -> String {

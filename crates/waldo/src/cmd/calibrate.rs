@@ -11,8 +11,11 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use waldo_calib::{calibrate_with_progress, parse_param, separation_test, CalibError, CalibOptions, Method};
-use waldo_hand::{Finger, GloveRecording, HandProfile};
+use waldo_calib::{
+    calibrate_coupled, calibrate_with_progress, parse_param, separation_test, CalibError, CalibOptions,
+    CouplingOptions, Method,
+};
+use waldo_hand::{Finger, GloveCoupling, GloveRecording, HandProfile};
 
 use waldo_device::recorder::{record_pinches, write_csv, PinchStep};
 use waldo_device::Ended;
@@ -91,6 +94,11 @@ pub struct CalibrateArgs {
     /// Print one JSON document (the report) on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Fit the glove's abduction–flexion coupling too (each abduction sensor's share of
+    /// the knuckle flexion beside it, docs/hand-model.md "Glove coupling"); the profile
+    /// then carries a `coupling` block.
+    #[arg(long)]
+    pub coupling: bool,
 }
 
 /// `FINGER:MM`, a rod of MM millimetres held between the thumb tip and FINGER's.
@@ -200,12 +208,23 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         s.set_message("calibrating");
         s
     });
-    let result = calibrate_with_progress(&rec.rows, &initial, &opts, &mut |p| {
+    let (result, coupling) = if a.coupling {
         if let Some(s) = &spinner {
-            s.set_message(format!("iteration {}: RMS closure {:.3} mm", p.iteration, p.rms_mm));
-            s.tick();
+            s.set_message("calibrating with the glove's coupling");
         }
-    });
+        match calibrate_coupled(&rec.rows, &initial, &opts, &CouplingOptions::default()) {
+            Ok((fit, report)) => (Ok(fit), Some(report)),
+            Err(e) => (Err(e), None),
+        }
+    } else {
+        let fit = calibrate_with_progress(&rec.rows, &initial, &opts, &mut |p| {
+            if let Some(s) = &spinner {
+                s.set_message(format!("iteration {}: RMS closure {:.3} mm", p.iteration, p.rms_mm));
+                s.tick();
+            }
+        });
+        (fit, None)
+    };
     if let Some(s) = &spinner {
         s.finish_and_clear();
     }
@@ -258,9 +277,24 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
     if a.json {
         let mut v = r.to_json();
         v["out"] = serde_json::Value::String(a.out.display().to_string());
+        if let Some(c) = &coupling {
+            v["coupling"] = serde_json::to_value(c)?;
+        }
         print_json(&v)
     } else {
         out!("{r}")?;
+        if let Some(c) = &coupling {
+            let terms: Vec<String> =
+                GloveCoupling::NAMES.iter().zip(c.coupling.as_array()).map(|(n, v)| format!("{n} {v:+.4}")).collect();
+            out!(
+                "glove coupling ({} rounds{}): {}; RMS closure {:.3} mm, {:.3} mm without it",
+                c.rounds,
+                if c.settled { "" } else { ", not settled" },
+                terms.join(", "),
+                c.rms_mm,
+                c.linear_rms_mm
+            )?;
+        }
         errln!("wrote {}", a.out.display());
         Ok(())
     }

@@ -1,0 +1,264 @@
+//! The glove's abduction–flexion coupling fitted with the hand (`docs/hand-model.md`,
+//! "Glove coupling"; `waldo calibrate --coupling`).
+//!
+//! A CyberGlove's abduction sensors sit between the knuckles and bend with them: each
+//! reads part of the flexion beside it, which the linear sensor model of Eq. 4-10 has no
+//! term for. [`waldo_hand::GloveCoupling`] gives each abduction sensor a coefficient c
+//! on the mean raw MPJ value of its neighbours. The closures see it: a thumb–finger pinch
+//! whose abduction is misread by c·MPJ closes worse the more the finger flexes.
+//!
+//! The coefficients are not entries of the parameter vector p (B-1), whose layout the
+//! profile and its reports share; they are fitted around the calibration by block
+//! rounds: one Gauss–Newton step of the joint problem in (p, c) over the same residuals
+//! the calibration fits (pinch closures Δd, rods ‖Δd‖ − s), of which the step on c is
+//! kept, with c in a potential well of radius ρ about 0 (as Eq. 4-17 holds p about p0);
+//! then the hand calibrated again from the same start with the new c. A round that
+//! does not lower the RMS closure ends the fit with the last better one.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::Serialize;
+use waldo_hand::{
+    forward_kinematics_record, tip_param_jacobian, Finger, GloveCoupling, GloveRow, HandData, HandModel, HandProfile,
+    ParamId,
+};
+
+use crate::error::CalibError;
+use crate::fit::{calibrate, selection_for, CalibOptions, Calibration};
+use crate::rows::{choose_rows, Sample};
+
+/// Options of the coupling fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingOptions {
+    /// Rounds (a step on c, then the hand) at most.
+    pub rounds: usize,
+    /// The well radius of every coefficient about 0 (raw units per raw unit).
+    pub rho: f64,
+    /// Stop when no coefficient moves by more than this in a round.
+    pub tolerance: f64,
+}
+
+impl Default for CouplingOptions {
+    fn default() -> Self {
+        CouplingOptions { rounds: 3, rho: 0.25, tolerance: 1e-3 }
+    }
+}
+
+/// What the coupling fit did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CouplingReport {
+    /// The fitted coefficients, by abduction sensor.
+    pub coupling: GloveCoupling,
+    /// Rounds run (accepted or not).
+    pub rounds: usize,
+    /// RMS closure of the calibration without coupling, and with the fitted one (mm).
+    pub linear_rms_mm: f64,
+    pub rms_mm: f64,
+    /// Whether the coefficients settled within the rounds.
+    pub settled: bool,
+}
+
+/// Calibrate a profile and the glove's coupling together (see the module's header). The
+/// profile's own coupling in `initial` is the starting point of c.
+pub fn calibrate_coupled(
+    rows: &[GloveRow],
+    initial: &HandProfile,
+    opts: &CalibOptions,
+    copts: &CouplingOptions,
+) -> Result<(Calibration, CouplingReport), CalibError> {
+    if !(copts.rho.is_finite() && copts.rho > 0.0 && copts.tolerance.is_finite() && copts.tolerance >= 0.0) {
+        return Err(CalibError::BadParam {
+            name: "coupling".into(),
+            why: format!("the well radius must be positive and the tolerance not negative ({copts:?})"),
+        });
+    }
+    let (pairs, used, _) = choose_rows(rows, opts.pairs.as_deref())?;
+    let ids = selection_for(&pairs, &used, opts)?.0.free_ids();
+    let mut best = calibrate(rows, initial, opts)?;
+    let linear_rms_mm = best.report.rms_mm;
+    let mut c = initial.coupling.as_array();
+    let (mut rounds, mut settled) = (0, false);
+    for _ in 0..copts.rounds {
+        rounds += 1;
+        let Some(step) = coupling_step(&used, &best.profile, &ids, copts.rho) else { break };
+        let next_c: [f64; 4] =
+            std::array::from_fn(|k| (c[k] + step[k]).clamp(-waldo_hand::MAX_COUPLING, waldo_hand::MAX_COUPLING));
+        let moved = (0..4).map(|k| (next_c[k] - c[k]).abs()).fold(0.0, f64::max);
+        let start = HandProfile { coupling: GloveCoupling::from_array(next_c), ..*initial };
+        let next = calibrate(rows, &start, opts)?;
+        if !(next.report.rms_mm < best.report.rms_mm) {
+            settled = moved <= copts.tolerance;
+            break;
+        }
+        best = next;
+        c = next_c;
+        if moved <= copts.tolerance {
+            settled = true;
+            break;
+        }
+    }
+    let report =
+        CouplingReport { coupling: best.profile.coupling, rounds, linear_rms_mm, rms_mm: best.report.rms_mm, settled };
+    Ok((best, report))
+}
+
+/// The stacked residuals of the rows under a profile (each row's three entries, as the
+/// calibration fits them); `None` when one is not finite.
+fn residuals(samples: &[Sample], profile: &HandProfile, data: &mut HandData) -> Option<DVector<f64>> {
+    let model = HandModel::new(*profile);
+    let mut r = DVector::zeros(3 * samples.len());
+    for (i, s) in samples.iter().enumerate() {
+        forward_kinematics_record(&model, data, &s.record);
+        let d: Vector3<f64> = data.tip(Finger::Thumb) - data.tip(s.pair);
+        let (e, _) = s.residual(&d);
+        if !e.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        r.fixed_rows_mut::<3>(3 * i).copy_from(&e);
+    }
+    Some(r)
+}
+
+/// One Gauss–Newton step of the joint problem in (the calibration's free parameters, c),
+/// of which only the step on c is kept (the hand is then fitted again by the
+/// calibration itself): the step on c accounts for what the free parameters would
+/// absorb of it, where a step with the hand held would not (variable projection). The
+/// residuals' Jacobian in p is the calibration's own (`tip_param_jacobian`, Eq. 4-11..
+/// 4-14), in c by central differences; the free parameters are damped at 1/ρ_p², the
+/// coefficients held in their well (c/ρ)².
+fn coupling_step(samples: &[Sample], profile: &HandProfile, ids: &[ParamId], rho: f64) -> Option<[f64; 4]> {
+    let mut data = HandData::new();
+    let r0 = residuals(samples, profile, &mut data)?;
+    let c = profile.coupling.as_array();
+    let (np, n) = (ids.len(), ids.len() + 4);
+    let mut j = DMatrix::zeros(r0.len(), n);
+    // In p: the closure's columns mapped as the row's residual is.
+    let model = HandModel::new(*profile);
+    let col_of: std::collections::HashMap<ParamId, usize> = ids.iter().enumerate().map(|(i, id)| (*id, i)).collect();
+    for (i, s) in samples.iter().enumerate() {
+        forward_kinematics_record(&model, &mut data, &s.record);
+        let d: Vector3<f64> = data.tip(Finger::Thumb) - data.tip(s.pair);
+        let (_, map) = s.residual(&d);
+        for (f, sign) in [(Finger::Thumb, 1.0), (s.pair, -1.0)] {
+            for (id, col) in tip_param_jacobian(&model, &data, &s.record, f).iter() {
+                if let Some(&k) = col_of.get(&id) {
+                    let v = map.map_or(col, |m| m * col) * sign;
+                    for r in 0..3 {
+                        j[(3 * i + r, k)] += v[r];
+                    }
+                }
+            }
+        }
+    }
+    // In c: central differences.
+    const H: f64 = 1e-4;
+    for k in 0..4 {
+        let at = |d: f64, data: &mut HandData| {
+            let mut cc = c;
+            cc[k] += d;
+            residuals(samples, &HandProfile { coupling: GloveCoupling::from_array(cc), ..*profile }, data)
+        };
+        let (rp, rm) = (at(H, &mut data)?, at(-H, &mut data)?);
+        j.set_column(np + k, &((rp - rm) / (2.0 * H)));
+    }
+    let mut a = j.transpose() * &j;
+    let mut g = j.transpose() * &r0;
+    for (i, id) in ids.iter().enumerate() {
+        a[(i, i)] += 1.0 / (id.rho() * id.rho());
+    }
+    let w = 1.0 / (rho * rho);
+    for k in 0..4 {
+        a[(np + k, np + k)] += w;
+        g[np + k] += w * c[k];
+    }
+    let step = a.cholesky()?.solve(&(-g));
+    let dc = [step[np], step[np + 1], step[np + 2], step[np + 3]];
+    dc.iter().all(|v| v.is_finite()).then_some(dc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use waldo_hand::{sensors_from_joints, FingerJoints, HandJoints, ThumbJoints};
+
+    /// Pinch rows of a coupled glove made from exact closed chains: random thumb–finger
+    /// postures whose tips meet under `truth`, recorded with its coupling.
+    fn coupled_rows(truth: &HandProfile, n: usize) -> Vec<GloveRow> {
+        use rand::{Rng, SeedableRng};
+        let model = HandModel::new(*truth);
+        let mut data = HandData::new();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut rows = Vec::new();
+        let mut line = 2;
+        while rows.len() < n {
+            let pair = [Finger::Index, Finger::Middle, Finger::Ring][rows.len() % 3];
+            let k = pair.parallel_index().unwrap();
+            let mut j = HandJoints::default();
+            for f in j.fingers.iter_mut() {
+                *f = FingerJoints { abd: rng.gen_range(-0.1..0.1), mpj: rng.gen_range(0.0..1.2), pij: 0.6, dij: 0.4 };
+            }
+            let pij = rng.gen_range(0.3..1.2);
+            j.fingers[k] = FingerJoints {
+                abd: rng.gen_range(-0.2..0.2),
+                mpj: rng.gen_range(0.2..1.2),
+                pij,
+                dij: pij * rng.gen_range(0.55..0.8),
+            };
+            j.thumb = ThumbJoints {
+                tr: rng.gen_range(0.6..1.4),
+                abd: rng.gen_range(0.2..0.8),
+                mctwist: 0.0,
+                mpj: 0.4,
+                ij: 0.4,
+            };
+            // The thumb's tip put on the finger's by its IK.
+            let s = sensors_from_joints(truth, &j, [0.0; 3]).unwrap();
+            let j = waldo_hand::joints_from_sensors(truth, &s);
+            waldo_hand::forward_kinematics(&model, &mut data, &j);
+            let target = data.tip(pair);
+            let Ok(ik) = waldo_hand::thumb_ik(&model, &target, &j.thumb, &Default::default(), &mut data) else {
+                continue;
+            };
+            let j = HandJoints { thumb: ik.joints, ..j };
+            let record = sensors_from_joints(truth, &j, [0.0; 3]).unwrap();
+            rows.push(GloveRow { line, t: None, record, pair: Some(pair), separation_mm: None });
+            line += 1;
+        }
+        rows
+    }
+
+    /// On perfect data from a coupled glove the fit finds the coupling: the closure falls
+    /// from millimetres to nearly nothing and the coefficients approach the truth.
+    #[test]
+    fn the_fit_finds_a_known_coupling_on_perfect_data() {
+        let truth =
+            HandProfile { coupling: GloveCoupling::from_array([0.08, 0.1, -0.06, 0.05]), ..HandProfile::default() };
+        let rows = coupled_rows(&truth, 150);
+        // Offsets and gains fitted, the true lengths given: the coupling is then the one
+        // thing the linear model lacks.
+        let opts = CalibOptions { method: crate::Method::Gains, ..CalibOptions::default() };
+        let (fit, report) =
+            calibrate_coupled(&rows, &truth_without_coupling(&truth), &opts, &CouplingOptions::default())
+                .expect("the coupled fit runs");
+        eprintln!("{report:?}");
+        assert!(report.linear_rms_mm > 1.0, "the coupling shows in the linear fit: {}", report.linear_rms_mm);
+        assert!(report.rms_mm < 0.2 * report.linear_rms_mm, "{report:?}");
+        let c = fit.profile.coupling.as_array();
+        // The thumb's and the middle–index coefficients show most in thumb–finger closures.
+        assert!((c[0] - 0.08).abs() < 0.02 && (c[1] - 0.1).abs() < 0.03, "{c:?}");
+    }
+
+    fn truth_without_coupling(p: &HandProfile) -> HandProfile {
+        HandProfile { coupling: GloveCoupling::default(), ..*p }
+    }
+
+    /// A glove without coupling keeps the calibration's own result.
+    #[test]
+    fn no_coupling_is_found_where_there_is_none() {
+        let truth = HandProfile::default();
+        let rows = coupled_rows(&truth, 90);
+        let opts = CalibOptions { method: crate::Method::Gains, ..CalibOptions::default() };
+        let (_, report) = calibrate_coupled(&rows, &truth, &opts, &CouplingOptions::default()).unwrap();
+        assert!(report.coupling.as_array().iter().all(|c| c.abs() < 0.01), "{report:?}");
+        assert!(report.rms_mm <= report.linear_rms_mm + 1e-12);
+    }
+}
