@@ -13,7 +13,10 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_calib::{calibrate, rezero, separation_test, CalibOptions, SeparationFile, SeparationSeries};
+use waldo_calib::{
+    calibrate, calibrate_coupled, rezero, separation_test, CalibOptions, CouplingOptions, SeparationFile,
+    SeparationSeries,
+};
 use waldo_glove::demo::DEMO_NAMES;
 use waldo_glove::set::{rms, write_set, SetOptions, WearerKind};
 use waldo_glove::Imperfections;
@@ -46,7 +49,8 @@ pub struct DemoArgs {
     pub wearer: WearerKind,
     /// Imperfections of the realistic wearer to switch off, e.g. `drift,reseat` (names:
     /// noise, quantisation, tr-saturation, soft-tips, coupling, nonlinearity,
-    /// hysteresis, drift, reseat, tremor, squeeze-variation).
+    /// hysteresis, drift, reseat, tremor, squeeze-variation, dij-ratio, thumb-twist,
+    /// pinky-abduction).
     #[arg(long, value_delimiter = ',', value_name = "NAME")]
     pub without: Vec<String>,
     /// Track with the calibrated profile as it is, without re-zeroing it from the flat
@@ -57,6 +61,10 @@ pub struct DemoArgs {
     /// rods that give the hand its size.
     #[arg(long)]
     pub pinches_only: bool,
+    /// Calibrate with the linear sensor model alone, without fitting the glove's
+    /// abduction–flexion coupling.
+    #[arg(long)]
+    pub no_coupling: bool,
     /// Print one JSON document (the report) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -94,6 +102,10 @@ pub struct DemoReport {
     pub calibration_rms_mm: f64,
     pub calibration_pairs: Vec<(String, f64)>,
     pub calibration_iterations: usize,
+    /// The glove coupling fitted with the hand (by abduction sensor, docs/hand-model.md),
+    /// and the closure the linear model alone reached (mm RMS); none with `--no-coupling`.
+    pub calibration_coupling: Option<[f64; 4]>,
+    pub calibration_linear_rms_mm: Option<f64>,
     /// The two-fingered calibration of Sec. 4.2.1 (thumb–index pinches alone, no rods):
     /// its closure, and the true hand's closure of the same rows (mm RMS).
     pub calibration_two_finger_rms_mm: f64,
@@ -159,6 +171,8 @@ pub struct DemoSettings {
     pub rezero: bool,
     /// Calibrate from the pinches alone (the thesis's method), without the rods.
     pub pinches_only: bool,
+    /// Fit the glove's coupling with the hand.
+    pub coupling: bool,
 }
 
 struct Stages {
@@ -236,7 +250,13 @@ pub fn run_demo(
         rows.extend(sep.rows.iter().copied());
     }
     let opts = CalibOptions { rods_scale: !settings.pinches_only, ..CalibOptions::default() };
-    let fit = calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?;
+    let (fit, coupling) = if settings.coupling {
+        let (fit, c) = calibrate_coupled(&rows, &HandProfile::default(), &opts, &CouplingOptions::default())
+            .context("calibrating")?;
+        (fit, Some(c))
+    } else {
+        (calibrate(&rows, &HandProfile::default(), &opts).context("calibrating")?, None)
+    };
     let hand_path = folder.file(layout::HAND);
     fit.profile.write(&hand_path)?;
     waldo_io::write_atomic(
@@ -379,6 +399,8 @@ pub fn run_demo(
         calibration_rms_mm: r.rms_mm,
         calibration_pairs: r.pairs.iter().map(|(name, p)| (name.clone(), p.rms_mm)).collect(),
         calibration_iterations: r.iterations,
+        calibration_coupling: coupling.as_ref().map(|c| c.coupling.as_array()),
+        calibration_linear_rms_mm: coupling.as_ref().map(|c| c.linear_rms_mm),
         calibration_two_finger_rms_mm: two.report.rms_mm,
         calibration_two_finger_truth_rms_mm: truth_two,
         calibration_converged: r.converged,
@@ -413,6 +435,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         set: wearer_options(a.seed, a.wearer, &a.without)?,
         rezero: !a.no_rezero,
         pinches_only: a.pinches_only,
+        coupling: !a.no_coupling,
     };
     let (r, live) = run_demo(&a.out, &settings, &a.demonstration, a.live.view.then_some(&a.live))?;
     let printed = if a.json { print_json(&json!(r)) } else { print_report(&a, &r) };
