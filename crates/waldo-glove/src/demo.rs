@@ -16,7 +16,7 @@ use crate::playback::play;
 pub use crate::playback::{Demo, DemoOptions, DemoReport, RollingPath, SqueezeVariation};
 
 /// The names of the scripted demonstrations, in file order.
-pub const DEMO_NAMES: [&str; 4] = ["sphere", "pencil", "regrasp", "slide"];
+pub const DEMO_NAMES: [&str; 5] = ["sphere", "pencil", "regrasp", "slide", "brisk"];
 
 /// (a) Sec. 6.4.2: a 50 mm sphere held by thumb, index and middle, rotated about y both
 /// ways and translated in x and z, for 30 s.
@@ -40,6 +40,12 @@ pub fn regrasp(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError
 /// surface and back, pushing along its normal.
 pub fn slide(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
     play(&crate::scripts::slide(), model, opts)
+}
+
+/// (e) The sphere of (a) turned and moved at a person's brisk pace, five times as fast
+/// (peak 0.63 rad/s, 25 mm/s), for 12 s.
+pub fn brisk(model: &HandModel, opts: &DemoOptions) -> Result<Demo, GloveError> {
+    play(&crate::scripts::brisk(), model, opts)
 }
 
 /// Every demonstration, in [`DEMO_NAMES`] order.

@@ -95,6 +95,27 @@ pub(crate) fn sphere() -> Script {
     }
 }
 
+/// (e) The sphere of (a) at a person's brisk pace: the same amplitudes, about five times
+/// as fast (turned ±11° about y every 2 s, moved ±6 mm in x every 1.5 s and ±3 mm in z
+/// every 2.6 s, for 12 s: peak 0.63 rad/s and 25 mm/s, where (a) moves at 0.13 rad/s
+/// and 5 mm/s).
+pub(crate) fn brisk() -> Script {
+    let (on, off) = (0.5, 12.0);
+    Script {
+        waves: vec![
+            Wave { fade: 0.6, ..wave(Vector3::y(), true, 0.2, 2.0, 0.0, on, off) },
+            Wave { fade: 0.6, ..wave(Vector3::x(), false, 6.0, 1.5, 0.0, on, off) },
+            Wave { fade: 0.6, ..wave(Vector3::z(), false, 3.0, 2.6, 0.0, on, off) },
+        ],
+        chords: vec![chord(Finger::Thumb, Finger::Index, 2.5), chord(Finger::Thumb, Finger::Middle, 2.5)],
+        ..held_sphere(
+            "brisk",
+            "the sphere of (a) at a brisk pace: turned ±11° about y every 2 s, moved ±6 mm in x every 1.5 s and ±3 mm in z every 2.6 s, for 12 s",
+            12.0,
+        )
+    }
+}
+
 /// (b) A pencil (a 7 mm cylinder) pinched between the thumb's pad and the radial side of
 /// the index tip (a lateral pinch) and rolled: turned about its axis both ways and moved
 /// across the fingertips.
@@ -189,5 +210,5 @@ pub(crate) fn slide() -> Script {
 
 /// Every script, in file order.
 pub(crate) fn all() -> Vec<Script> {
-    vec![sphere(), pencil(), regrasp(), slide()]
+    vec![sphere(), pencil(), regrasp(), slide(), brisk()]
 }

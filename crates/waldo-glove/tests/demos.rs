@@ -17,8 +17,14 @@ fn model(seed: u64) -> (waldo_glove::Wearer, HandModel) {
 
 type Build = fn(&HandModel, &DemoOptions) -> Result<Demo, waldo_glove::GloveError>;
 
-fn each() -> [(&'static str, Build); 4] {
-    [("sphere", demo::sphere), ("pencil", demo::pencil), ("regrasp", demo::regrasp), ("slide", demo::slide)]
+fn each() -> [(&'static str, Build); 5] {
+    [
+        ("sphere", demo::sphere),
+        ("pencil", demo::pencil),
+        ("regrasp", demo::regrasp),
+        ("slide", demo::slide),
+        ("brisk", demo::brisk),
+    ]
 }
 
 /// The true fingertip points stay at r from the surface while touching (≤ 0.01 mm), and

@@ -29,7 +29,7 @@ fn errors(run: &TrackRun, truth: &Trajectory) -> TrajectoryErrors {
     compare(&est, &tru)
 }
 
-const NAMES: [&str; 4] = ["sphere", "pencil", "regrasp", "slide"];
+const NAMES: [&str; 5] = ["sphere", "pencil", "regrasp", "slide", "brisk"];
 
 #[test]
 fn noise_free_demonstrations_under_the_true_hand() {

@@ -42,11 +42,11 @@ fn assert_robot(r: &Value, who: &str) {
 
 /// The realistic wearer (the default): every figure within about 1.5× of what wearers
 /// 1–5 give today (docs/wearer.md), so that a regression of a few times fails. Over
-/// wearers 1–5: pinch closure 2.3–3.4 mm (two-finger 1.7–2.2), held-out rod slope
-/// 0.96–1.03 with 2.1–3.2 mm error; motion from the start on the sphere 1.3–2.6 mm and
-/// 0.05–0.12 rad, the regrasp 1.3–3.4 mm / 0.04–0.12, the slide 1.0–3.0 mm / 0.10–0.12,
-/// the pencil 1.1–5.7 mm (its roll, 0.5–1.3 rad, is below the glove's resolution:
-/// docs/limits.md).
+/// wearers 1–5: pinch closure 2.0–3.1 mm (two-finger 1.7–2.2), held-out rod slope
+/// 0.97–1.04 with 1.9–2.7 mm error; motion from the start on the sphere 1.5–2.7 mm and
+/// 0.06–0.13 rad, the regrasp 1.1–2.6 mm / 0.04–0.08, the slide 0.8–3.3 mm / 0.06–0.18,
+/// the brisk sphere 1.7–3.1 mm / 0.05–0.13, the pencil 0.8–2.1 mm (its roll, 0.25–0.56
+/// rad, is below the glove's resolution: docs/limits.md).
 fn assert_realistic_targets(r: &Value, who: &str) {
     let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{who}: {k}: {r}"));
     assert_eq!(r["wearer"], "realistic", "{who}");
@@ -57,9 +57,10 @@ fn assert_realistic_targets(r: &Value, who: &str) {
     // The true hand's own rod error on the same held-out rows is larger: the glove is not
     // its linear model, and waldo's calibration describes it better.
     assert!(f("separation_error_mm") < f("separation_truth_error_mm"), "{who}: {r}");
-    let limits = [("sphere", 3.5, 0.16), ("regrasp", 4.5, 0.17), ("slide", 4.5, 0.18), ("pencil", 8.0, 1.8)];
+    let limits =
+        [("sphere", 3.5, 0.16), ("regrasp", 4.5, 0.17), ("slide", 4.5, 0.2), ("brisk", 4.5, 0.2), ("pencil", 4.0, 1.0)];
     let tracking = r["tracking"].as_array().unwrap();
-    assert_eq!(tracking.len(), 4, "{who}: {r}");
+    assert_eq!(tracking.len(), 5, "{who}: {r}");
     for (name, mm, rad) in limits {
         let t = tracking.iter().find(|t| t["demonstration"] == name).unwrap_or_else(|| panic!("{who}: {name}"));
         let g = |k: &str| t[k].as_f64().unwrap_or_else(|| panic!("{who}: {name}: {k}"));

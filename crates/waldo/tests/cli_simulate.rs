@@ -30,18 +30,18 @@ fn simulate_writes_the_same_set_for_the_same_seed() {
     assert_eq!(v["seed"], 11);
     // Two sessions: calibration, rods, a flat hand; then each demonstration after a flat
     // hand, and a flat hand and the held-out rods.
-    assert_eq!(v["files"].as_array().unwrap().len(), 23);
+    assert_eq!(v["files"].as_array().unwrap().len(), 27);
     assert_eq!(v["wearer"], "realistic");
-    assert_eq!(v["imperfections"].as_array().unwrap().len(), 11);
+    assert_eq!(v["imperfections"].as_array().unwrap().len(), 14);
     // The realistic glove is not its linear model: the true hand no longer closes the
     // pinches to the soft pads' floor.
     let truth = v["calibration_truth_rms_mm"].as_f64().unwrap();
     assert!((4.0..30.0).contains(&truth), "{truth}");
-    assert_eq!(v["demos"].as_array().unwrap().len(), 4);
+    assert_eq!(v["demos"].as_array().unwrap().len(), 5);
     let o = waldo(&["simulate", "--out", b.to_str().unwrap(), "--seed", "11"]);
     assert!(o.status.success());
     let (fa, fb) = (files(&a), files(&b));
-    assert_eq!(fa.len(), 23);
+    assert_eq!(fa.len(), 27);
     for (name, bytes) in &fa {
         assert!(fb[name] == *bytes, "{name} differs between two runs of the same seed");
     }
