@@ -3,7 +3,9 @@
 //! and with waldo's (slip states, planned rolling, regrasps); prints a Markdown table per
 //! object and the totals. A run counts as traversed when the procedure's own outline leaves
 //! no gap (the contract's `circumnavigated`); the second count keeps only those whose
-//! outline also lies within 1 mm RMS of the truth.
+//! outline also lies within 1 mm RMS of the truth. The final pose error is how far the
+//! procedure's estimate of the object's pose is from the truth when the run ends (mean
+//! over the seeds): the drift that the outline RMS mostly is.
 //!
 //!     cargo run --release -p waldo-explore --example benchmark [--noiseless] [NAME]
 
@@ -30,8 +32,8 @@ fn main() {
     }
     let seeds: u64 = if noise { 3 } else { 1 };
     let robot = RobotModel::explorer();
-    println!("| object | procedure | traversed (of those, RMS ≤ 1 mm) | outline RMS (mm) | ridges found / false | slips seen / recovered (simulator's slips) | simulated s | wall s |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| object | procedure | traversed (of those, RMS ≤ 1 mm) | outline RMS (mm) | ridges found / false | slips seen / recovered (simulator's slips) | final pose error (mm, °) | simulated s | wall s |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let mut totals: [Totals; 2] = Default::default();
     for f in &files {
         let spec = ShapeSpec::read(f).expect("benchmark object");
@@ -39,6 +41,8 @@ fn main() {
             let mut close = 0;
             let (mut trav, mut rms, mut found, mut false_, mut slips, mut rec, mut truth, mut sim, mut wall) =
                 (0, Vec::new(), 0, 0, 0, 0, 0, 0.0, 0.0);
+            // The pose estimate's error at the run's end: translation and turning.
+            let (mut pose_mm, mut pose_deg) = (0.0, 0.0);
             for seed in 1..=seeds {
                 let t = Instant::now();
                 let r = explore(&spec, &robot, RunOptions { seed, noise, mode });
@@ -55,13 +59,19 @@ fn main() {
                 rec += r.recoveries;
                 truth += r.true_slips;
                 sim += r.seconds;
+                if let Some(e) = r.pose_errors.last() {
+                    pose_mm += e[0].hypot(e[1]);
+                    pose_deg += e[2].abs().to_degrees();
+                }
             }
             let mean = if rms.is_empty() { f64::NAN } else { rms.iter().sum::<f64>() / rms.len() as f64 };
             let name = f.file_stem().unwrap().to_string_lossy();
             let proc_name = if m == 0 { "thesis" } else { "waldo" };
             println!(
-                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean:.2} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.1} | {:.2} |",
+                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean:.2} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.1}, {:.0} | {:.1} | {:.2} |",
                 spec.ridges.len() * seeds as usize,
+                pose_mm / seeds as f64,
+                pose_deg / seeds as f64,
                 sim / seeds as f64,
                 wall / seeds as f64
             );

@@ -50,6 +50,9 @@ pub struct Report {
     pub seconds: f64,
     /// Slips of a holding contact in the simulation (truth, for scoring).
     pub true_slips: usize,
+    /// At each row of `rows`, the procedure's estimate of the object's pose less the true
+    /// one: x, y (mm) and orientation (rad) (truth, for scoring and diagnosis).
+    pub pose_errors: Vec<[f64; 3]>,
 }
 
 struct Sim {
@@ -100,12 +103,14 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
     let mut rows = Vec::new();
     let mut skips = 0;
     let mut dropped = false;
+    let mut errors = Vec::new();
     sim.step([far(0), far(1)]);
     if let Some(mut r) = proc.approach(&mut sim, &mut now) {
         let mut phase: u8 = 1;
         let mut idle = 0;
         let mut regrasps = 0;
         for _ in 0..MAX_PHASES {
+            note(&mut errors, &rows, &proc, &sim);
             let (ending, next) = match phase {
                 1 => proc.phase1(&mut sim, r, &mut now),
                 2 => proc.explore(0, 1, &mut sim, r, &mut now),
@@ -125,6 +130,7 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
             let mut regrasp = false;
             if ending == Ending::Slip {
                 rows.push(PhaseRow { t: now, phase, event: Event::Slip });
+                note(&mut errors, &rows, &proc, &sim);
                 let explorer = if phase == 2 { 1 } else { 0 };
                 // Found again by tracing back over the outline: the pass goes on.
                 if let Some(next) = proc.recover(explorer, &mut sim, r, &mut now) {
@@ -188,6 +194,7 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
     } else {
         rows.push(PhaseRow { t: now, phase: 1, event: Event::Unstable });
     }
+    note(&mut errors, &rows, &proc, &sim);
     let contour: Vec<Point2<f64>> = proc.touches.iter().map(|t| t.point).collect();
     let ridges = find_ridges(&proc.touches);
     let circumnavigated = coverage(&contour, 0.05).0;
@@ -206,6 +213,17 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
         turned_rad: proc.turned,
         seconds: now,
         true_slips: sim.holding_slips,
+        pose_errors: errors,
+    }
+}
+
+/// The pose error (estimate less truth) for every row not yet given one.
+fn note(errors: &mut Vec<[f64; 3]>, rows: &[PhaseRow], proc: &Procedure, sim: &Sim) {
+    let (e, t) = (&proc.pose, &sim.world.pose);
+    let d = e.translation.vector - t.translation.vector;
+    let a = waldo_robot::wrap(e.rotation.angle() - t.rotation.angle());
+    while errors.len() < rows.len() {
+        errors.push([d.x, d.y, a]);
     }
 }
 

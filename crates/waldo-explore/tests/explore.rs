@@ -132,6 +132,12 @@ fn a_noiseless_circle_is_traversed_and_its_ridge_found() {
     assert_eq!((found, false_ridges), (1, 0), "{:?}", r.ridges);
     assert_eq!(r.rows.last().unwrap().event, waldo_explore::Event::Done);
     assert!(r.turned_rad < -1.0, "turned clockwise: {}", r.turned_rad);
+    // One pose error a row; the first phase 1 (pure rolling assumed) leaves the estimate
+    // within a millimetre and a degree of the truth on a noiseless circle.
+    assert_eq!(r.pose_errors.len(), r.rows.len());
+    assert!(r.pose_errors.iter().flatten().all(|v| v.is_finite()));
+    let first = r.pose_errors[0];
+    assert!(first[0].hypot(first[1]) < 1.0 && first[2].abs() < 1f64.to_radians(), "{first:?}");
     // Repeatable.
     let again = explore(&sp, &RobotModel::explorer(), RunOptions { seed: 0, noise: false, mode: Mode::Thesis });
     assert_eq!(again, r);
