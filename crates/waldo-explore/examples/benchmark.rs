@@ -12,12 +12,12 @@
 use std::path::Path;
 use std::time::Instant;
 
-use waldo_explore::{explore, score, Mode, RunOptions, ShapeSpec};
+use waldo_explore::{explore, score, true_coverage, Mode, RunOptions, ShapeSpec};
 use waldo_robot::RobotModel;
 
 /// Per procedure: runs traversed, runs, ridges found, ridges, false ridges, outline RMS of
-/// each run, runs traversed within 1 mm RMS.
-type Totals = (usize, usize, usize, usize, usize, Vec<f64>, usize);
+/// each run, runs traversed within 1 mm RMS, runs truly covering 95 % of the outline.
+type Totals = (usize, usize, usize, usize, usize, Vec<f64>, usize, usize);
 
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("benchmark");
@@ -32,8 +32,8 @@ fn main() {
     }
     let seeds: u64 = if noise { 3 } else { 1 };
     let robot = RobotModel::explorer();
-    println!("| object | procedure | traversed (of those, RMS ≤ 1 mm) | outline RMS (mm) | ridges found / false | slips seen / recovered (simulator's slips) | final pose error (mm, °) | simulated s | wall s |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| object | procedure | traversed (of those, RMS ≤ 1 mm) | outline RMS (mm) | ridges found / false | slips seen / recovered (simulator's slips) | truly covered (≥ 95 %) | final pose error (mm, °) | simulated s | wall s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut totals: [Totals; 2] = Default::default();
     for f in &files {
         let spec = ShapeSpec::read(f).expect("benchmark object");
@@ -43,6 +43,9 @@ fn main() {
                 (0, Vec::new(), 0, 0, 0, 0, 0, 0.0, 0.0);
             // The pose estimate's error at the run's end: translation and turning.
             let (mut pose_mm, mut pose_deg) = (0.0, 0.0);
+            // Share of the true outline within 2 mm of a measured point, and the runs
+            // covering at least 95 % of it.
+            let (mut cover, mut covered) = (0.0, 0);
             for seed in 1..=seeds {
                 let t = Instant::now();
                 let r = explore(&spec, &robot, RunOptions { seed, noise, mode });
@@ -59,6 +62,9 @@ fn main() {
                 rec += r.recoveries;
                 truth += r.true_slips;
                 sim += r.seconds;
+                let c = true_coverage(&spec, &r, 2.0);
+                cover += c;
+                covered += (c >= 0.95) as usize;
                 if let Some(e) = r.pose_errors.last() {
                     pose_mm += e[0].hypot(e[1]);
                     pose_deg += e[2].abs().to_degrees();
@@ -68,8 +74,9 @@ fn main() {
             let name = f.file_stem().unwrap().to_string_lossy();
             let proc_name = if m == 0 { "thesis" } else { "waldo" };
             println!(
-                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean:.2} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.1}, {:.0} | {:.1} | {:.2} |",
+                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean:.2} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.0} % ({covered}) | {:.1}, {:.0} | {:.1} | {:.2} |",
                 spec.ridges.len() * seeds as usize,
+                100.0 * cover / seeds as f64,
                 pose_mm / seeds as f64,
                 pose_deg / seeds as f64,
                 sim / seeds as f64,
@@ -83,17 +90,19 @@ fn main() {
             tt.4 += false_;
             tt.5.extend(rms);
             tt.6 += close;
+            tt.7 += covered;
         }
     }
     for (m, t) in totals.iter().enumerate() {
         let mean = t.5.iter().sum::<f64>() / t.5.len().max(1) as f64;
         println!(
-            "\n{}: traversed {}/{} ({:.0} %; within 1 mm RMS {}), mean outline RMS {:.2} mm, ridges found {}/{}, false {}",
+            "\n{}: traversed {}/{} ({:.0} %; within 1 mm RMS {}; truly covered {}), mean outline RMS {:.2} mm, ridges found {}/{}, false {}",
             if m == 0 { "thesis" } else { "waldo" },
             t.0,
             t.1,
             100.0 * t.0 as f64 / t.1 as f64,
             t.6,
+            t.7,
             mean,
             t.2,
             t.3,

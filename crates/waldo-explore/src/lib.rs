@@ -28,7 +28,7 @@ pub mod stability;
 pub mod world;
 
 pub use phases::{Event, Mode};
-pub use run::{explore, score, Report, RunOptions};
+pub use run::{explore, score, true_coverage, Report, RunOptions};
 pub use shape::ShapeSpec;
 
 /// Errors of object files.

@@ -243,3 +243,19 @@ pub fn score(spec: &ShapeSpec, report: &Report, ridge_mm: f64) -> (f64, usize, u
     let false_ = report.ridges.iter().filter(|r| truth.iter().all(|t| (*r - t).norm() >= ridge_mm)).count();
     (rms, found, false_)
 }
+
+/// The share of the true outline the measured points cover, in the procedure's own object
+/// frame (truth, for scoring): the outline sampled every millimetre, a sample covered when
+/// a measured point lies within `within_mm` of it. Unlike `circumnavigated`, an outline
+/// closed only in a drifted frame does not count.
+pub fn true_coverage(spec: &ShapeSpec, report: &Report, within_mm: f64) -> f64 {
+    let outline = spec.outline();
+    let n = outline.length.ceil().max(1.0) as usize;
+    let covered = (0..n)
+        .filter(|k| {
+            let (p, _) = outline.at_arc(*k as f64 * outline.length / n as f64);
+            report.contour.iter().any(|q| (q - p).norm() < within_mm)
+        })
+        .count();
+    covered as f64 / n as f64
+}

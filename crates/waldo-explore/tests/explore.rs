@@ -137,6 +137,17 @@ fn a_noiseless_circle_is_traversed_and_its_ridge_found() {
     assert_eq!(r.pose_errors.len(), r.rows.len());
     assert!(r.pose_errors.iter().flatten().all(|v| v.is_finite()));
     let first = r.pose_errors[0];
+    // The noiseless circle's outline truly covered, not only in the procedure's frame.
+    let c = waldo_explore::true_coverage(&sp, &r, 2.0);
+    assert!(c > 0.9, "true coverage {c}");
+    // Half of it, or all of it moved 5 mm off, covers about half and nothing.
+    let mut half = r.clone();
+    half.contour.retain(|p| p.y > 0.0);
+    let h = waldo_explore::true_coverage(&sp, &half, 2.0);
+    assert!((h - 0.5).abs() < 0.1, "half: {h}");
+    let mut off = r.clone();
+    off.contour.iter_mut().for_each(|p| p.x += 5.0);
+    assert!(waldo_explore::true_coverage(&sp, &off, 2.0) < 0.3);
     assert!(first[0].hypot(first[1]) < 1.0 && first[2].abs() < 1f64.to_radians(), "{first:?}");
     // Repeatable.
     let again = explore(&sp, &RobotModel::explorer(), RunOptions { seed: 0, noise: false, mode: Mode::Thesis });
