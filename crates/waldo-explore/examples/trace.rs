@@ -3,7 +3,9 @@
 //!
 //!     cargo run --release -p waldo-explore --example trace -- OBJECT.json [SEED] [--thesis] [--noiseless]
 
-use waldo_explore::{explore, score, Mode, RunOptions, ShapeSpec};
+use std::io::Write;
+
+use waldo_explore::{explore, score, true_coverage, Mode, RunOptions, ShapeSpec};
 use waldo_robot::RobotModel;
 
 fn main() {
@@ -23,18 +25,35 @@ fn main() {
         }
     };
     let r = explore(&spec, &RobotModel::explorer(), RunOptions { seed, noise, mode });
-    println!("t,phase,event,err_x,err_y,err_deg");
+    // A closed pipe (`| head`) ends the listing quietly.
+    let _ = print(&spec, &r);
+}
+
+fn print(spec: &ShapeSpec, r: &waldo_explore::Report) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "t,phase,event,err_x,err_y,err_deg")?;
     for (row, e) in r.rows.iter().zip(&r.pose_errors) {
-        println!("{:.2},{},{},{:.2},{:.2},{:.1}", row.t, row.phase, row.event.name(), e[0], e[1], e[2].to_degrees());
+        writeln!(
+            out,
+            "{:.2},{},{},{:.2},{:.2},{:.1}",
+            row.t,
+            row.phase,
+            row.event.name(),
+            e[0],
+            e[1],
+            e[2].to_degrees()
+        )?;
     }
-    let (rms, found, false_) = score(&spec, &r, 3.0);
-    println!(
-        "circumnavigated {} dropped {} rms {rms:.2} ridges {found}/{} false {false_} slips {} recoveries {} points {}",
+    let (rms, found, false_) = score(spec, r, 3.0);
+    writeln!(
+        out,
+        "circumnavigated {} dropped {} rms {rms:.2} true coverage {:.2} ridges {found}/{} false {false_} slips {} recoveries {} points {}",
         r.circumnavigated,
         r.dropped,
+        true_coverage(spec, r, 2.0),
         spec.ridges.len(),
         r.slips,
         r.recoveries,
         r.contour.len()
-    );
+    )
 }
