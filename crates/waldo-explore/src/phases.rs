@@ -394,8 +394,9 @@ impl Procedure {
     }
 
     /// Beyond the thesis: let go of the object and take the fingers back to where a grasp
-    /// from either side at the height of its origin starts, each first backing away from its
-    /// contact, then out sideways, then to that height, so that a fresh
+    /// from either side at the height of its origin starts, each first easing off its contact
+    /// slowly with its orientation held (sideways where the palm is in the way), then backing
+    /// away, then out sideways, then to that height, so that a fresh
     /// [`approach`](Self::approach) can follow. The object is taken to stay where it is set.
     pub fn release(&mut self, plant: &mut impl Plant, r0: Readings, now: &mut f64) {
         let p = self.params;
@@ -404,6 +405,27 @@ impl Procedure {
         let o = self.pose.translation.vector;
         let y = o.y.max(self.palm_y + self.radius[0] + 2.0);
         let side = [o.x - self.bound - self.radius[0] - 6.0, o.x + self.bound + self.radius[1] + 6.0];
+        let out_dir: [Vector2<f64>; 2] = std::array::from_fn(|i| {
+            r.force[i].try_normalize(1e-9).unwrap_or(Vector2::new(if i == 0 { -1.0 } else { 1.0 }, 0.0))
+        });
+        // Ease off first, slowly and without turning the tips (a tip that turns while it still
+        // presses rolls the object with it): 3 mm along each force, 0.1 mm a step.
+        for _ in 0..30 {
+            for i in 0..2 {
+                // Along the force, or where that is out of reach (a tip low by the palm),
+                // straight out sideways.
+                let side_dir = Vector2::new(out_dir[i].x.signum(), 0.0);
+                for dir in [out_dir[i], side_dir] {
+                    let next = TipPose { centre: cmd[i].centre + dir * 0.1, ..cmd[i] };
+                    if self.reach(i, &next, false) {
+                        cmd[i] = next;
+                        break;
+                    }
+                }
+            }
+            r = plant.step(cmd);
+            *now += p.dt;
+        }
         let mut go = |this: &mut Self, to: [Point2<f64>; 2], cmd: &mut [TipPose; 2], r: &mut Readings| {
             for _ in 0..400 {
                 let mut moved = false;
@@ -425,10 +447,7 @@ impl Procedure {
                 *now += p.dt;
             }
         };
-        let away: [Point2<f64>; 2] = std::array::from_fn(|i| {
-            let out = r.force[i].try_normalize(1e-9).unwrap_or(Vector2::new(if i == 0 { -1.0 } else { 1.0 }, 0.0));
-            cmd[i].centre + out * 6.0
-        });
+        let away: [Point2<f64>; 2] = std::array::from_fn(|i| cmd[i].centre + out_dir[i] * 6.0);
         go(self, away, &mut cmd, &mut r);
         let out = [Point2::new(side[0], cmd[0].centre.y), Point2::new(side[1], cmd[1].centre.y)];
         go(self, out, &mut cmd, &mut r);

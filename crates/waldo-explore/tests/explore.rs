@@ -175,3 +175,58 @@ fn waldos_procedure_traverses_a_small_circle_and_a_soft_square_by_regrasping() {
         assert!(rms < rms_mm, "outline RMS {rms} mm");
     }
 }
+
+/// The simulated world seen through the sensors, as a run drives it.
+struct Bench {
+    world: World,
+    sensors: waldo_explore::sensors::Sensors,
+}
+
+impl waldo_explore::phases::Plant for Bench {
+    fn step(&mut self, cmd: [TipPose; 2]) -> waldo_explore::sensors::Readings {
+        let actual = self.sensors.actuate(cmd);
+        self.world.step(actual);
+        self.sensors.read(&self.world)
+    }
+}
+
+#[test]
+fn letting_go_after_a_turn_leaves_the_object_where_it_was_set() {
+    // A phase 1 turns the thin rectangle a little and sets it down; the fingers then let go.
+    // They ease off slowly with their orientation held: the object only tips back by the
+    // little it was turned. (Turning the tips while still pressing rolled it 32 mm along
+    // the palm in this run, with noise and seed 1.)
+    let sp = spec(
+        r#"{"format": "waldo-shape2d/1", "shape": "polygon", "vertices": [[-28,-6],[28,-6],[28,6],[-28,6]], "corner_radius": 2.0}"#,
+    );
+    let robot = RobotModel::explorer();
+    let palm = robot.palm.unwrap();
+    let params = WorldParams {
+        palm_y: 0.5 * (palm.from.y + palm.to.y),
+        palm_x: [palm.from.x.min(palm.to.x), palm.from.x.max(palm.to.x)],
+        ..WorldParams::default()
+    };
+    let far = |i: usize| {
+        let (centre, phi) = robot.fingers[i].tip(&robot.fingers[i].mid_range());
+        TipPose { centre, phi }
+    };
+    let radius = [robot.fingers[0].tip_radius, robot.fingers[1].tip_radius];
+    let world = World::new(sp.outline(), 1.0, 50.0, params, [far(0), far(1)], radius);
+    let origin = Point2::from(world.pose.translation.vector);
+    let bound = (sp.outline().bounding_radius() * 1.05).ceil();
+    let mut plant = Bench { world, sensors: waldo_explore::sensors::Sensors::new(1, true) };
+    let mut proc = waldo_explore::phases::Procedure::new(Mode::Recovering, robot.clone(), origin, bound, params.palm_y);
+    let mut now = 0.0;
+    use waldo_explore::phases::Plant;
+    plant.step([far(0), far(1)]);
+    let r = proc.approach(&mut plant, &mut now).expect("grasped");
+    let (_, r) = proc.phase1(&mut plant, r, &mut now);
+    let set = plant.world.pose;
+    assert!(set.rotation.angle() < -1f64.to_radians(), "turned: {}", set.rotation.angle());
+    proc.release(&mut plant, r, &mut now);
+    let after = plant.world.pose;
+    let moved = (after.translation.vector - set.translation.vector).norm();
+    let turned = (after.rotation.angle() - set.rotation.angle()).abs();
+    assert!(moved < 1.5 && turned <= set.rotation.angle().abs() + 0.01, "moved {moved} mm, turned {turned} rad");
+    assert!(!plant.world.fallen);
+}
