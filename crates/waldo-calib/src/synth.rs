@@ -121,47 +121,18 @@ pub fn pinch_recording(truth: &HandProfile, pairs: &[Finger], opts: &SynthOption
     GloveRecording { rows }
 }
 
-/// The joints of a parallel finger, with DIJ = `ratio`·PIJ, whose tip is at `tip`, if
-/// they lie in a plausible range (abduction as Eq. 4-25 with the corrected sign, then the
-/// planar three-link reach solved for PIJ by bisection, then MPJ, as Sec. 4.3).
+/// The joints of a parallel finger, with DIJ = `ratio`·PIJ, whose tip is at `tip`
+/// (`waldo_hand::finger_ik_ratio`, Sec. 4.3), if they lie in a plausible range and the
+/// tip is not straight above the knuckle (where the abduction is indeterminate).
 fn finger_ik_with_ratio(p: &HandProfile, f: Finger, tip: &Point3<f64>, ratio: f64) -> Option<FingerJoints> {
     let fp = p.finger(f);
-    let [l0, l1, l2, l3] = fp.lengths;
-    let d = tip.coords - Vector3::new(l0, 0.0, fp.base_z);
+    let d = tip.coords - Vector3::new(fp.lengths[0], 0.0, fp.base_z);
     if d.x.hypot(d.z) < 1.0 || d.x == 0.0 {
-        return None; // straight above the knuckle: the abduction is indeterminate
-    }
-    let abd = (-d.z / d.x).atan();
-    let (sa, ca) = abd.sin_cos();
-    let (u, v) = (d.x * ca - d.z * sa, d.y);
-    let r = u.hypot(v);
-    let chain = |pij: f64| {
-        let (a, b) = (pij, (1.0 + ratio) * pij);
-        (l1 + l2 * a.cos() + l3 * b.cos(), l2 * a.sin() + l3 * b.sin())
-    };
-    let reach = |pij: f64| {
-        let (x, y) = chain(pij);
-        x.hypot(y)
-    };
-    // The reach shrinks monotonically from PIJ = 0 up to PIJ_MAX for these ratios.
-    const PIJ_MAX: f64 = 1.9;
-    if r > reach(0.0) || r < reach(PIJ_MAX) {
         return None;
     }
-    let (mut lo, mut hi) = (0.0, PIJ_MAX);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if reach(mid) > r {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let pij = 0.5 * (lo + hi);
-    let (cx, cy) = chain(pij);
-    let mpj = v.atan2(u) - cy.atan2(cx);
-    let ok = abd.abs() <= 0.35 && (-0.3..=1.6).contains(&mpj);
-    ok.then_some(FingerJoints { abd, mpj, pij, dij: ratio * pij })
+    let j = waldo_hand::finger_ik_ratio(&HandModel::new(*p), f, tip, 0.0, ratio).ok()?.joints;
+    let ok = j.pij <= 1.9 && j.abd.abs() <= 0.35 && (-0.3..=1.6).contains(&j.mpj);
+    ok.then_some(j)
 }
 
 #[cfg(test)]

@@ -106,21 +106,7 @@ pub fn finger_ik(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64)
     }
     let p = model.profile().finger(f);
     let [_, l1, l2, l3] = p.lengths; // the three phalanges (the thesis's L1..L3 of Sec. 4.3)
-    let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
-    // Eq. 4-25 (corrected sign): a positive abduction turns the finger toward −z.
-    let h = d.x.hypot(d.z);
-    let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
-    let abd = if degenerate {
-        last_abd
-    } else if d.x == 0.0 {
-        -std::f64::consts::FRAC_PI_2 * d.z.signum()
-    } else {
-        (-d.z / d.x).atan()
-    };
-    let (sa, ca) = abd.sin_cos();
-    // In-plane coordinates: u along the abducted x axis (cos, 0, −sin), v along y.
-    let u = d.x * ca - d.z * sa;
-    let v = d.y;
+    let (abd, u, v, degenerate) = finger_plane(model, f, tip, last_abd);
     let r2 = u * u + v * v;
     let alpha = v.atan2(u); // Eq. 4-27
     let full = l1 + l2 + l3;
@@ -183,21 +169,8 @@ pub fn finger_ik_ratio(
     if !(tip.x.is_finite() && tip.y.is_finite() && tip.z.is_finite()) {
         return Err(IkError::NotFinite { finger: f });
     }
-    let p = model.profile().finger(f);
-    let [_, l1, l2, l3] = p.lengths;
-    let d = tip.coords - Vector3::new(p.lengths[0], 0.0, p.base_z);
-    // Eq. 4-25 (corrected sign), as in finger_ik.
-    let h = d.x.hypot(d.z);
-    let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
-    let abd = if degenerate {
-        last_abd
-    } else if d.x == 0.0 {
-        -std::f64::consts::FRAC_PI_2 * d.z.signum()
-    } else {
-        (-d.z / d.x).atan()
-    };
-    let (sa, ca) = abd.sin_cos();
-    let (u, v) = (d.x * ca - d.z * sa, d.y);
+    let [_, l1, l2, l3] = model.profile().finger(f).lengths;
+    let (abd, u, v, degenerate) = finger_plane(model, f, tip, last_abd);
     let r2 = u * u + v * v;
     let reach = |phi: f64| {
         let (cx, cy) = chain(l1, l2, l3, phi, k);
@@ -252,6 +225,27 @@ pub fn finger_ik_ratio(
         mpj += std::f64::consts::TAU;
     }
     Ok(FingerIk { joints: FingerJoints { abd, mpj, pij, dij }, degenerate })
+}
+
+/// The finger's abduction toward `tip` (Eq. 4-25, corrected sign: a positive abduction
+/// turns the finger toward −z; `last_abd` where it is indeterminate, straight above the
+/// knuckle) and the tip in the abducted finger's plane: u along the abducted x axis
+/// (cos, 0, −sin), v along y. Returns (abd, u, v, degenerate).
+fn finger_plane(model: &HandModel, f: Finger, tip: &Point3<f64>, last_abd: f64) -> (f64, f64, f64, bool) {
+    let p = model.profile().finger(f);
+    let [l0, l1, l2, l3] = p.lengths;
+    let d = tip.coords - Vector3::new(l0, 0.0, p.base_z);
+    let h = d.x.hypot(d.z);
+    let degenerate = h < 1e-9 * (1.0 + l1 + l2 + l3);
+    let abd = if degenerate {
+        last_abd
+    } else if d.x == 0.0 {
+        -std::f64::consts::FRAC_PI_2 * d.z.signum()
+    } else {
+        (-d.z / d.x).atan()
+    };
+    let (sa, ca) = abd.sin_cos();
+    (abd, d.x * ca - d.z * sa, d.y, degenerate)
 }
 
 /// The planar chain l1 + l2 e^{iφ} + l3 e^{i(1 + k)φ} (the phalanges in the finger's
