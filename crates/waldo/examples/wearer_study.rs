@@ -61,7 +61,7 @@ fn figures(r: &Value, truth: bool) -> Vec<f64> {
             f("separation_error_mm"),
         ]
     };
-    for name in ["sphere", "regrasp", "slide", "pencil"] {
+    for name in ["sphere", "regrasp", "slide", "pencil", "brisk"] {
         let t = r["tracking"].as_array().and_then(|a| a.iter().find(|t| t["demonstration"] == name));
         let g = |k: &str| t.and_then(|t| t[k].as_f64()).unwrap_or(f64::NAN);
         if truth {
@@ -115,8 +115,8 @@ fn main() {
     let n = (last - first + 1) as usize;
     println!("Wearers {first}–{last} ({n}), every figure the mean over the wearers, the worst in brackets;");
     println!("tracking as motion from the start (the thesis's measure) / absolute, mm and rad RMS.\n");
-    println!("| variant | 2-finger closure mm | 4-finger closure mm | held-out rod slope | rod residual mm | rod error mm | sphere | regrasp | slide | pencil | failed |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| variant | 2-finger closure mm | 4-finger closure mm | held-out rod slope | rod residual mm | rod error mm | sphere | regrasp | slide | pencil | brisk | failed |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows: Vec<(String, Vec<Vec<f64>>, usize)> = Vec::new();
     for (vi, (label, _)) in variants.iter().enumerate() {
         let mine: Vec<&Value> = results.iter().filter(|r| r.0 == vi).filter_map(|r| r.2.as_ref().ok()).collect();
@@ -167,7 +167,7 @@ fn main() {
             }
         };
         println!(
-            "| {label} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {failed} |",
+            "| {label} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {failed} |",
             cell(0, 2),
             cell(1, 2),
             cell(2, 3),
@@ -176,7 +176,8 @@ fn main() {
             track(5),
             track(9),
             track(13),
-            track(17)
+            track(17),
+            track(21)
         );
     }
 }
