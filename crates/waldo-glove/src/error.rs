@@ -20,6 +20,13 @@ pub enum GloveError {
     /// A true posture whose glove record the true profile cannot make.
     #[error("simulation: the true profile cannot be inverted: {0}")]
     Invert(#[from] waldo_hand::sensors::SensorInverseError),
+    /// Writing a whole set failed (`waldo simulate`): nothing was put in `out`.
+    #[error("simulating into {}", out.display())]
+    Simulating {
+        out: std::path::PathBuf,
+        #[source]
+        source: Box<GloveError>,
+    },
     /// A scripted fingertip that the hand's inverse kinematics cannot reach.
     #[error("simulation: {what}: {source}")]
     Ik {

@@ -126,9 +126,27 @@ impl WearerKind {
         }
     }
 
+    /// [`parse`](Self::parse), or a one-line refusal listing the names.
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        Self::parse(name).ok_or_else(|| format!("no wearer `{name}` (one of {})", Self::NAMES.join(", ")))
+    }
+
     /// Its name, as `--wearer` takes it.
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
+    }
+
+    /// The set options of this wearer with `seed`, the imperfections named in
+    /// `without` switched off (`waldo simulate --without`).
+    pub fn options_without(self, seed: u64, without: &[String]) -> Result<SetOptions, String> {
+        let mut opts = self.options(seed);
+        for name in without {
+            match opts.imperfections.switch(name.trim()) {
+                Some(on) => *on = false,
+                None => return Err(format!("no imperfection `{name}` (one of {})", Imperfections::NAMES.join(", "))),
+            }
+        }
+        Ok(opts)
     }
 
     /// The set options of this wearer with `seed`.
@@ -261,6 +279,52 @@ pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
         0.0
     } else {
         (s / n as f64).sqrt()
+    }
+}
+
+/// The whole set, or nothing (`waldo simulate`): written into a staging folder beside
+/// `out`, moved into place at the end; the summary names `out`.
+pub fn simulate_set(out: &Path, opts: &SetOptions) -> Result<SetSummary, GloveError> {
+    let stage = waldo_io::StagedDir::new(out)?;
+    let mut s = write_set(stage.path(), opts)
+        .map_err(|e| GloveError::Simulating { out: out.to_path_buf(), source: Box::new(e) })?;
+    stage.commit()?;
+    s.dir = out.to_path_buf();
+    Ok(s)
+}
+
+impl SetSummary {
+    /// `waldo simulate --json`'s document: the files and the truth's figures, for the
+    /// `wearer` asked for (`opts` are its options, some imperfections maybe switched off).
+    pub fn to_json(&self, opts: &SetOptions, wearer: WearerKind) -> serde_json::Value {
+        use serde_json::json;
+        let demos: Vec<_> = self
+            .demos
+            .iter()
+            .map(|d| {
+                json!({
+                    "name": d.name,
+                    "records": d.truth.rows.len(),
+                    "max_gap_mm": d.report.max_gap_mm,
+                    "max_tan_psi": d.report.max_tan_psi,
+                    "rolling": d.report.rolling.iter().map(|p| json!({
+                        "finger": p.finger.name(), "on_object_mm": p.on_object_mm, "on_tip_mm": p.on_tip_mm,
+                    })).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        json!({
+            "out": self.dir.display().to_string(),
+            "seed": opts.seed,
+            "noise_free": wearer == WearerKind::NoiseFree,
+            "wearer": wearer.name(),
+            "imperfections": opts.imperfections.on(),
+            "files": self.files.iter().map(|f| f.name.clone()).collect::<Vec<_>>(),
+            "calibration_truth_rms_mm": self.calibration_truth_rms_mm,
+            "separation_truth_rms_mm": self.separation_truth_rms_mm,
+            "holdout_truth_rms_mm": self.holdout_truth_rms_mm,
+            "demos": demos,
+        })
     }
 }
 

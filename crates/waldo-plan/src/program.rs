@@ -191,18 +191,29 @@ impl Program {
     /// Read and validate a program file against a robot model.
     pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
         let text = waldo_io::read_text(path)?;
-        let text = waldo_io::strip_bom(&text);
+        Self::from_json_str(&text, path, robot)
+    }
+
+    /// [`read`](Self::read) from text; `path` names it in errors.
+    pub fn from_json_str(text: &str, path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
+        let text = waldo_io::strip_bom(text);
         let p: Program = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
         p.validate(robot, &path.display().to_string())?;
         Ok(p)
     }
 
-    /// Validate, then write atomically.
-    pub fn write(&self, path: &Path, robot: &RobotModel) -> Result<(), ProgramError> {
-        let file = path.display().to_string();
-        self.validate(robot, &file)?;
+    /// Validate, then the file's text (pretty JSON, a final newline); `file` names the
+    /// program in errors.
+    pub fn to_json_string(&self, robot: &RobotModel, file: &str) -> Result<String, ProgramError> {
+        self.validate(robot, file)?;
         let mut text = serde_json::to_string_pretty(self).expect("a program serialises");
         text.push('\n');
+        Ok(text)
+    }
+
+    /// Validate, then write atomically.
+    pub fn write(&self, path: &Path, robot: &RobotModel) -> Result<(), ProgramError> {
+        let text = self.to_json_string(robot, &path.display().to_string())?;
         Ok(waldo_io::write_atomic(path, text.as_bytes())?)
     }
 }

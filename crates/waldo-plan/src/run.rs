@@ -123,9 +123,14 @@ impl ExecutionRecord {
 
     /// Write atomically, compact JSON (one line).
     pub fn write(&self, path: &Path) -> Result<(), FileError> {
+        waldo_io::write_atomic(path, self.to_json_string().as_bytes())
+    }
+
+    /// The file's text: compact JSON on one line, a final newline.
+    pub fn to_json_string(&self) -> String {
         let mut text = serde_json::to_string(self).expect("an execution record serialises");
         text.push('\n');
-        waldo_io::write_atomic(path, text.as_bytes())
+        text
     }
 }
 

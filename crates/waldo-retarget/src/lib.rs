@@ -11,7 +11,8 @@
 //!   and a Gauss–Newton Hessian on the analytic Jacobians of `waldo-robot`;
 //! - [`solver`]: a projected Newton method inside the joint limits, warm-started from the
 //!   last frame;
-//! - [`retargeter`]: the sequence: targets, solve, low-pass filter.
+//! - [`retargeter`]: the sequence: targets, solve, low-pass filter;
+//! - [`run`]: a whole sequence, every joint in the URDF's units, checked in its limits.
 //!
 //! Every output lies inside the robot's URDF limits exactly, and every mimic joint on its
 //! master; a frame allocates nothing.
@@ -21,10 +22,12 @@ pub mod error;
 pub mod human;
 pub mod objective;
 pub mod retargeter;
+pub mod run;
 pub mod solver;
 
 pub use config::{Kind, RetargetConfig};
 pub use error::RetargetError;
 pub use human::{glove_landmarks, parse_landmarks, read_landmarks, HumanFrame, LANDMARKS};
 pub use retargeter::Retargeter;
+pub use run::{retarget_frames, LimitViolations, RetargetRun};
 pub use solver::{SolveOptions, SolveReport};

@@ -66,6 +66,9 @@ enum Command {
     /// glove-equivalent recording and its hand profile (docs/keypoints.md).
     #[command(subcommand)]
     Keypoints(cmd::keypoints::KeypointsCommand),
+    /// Many recordings through calibrate → track → plan on every core, from a manifest
+    /// (docs/commands.md); one outcome per item, failures reported per item.
+    Batch(cmd::batch::BatchArgs),
     // New subcommands go here.
 }
 
@@ -112,6 +115,7 @@ fn main() -> ExitCode {
         Command::Record(a) => cmd::record::run(a),
         Command::Teleop(a) => cmd::teleop::run(a),
         Command::Keypoints(c) => cmd::keypoints::keypoints(c),
+        Command::Batch(a) => cmd::batch::run(a),
         // New subcommand dispatch goes here.
     };
     match result {

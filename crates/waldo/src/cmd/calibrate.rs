@@ -161,15 +161,8 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         (None, None) => bail!("give a calibration recording or --glove serial:PATH"),
     };
     if let Some(rods) = &a.rods {
-        let rod_rows = GloveRecording::read(rods)?.rows;
         // A rod row has a known separation and a pair; a file with none is not a rod test.
-        if !rod_rows.iter().any(|r| r.separation_mm.is_some() && r.pair.is_some()) {
-            bail!(
-                "{}: --rods: no row has both a `pair` and a `separation_mm` (a rod recording names the finger and the rod's length in every row)",
-                rods.display()
-            );
-        }
-        rec.rows.extend(rod_rows);
+        rec.rows.extend(waldo_pipeline::batch::rod_rows(rods)?);
     }
     let initial = load_profile(a.initial.as_deref())?;
     let well = a.well.as_deref().map(HandProfile::read).transpose()?;

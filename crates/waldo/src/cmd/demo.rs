@@ -16,7 +16,6 @@ use serde_json::json;
 use waldo_calib::{calibrate, rezero, separation_test, CalibOptions, SeparationFile, SeparationSeries};
 use waldo_glove::demo::DEMO_NAMES;
 use waldo_glove::set::{rms, write_set, SetOptions, WearerKind};
-use waldo_glove::Imperfections;
 use waldo_hand::{Finger, GloveRecording, HandProfile};
 use waldo_io::{layout, DemoFile, DemoFolder, StagedDir};
 use waldo_plan::{run_program, PlanOptions};
@@ -65,19 +64,12 @@ pub struct DemoArgs {
 }
 
 pub(crate) fn parse_wearer_arg(s: &str) -> Result<WearerKind, String> {
-    WearerKind::parse(s).ok_or_else(|| format!("no wearer `{s}` (one of {})", WearerKind::NAMES.join(", ")))
+    WearerKind::from_name(s)
 }
 
 /// The set options of a demo run: the wearer, with `without`'s imperfections off.
 pub fn wearer_options(seed: u64, wearer: WearerKind, without: &[String]) -> Result<SetOptions> {
-    let mut opts = wearer.options(seed);
-    for name in without {
-        match opts.imperfections.switch(name.trim()) {
-            Some(on) => *on = false,
-            None => bail!("--without: no imperfection `{name}` (one of {})", Imperfections::NAMES.join(", ")),
-        }
-    }
-    Ok(opts)
+    wearer.options_without(seed, without).map_err(|e| anyhow::anyhow!("--without: {e}"))
 }
 
 /// The figures of one run of the demo.

@@ -45,16 +45,16 @@ pub fn tips(a: TipsArgs) -> Result<()> {
     // naming the row and the finger, never a null or NaN in the output.
     let mut tips = Vec::with_capacity(rec.rows.len());
     for r in &rec.rows {
-        forward_kinematics_record(&model, &mut data, &r.record);
-        let t = Finger::ALL.map(|f| data.tip(f));
-        if let Some(f) = Finger::ALL.into_iter().find(|f| !t[f.index()].coords.iter().all(|v| v.is_finite())) {
-            bail!(
+        let t = waldo_pipeline::finite_tips(&model, &mut data, &r.record);
+        let t = match t {
+            Ok(t) => t,
+            Err(f) => bail!(
                 "{}: line {}: the {f} fingertip is not a finite point under the profile{} (its lengths or gains overflow the computation)",
                 a.recording.display(),
                 r.line,
                 profile_origin(a.hand.as_deref())
-            );
-        }
+            ),
+        };
         tips.push(t);
     }
     if a.json {

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_hand::{forward_kinematics_record, GloveRecording, HandData, HandModel};
-use waldo_plan::{plan, run_program, Demonstration, Plan, PlanOptions, Priority, Program};
+use waldo_hand::GloveRecording;
+use waldo_plan::{plan, run_program, Plan, PlanOptions, Priority, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Trajectory};
 
@@ -15,10 +15,7 @@ use crate::output::print_json;
 
 /// A shipped robot by name, or a description file.
 pub fn load_robot(spec: &str) -> Result<RobotModel> {
-    if let Some(r) = RobotModel::builtin(spec) {
-        return Ok(r);
-    }
-    Ok(RobotModel::read(Path::new(spec))?)
+    Ok(waldo_pipeline::load_robot(spec)?)
 }
 
 /// `x=1,y=1,rot=10`: the per-axis priority weights.
@@ -86,42 +83,18 @@ pub fn plan_files(
     let scene = Scene::read(scene)?;
     let rec = GloveRecording::read(demo)?;
     let Some(first) = rec.rows.first() else { bail!("{}: the recording has no rows", demo.display()) };
-    let model = HandModel::new(load_profile(hand)?);
-    let mut data = HandData::new();
-    forward_kinematics_record(&model, &mut data, &first.record);
-    let d = Demonstration::from_trajectory(&traj, &scene, &data.tips())
+    let d = waldo_pipeline::demonstration(&traj, &scene, &load_profile(hand)?, &first.record)
         .with_context(|| trajectory.display().to_string())?;
     Ok(plan(&d, robot, opts)?)
 }
 
 pub fn plan_json(p: &Plan) -> serde_json::Value {
-    let d = &p.deviation;
-    let m = &p.mapping;
-    json!({
-        "robot": p.program.robot,
-        "samples": p.program.samples.len(),
-        "events": p.program.events.len(),
-        "plane_normal": [m.normal.x, m.normal.y, m.normal.z],
-        "robot_x": [m.e1.x, m.e1.y, m.e1.z],
-        "start": [m.start.x, m.start.y],
-        "dropped": {"out_of_plane_rms_mm": m.out_of_plane_rms_mm, "off_axis_rotation_rms_rad": m.off_axis_rotation_rms_rad},
-        "deviation": {
-            "rms_mm": {"x": d.rms_x_mm, "y": d.rms_y_mm},
-            "max_mm": {"x": d.max_x_mm, "y": d.max_y_mm},
-            "rms_rad": d.rms_rot_rad,
-            "max_rad": d.max_rot_rad,
-            "frames": d.frames_deviating,
-            "first_t": d.first_deviation_t,
-        }
-    })
+    waldo_pipeline::plan_summary(p)
 }
 
 pub fn run_plan(a: PlanArgs) -> Result<()> {
     let robot = load_robot(&a.robot)?;
-    if !(a.squeeze.is_finite() && a.squeeze >= 0.0) {
-        bail!("--squeeze: must be a non-negative number of mm");
-    }
-    let opts = PlanOptions { priority: parse_priority(&a.priority)?, squeeze_mm: a.squeeze, start: None };
+    let opts = waldo_pipeline::plan_options(parse_priority(&a.priority)?, a.squeeze)?;
     let p = plan_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref(), &robot, &opts)?;
     p.program.write(&a.out, &robot)?;
     if a.json {
@@ -178,17 +151,9 @@ pub fn run_execute(a: ExecuteArgs) -> Result<()> {
     record.write(&out)?;
     let (run, vs_plan, vs_demo) = (&record.run, &record.against_plan, &record.against_demonstration);
     if a.json {
-        return print_json(&json!({
-            "samples": run.poses.len(),
-            "dropped_at": run.dropped_at,
-            "slides": run.slides,
-            "first_slide_t": run.first_slide_t,
-            "max_force_n": run.max_force_n,
-            "max_out_of_plane_mm": run.max_out_of_plane_mm,
-            "vs_plan": vs_plan,
-            "vs_demonstration": vs_demo,
-            "out": out.display().to_string(),
-        }));
+        let mut v = waldo_pipeline::execution_summary(&record);
+        v["out"] = json!(out.display().to_string());
+        return print_json(&v);
     }
     match run.dropped_at {
         Some(t) => outln!("the robot lost the object at t = {t:.2} s: a human should take over here")?,

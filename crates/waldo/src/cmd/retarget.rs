@@ -3,12 +3,11 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_retarget::{read_landmarks, HumanFrame, RetargetConfig, Retargeter};
+use waldo_retarget::{read_landmarks, retarget_frames, HumanFrame, RetargetConfig, Retargeter};
 
 use crate::output::print_json;
 
@@ -61,39 +60,26 @@ pub fn run(a: RetargetArgs) -> Result<()> {
         }
     };
     let mut r = Retargeter::new(config, &a.config)?;
-    let model = r.model.clone();
-    let mut times = Vec::with_capacity(frames.len());
-    let mut text = String::with_capacity(64 + frames.len() * model.movable.len() * 24);
+    let model_name = r.model.name.clone();
+    let dof = r.model.dof();
+    let run = retarget_frames(&mut r, &frames, !a.no_filter)?;
+    let n = run.joints.len();
+    let mut text = String::with_capacity(64 + frames.len() * n * 24);
     text.push_str("frame,t");
-    for &j in &model.movable {
+    for name in &run.joints {
         text.push(',');
-        text.push_str(&model.joints[j].name);
+        text.push_str(name);
     }
     text.push('\n');
-    let mut values = Vec::with_capacity(model.movable.len());
-    let mut violations = 0usize;
-    let mut iterations = 0usize;
-    for f in &frames {
-        let start = Instant::now();
-        let filtered = r.retarget(f).to_vec();
-        times.push(start.elapsed().as_secs_f64() * 1e6);
-        iterations += r.last_report.iterations;
-        let q = if a.no_filter { r.solution().to_vec() } else { filtered };
-        model.movable_values(&q, &mut values);
+    for (f, values) in frames.iter().zip(run.values.chunks(n.max(1))) {
         let _ = write!(text, "{},{}", f.frame, f.t);
-        for (&j, v) in model.movable.iter().zip(&values) {
-            let joint = &model.joints[j];
-            let out = joint.to_file_unit(*v);
-            if !(joint.file_lower <= out && out <= joint.file_upper && out.is_finite()) {
-                violations += 1;
-            }
-            let _ = write!(text, ",{out}");
+        for v in values {
+            let _ = write!(text, ",{v}");
         }
         text.push('\n');
     }
-    if violations > 0 {
-        bail!("{violations} joint values fell outside their limits: nothing written");
-    }
+    let (iterations, violations) = (run.iterations, 0usize);
+    let mut times = run.us_per_frame;
     waldo_io::write_atomic(&a.out, text.as_bytes()).with_context(|| a.out.display().to_string())?;
     times.sort_by(f64::total_cmp);
     let (median, p95) = (quantile(&times, 0.5), quantile(&times, 0.95));
@@ -103,16 +89,16 @@ pub fn run(a: RetargetArgs) -> Result<()> {
             "us_per_frame": {"median": median, "p95": p95},
             "limit_violations": violations,
             "iterations_per_frame": iterations as f64 / frames.len().max(1) as f64,
-            "robot": model.name,
-            "dof": model.dof(),
+            "robot": model_name,
+            "dof": dof,
             "out": a.out.display().to_string(),
         }));
     }
     outln!(
         "retargeted {} frames onto {} ({} coordinates): {:.1} µs per frame median, {:.1} µs p95; every joint inside its limits; wrote {}",
         frames.len(),
-        model.name,
-        model.dof(),
+        model_name,
+        dof,
         median,
         p95,
         a.out.display()

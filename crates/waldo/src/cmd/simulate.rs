@@ -4,10 +4,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
-use serde_json::json;
-use waldo_glove::set::{write_set, WearerKind};
+use waldo_glove::set::WearerKind;
 
 use crate::output::print_json;
 
@@ -38,39 +37,9 @@ pub struct SimulateArgs {
 pub fn run(a: SimulateArgs) -> Result<()> {
     let wearer = if a.noise_free { WearerKind::NoiseFree } else { a.wearer };
     let opts = crate::cmd::demo::wearer_options(a.seed, wearer, &a.without)?;
-    // The whole set, or nothing: written into a staging folder, moved into place at the end.
-    let stage = waldo_io::StagedDir::new(&a.out)?;
-    let mut s = write_set(stage.path(), &opts).with_context(|| format!("simulating into {}", a.out.display()))?;
-    stage.commit()?;
-    s.dir = a.out.clone();
+    let s = waldo_glove::set::simulate_set(&a.out, &opts)?;
     if a.json {
-        let demos: Vec<_> = s
-            .demos
-            .iter()
-            .map(|d| {
-                json!({
-                    "name": d.name,
-                    "records": d.truth.rows.len(),
-                    "max_gap_mm": d.report.max_gap_mm,
-                    "max_tan_psi": d.report.max_tan_psi,
-                    "rolling": d.report.rolling.iter().map(|p| json!({
-                        "finger": p.finger.name(), "on_object_mm": p.on_object_mm, "on_tip_mm": p.on_tip_mm,
-                    })).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        return print_json(&json!({
-            "out": a.out.display().to_string(),
-            "seed": a.seed,
-            "noise_free": wearer == WearerKind::NoiseFree,
-            "wearer": wearer.name(),
-            "imperfections": opts.imperfections.on(),
-            "files": s.files.iter().map(|f| f.name.clone()).collect::<Vec<_>>(),
-            "calibration_truth_rms_mm": s.calibration_truth_rms_mm,
-            "separation_truth_rms_mm": s.separation_truth_rms_mm,
-            "holdout_truth_rms_mm": s.holdout_truth_rms_mm,
-            "demos": demos,
-        }));
+        return print_json(&s.to_json(&opts, wearer));
     }
     outln!("waldo simulate: seed {}, the {} wearer, into {}", a.seed, wearer.name(), a.out.display())?;
     for f in &s.files {

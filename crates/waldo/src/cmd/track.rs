@@ -11,11 +11,12 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Value};
-use waldo_hand::{Finger, GloveRecording, HandProfile};
+use waldo_hand::GloveRecording;
+use waldo_pipeline::{FilterKind, TrackSettings};
 use waldo_scene::{compare, TrajectoryErrors};
-use waldo_scene::{Scene, Trajectory, MAX_POSITION_MM};
+use waldo_scene::{Scene, Trajectory};
 use waldo_track::run::track_rows;
-use waldo_track::{TipFilter, TrackModel, TrackOptions};
+use waldo_track::{TrackModel, TrackOptions};
 
 use crate::cmd::hand::load_profile;
 use crate::output::print_json;
@@ -98,27 +99,6 @@ fn axes(e: &TrajectoryErrors, motion: bool) -> Value {
     json!({"x": v[0], "y": v[1], "z": v[2], "all": all})
 }
 
-/// Every fingertip lies within its digit's reach of the base frame's origin (the sum
-/// of its lengths plus its knuckle's |base_z|), whatever the glove reads. A profile
-/// whose reach exceeds what a scene may hold ([`MAX_POSITION_MM`]) would overflow the
-/// tracker's products of positions: refused with the digit named.
-fn check_reach(profile: &HandProfile, hand: Option<&std::path::Path>) -> Result<()> {
-    for f in Finger::ALL {
-        let (lengths, base_z) = match f {
-            Finger::Thumb => (profile.thumb.lengths, 0.0),
-            _ => (profile.finger(f).lengths, profile.finger(f).base_z),
-        };
-        let reach = lengths.iter().sum::<f64>() + base_z.abs();
-        if reach.is_nan() || reach > MAX_POSITION_MM {
-            bail!(
-                "{}: the {f}'s reach of {reach:e} mm (its lengths and |base_z|) is beyond the {MAX_POSITION_MM:e} mm the tracker computes with",
-                hand.map(|p| p.display().to_string()).unwrap_or_else(|| "the hand profile".into())
-            );
-        }
-    }
-    Ok(())
-}
-
 /// `--glove`: record the demonstration from the serial glove (until `--seconds`, Ctrl-C
 /// or an unplug), keep it if asked, and hand it to the tracker.
 fn record_demonstration(a: &TrackArgs, glove: &str) -> Result<GloveRecording> {
@@ -154,18 +134,21 @@ fn record_demonstration(a: &TrackArgs, glove: &str) -> Result<GloveRecording> {
 }
 
 pub fn run(a: TrackArgs) -> Result<()> {
-    let filter_ms = a.filter_ms.unwrap_or(if a.filter == FilterArg::Critical { 10.0 } else { 50.0 });
-    if !(filter_ms.is_finite() && filter_ms > 0.0) {
-        bail!("--filter-ms must be a positive number of milliseconds, got {filter_ms}");
-    }
-    if a.roll_passes == 0 {
-        bail!("--roll-passes must be at least 1");
-    }
-    if !(a.start_ms.is_finite() && a.start_ms >= 0.0) {
-        bail!("--start-ms must be zero or a positive number of milliseconds, got {}", a.start_ms);
-    }
+    let options = waldo_pipeline::track_options(&TrackSettings {
+        filter: match a.filter {
+            FilterArg::None => FilterKind::None,
+            FilterArg::Critical => FilterKind::Critical,
+            FilterArg::ZeroLag => FilterKind::ZeroLag,
+        },
+        filter_ms: a.filter_ms,
+        roll_passes: a.roll_passes,
+        compensate_offsets: a.initial_offsets == OffsetsArg::Compensate,
+        start_ms: a.start_ms,
+    })?;
     let profile = load_profile(a.hand.as_deref())?;
-    check_reach(&profile, a.hand.as_deref())?;
+    waldo_pipeline::check_reach(&profile).with_context(|| {
+        a.hand.as_deref().map(|p| p.display().to_string()).unwrap_or_else(|| "the hand profile".into())
+    })?;
     let scene = Scene::read(&a.scene)?;
     let (recording, source) = match (&a.recording, &a.glove) {
         (Some(path), _) => (GloveRecording::read(path)?, path.display().to_string()),
@@ -187,18 +170,6 @@ pub fn run(a: TrackArgs) -> Result<()> {
             Some(t)
         }
         None => None,
-    };
-    let filter = match a.filter {
-        FilterArg::None => TipFilter::None,
-        FilterArg::Critical => TipFilter::Critical { tau_s: filter_ms / 1000.0 },
-        FilterArg::ZeroLag => TipFilter::ZeroLag { tau_s: filter_ms / 1000.0 },
-    };
-    let options = TrackOptions {
-        filter,
-        roll_passes: a.roll_passes,
-        compensate_offsets: a.initial_offsets == OffsetsArg::Compensate,
-        start_window_s: a.start_ms / 1000.0,
-        ..TrackOptions::default()
     };
     let model = TrackModel::new(scene, profile, options);
     let mut live = if a.live.view {
