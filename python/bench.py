@@ -3,6 +3,7 @@ frame, against the same work in Rust (the criterion benchmarks of waldo-hand and
 waldo-retarget, read from target/criterion after `cargo bench`).
 
     cargo bench -p waldo-hand --bench kinematics -- "fk: sensors"
+    cargo bench -p waldo-pipeline --bench tips
     cargo bench -p waldo-retarget --bench retarget -- "allegro_hand_right$"
     python python/bench.py
 
@@ -47,6 +48,7 @@ def main() -> int:
     py_one = best_per_call(lambda: waldo.tips(one, profile), 20_000)
     py_many = best_per_call(lambda: waldo.tips(many, profile), 20)
     rust_fk = criterion_ns("fk: sensors -> all five tips")
+    rust_many = criterion_ns("tips of 10,000 records")
 
     cfg = FIXTURES / "retargeting/allegro_hand_right.yml"
     lines = (FIXTURES / "human/mediapipe_right_sequence.csv").read_text().splitlines()[1:]
@@ -65,13 +67,14 @@ def main() -> int:
     rows = []
     if rust_fk is not None:
         rows.append(("tips, one record (22,)", py_one, rust_fk, f"overhead {py_one - rust_fk:,.0f} ns per call"))
-        r_many = rust_fk * 10_000
-        rows.append(
-            ("tips, 10,000 records", py_many, r_many, f"{(py_many / r_many - 1) * 100:+.1f} % against 10,000 Rust calls")
-        )
     else:
         rows.append(("tips, one record (22,)", py_one, None, "run the waldo-hand benchmark for the Rust figure"))
-        rows.append(("tips, 10,000 records", py_many, None, ""))
+    if rust_many is not None:
+        rows.append(
+            ("tips, 10,000 records", py_many, rust_many, f"{(py_many / rust_many - 1) * 100:+.1f} % against the Rust loop")
+        )
+    else:
+        rows.append(("tips, 10,000 records", py_many, None, "run the waldo-pipeline benchmark for the Rust figure"))
     if rust_frame is not None:
         rows.append(("retarget, one frame", py_frame, rust_frame, f"overhead {py_frame - rust_frame:,.0f} ns per call"))
     else:

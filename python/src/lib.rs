@@ -58,9 +58,36 @@ fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
 
 /// A hand profile: one person's calibrated parameters (waldo-hand/1 JSON, docs/formats.md).
 #[pyclass(name = "HandProfile", module = "waldo", eq, frozen)]
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 struct Profile {
     inner: HandProfile,
+    /// Built once (its reach minima take a search), used by every kinematics call.
+    model: HandModel,
+}
+
+impl PartialEq for Profile {
+    fn eq(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+impl Profile {
+    fn of(inner: HandProfile) -> Self {
+        Profile { inner, model: HandModel::new(inner) }
+    }
+}
+
+/// The model of the default profile, for calls given none.
+fn default_model() -> &'static HandModel {
+    static MODEL: std::sync::OnceLock<HandModel> = std::sync::OnceLock::new();
+    MODEL.get_or_init(|| HandModel::new(HandProfile::default()))
+}
+
+fn model_of<'a>(p: Option<&'a Bound<'_, Profile>>) -> &'a HandModel {
+    match p {
+        Some(p) => &p.get().model,
+        None => default_model(),
+    }
 }
 
 #[pymethods]
@@ -68,19 +95,19 @@ impl Profile {
     /// The default profile (the starting point of calibration).
     #[new]
     fn new() -> Self {
-        Profile { inner: HandProfile::default() }
+        Profile::of(HandProfile::default())
     }
 
     /// Read a profile file (`waldo hand show` reads the same).
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        HandProfile::read(&path).map(|inner| Profile { inner }).map_err(|e| fail(&e))
+        HandProfile::read(&path).map(Profile::of).map_err(|e| fail(&e))
     }
 
     /// A profile from its JSON text.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        HandProfile::from_json_str(text).map(|inner| Profile { inner }).map_err(|e| fail(&e))
+        HandProfile::from_json_str(text).map(Profile::of).map_err(|e| fail(&e))
     }
 
     /// Write the profile file atomically (the bytes `waldo calibrate --out` writes).
@@ -186,9 +213,9 @@ fn tips<'py>(
     profile: Option<&Bound<'py, Profile>>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let (flat, single) = records(&sensors)?;
-    let model = HandModel::new(profile_of(profile));
+    let model = model_of(profile);
     let n = flat.len() / SENSOR_COUNT;
-    let out = maybe_without_gil(py, n >= RELEASE_GIL_RECORDS, || tips_of(&model, &flat)).map_err(fail_msg)?;
+    let out = maybe_without_gil(py, n >= RELEASE_GIL_RECORDS, || tips_of(model, &flat)).map_err(fail_msg)?;
     let shape: &[usize] = if single { &[5, 3] } else { &[n, 5, 3] };
     Ok(ArrayD::from_shape_vec(IxDyn(shape), out).expect("15 values per record").into_pyarray(py))
 }
@@ -250,7 +277,7 @@ fn forward_kinematics_tips<'py>(
     if flat.iter().any(|v| !v.is_finite()) {
         return Err(value_error("joints: every angle must be a finite number"));
     }
-    let model = HandModel::new(profile_of(profile));
+    let model = model_of(profile);
     let n = flat.len() / JOINT_COUNT;
     let out = maybe_without_gil(py, n >= RELEASE_GIL_RECORDS, || {
         let mut data = HandData::new();
@@ -261,7 +288,7 @@ fn forward_kinematics_tips<'py>(
                 thumb: ThumbJoints::from_array([c[0], c[1], c[2], c[3], c[4]]),
                 fingers: [f(5), f(9), f(13), f(17)],
             };
-            forward_kinematics(&model, &mut data, &j);
+            forward_kinematics(model, &mut data, &j);
             for p in data.tips() {
                 out.extend_from_slice(&[p.x, p.y, p.z]);
             }
@@ -421,7 +448,7 @@ fn calibrate<'py>(
     };
     let initial = profile_of(initial);
     let fit = py.allow_threads(|| waldo_calib::calibrate(&rows, &initial, &opts)).map_err(|e| fail(&e))?;
-    Ok((Profile { inner: fit.profile }, json_to_py(py, &fit.report.to_json())?))
+    Ok((Profile::of(fit.profile), json_to_py(py, &fit.report.to_json())?))
 }
 
 fn trajectory_dict<'py>(py: Python<'py>, traj: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
@@ -697,12 +724,16 @@ impl PyRetargeter {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (frames, single) = human_frames(&keypoints, t, self.frames)?;
         let inner = &mut self.inner;
-        let run = maybe_without_gil(py, frames.len() > 1, || waldo_retarget::retarget_frames(inner, &frames, filter))
-            .map_err(|e| fail(&e))?;
+        let n = inner.model.movable.len();
+        let mut values = Vec::with_capacity(frames.len() * n);
+        let mut times = Vec::with_capacity(frames.len());
+        maybe_without_gil(py, frames.len() > 1, || {
+            waldo_retarget::retarget_frames_into(inner, &frames, filter, &mut values, &mut times)
+        })
+        .map_err(|e| fail(&e))?;
         self.frames += frames.len() as u64;
-        let n = run.joints.len();
         let shape: &[usize] = if single { &[n] } else { &[frames.len(), n] };
-        Ok(ArrayD::from_shape_vec(IxDyn(shape), run.values).expect("joints per frame").into_pyarray(py))
+        Ok(ArrayD::from_shape_vec(IxDyn(shape), values).expect("joints per frame").into_pyarray(py))
     }
 }
 

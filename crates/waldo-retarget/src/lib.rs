@@ -29,5 +29,5 @@ pub use config::{Kind, RetargetConfig};
 pub use error::RetargetError;
 pub use human::{glove_landmarks, parse_landmarks, read_landmarks, HumanFrame, LANDMARKS};
 pub use retargeter::Retargeter;
-pub use run::{retarget_frames, LimitViolations, RetargetRun};
+pub use run::{retarget_frames, retarget_frames_into, LimitViolations, RetargetRun};
 pub use solver::{SolveOptions, SolveReport};

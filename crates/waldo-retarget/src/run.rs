@@ -31,37 +31,50 @@ pub fn retarget_frames(
     frames: &[HumanFrame],
     filtered: bool,
 ) -> Result<RetargetRun, LimitViolations> {
-    let model = r.model.clone();
-    let n = model.movable.len();
+    let m = &r.model;
     let mut run = RetargetRun {
-        joints: model.movable.iter().map(|&j| model.joints[j].name.clone()).collect(),
-        values: Vec::with_capacity(frames.len() * n),
+        joints: m.movable.iter().map(|&j| m.joints[j].name.clone()).collect(),
+        values: Vec::with_capacity(frames.len() * m.movable.len()),
         us_per_frame: Vec::with_capacity(frames.len()),
         iterations: 0,
     };
-    let mut values = Vec::with_capacity(n);
+    run.iterations = retarget_frames_into(r, frames, filtered, &mut run.values, &mut run.us_per_frame)?;
+    Ok(run)
+}
+
+/// [`retarget_frames`] appending to `values` and `us_per_frame` (a stream of calls
+/// reuses them); returns the solver's iterations over the frames.
+pub fn retarget_frames_into(
+    r: &mut Retargeter,
+    frames: &[HumanFrame],
+    filtered: bool,
+    values: &mut Vec<f64>,
+    us_per_frame: &mut Vec<f64>,
+) -> Result<usize, LimitViolations> {
+    let mut joint_values = Vec::with_capacity(r.model.movable.len());
     let mut q = Vec::new();
-    let mut violations = 0usize;
+    let (mut violations, mut iterations) = (0usize, 0usize);
     for f in frames {
         let start = Instant::now();
         let out = r.retarget(f);
         q.clear();
         q.extend_from_slice(out);
-        run.us_per_frame.push(start.elapsed().as_secs_f64() * 1e6);
-        run.iterations += r.last_report.iterations;
+        us_per_frame.push(start.elapsed().as_secs_f64() * 1e6);
+        iterations += r.last_report.iterations;
         let q = if filtered { &q[..] } else { r.solution() };
-        model.movable_values(q, &mut values);
-        for (&j, v) in model.movable.iter().zip(&values) {
+        let model = &r.model;
+        model.movable_values(q, &mut joint_values);
+        for (&j, v) in model.movable.iter().zip(&joint_values) {
             let joint = &model.joints[j];
             let out = joint.to_file_unit(*v);
             if !(joint.file_lower <= out && out <= joint.file_upper && out.is_finite()) {
                 violations += 1;
             }
-            run.values.push(out);
+            values.push(out);
         }
     }
     if violations > 0 {
         return Err(LimitViolations(violations));
     }
-    Ok(run)
+    Ok(iterations)
 }
