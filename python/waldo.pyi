@@ -96,9 +96,11 @@ def calibrate(
     free: Sequence[str] = (),
     max_iterations: int = 200,
     rods_scale: bool = False,
+    coupling: bool = False,
 ) -> Tuple[HandProfile, dict[str, Any]]:
     """Fit a profile to calibration rows (`waldo calibrate`): the fitted profile and the
-    report of `waldo calibrate --json` (without `out`)."""
+    report of `waldo calibrate --json` (without `out`); `coupling` also fits the glove's
+    abduction–flexion coupling (`--coupling`)."""
 
 def read_trajectory(path: _Path) -> TrajectoryArrays:
     """A trajectory CSV as arrays."""

@@ -408,9 +408,11 @@ fn glove_rows(
 /// `pair` names index, middle or ring are pinches, rows that also carry
 /// `separation_mm` are rods. Returns the fitted profile and the report (the document
 /// of `waldo calibrate --json`, without `out`). A fit that stops at the iteration limit
-/// still returns its profile, with `converged` false.
+/// still returns its profile, with `converged` false. `coupling` also fits the glove's
+/// abduction–flexion coupling (`waldo calibrate --coupling`); the report then carries
+/// `coupling`.
 #[pyfunction]
-#[pyo3(signature = (sensors, pair, separation_mm=None, t=None, line=None, initial=None, well=None, method="full", pairs=None, fix=vec![], free=vec![], max_iterations=200, rods_scale=false))]
+#[pyo3(signature = (sensors, pair, separation_mm=None, t=None, line=None, initial=None, well=None, method="full", pairs=None, fix=vec![], free=vec![], max_iterations=200, rods_scale=false, coupling=false))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
@@ -427,6 +429,7 @@ fn calibrate<'py>(
     free: Vec<String>,
     max_iterations: usize,
     rods_scale: bool,
+    coupling: bool,
 ) -> PyResult<(Profile, Bound<'py, PyAny>)> {
     let rows = glove_rows(&sensors, t, Some(pair), separation_mm, line)?;
     let method: waldo_calib::Method = method.parse().map_err(|e: String| fail_msg(format!("method: {e}")))?;
@@ -447,6 +450,15 @@ fn calibrate<'py>(
         ..waldo_calib::CalibOptions::default()
     };
     let initial = profile_of(initial);
+    if coupling {
+        let copts = waldo_calib::CouplingOptions::default();
+        let (fit, c) = py
+            .allow_threads(|| waldo_calib::calibrate_coupled(&rows, &initial, &opts, &copts))
+            .map_err(|e| fail(&e))?;
+        let mut v = fit.report.to_json();
+        v["coupling"] = serde_json::to_value(&c).map_err(|e| fail_msg(e.to_string()))?;
+        return Ok((Profile::of(fit.profile), json_to_py(py, &v)?));
+    }
     let fit = py.allow_threads(|| waldo_calib::calibrate(&rows, &initial, &opts)).map_err(|e| fail(&e))?;
     Ok((Profile::of(fit.profile), json_to_py(py, &fit.report.to_json())?))
 }

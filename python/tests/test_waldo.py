@@ -131,6 +131,17 @@ def test_calibrate_equals_the_command(cli, sim, tmp_path):
     assert (tmp_path / "py.json").read_bytes() == (tmp_path / "h.json").read_bytes()
 
 
+def test_calibrate_with_the_glove_coupling_equals_the_command(cli, sim, tmp_path):
+    cal = sim / "set/calibration.csv"
+    report = cli.json("calibrate", cal, "--coupling", "--out", tmp_path / "h.json")
+    del report["out"]
+    profile, got = waldo.calibrate(**waldo.read_recording(cal), coupling=True)
+    assert got == report
+    assert "coupling" in got and got["coupling"]["rms_mm"] == got["rms_mm"]
+    profile.save(tmp_path / "py.json")
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "h.json").read_bytes()
+
+
 def test_calibrate_with_rods_and_options_equals_the_command(cli, sim, tmp_path):
     cal, rods = sim / "set/calibration.csv", sim / "set/separation.csv"
     report = cli.json(
