@@ -450,6 +450,16 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
         if r.calibration_converged { "" } else { ", NOT converged" },
         r.calibration_truth_rms_mm
     )?;
+    if let (Some(c), Some(linear)) = (r.calibration_coupling, r.calibration_linear_rms_mm) {
+        outln!(
+            "   with the glove's abduction–flexion coupling fitted ({:.3}, {:.3}, {:.3}, {:.3}): {:.2} mm with the linear sensor model alone",
+            c[0],
+            c[1],
+            c[2],
+            c[3],
+            linear
+        )?;
+    }
     outln!(
         "   two-finger calibration (thumb–index pinches alone, Sec. 4.2.1): {:.2} mm; the true hand's own: {:.2} mm",
         r.calibration_two_finger_rms_mm,
