@@ -128,8 +128,13 @@ pub fn length_jacobian(_model: &HandModel, data: &HandData, f: Finger) -> Length
 /// and pinky tips on the ring's.
 pub fn tip_param_jacobian(model: &HandModel, data: &HandData, record: &GloveRecord, f: Finger) -> ParamColumns {
     // The gains multiply the values the linear model reads (the glove coupling removed).
-    let decoupled = crate::sensors::decouple(model.profile(), record);
-    let record = &decoupled;
+    let decoupled;
+    let record = if model.profile().coupling.is_zero() {
+        record
+    } else {
+        decoupled = crate::sensors::decouple(model.profile(), record);
+        &decoupled
+    };
     let mut out = ParamColumns::default();
     let lj = length_jacobian(model, data, f);
     match f.parallel_index() {
