@@ -178,52 +178,13 @@ fn coupling_step(samples: &[Sample], profile: &HandProfile, ids: &[ParamId], rho
 #[cfg(test)]
 mod tests {
     use super::*;
-    use waldo_hand::{sensors_from_joints, FingerJoints, HandJoints, ThumbJoints};
 
-    /// Pinch rows of a coupled glove made from exact closed chains: random thumb–finger
-    /// postures whose tips meet under `truth`, recorded with its coupling.
+    /// Perfect pinch rows of a coupled glove (`synth`: exact closed chains recorded
+    /// through `truth`'s sensor model, its coupling included), `n` per pair.
     fn coupled_rows(truth: &HandProfile, n: usize) -> Vec<GloveRow> {
-        use rand::{Rng, SeedableRng};
-        let model = HandModel::new(*truth);
-        let mut data = HandData::new();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut rows = Vec::new();
-        let mut line = 2;
-        while rows.len() < n {
-            let pair = [Finger::Index, Finger::Middle, Finger::Ring][rows.len() % 3];
-            let k = pair.parallel_index().unwrap();
-            let mut j = HandJoints::default();
-            for f in j.fingers.iter_mut() {
-                *f = FingerJoints { abd: rng.gen_range(-0.1..0.1), mpj: rng.gen_range(0.0..1.2), pij: 0.6, dij: 0.4 };
-            }
-            let pij = rng.gen_range(0.3..1.2);
-            j.fingers[k] = FingerJoints {
-                abd: rng.gen_range(-0.2..0.2),
-                mpj: rng.gen_range(0.2..1.2),
-                pij,
-                dij: pij * rng.gen_range(0.55..0.8),
-            };
-            j.thumb = ThumbJoints {
-                tr: rng.gen_range(0.6..1.4),
-                abd: rng.gen_range(0.2..0.8),
-                mctwist: 0.0,
-                mpj: 0.4,
-                ij: 0.4,
-            };
-            // The thumb's tip put on the finger's by its IK.
-            let s = sensors_from_joints(truth, &j, [0.0; 3]).unwrap();
-            let j = waldo_hand::joints_from_sensors(truth, &s);
-            waldo_hand::forward_kinematics(&model, &mut data, &j);
-            let target = data.tip(pair);
-            let Ok(ik) = waldo_hand::thumb_ik(&model, &target, &j.thumb, &Default::default(), &mut data) else {
-                continue;
-            };
-            let j = HandJoints { thumb: ik.joints, ..j };
-            let record = sensors_from_joints(truth, &j, [0.0; 3]).unwrap();
-            rows.push(GloveRow { line, t: None, record, pair: Some(pair), separation_mm: None });
-            line += 1;
-        }
-        rows
+        let pairs = [Finger::Index, Finger::Middle, Finger::Ring];
+        let opts = crate::synth::SynthOptions { rows_per_pair: n, ..Default::default() };
+        crate::synth::pinch_recording(truth, &pairs, &opts).rows
     }
 
     /// On perfect data from a coupled glove the fit finds the coupling: the closure falls
@@ -232,7 +193,7 @@ mod tests {
     fn the_fit_finds_a_known_coupling_on_perfect_data() {
         let truth =
             HandProfile { coupling: GloveCoupling::from_array([0.08, 0.1, -0.06, 0.05]), ..HandProfile::default() };
-        let rows = coupled_rows(&truth, 150);
+        let rows = coupled_rows(&truth, 50);
         // Offsets and gains fitted, the true lengths given: the coupling is then the one
         // thing the linear model lacks.
         let opts = CalibOptions { method: crate::Method::Gains, ..CalibOptions::default() };
@@ -255,7 +216,7 @@ mod tests {
     #[test]
     fn no_coupling_is_found_where_there_is_none() {
         let truth = HandProfile::default();
-        let rows = coupled_rows(&truth, 90);
+        let rows = coupled_rows(&truth, 30);
         let opts = CalibOptions { method: crate::Method::Gains, ..CalibOptions::default() };
         let (_, report) = calibrate_coupled(&rows, &truth, &opts, &CouplingOptions::default()).unwrap();
         assert!(report.coupling.as_array().iter().all(|c| c.abs() < 0.01), "{report:?}");

@@ -194,7 +194,7 @@ mod tests {
         p.ring.lengths[2] = 25.000000000001;
         let q = HandProfile::from_json_str(&p.to_json_string()).unwrap();
         assert_eq!(p, q);
-        // No coupling: no coupling field, as the contract's files are.
+        // No coupling: no coupling field, as in a profile of the linear sensor model.
         assert!(!p.to_json_string().contains("coupling"));
         p.coupling.middle_index_abduction = 0.0731;
         p.coupling.thumb_index_abduction = -0.012;
