@@ -42,7 +42,7 @@ fn assert_robot(r: &Value, who: &str) {
 
 /// The realistic wearer (the default): every figure within about 1.5× of what wearers
 /// 1–5 give today (docs/wearer.md), so that a regression of a few times fails. Over
-/// wearers 1–5: pinch closure 2.0–3.1 mm (two-finger 1.7–2.2), held-out rod slope
+/// wearers 1–5: pinch closure 2.0–3.1 mm (two-finger 2.0–2.2), held-out rod slope
 /// 0.97–1.04 with 1.9–2.7 mm error; motion from the start on the sphere 1.5–2.7 mm and
 /// 0.06–0.13 rad, the regrasp 1.1–2.6 mm / 0.04–0.08, the slide 0.8–3.3 mm / 0.06–0.18,
 /// the brisk sphere 1.7–3.1 mm / 0.05–0.13, the pencil 0.8–2.1 mm (its roll, 0.25–0.56
