@@ -455,8 +455,7 @@ fn calibrate<'py>(
         let (fit, c) = py
             .allow_threads(|| waldo_calib::calibrate_coupled(&rows, &initial, &opts, &copts))
             .map_err(|e| fail(&e))?;
-        let mut v = fit.report.to_json();
-        v["coupling"] = serde_json::to_value(&c).map_err(|e| fail_msg(e.to_string()))?;
+        let v = waldo_calib::report_json(&fit.report, Some(&c));
         return Ok((Profile::of(fit.profile), json_to_py(py, &v)?));
     }
     let fit = py.allow_threads(|| waldo_calib::calibrate(&rows, &initial, &opts)).map_err(|e| fail(&e))?;

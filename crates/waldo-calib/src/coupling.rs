@@ -24,6 +24,7 @@ use waldo_hand::{
 
 use crate::error::CalibError;
 use crate::fit::{calibrate, selection_for, CalibOptions, Calibration};
+use crate::report::Report;
 use crate::rows::{choose_rows, Sample};
 
 /// Options of the coupling fit.
@@ -55,6 +56,16 @@ pub struct CouplingReport {
     pub rms_mm: f64,
     /// Whether the coefficients settled within the rounds.
     pub settled: bool,
+}
+
+/// The JSON report of a calibration (`waldo calibrate --json`, without `out`): the
+/// report's own, with the coupling fit's under `coupling` when there was one.
+pub fn report_json(report: &Report, coupling: Option<&CouplingReport>) -> serde_json::Value {
+    let mut v = report.to_json();
+    if let Some(c) = coupling {
+        v["coupling"] = serde_json::to_value(c).expect("a coupling report serialises");
+    }
+    v
 }
 
 /// Calibrate a profile and the glove's coupling together (see the module's header). The

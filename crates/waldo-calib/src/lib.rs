@@ -48,7 +48,7 @@ pub mod separation;
 #[cfg(feature = "synth")]
 pub mod synth;
 
-pub use coupling::{calibrate_coupled, CouplingOptions, CouplingReport};
+pub use coupling::{calibrate_coupled, report_json, CouplingOptions, CouplingReport};
 pub use error::CalibError;
 pub use fit::{
     calibrate, calibrate_with_progress, CalibOptions, Calibration, Progress, MIN_SCALE_ROD_LENGTHS, MIN_SCALE_ROD_ROWS,

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use waldo_calib::{
-    calibrate_coupled, calibrate_with_progress, parse_param, separation_test, CalibError, CalibOptions,
+    calibrate_coupled, calibrate_with_progress, parse_param, report_json, separation_test, CalibError, CalibOptions,
     CouplingOptions, Method,
 };
 use waldo_hand::{Finger, GloveCoupling, GloveRecording, HandProfile};
@@ -268,11 +268,8 @@ pub fn calibrate(a: CalibrateArgs) -> Result<()> {
         );
     }
     if a.json {
-        let mut v = r.to_json();
+        let mut v = report_json(r, coupling.as_ref());
         v["out"] = serde_json::Value::String(a.out.display().to_string());
-        if let Some(c) = &coupling {
-            v["coupling"] = serde_json::to_value(c)?;
-        }
         print_json(&v)
     } else {
         out!("{r}")?;
