@@ -15,13 +15,16 @@
 //! - [`sensors`]: encoders and the two-axis fingertip force sensors;
 //! - [`cybergrasp`]: the cable: unipolar, ≤ 12 N, 20 Hz resonance, 40 Hz cut-off,
 //!   capstan friction in the sheath (Figure 5-1);
-//! - [`mapping`]: thumb–middle distance → fingertip surface distance (Sec. 5.1.1);
+//! - [`mapping`]: thumb–middle distance → fingertip surface distance (Sec. 5.1.1), and
+//!   the roll mapping of thumb and index for knob turning (Sec. 5.2.4.2);
 //! - [`operator`]: the simulated person who feels the cables and acts on what they feel;
+//! - [`rolling`]: that person's thumb–index rolling postures, from the true hand's IK;
 //! - [`servo`]: the 1 kHz tick in named stages, allocating nothing;
 //! - [`loops`]: the loops on simulated time or as real-time threads, and the watchdog;
 //! - [`session`]: a run set up from the command line's choices;
 //! - [`log`]: the servo log's CSV row;
-//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2).
+//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2), and knob
+//!   turning with its timed protocol (Sec. 5.2.4.2).
 //!
 //! Units: mm, rad, N, s; positions in the robot's base frame.
 
@@ -35,6 +38,7 @@ pub mod mapping;
 pub mod object;
 pub mod operator;
 pub mod robot;
+pub mod rolling;
 pub mod sensors;
 pub mod servo;
 pub mod session;

@@ -20,6 +20,13 @@ pub struct LogRow {
     pub render: [f64; 2],
     pub delivered: [f64; 2],
     pub hold: bool,
+    /// The simulator's truth, for scoring an experiment (not in the CSV): the object's
+    /// angle (rad, counter-clockwise; the knob's turn) and the net force of the two
+    /// fingertips on the object (N).
+    pub object_angle: f64,
+    pub object_force: Vector2<f64>,
+    /// Whether each fingertip touches the object (as the person sees it).
+    pub touching: [bool; 2],
 }
 
 impl LogRow {

@@ -47,6 +47,9 @@ pub struct RunOptions {
     pub glove_clock: f64,
     /// A seed for the sensors' noise.
     pub seed: u64,
+    /// Simulated time: end the run when the glove source ends (an experiment's trial
+    /// that is over), rather than holding the robot until `seconds`.
+    pub end_with_source: bool,
 }
 
 impl Default for RunOptions {
@@ -61,6 +64,7 @@ impl Default for RunOptions {
             transport_s: 0.0019,
             glove_clock: 1.0 + 3e-5,
             seed: 1,
+            end_with_source: false,
         }
     }
 }
@@ -236,6 +240,9 @@ pub fn run(
                     tally.records += 1;
                 }
             }
+            if pending.is_none() && opts.end_with_source {
+                break;
+            }
             let stale = t - last_arrival > opts.stale_s;
             if stale {
                 data.start_hold();
@@ -251,6 +258,7 @@ pub fn run(
             }
             if let Some(f) = feel {
                 f.set(row.delivered[0], row.delivered[1], display(&row));
+                f.set_scene(row.object_angle, row.touching[0] && row.touching[1]);
             }
             tally.row(&row);
             sink(&row);
@@ -406,6 +414,7 @@ fn run_realtime(
             }
             if let Some(f) = feel {
                 f.set(row.delivered[0], row.delivered[1], display(&row));
+                f.set_scene(row.object_angle, row.touching[0] && row.touching[1]);
             }
             tally.row(&row);
             if log_q.push(row).is_err() {

@@ -24,6 +24,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use crate::rolling::RollPath;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -40,6 +41,9 @@ pub struct Feel {
     thumb: AtomicU64,
     middle: AtomicU64,
     display: AtomicU64,
+    scene: AtomicU64,
+    touching: std::sync::atomic::AtomicBool,
+    over: std::sync::atomic::AtomicBool,
 }
 
 impl Feel {
@@ -48,6 +52,27 @@ impl Feel {
         self.thumb.store(thumb.to_bits(), Ordering::Relaxed);
         self.middle.store(middle.to_bits(), Ordering::Relaxed);
         self.display.store(display.to_bits(), Ordering::Relaxed);
+    }
+
+    /// What the person sees of the object: its angle (rad; the knob's mark) and whether
+    /// both fingertips touch it.
+    pub fn set_scene(&self, angle: f64, touching: bool) {
+        self.scene.store(angle.to_bits(), Ordering::Relaxed);
+        self.touching.store(touching, Ordering::Relaxed);
+    }
+
+    pub fn scene(&self) -> (f64, bool) {
+        (f64::from_bits(self.scene.load(Ordering::Relaxed)), self.touching.load(Ordering::Relaxed))
+    }
+
+    /// The experimenter ends the trial (the task is done, or failed): the person's
+    /// glove stream ends.
+    pub fn end_task(&self) {
+        self.over.store(true, Ordering::Relaxed);
+    }
+
+    pub fn task_over(&self) -> bool {
+        self.over.load(Ordering::Relaxed)
     }
 
     pub fn get(&self) -> (f64, f64, f64) {
@@ -106,6 +131,11 @@ pub enum Behaviour {
     /// Press into the object until `to_n` is felt, noting the felt force against the
     /// perceived separation (stiffness discrimination, Sec. 5.1.2.3).
     Press { to_n: f64 },
+    /// Turn the knob clockwise by `turn_rad` between thumb and index (knob turning,
+    /// Sec. 5.2.4.2), in strokes: close on the knob (with feedback until `target_n` is
+    /// felt and held; without, "as hard as possible"), roll the pads past each other,
+    /// open, roll back, again, until the knob is seen to have turned.
+    Roll { target_n: f64, turn_rad: f64 },
 }
 
 /// The posture path of the pinch and its true separations.
@@ -119,7 +149,8 @@ struct PinchPath {
 
 const TABLE_N: usize = 201;
 
-fn lerp(a: &HandJoints, b: &HandJoints, s: f64) -> HandJoints {
+/// Joints interpolated from `a` (s = 0) to `b` (s = 1).
+pub(crate) fn lerp(a: &HandJoints, b: &HandJoints, s: f64) -> HandJoints {
     let l = |x: f64, y: f64| x + (y - x) * s;
     let th = ThumbJoints {
         tr: l(a.thumb.tr, b.thumb.tr),
@@ -138,35 +169,45 @@ fn lerp(a: &HandJoints, b: &HandJoints, s: f64) -> HandJoints {
 }
 
 /// A posture as the true sensor model reproduces it (the unsensed MCtwist from TR, ABD).
-fn canonical(model: &HandModel, j: &HandJoints) -> Option<HandJoints> {
+pub(crate) fn canonical(model: &HandModel, j: &HandJoints) -> Option<HandJoints> {
     let s = sensors_from_joints(model.profile(), j, [0.0; 3]).ok()?;
     Some(joints_from_sensors(model.profile(), &s))
+}
+
+/// The two ends of a person's pinch of the thumb against `finger`: touching (one of the
+/// wearer's own calibration pinches, `waldo-glove`, the one with the finger least
+/// flexed, so the hand has room to open from it) and open (thumb and finger extended).
+pub(crate) fn pinch_ends(
+    wearer: &Wearer,
+    model: &HandModel,
+    finger: Finger,
+) -> Result<(HandJoints, HandJoints), String> {
+    let k = finger.parallel_index().ok_or("the thumb does not pinch itself")?;
+    let opts = PinchOptions { poses_per_pair: 6, pairs: vec![finger], ..PinchOptions::default() };
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let set = pinch::calibration(wearer, &opts, &mut rng).map_err(|e| e.to_string())?;
+    let closed = set
+        .motion
+        .postures
+        .iter()
+        .map(|p| p.joints)
+        .min_by(|a, b| {
+            let f = |j: &HandJoints| j.fingers[k].mpj + j.fingers[k].pij;
+            f(a).total_cmp(&f(b))
+        })
+        .ok_or_else(|| format!("no pinch of thumb and {finger}"))?;
+    let mut open = closed;
+    open.thumb = ThumbJoints { tr: 0.25, abd: -0.1, mctwist: 0.0, mpj: 0.0, ij: 0.05 };
+    open.fingers[k] = FingerJoints { abd: 0.0, mpj: 0.05, pij: 0.1, dij: 0.07 };
+    let open = canonical(model, &open).ok_or("the open posture has no glove reading")?;
+    Ok((closed, open))
 }
 
 impl PinchPath {
     fn new(wearer: &Wearer) -> Result<Self, String> {
         let model = HandModel::new(wearer.profile);
         let mut data = HandData::new();
-        // The touching pinch: one of the wearer's own calibration pinches of the thumb
-        // against the middle finger (`waldo-glove`), the one with the middle finger least
-        // flexed, so the hand has room to open from it.
-        let opts = PinchOptions { poses_per_pair: 6, pairs: vec![Finger::Middle], ..PinchOptions::default() };
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let set = pinch::calibration(wearer, &opts, &mut rng).map_err(|e| e.to_string())?;
-        let closed = set
-            .motion
-            .postures
-            .iter()
-            .map(|p| p.joints)
-            .min_by(|a, b| {
-                let f = |j: &HandJoints| j.fingers[1].mpj + j.fingers[1].pij;
-                f(a).total_cmp(&f(b))
-            })
-            .ok_or("no pinch of thumb and middle finger")?;
-        let mut open = closed;
-        open.thumb = ThumbJoints { tr: 0.25, abd: -0.1, mctwist: 0.0, mpj: 0.0, ij: 0.05 };
-        open.fingers[1] = FingerJoints { abd: 0.0, mpj: 0.05, pij: 0.1, dij: 0.07 };
-        let open = canonical(&model, &open).ok_or("the open posture has no glove reading")?;
+        let (closed, open) = pinch_ends(wearer, &model, Finger::Middle)?;
         let mut table = Vec::with_capacity(TABLE_N);
         for k in 0..TABLE_N {
             let j = canonical(&model, &lerp(&closed, &open, k as f64 / (TABLE_N - 1) as f64))
@@ -229,6 +270,19 @@ pub struct Operator {
     head: usize,
     last_display: (f64, f64),
     pub judgment: Judgment,
+    /// The roll: the postures, the shear (mm), the knob's angle as seen (ring), the time
+    /// the grip has been steady (s), the stroke's extent (mm).
+    roll: Option<RollPath>,
+    shear: f64,
+    scene: [f64; HISTORY],
+    steady_s: f64,
+    stroke_mm: f64,
+    /// The knob's angle and whether both fingertips touch it, as the servo last showed
+    /// them; and the touching as seen (ring).
+    pub scene_now: (f64, bool),
+    touch_seen: [bool; HISTORY],
+    /// The person has finished the task (the source ends).
+    pub finished: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -236,6 +290,10 @@ enum Phase {
     Opening,
     Closing,
     Holding,
+    /// The roll: the grip settling, a stroke, the task seen done.
+    Gripping,
+    Stroke,
+    Done,
 }
 
 /// Closing speed (mm/s) before contact and the felt force taken as contact (N).
@@ -244,6 +302,23 @@ const CONTACT_N: f64 = 0.4;
 /// Force regulation: separation rate per newton of error (mm/s/N), speed limit (mm/s).
 const REGULATE_GAIN: f64 = 12.0;
 const MAX_SPEED_MM_S: f64 = 60.0;
+/// The roll: the separation the person opens to around the knob (its 50 mm and room
+/// either side, mm), the shear speed of a stroke and of the return (mm/s), how long the
+/// felt grip must stay within a quarter of its target before a stroke (s), the noise of
+/// the knob's angle as seen (rad).
+const ROLL_OPEN_MM: f64 = 64.0;
+const STROKE_MM_S: f64 = 8.0;
+const RETURN_MM_S: f64 = 30.0;
+const GRIP_STEADY_S: f64 = 0.3;
+const SEEN_ANGLE_RAD: f64 = 0.035;
+/// Without feedback: how much further the person closes the fingers once the robot's
+/// are seen to touch the knob, to hold it firmly (mm).
+const SQUEEZE_MM: f64 = 8.0;
+/// How far past the asked turn the person turns to be sure (rad, 10°).
+const SURE_RAD: f64 = 0.175;
+/// The separation the person shows the ends of their roll at, for the mapping: their
+/// fingers as far apart as around the 50 mm knob (mm).
+pub const ROLL_CALIBRATION_MM: f64 = 50.0;
 
 impl Operator {
     /// A person with a hand drawn from `seed` (the glove's imperfections on).
@@ -252,9 +327,17 @@ impl Operator {
         let mut wearer = Wearer::draw(&ProfileDraw::default(), &mut rng);
         wearer.imperfections = Imperfections { deformation: false, ..Imperfections::ideal() };
         let path = PinchPath::new(&wearer)?;
+        let roll = match behaviour {
+            Behaviour::Roll { .. } => Some(RollPath::new(&wearer)?),
+            _ => None,
+        };
         // Pressing one finger against a wall starts nearer: the robot's reach on that side.
         let start = if matches!(behaviour, Behaviour::Press { .. }) { 95.0 } else { 110.0 };
-        let sep = (path.widest() * 0.9).min(start);
+        let sep = match &roll {
+            Some(r) => ROLL_OPEN_MM.min(r.widest()),
+            None => (path.widest() * 0.9).min(start),
+        };
+        let shear = roll.as_ref().map_or(0.0, |r| -0.9 * r.shear_at(sep)[0]);
         Ok(Operator {
             wearer,
             perception: Perception::default(),
@@ -271,6 +354,14 @@ impl Operator {
             head: 0,
             last_display: (f64::NEG_INFINITY, 0.0),
             judgment: Judgment::default(),
+            roll,
+            shear,
+            scene: [0.0; HISTORY],
+            steady_s: 0.0,
+            stroke_mm: 0.0,
+            scene_now: (0.0, false),
+            touch_seen: [false; HISTORY],
+            finished: false,
         })
     }
 
@@ -316,9 +407,22 @@ impl Operator {
         self.rng.sample(StandardNormal)
     }
 
-    /// The glove posture of the touching pinch (for the mapping's zero).
+    /// The glove posture of the touching pinch (for the mapping's zero): of the thumb
+    /// and the middle finger, or for the roll the index.
     pub fn touching(&self) -> HandJoints {
-        self.path.closed
+        match &self.roll {
+            Some(r) => r.posture(r.narrowest(), 0.0),
+            None => self.path.closed,
+        }
+    }
+
+    /// The postures of the two ends of the person's roll at the separation they roll at
+    /// (for the roll mapping), `None` without a roll.
+    pub fn roll_ends(&self) -> Option<[HandJoints; 2]> {
+        let r = self.roll.as_ref()?;
+        let w = ROLL_CALIBRATION_MM;
+        let [lo, hi] = r.shear_at(w);
+        Some([r.posture(w, -0.9 * lo), r.posture(w, 0.9 * hi)])
     }
 
     /// Perceived own separation (one judgment).
@@ -340,9 +444,13 @@ impl Operator {
             self.last_display = (t, (feel.2 * 100.0).round() / 100.0);
         }
         self.seen[self.head] = self.last_display.1;
+        self.scene[self.head] = self.scene_now.0;
+        self.touch_seen[self.head] = self.scene_now.1;
         let lag = |d: f64| ((d / dt).round() as usize).min(HISTORY - 1);
         let felt = self.felt[(self.head + HISTORY - lag(p.haptic_delay_s)) % HISTORY];
         let seen = self.seen[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
+        let seen_angle = self.scene[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
+        let seen_touch = self.touch_seen[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
         self.head = (self.head + 1) % HISTORY;
         self.phase_t += dt;
         let open = (self.path.widest() * 0.9).min(110.0);
@@ -356,7 +464,7 @@ impl Operator {
                         self.phase_t = 0.0;
                     }
                 }
-                Phase::Closing | Phase::Holding => {
+                Phase::Closing | Phase::Holding | Phase::Gripping | Phase::Stroke | Phase::Done => {
                     if self.feedback {
                         v = if felt < CONTACT_N && self.phase == Phase::Closing {
                             -CLOSE_MM_S
@@ -390,6 +498,75 @@ impl Operator {
                     }
                 }
             }
+            Behaviour::Roll { target_n, turn_rad } => {
+                let Some(roll) = &self.roll else { unreachable!("a roll has its postures") };
+                let (narrowest, reach) = (roll.narrowest(), roll.shear_at(self.sep));
+                let open = ROLL_OPEN_MM.min(roll.widest());
+                let g = self.gauss();
+                // The knob's mark as seen: turned clockwise, the angle falls. The person
+                // turns on until sure it has gone all the way round.
+                if self.phase != Phase::Done && seen_angle + SEEN_ANGLE_RAD * g <= -(turn_rad + SURE_RAD) {
+                    self.phase = Phase::Done;
+                    self.phase_t = 0.0;
+                }
+                let squeeze = |felt: f64| REGULATE_GAIN * (felt - target_n);
+                match self.phase {
+                    Phase::Opening | Phase::Holding => {
+                        v = if self.sep < open { MAX_SPEED_MM_S } else { 0.0 };
+                        // Clear of the knob, the pads roll back.
+                        if self.sep >= open - 2.0 {
+                            let back = -0.9 * reach[0];
+                            self.shear = (self.shear - RETURN_MM_S * dt).max(back);
+                            if self.sep >= open - 0.5 && self.shear <= back + 1e-9 {
+                                self.phase = Phase::Closing;
+                                self.phase_t = 0.0;
+                            }
+                        }
+                    }
+                    Phase::Closing => {
+                        v = -CLOSE_MM_S;
+                        if self.feedback && felt >= CONTACT_N {
+                            self.phase = Phase::Gripping;
+                            self.steady_s = 0.0;
+                        } else if !self.feedback && (seen_touch || self.sep <= narrowest + 1e-9) {
+                            // Seen to touch: squeeze on, firmly, by the fingers' closure.
+                            self.phase = Phase::Gripping;
+                            self.steady_s = self.sep - SQUEEZE_MM;
+                        }
+                    }
+                    Phase::Gripping if self.feedback => {
+                        v = squeeze(felt);
+                        self.steady_s =
+                            if (felt - target_n).abs() <= 0.25 * target_n { self.steady_s + dt } else { 0.0 };
+                        if self.steady_s >= GRIP_STEADY_S {
+                            self.phase = Phase::Stroke;
+                            self.stroke_mm = 0.9 * reach[1];
+                        }
+                    }
+                    Phase::Gripping => {
+                        // Without feedback `steady_s` holds the separation squeezed to.
+                        v = -CLOSE_MM_S;
+                        if self.sep <= self.steady_s.max(narrowest) + 1e-9 {
+                            self.phase = Phase::Stroke;
+                            self.stroke_mm = 0.9 * reach[1];
+                        }
+                    }
+                    Phase::Stroke => {
+                        v = if self.feedback { squeeze(felt) } else { 0.0 };
+                        self.shear += STROKE_MM_S * dt;
+                        if self.shear >= self.stroke_mm {
+                            self.phase = Phase::Opening;
+                            self.phase_t = 0.0;
+                        }
+                    }
+                    Phase::Done => {
+                        v = MAX_SPEED_MM_S;
+                        if self.phase_t > 0.5 {
+                            self.finished = true;
+                        }
+                    }
+                }
+            }
             Behaviour::Regulate { target_n } => {
                 let sensed = if self.feedback { 0.5 * (felt + seen) } else { seen };
                 v = if self.phase == Phase::Opening && sensed < CONTACT_N {
@@ -400,12 +577,21 @@ impl Operator {
                 };
             }
         }
-        self.sep = (self.sep + v.clamp(-MAX_SPEED_MM_S, MAX_SPEED_MM_S) * dt).clamp(0.0, self.path.widest());
         // Tremor: an Ornstein–Uhlenbeck process on the separation.
         let a = (-dt / p.tremor_s).exp();
         let g = self.gauss();
         self.tremor = a * self.tremor + (1.0 - a * a).sqrt() * p.tremor_mm * g;
-        self.path.posture(self.sep + self.tremor)
+        let v = v.clamp(-MAX_SPEED_MM_S, MAX_SPEED_MM_S);
+        match &self.roll {
+            Some(r) => {
+                self.sep = (self.sep + v * dt).clamp(r.narrowest(), r.widest());
+                r.posture(self.sep + self.tremor, self.shear)
+            }
+            None => {
+                self.sep = (self.sep + v * dt).clamp(0.0, self.path.widest());
+                self.path.posture(self.sep + self.tremor)
+            }
+        }
     }
 }
 
@@ -441,6 +627,13 @@ impl OperatorSource {
         let j = self.operator.touching();
         (0..n).filter_map(|_| self.operator.wearer.record(&j, &mut self.rng).ok()).collect()
     }
+
+    /// Glove records of the two ends of the person's roll, `n` of each (for the roll
+    /// mapping's frame); empty without a roll.
+    pub fn roll_end_records(&mut self, n: usize) -> [Vec<waldo_hand::GloveRecord>; 2] {
+        let Some(ends) = self.operator.roll_ends() else { return [Vec::new(), Vec::new()] };
+        ends.map(|j| (0..n).filter_map(|_| self.operator.wearer.record(&j, &mut self.rng).ok()).collect())
+    }
 }
 
 impl GloveSource for OperatorSource {
@@ -452,6 +645,10 @@ impl GloveSource for OperatorSource {
                 std::thread::sleep(due - now);
             }
         }
+        if self.operator.finished || self.feel.task_over() {
+            return Ok(None);
+        }
+        self.operator.scene_now = self.feel.scene();
         let joints = self.operator.step(self.t, self.period, self.feel.get());
         let record = self
             .operator

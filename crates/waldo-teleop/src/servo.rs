@@ -218,5 +218,17 @@ pub fn servo_tick(setup: &Setup, d: &mut ServoData, cmd: &Command, t: f64, glove
     }
     d.tick += 1;
     // The thumb's cable renders the left fingertip, the middle finger's the right.
-    LogRow { t, glove_t, cmd, pos: d.x, force: d.sensed, render, delivered, hold: d.hold.is_some() }
+    LogRow {
+        t,
+        glove_t,
+        cmd,
+        pos: d.x,
+        force: d.sensed,
+        render,
+        delivered,
+        hold: d.hold.is_some(),
+        object_angle: d.object.angle,
+        object_force: -(d.contact[0] + d.contact[1]),
+        touching: d.object.touching,
+    }
 }
