@@ -1,5 +1,5 @@
 //! `waldo teleop` through the built binary: the report, the log's header and physics,
-//! feedback off, the object file's errors, the glove's syntax, an experiment.
+//! feedback off, the object file's errors, the glove's syntax, the experiments.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -206,6 +206,32 @@ fn the_size_experiment_reports_every_difference() {
     let diffs: Vec<f64> = rows.iter().map(|r| r["difference_percent"].as_f64().unwrap()).collect();
     assert_eq!(diffs, [17.0, 13.0, 10.0, 7.0, 3.0]);
     assert!(rows.iter().all(|r| r["trials"] == 2));
-    let o = waldo(&["teleop", "experiment", "knob"]);
-    assert!(!o.status.success());
+}
+
+/// Knob turning: twelve trials of one operator in the pattern AAAA-BBBB-AA-BB, six in
+/// each condition, the best runs and their ratio, the summary's interval about its mean.
+#[test]
+fn the_knob_experiment_times_twelve_trials() {
+    let o = waldo(&["teleop", "experiment", "knob", "--operators", "1", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["experiment"], "knob");
+    let s = &v["subjects"][0];
+    let trials = s["trials"].as_array().unwrap();
+    assert_eq!(trials.len(), 12);
+    let on: Vec<bool> = trials.iter().map(|t| t["feedback"].as_bool().unwrap()).collect();
+    let a = on[0];
+    assert_eq!(on, [a, a, a, a, !a, !a, !a, !a, a, a, !a, !a]);
+    for t in trials {
+        assert!(t["seconds"].as_f64().map_or(true, |x| x > 0.0 && x < 90.0), "{t}");
+        assert_eq!(t["seconds"].is_null(), t["failure"].is_string(), "{t}");
+    }
+    let sum = &v["summary"];
+    assert_eq!((sum["trials_on"].as_u64(), sum["trials_off"].as_u64()), (Some(6), Some(6)));
+    if let Some(r) = s["ratio"].as_f64() {
+        let want = s["best_off_s"].as_f64().unwrap() / s["best_on_s"].as_f64().unwrap();
+        assert!((r - want).abs() < 1e-12);
+        assert_eq!(sum["mean_ratio"].as_f64(), Some(r));
+        assert_eq!(sum["ratio_ci95"][0].as_f64(), Some(r), "one operator: no spread");
+    }
 }

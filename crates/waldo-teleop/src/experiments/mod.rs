@@ -1,13 +1,15 @@
-//! The experiments of Sec. 5.1.2 as runnable protocols on simulated operators: size
-//! discrimination ([`size`]), force regulation ([`force`]) and stiffness discrimination
-//! ([`stiffness`]); and [`timed`], the protocol and analysis of the timed tasks of
-//! Sec. 5.2.4 (twelve trials in the pattern AAAA-BBBB-AA-BB, best runs, completion-time
-//! ratios with bootstrap intervals, failures). Each operator is a simulated person ([`crate::operator`]) with their
-//! own hand, drawn from the seed, whose glove is calibrated from their own pinches; every
+//! The experiments of Sec. 5.1.2 and 5.2.4 as runnable protocols on simulated operators:
+//! size discrimination ([`size`]), force regulation ([`force`]), stiffness
+//! discrimination ([`stiffness`]) and knob turning ([`knob`]); [`timed`] is the protocol
+//! and analysis of the timed tasks of Sec. 5.2.4 (twelve trials in the pattern
+//! AAAA-BBBB-AA-BB, best runs, completion-time ratios with bootstrap intervals,
+//! failures). Each operator is a simulated person ([`crate::operator`]) with their own
+//! hand, drawn from the seed, whose glove is calibrated from their own pinches; every
 //! trial is a full run of the loops on simulated time, and every decision is the
 //! operator's, from what the operator perceives.
 
 pub mod force;
+pub mod knob;
 pub mod size;
 pub mod stiffness;
 pub mod timed;

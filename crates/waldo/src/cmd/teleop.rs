@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::{json, Value};
-use waldo_teleop::experiments::{force, size, stiffness};
+use waldo_teleop::experiments::timed::{SubjectRuns, TimedSummary};
+use waldo_teleop::experiments::{force, knob, size, stiffness};
 use waldo_teleop::log::HEADER;
 use waldo_teleop::mapping::MappingKind;
 use waldo_teleop::{GloveChoice, ObjectSpec, Report, RunOptions, Session, SessionOptions};
@@ -253,6 +254,41 @@ fn report_json(r: &Report, o: &SessionOptions) -> Value {
     })
 }
 
+/// The text report of a timed task (Sec. 5.2.4): each subject's best runs and ratio,
+/// then the mean ratio with its interval and the failures.
+fn print_timed(subjects: &[SubjectRuns], s: &TimedSummary) -> Result<()> {
+    let secs = |v: Option<f64>| v.map_or("—".to_string(), |t| format!("{t:.1} s"));
+    for r in subjects {
+        let fails = |on: bool| r.trials.iter().filter(|t| t.feedback == on && t.seconds.is_none()).count();
+        outln!(
+            "  operator {:>2} (first {}): best with feedback {}, without {}, ratio {}; failures {} with, {} without",
+            r.subject + 1,
+            if r.first_feedback { "with" } else { "without" },
+            secs(r.best_on_s),
+            secs(r.best_off_s),
+            r.ratio.map_or("—".to_string(), |v| format!("{v:.2}")),
+            fails(true),
+            fails(false)
+        )?;
+    }
+    match (s.mean_ratio, s.ratio_ci95) {
+        (Some(m), Some([lo, hi])) => outln!(
+            "mean time ratio (best without / best with feedback) {m:.2}, bootstrap 95 % interval {lo:.2}..{hi:.2} ({} operators)",
+            s.with_ratio
+        )?,
+        _ => outln!("no operator finished in both conditions: no time ratio")?,
+    }
+    outln!(
+        "failed trials: {}/{} with feedback, {}/{} without (bootstrap α of more failures without: {:.2})",
+        s.failures_on,
+        s.trials_on,
+        s.failures_off,
+        s.trials_off,
+        s.failure_alpha
+    )?;
+    Ok(())
+}
+
 fn experiment(e: ExperimentArgs) -> Result<()> {
     if !(1..=100).contains(&e.operators) {
         bail!("--operators must be 1 to 100, got {}", e.operators);
@@ -304,9 +340,19 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
             }
             json!({"experiment": "stiffness", "operators": e.operators, "seed": e.seed, "result": r})
         }
-        "stacking" | "knob" => bail!(
-            "experiment `{}`: not in this build (it needs the SCARA arm and the rolling task, docs/teleoperation.md)",
-            e.name
+        "knob" => {
+            let (subjects, summary) = knob::run(e.operators, e.seed)?;
+            if !e.json {
+                outln!(
+                    "knob turning (a full clockwise turn of the 50 mm cylinder), {} simulated operators, 12 trials each:",
+                    e.operators
+                )?;
+                print_timed(&subjects, &summary)?;
+            }
+            json!({"experiment": "knob", "operators": e.operators, "seed": e.seed, "subjects": subjects, "summary": summary})
+        }
+        "stacking" => bail!(
+            "experiment `stacking`: not in this build (it needs the SCARA arm that carries the hand, docs/teleoperation.md)"
         ),
         other => bail!("unknown experiment `{other}` (expected size, force, stiffness, stacking or knob)"),
     };
