@@ -30,10 +30,16 @@ const ZERO_RECORDS: usize = 50;
 /// The zero of the mapping (Sec. 5.1.1): the person touches thumb to middle finger, and
 /// the mean distance the hand model measures becomes the robot's contact.
 pub fn set_zero(mapping: &mut Mapping, src: &mut OperatorSource) {
-    let mut data = HandData::new();
     let touch = src.touching_records(ZERO_RECORDS);
+    set_zero_from(mapping, &touch);
+}
+
+/// The zero of the mapping from records of the person touching thumb to the opposing
+/// finger: their mean distance under the hand model (kept when not finite).
+pub fn set_zero_from(mapping: &mut Mapping, touch: &[waldo_hand::GloveRecord]) {
+    let mut data = HandData::new();
     let zero = touch.iter().map(|r| mapping.hand_distance(&mut data, r)).sum::<f64>() / touch.len().max(1) as f64;
-    if zero.is_finite() {
+    if zero.is_finite() && !touch.is_empty() {
         mapping.zero_mm = zero;
     }
 }

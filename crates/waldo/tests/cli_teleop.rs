@@ -235,3 +235,54 @@ fn the_knob_experiment_times_twelve_trials() {
         assert_eq!(sum["ratio_ci95"][0].as_f64(), Some(r), "one operator: no spread");
     }
 }
+
+/// A person's experiment, with a recording standing in for the hand and the answers on
+/// stdin: the prompts go to stderr, the JSON to stdout; an answer that is not 1 or 2 is
+/// asked again; the run fails with one line when the answers end; `--interactive` needs
+/// a person's glove and refuses `--operators`.
+#[test]
+fn the_stiffness_experiment_with_a_person_reads_the_answers() {
+    use std::io::Write;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("person.csv");
+    let mut csv = String::from("t,thumb_rotation,thumb_mpj,thumb_ij,thumb_index_abduction,index_mpj,index_pij,index_dij,middle_mpj,middle_pij,middle_dij,middle_index_abduction,ring_mpj,ring_pij,ring_dij,ring_middle_abduction,pinky_mpj,pinky_pij,pinky_dij,pinky_ring_abduction,palm_arch,wrist_pitch,wrist_yaw\n");
+    for k in 0..300 {
+        let mut row = vec![format!("{}", k as f64 / 100.0)];
+        row.extend((0..22).map(|j| format!("{}", 0.2 + 0.01 * j as f64)));
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(&rec, csv).unwrap();
+    let glove = format!("file:{}", s(&rec));
+    let run = |input: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["teleop", "experiment", "stiffness", "--interactive", "--glove", &glove, "--json"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        c.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+        c.wait_with_output().unwrap()
+    };
+    let o = run("\n1\nmaybe\n2\n1\n2\n");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((v["experiment"].as_str(), v["interactive"].as_bool()), (Some("stiffness"), Some(true)));
+    assert_eq!(v["result"]["trials"], 4);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("middle finger") && err.contains("softer") && err.contains("answer 1 or 2"), "{err}");
+    let o = run("\n1\n");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.lines().last().unwrap().contains("the input ended"), "{err}");
+    let o = waldo(&["teleop", "experiment", "size", "--interactive"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--glove"));
+    let o = waldo(&["teleop", "experiment", "size", "--interactive", "--glove", "sim"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("person"));
+    let o = waldo(&["teleop", "experiment", "size", "--interactive", "--glove", &glove, "--operators", "2"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--operators"));
+    let o = waldo(&["teleop", "experiment", "size", "--glove", &glove]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--interactive"));
+}

@@ -10,6 +10,7 @@
 
 pub mod force;
 pub mod knob;
+pub mod person;
 pub mod size;
 pub mod stiffness;
 pub mod timed;

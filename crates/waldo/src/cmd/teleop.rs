@@ -94,9 +94,24 @@ pub struct RunArgs {
 pub struct ExperimentArgs {
     /// size, force, stiffness, stacking or knob.
     pub name: String,
-    /// Simulated operators (the thesis had 12).
-    #[arg(long, default_value_t = 12)]
-    pub operators: usize,
+    /// Simulated operators (default 12, as the thesis had for Sec. 5.1.2).
+    #[arg(long)]
+    pub operators: Option<usize>,
+    /// With a person: the protocol run with their glove, the person answering on the
+    /// terminal (prompts on stderr, answers on stdin).
+    #[arg(long)]
+    pub interactive: bool,
+    /// With --interactive: the person's glove, serial:PATH[@BAUD] or file:REC.csv (a
+    /// recording standing in for the hand).
+    #[arg(long)]
+    pub glove: Option<String>,
+    /// With --interactive: the person's calibrated hand profile (default: the default
+    /// hand).
+    #[arg(long)]
+    pub hand: Option<PathBuf>,
+    /// With a serial glove: how long an unplugged glove is waited for (s).
+    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
+    pub reconnect: f64,
     /// Seed of the operators' hands, noise and orders.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -289,15 +304,122 @@ fn print_timed(subjects: &[SubjectRuns], s: &TimedSummary) -> Result<()> {
     Ok(())
 }
 
+/// The person's terminal: prompts on stderr, answers from stdin.
+struct StdTerminal;
+
+impl waldo_teleop::experiments::person::Terminal for StdTerminal {
+    fn say(&mut self, text: &str) -> Result<(), waldo_teleop::TeleopError> {
+        eprintln!("{text}");
+        Ok(())
+    }
+    fn ask(&mut self, question: &str) -> Result<String, waldo_teleop::TeleopError> {
+        use std::io::BufRead;
+        eprint!("{question} ");
+        let _ = std::io::stderr().flush();
+        let mut line = String::new();
+        match std::io::stdin().lock().read_line(&mut line) {
+            Ok(0) => Err(waldo_teleop::TeleopError::Options("no answer: the input ended".into())),
+            Ok(_) => Ok(line.trim_end_matches(['\n', '\r']).to_string()),
+            Err(e) => Err(waldo_teleop::TeleopError::Options(format!("reading the answer: {e}"))),
+        }
+    }
+}
+
+/// An experiment with a person at the terminal.
+fn interactive(e: &ExperimentArgs) -> Result<Value> {
+    use waldo_teleop::experiments::person::{self, Lab};
+    if e.operators.is_some() {
+        bail!("--operators is for the simulated operators; with --interactive the person is the one operator");
+    }
+    let Some(glove) = &e.glove else {
+        bail!("--interactive needs the person's glove: --glove serial:PATH[@BAUD] or --glove file:REC.csv");
+    };
+    let glove = GloveChoice::parse(glove).map_err(anyhow::Error::msg)?;
+    if !(e.reconnect >= 0.0 && e.reconnect <= 1e5) {
+        bail!("--reconnect must be 0 to 100000 s, got {}", e.reconnect);
+    }
+    let hand = match &e.hand {
+        Some(p) => waldo_hand::HandProfile::read(p)?,
+        None => waldo_hand::HandProfile::default(),
+    };
+    let mut term = StdTerminal;
+    let mut lab = Lab::new(glove, hand, std::time::Duration::from_secs_f64(e.reconnect), &mut term)?;
+    let head = |name: &str| json!({"experiment": name, "operators": 1, "seed": e.seed, "interactive": true});
+    let mut v = head(&e.name);
+    match e.name.as_str() {
+        "size" => {
+            let rows = person::size(&mut lab, e.seed)?;
+            if !e.json {
+                outln!("size discrimination, with a person (75 mm against):")?;
+                for r in &rows {
+                    outln!(
+                        "  {:>5.1} mm ({:>2.0} %): {}/{} correct",
+                        r.other_mm,
+                        r.difference_percent,
+                        r.correct,
+                        r.trials
+                    )?;
+                }
+            }
+            v["rows"] = json!(rows);
+        }
+        "force" => {
+            let rows = person::force(&mut lab)?;
+            if !e.json {
+                outln!("force regulation at 2.5 N, with a person, best 5 s span:")?;
+                for r in &rows {
+                    outln!(
+                        "  feedback {}: SD {:.3} N, |offset| {:.3} N",
+                        if r.feedback { "on " } else { "off" },
+                        r.best_sd_n,
+                        r.mean_offset_n
+                    )?;
+                }
+            }
+            v["rows"] = json!(rows);
+        }
+        "stiffness" => {
+            let r = person::stiffness(&mut lab, e.seed)?;
+            if !e.json {
+                outln!("stiffness discrimination, with a person: {}/{} correct", r.correct, r.trials)?;
+            }
+            v["result"] = json!(r);
+        }
+        "knob" => {
+            let (subjects, summary) = person::knob(&mut lab, e.seed)?;
+            if !e.json {
+                outln!("knob turning, with a person, 12 trials:")?;
+                print_timed(&subjects, &summary)?;
+            }
+            v["subjects"] = json!(subjects);
+            v["summary"] = json!(summary);
+        }
+        "stacking" => bail!("experiment `stacking`: not in this build"),
+        other => bail!("unknown experiment `{other}` (expected size, force, stiffness, stacking or knob)"),
+    }
+    Ok(v)
+}
+
 fn experiment(e: ExperimentArgs) -> Result<()> {
-    if !(1..=100).contains(&e.operators) {
-        bail!("--operators must be 1 to 100, got {}", e.operators);
+    if e.interactive {
+        let v = interactive(&e)?;
+        if e.json {
+            print_json(&v)?;
+        }
+        return Ok(());
+    }
+    if e.glove.is_some() || e.hand.is_some() {
+        bail!("--glove and --hand are for --interactive: the simulated operators wear their own gloves");
+    }
+    let operators = e.operators.unwrap_or(12);
+    if !(1..=100).contains(&operators) {
+        bail!("--operators must be 1 to 100, got {operators}");
     }
     let v = match e.name.as_str() {
         "size" => {
-            let rows = size::run(e.operators, e.seed, true)?;
+            let rows = size::run(operators, e.seed, true)?;
             if !e.json {
-                outln!("size discrimination, {} simulated operators (75 mm against):", e.operators)?;
+                outln!("size discrimination, {} simulated operators (75 mm against):", operators)?;
                 for r in &rows {
                     outln!(
                         "  {:>5.1} mm ({:>2.0} %): {}/{} correct, {:.0} %",
@@ -309,12 +431,12 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
                     )?;
                 }
             }
-            json!({"experiment": "size", "operators": e.operators, "seed": e.seed, "rows": rows})
+            json!({"experiment": "size", "operators": operators, "seed": e.seed, "rows": rows})
         }
         "force" => {
-            let rows = force::run(e.operators, e.seed)?;
+            let rows = force::run(operators, e.seed)?;
             if !e.json {
-                outln!("force regulation at 2.5 N, {} simulated operators, best 5 s span:", e.operators)?;
+                outln!("force regulation at 2.5 N, {} simulated operators, best 5 s span:", operators)?;
                 for r in &rows {
                     outln!(
                         "  feedback {}: best SD {:.3} N, mean of best SDs {:.3} N, mean |offset| {:.3} N",
@@ -325,31 +447,31 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
                     )?;
                 }
             }
-            json!({"experiment": "force", "operators": e.operators, "seed": e.seed, "rows": rows})
+            json!({"experiment": "force", "operators": operators, "seed": e.seed, "rows": rows})
         }
         "stiffness" => {
-            let r = stiffness::run(e.operators, e.seed)?;
+            let r = stiffness::run(operators, e.seed)?;
             if !e.json {
                 outln!(
                     "stiffness discrimination (acrylic against 150 N/m foam), {} simulated operators: {}/{} correct, {:.0} %",
-                    e.operators,
+                    operators,
                     r.correct,
                     r.trials,
                     r.success_rate * 100.0
                 )?;
             }
-            json!({"experiment": "stiffness", "operators": e.operators, "seed": e.seed, "result": r})
+            json!({"experiment": "stiffness", "operators": operators, "seed": e.seed, "result": r})
         }
         "knob" => {
-            let (subjects, summary) = knob::run(e.operators, e.seed)?;
+            let (subjects, summary) = knob::run(operators, e.seed)?;
             if !e.json {
                 outln!(
                     "knob turning (a full clockwise turn of the 50 mm cylinder), {} simulated operators, 12 trials each:",
-                    e.operators
+                    operators
                 )?;
                 print_timed(&subjects, &summary)?;
             }
-            json!({"experiment": "knob", "operators": e.operators, "seed": e.seed, "subjects": subjects, "summary": summary})
+            json!({"experiment": "knob", "operators": operators, "seed": e.seed, "subjects": subjects, "summary": summary})
         }
         "stacking" => bail!(
             "experiment `stacking`: not in this build (it needs the SCARA arm that carries the hand, docs/teleoperation.md)"
