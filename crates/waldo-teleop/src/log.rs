@@ -25,6 +25,8 @@ pub struct LogRow {
     /// fingertips on the object (N).
     pub object_angle: f64,
     pub object_force: Vector2<f64>,
+    /// The object's centre (mm, base frame).
+    pub object_centre: Point2<f64>,
     /// Whether each fingertip touches the object (as the person sees it).
     pub touching: [bool; 2],
 }

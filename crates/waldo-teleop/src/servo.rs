@@ -229,6 +229,7 @@ pub fn servo_tick(setup: &Setup, d: &mut ServoData, cmd: &Command, t: f64, glove
         hold: d.hold.is_some(),
         object_angle: d.object.angle,
         object_force: -(d.contact[0] + d.contact[1]),
+        object_centre: d.object.centre,
         touching: d.object.touching,
     }
 }

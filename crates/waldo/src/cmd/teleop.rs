@@ -88,6 +88,8 @@ pub struct RunArgs {
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub view: crate::cmd::view::LiveViewArgs,
 }
 
 #[derive(Args)]
@@ -165,17 +167,29 @@ fn teleop(a: RunArgs) -> Result<()> {
         Some(p) => Some(LogFile::create(p)?),
         None => None,
     };
+    let mut live = if a.view.view { Some(LiveTeleop::start(&a.view, &object, a.realtime)?) } else { None };
     let report = session.run(&mut |r| {
         if let Some(l) = log.as_mut() {
             l.row(r)
+        }
+        if let Some(v) = live.as_mut() {
+            v.push(r);
         }
     })?;
     if let Some(l) = log {
         l.finish()?;
     }
     let v = report_json(&report, &opts);
+    print_report(&v, &report, &a)?;
+    if let Some(v) = live {
+        v.finish_and_wait();
+    }
+    Ok(())
+}
+
+fn print_report(v: &Value, report: &Report, a: &RunArgs) -> Result<()> {
     if a.json {
-        print_json(&v)
+        print_json(v)
     } else {
         outln!(
             "{} servo ticks at {} Hz{}: {} deadline misses, glove-to-command latency p50 {:.3} / p99 {:.3} / max {:.3} ms",
@@ -197,6 +211,165 @@ fn teleop(a: RunArgs) -> Result<()> {
         )?;
         Ok(())
     }
+}
+
+/// The live view of a teleoperation run (`waldo teleop --view`): Dexter's fingers as the
+/// encoders put them, the commanded fingertips (small balls), the object, and each
+/// fingertip's sensed force at its contact, at 30 frames a second; a run on simulated
+/// time is paced to the wall clock so that it can be watched.
+struct LiveTeleop {
+    live: waldo_view::LiveSession,
+    server: Option<waldo_view::server::ViewServer>,
+    robot: waldo_robot::RobotModel,
+    object: ObjectSpec,
+    realtime: bool,
+    start: std::time::Instant,
+    next_t: f64,
+    q: Vec<f64>,
+    points: Vec<nalgebra::Point2<f64>>,
+}
+
+/// Frames a second of the teleoperation view (Sec. 5.2.3: the view at 30 Hz or more).
+const VIEW_HZ: f64 = 30.0;
+
+impl LiveTeleop {
+    fn start(args: &crate::cmd::view::LiveViewArgs, object: &ObjectSpec, realtime: bool) -> Result<Self> {
+        let robot = waldo_robot::RobotModel::dexter();
+        let header = teleop_header(&robot, object);
+        let live = waldo_view::LiveSession::new(header);
+        let server = waldo_view::server::serve(
+            live.clone(),
+            &waldo_view::server::ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port },
+        )
+        .context("--view-port")?;
+        errln!("live view: {}", server.url());
+        Ok(LiveTeleop {
+            live,
+            server: Some(server),
+            robot,
+            object: *object,
+            realtime,
+            start: std::time::Instant::now(),
+            next_t: 0.0,
+            q: Vec::new(),
+            points: Vec::new(),
+        })
+    }
+
+    fn push(&mut self, r: &waldo_teleop::log::LogRow) {
+        if r.t + 1e-9 < self.next_t {
+            return;
+        }
+        self.next_t = r.t + 1.0 / VIEW_HZ;
+        let frame = teleop_frame(&self.robot, &self.object, r, &mut self.q, &mut self.points);
+        self.live.push(frame);
+        if !self.realtime {
+            if let Some(wait) = std::time::Duration::from_secs_f64(r.t.max(0.0)).checked_sub(self.start.elapsed()) {
+                std::thread::sleep(wait.min(std::time::Duration::from_millis(200)));
+            }
+        }
+    }
+}
+
+impl LiveTeleop {
+    /// The run is over: keep serving until the user stops the program.
+    fn finish_and_wait(mut self) {
+        self.live.finish();
+        if let Some(server) = self.server.take() {
+            errln!("live view: the run is over; still serving {} (Ctrl-C to stop)", server.url());
+            server.wait();
+        }
+    }
+}
+
+impl Drop for LiveTeleop {
+    fn drop(&mut self) {
+        // A failed run: the command ends, and the view with it.
+        if let Some(server) = self.server.take() {
+            server.stop();
+        }
+    }
+}
+
+/// The view's header for Dexter and `object`: the robot's two fingers and the two
+/// commanded fingertips as chains, the object's shape in the robot's plane (a block
+/// 50 mm deep, the knob 400 mm long across the plane).
+fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_view::Header {
+    let mut fingers: Vec<String> = robot.fingers.iter().map(|f| f.name.clone()).collect();
+    let mut tip_radius: Vec<f64> = robot.fingers.iter().map(|f| f.tip_radius).collect();
+    for f in &robot.fingers {
+        fingers.push(format!("{} command", f.name));
+        tip_radius.push(3.0);
+    }
+    let shape = match object.shape {
+        waldo_teleop::Shape::Block { width_mm, .. } => {
+            waldo_view::ObjectShape::Box { half_extents: [width_mm / 2.0, width_mm / 2.0, 25.0], corner_radius: 1.0 }
+        }
+        waldo_teleop::Shape::Cylinder { radius_mm } => {
+            waldo_view::ObjectShape::Cylinder { radius: radius_mm, half_length: 200.0 }
+        }
+    };
+    waldo_view::Header {
+        title: "waldo teleop: Dexter".into(),
+        object: Some(shape),
+        force_unit: Some("N".into()),
+        robot: Some(waldo_view::RobotInfo {
+            name: robot.name.clone(),
+            fingers,
+            tip_radius,
+            link_radius: 5.0,
+            placement: waldo_view::default_placement(),
+            object_radius: None,
+        }),
+        ..waldo_view::Header::default()
+    }
+}
+
+/// One servo row as a view frame (robot frame): each finger's chain from its measured
+/// fingertip (inverse kinematics), the commanded fingertips, the object's pose, and each
+/// touching fingertip's sensed force at its contact.
+fn teleop_frame(
+    robot: &waldo_robot::RobotModel,
+    object: &ObjectSpec,
+    r: &waldo_teleop::log::LogRow,
+    q: &mut Vec<f64>,
+    points: &mut Vec<nalgebra::Point2<f64>>,
+) -> waldo_view::Frame {
+    use nalgebra::Point3;
+    let mut f = waldo_view::Frame::new(r.t);
+    for (i, finger) in robot.fingers.iter().enumerate() {
+        let prev = finger.mid_range();
+        q.resize(finger.dof(), 0.0);
+        if finger.ik(r.pos[i], &prev, q).is_ok() {
+            finger.points(q, points);
+            f.add_robot_chain(points.iter().map(|p| Point3::new(p.x, p.y, 0.0)));
+        } else {
+            f.add_robot_chain([Point3::new(r.pos[i].x, r.pos[i].y, 0.0)]);
+        }
+    }
+    for c in &r.cmd {
+        f.add_robot_chain([Point3::new(c.x, c.y, 0.0)]);
+    }
+    let half = 0.5 * r.object_angle;
+    f.robot_object = Some([r.object_centre.x, r.object_centre.y, 0.0, half.cos(), 0.0, 0.0, half.sin()]);
+    for (i, finger) in robot.fingers.iter().enumerate() {
+        if !r.touching[i] {
+            continue;
+        }
+        let toward = (r.object_centre - r.pos[i]).try_normalize(1e-9).unwrap_or_else(nalgebra::Vector2::zeros);
+        let toward = match object.shape {
+            // A block's faces are square to x.
+            waldo_teleop::Shape::Block { .. } => nalgebra::Vector2::new(toward.x.signum(), 0.0),
+            waldo_teleop::Shape::Cylinder { .. } => toward,
+        };
+        let p = r.pos[i] + toward * finger.tip_radius;
+        f.robot_contacts.push(waldo_view::Contact {
+            finger: finger.name.clone(),
+            point: [p.x, p.y, 0.0],
+            force: Some([r.force[i].x, r.force[i].y, 0.0]),
+        });
+    }
+    f
 }
 
 /// The servo log, streamed to a temporary file beside the target and renamed over it
@@ -482,4 +655,56 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
         print_json(&v)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point2, Vector2};
+    use waldo_teleop::log::LogRow;
+
+    /// A row of Dexter squeezing the 75 mm block with its right fingertip only: the
+    /// frame's chains end at the measured fingertips, the commands are single points,
+    /// the object sits at its centre turned by its angle, and the touching fingertip's
+    /// sensed force is drawn at its contact on the block's face.
+    #[test]
+    fn a_servo_row_becomes_a_view_frame() {
+        let robot = waldo_robot::RobotModel::dexter();
+        let object = ObjectSpec::rigid_block(75.0);
+        let h = teleop_header(&robot, &object);
+        let info = h.robot.as_ref().unwrap();
+        assert_eq!(info.fingers, ["left", "right", "left command", "right command"]);
+        assert_eq!(info.tip_radius, [10.0, 10.0, 3.0, 3.0]);
+        let row = LogRow {
+            t: 0.5,
+            glove_t: 0.49,
+            cmd: [Point2::new(-50.0, 150.0), Point2::new(45.0, 150.0)],
+            pos: [Point2::new(-52.0, 150.0), Point2::new(47.4, 150.5)],
+            force: [Vector2::zeros(), Vector2::new(-1.2, 0.1)],
+            render: [0.0, 1.2],
+            delivered: [0.0, 0.9],
+            hold: false,
+            object_angle: 0.2,
+            object_force: Vector2::new(-1.2, 0.1),
+            object_centre: Point2::new(2.0, 150.0),
+            touching: [false, true],
+        };
+        let (mut q, mut pts) = (Vec::new(), Vec::new());
+        let f = teleop_frame(&robot, &object, &row, &mut q, &mut pts);
+        assert_eq!(f.robot.len(), 4);
+        for i in 0..2 {
+            let c = &f.robot[i];
+            assert_eq!(c.len(), 9, "base, joint, tip");
+            assert!((c[6] - row.pos[i].x).abs() < 1e-6 && (c[7] - row.pos[i].y).abs() < 1e-6, "{c:?}");
+            assert_eq!(f.robot[2 + i], vec![row.cmd[i].x, row.cmd[i].y, 0.0]);
+        }
+        let o = f.robot_object.unwrap();
+        assert_eq!((o[0], o[1]), (2.0, 150.0));
+        assert!((2.0 * o[6].atan2(o[3]) - 0.2).abs() < 1e-12);
+        assert_eq!(f.robot_contacts.len(), 1);
+        let c = &f.robot_contacts[0];
+        assert_eq!(c.finger, "right");
+        assert!((c.point[0] - 37.4).abs() < 1e-9 && (c.point[1] - 150.5).abs() < 1e-9, "{c:?}");
+        assert_eq!(c.force, Some([-1.2, 0.1, 0.0]));
+    }
 }
