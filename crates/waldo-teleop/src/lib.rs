@@ -17,6 +17,8 @@
 //!   capstan friction in the sheath (Figure 5-1);
 //! - [`mapping`]: thumb–middle distance → fingertip surface distance (Sec. 5.1.1);
 //! - [`operator`]: the simulated person who feels the cables and acts on what they feel;
+//! - [`scara`]: the Adept arm that carries Dexter, its speed and acceleration limits
+//!   and the lag they cause (Sec. 5.2.2.2);
 //! - [`servo`]: the 1 kHz tick in named stages, allocating nothing;
 //! - [`loops`]: the loops on simulated time or as real-time threads, and the watchdog;
 //! - [`session`]: a run set up from the command line's choices;
@@ -35,6 +37,7 @@ pub mod mapping;
 pub mod object;
 pub mod operator;
 pub mod robot;
+pub mod scara;
 pub mod sensors;
 pub mod servo;
 pub mod session;
