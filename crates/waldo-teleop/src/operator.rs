@@ -106,6 +106,11 @@ pub enum Behaviour {
     /// Press into the object until `to_n` is felt, noting the felt force against the
     /// perceived separation (stiffness discrimination, Sec. 5.1.2.3).
     Press { to_n: f64 },
+    /// Grasp while [`Operator::grasp`] is set, open to `open_mm` while it is not (block
+    /// stacking, Sec. 5.2.4.1: a task-level plan sets it). With feedback: close until
+    /// contact is felt, then regulate the felt tension to `target_n`; without: close at
+    /// full speed until the fingers touch ("just pinch as hard as possible").
+    Grip { target_n: f64, open_mm: f64 },
 }
 
 /// The posture path of the pinch and its true separations.
@@ -229,6 +234,10 @@ pub struct Operator {
     head: usize,
     last_display: (f64, f64),
     pub judgment: Judgment,
+    /// [`Behaviour::Grip`]: whether the person means to hold the object.
+    pub grasp: bool,
+    /// The tension the person felt at the last step (delayed, with noise; N).
+    pub felt_n: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -271,6 +280,8 @@ impl Operator {
             head: 0,
             last_display: (f64::NEG_INFINITY, 0.0),
             judgment: Judgment::default(),
+            grasp: false,
+            felt_n: 0.0,
         })
     }
 
@@ -321,6 +332,11 @@ impl Operator {
         self.path.closed
     }
 
+    /// Perceived own separation (one judgment, with the JND's noise; mm).
+    pub fn judge_separation(&mut self) -> f64 {
+        self.perceive_separation()
+    }
+
     /// Perceived own separation (one judgment).
     fn perceive_separation(&mut self) -> f64 {
         let sd = self.perception.separation_jnd / 0.954;
@@ -344,6 +360,7 @@ impl Operator {
         let felt = self.felt[(self.head + HISTORY - lag(p.haptic_delay_s)) % HISTORY];
         let seen = self.seen[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
         self.head = (self.head + 1) % HISTORY;
+        self.felt_n = felt;
         self.phase_t += dt;
         let open = (self.path.widest() * 0.9).min(110.0);
         let mut v = 0.0;
@@ -388,6 +405,19 @@ impl Operator {
                     } else if self.judgment.target_mm.is_none() {
                         self.judgment.target_mm = Some(self.perceive_separation());
                     }
+                }
+            }
+            Behaviour::Grip { target_n, open_mm } => {
+                if !self.grasp {
+                    self.phase = Phase::Opening;
+                    v = ((open_mm - self.sep) / dt).clamp(-MAX_SPEED_MM_S, MAX_SPEED_MM_S);
+                } else if !self.feedback {
+                    v = -MAX_SPEED_MM_S;
+                } else if self.phase == Phase::Opening && felt < CONTACT_N {
+                    v = -CLOSE_MM_S;
+                } else {
+                    self.phase = Phase::Holding;
+                    v = REGULATE_GAIN * (felt - target_n);
                 }
             }
             Behaviour::Regulate { target_n } => {

@@ -2,13 +2,15 @@
 //! discrimination ([`size`]), force regulation ([`force`]) and stiffness discrimination
 //! ([`stiffness`]); and [`timed`], the protocol and analysis of the timed tasks of
 //! Sec. 5.2.4 (twelve trials in the pattern AAAA-BBBB-AA-BB, best runs, completion-time
-//! ratios with bootstrap intervals, failures). Each operator is a simulated person ([`crate::operator`]) with their
+//! ratios with bootstrap intervals, failures) and block stacking on it ([`stacking`],
+//! Sec. 5.2.4.1, the arm of [`crate::scara`] carrying Dexter). Each operator is a simulated person ([`crate::operator`]) with their
 //! own hand, drawn from the seed, whose glove is calibrated from their own pinches; every
 //! trial is a full run of the loops on simulated time, and every decision is the
 //! operator's, from what the operator perceives.
 
 pub mod force;
 pub mod size;
+pub mod stacking;
 pub mod stiffness;
 pub mod timed;
 
