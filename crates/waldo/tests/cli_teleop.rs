@@ -209,3 +209,39 @@ fn the_size_experiment_reports_every_difference() {
     let o = waldo(&["teleop", "experiment", "knob"]);
     assert!(!o.status.success());
 }
+
+/// Block stacking on one operator: twelve trials in the thesis's pattern, six with
+/// feedback and six without, each a complete tower in a plausible time, the ratio of
+/// the best runs and its interval in the summary.
+#[test]
+fn the_stacking_experiment_reports_best_runs_and_the_ratio() {
+    let o = waldo(&["teleop", "experiment", "stacking", "--operators", "1", "--seed", "2", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (v["experiment"].as_str(), v["operators"].as_u64(), v["seed"].as_u64()),
+        (Some("stacking"), Some(1), Some(2))
+    );
+    let s = &v["subjects"][0];
+    let trials = s["trials"].as_array().unwrap();
+    assert_eq!(trials.len(), 12);
+    let first = s["first_feedback"].as_bool().unwrap();
+    let on: Vec<bool> = trials.iter().map(|t| t["feedback"].as_bool().unwrap()).collect();
+    let a = [true, true, true, true, false, false, false, false, true, true, false, false];
+    assert_eq!(on, a.map(|x| x == first));
+    for t in trials {
+        let secs = t["seconds"].as_f64().unwrap_or_else(|| panic!("{t}"));
+        assert!((30.0..80.0).contains(&secs), "{t}");
+    }
+    let (b_on, b_off) = (s["best_on_s"].as_f64().unwrap(), s["best_off_s"].as_f64().unwrap());
+    assert!((s["ratio"].as_f64().unwrap() - b_off / b_on).abs() < 1e-12);
+    let sum = &v["summary"];
+    assert_eq!((sum["trials_on"].as_u64(), sum["trials_off"].as_u64()), (Some(6), Some(6)));
+    assert_eq!(sum["mean_ratio"], s["ratio"]);
+    let ci = sum["ratio_ci95"].as_array().unwrap();
+    assert_eq!(ci[0], ci[1], "one subject: the interval is the point");
+    let o = waldo(&["teleop", "experiment", "stacking", "--operators", "1"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("mean time ratio") && text.contains("failures:"), "{text}");
+}

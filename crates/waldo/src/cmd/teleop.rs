@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::{json, Value};
-use waldo_teleop::experiments::{force, size, stiffness};
+use waldo_teleop::experiments::{force, size, stacking, stiffness};
 use waldo_teleop::log::HEADER;
 use waldo_teleop::mapping::MappingKind;
 use waldo_teleop::{GloveChoice, ObjectSpec, Report, RunOptions, Session, SessionOptions};
@@ -304,7 +304,14 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
             }
             json!({"experiment": "stiffness", "operators": e.operators, "seed": e.seed, "result": r})
         }
-        "stacking" | "knob" => bail!(
+        "stacking" => {
+            let (subjects, sum) = stacking::run(e.operators, e.seed)?;
+            if !e.json {
+                print_stacking(&subjects, &sum, e.operators)?;
+            }
+            json!({"experiment": "stacking", "operators": e.operators, "seed": e.seed, "subjects": subjects, "summary": sum})
+        }
+        "knob" => bail!(
             "experiment `{}`: not in this build (it needs the SCARA arm and the rolling task, docs/teleoperation.md)",
             e.name
         ),
@@ -313,5 +320,43 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
     if e.json {
         print_json(&v)?;
     }
+    Ok(())
+}
+
+/// Block stacking as text: each subject's best runs and ratio, then the summary.
+fn print_stacking(
+    subjects: &[waldo_teleop::experiments::timed::SubjectRuns],
+    sum: &waldo_teleop::experiments::timed::TimedSummary,
+    operators: usize,
+) -> Result<()> {
+    let secs = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |s| format!("{s:.1} s"));
+    outln!("block stacking, {operators} simulated operators, 12 trials each (AAAA-BBBB-AA-BB):")?;
+    for s in subjects {
+        let fails = s.trials.iter().filter(|t| t.seconds.is_none()).count();
+        outln!(
+            "  operator {:>2} (first {}): best with feedback {}, without {}, ratio {}{}",
+            s.subject + 1,
+            if s.first_feedback { "on " } else { "off" },
+            secs(s.best_on_s),
+            secs(s.best_off_s),
+            s.ratio.map_or_else(|| "—".to_string(), |r| format!("{r:.3}")),
+            if fails > 0 { format!(", {fails} failed") } else { String::new() }
+        )?;
+    }
+    match (sum.mean_ratio, sum.ratio_ci95) {
+        (Some(m), Some([lo, hi])) => outln!(
+            "mean time ratio without/with feedback {m:.3} (bootstrap 95 % interval {lo:.3}–{hi:.3}, {} operators)",
+            sum.with_ratio
+        )?,
+        _ => outln!("mean time ratio: no operator succeeded in both conditions")?,
+    }
+    outln!(
+        "failures: {}/{} trials with feedback, {}/{} without (share of resamples with no more failures without: {:.2})",
+        sum.failures_on,
+        sum.trials_on,
+        sum.failures_off,
+        sum.trials_off,
+        sum.failure_alpha
+    )?;
     Ok(())
 }
