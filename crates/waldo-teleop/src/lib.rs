@@ -23,7 +23,8 @@
 //! - [`loops`]: the loops on simulated time or as real-time threads, and the watchdog;
 //! - [`session`]: a run set up from the command line's choices;
 //! - [`log`]: the servo log's CSV row;
-//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2).
+//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2), block
+//!   stacking (Sec. 5.2.4.1).
 //!
 //! Units: mm, rad, N, s; positions in the robot's base frame.
 

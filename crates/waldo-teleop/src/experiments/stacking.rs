@@ -19,17 +19,17 @@
 //!
 //! Failures: the tower toppling (the centre of mass of the blocks above any block
 //! beyond its top face, 25 mm from its centre on either axis), a block dropped onto the
-//! tower, a fingertip coming down on a block of the tower or the held block running into
-//! it, a block dropped where the arm cannot reach it, and the time limit. A block
+//! tower, a fingertip coming down on a block of the tower or pressing more than 2 mm into
+//! one beside it, the held block running into it, a block dropped where the arm cannot reach it, and the time limit. A block
 //! dropped within the robot's reach is picked up again. A fingertip coming down on a
 //! loose block slides off its nearer edge, pushing the block aside by the overlap.
 //!
 //! **The operator** ([`Plan`]) is the simulated person of [`crate::operator`] (their
 //! hand, glove and grip, behaviour [`Behaviour::Grip`]) with an arm: minimum-jerk reaches
 //! (Flash and Hogan) lasting by Fitts' law 0.3 s + 0.15 s·log2(1 + D/5 mm), between places
-//! they see. They see the robot hand's pinch and the blocks 250 ms late, each look with
-//! 1.5 mm of Gaussian noise per axis, and whether the hand still moves; they know their
-//! own arm. They reach toward what they see, wait until the robot hand is seen to have
+//! they see. They see the robot hand's pinch, the blocks and the target spot 250 ms
+//! late, each look with 1.5 mm of Gaussian noise per axis, and whether the hand still
+//! moves; they know their own arm, and the arm's reach in height as a trained user does. They reach toward what they see, wait until the robot hand is seen to have
 //! stopped, and correct by the seen error until it is within 3 mm. Feeling the cables
 //! (with feedback) they lift once the felt tension reaches 80 % of their 2 N target;
 //! without, once their fingers have closed. They raise the pinch within Dexter (an
@@ -581,7 +581,8 @@ impl Plan {
         let blk = v.blocks[b] + noise;
         let top = self.placed as f64 * BLOCK_MM;
         let clear = |z: f64| z.max(BLOCK_MM) + 30.0;
-        let target = w.target;
+        let noise = self.noise();
+        let target = w.target + noise.xy();
         match self.stage {
             Stage::Over => {
                 self.lift_goal = 0.0;
