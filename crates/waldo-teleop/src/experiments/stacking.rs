@@ -7,30 +7,35 @@
 //!
 //! **The world** ([`World`]), in the table's frame (x along Dexter's plane, y across it,
 //! z up, mm): the SCARA arm ([`crate::scara`]) carries Dexter with its plane vertical,
-//! the fingers hanging from the flange, their pinch line 170 mm below it, and pinching along x. Dexter, the block
-//! between its fingers and the impedance law are the servo's ([`crate::servo`]), at
-//! 1 kHz: the normal forces on the block come from the law and the contact model. The
-//! servo's plane model knows nothing of gravity, so the held block is checked
-//! quasi-statically every tick: it is carried while friction can carry it,
-//! μ (N_left + N_right) ≥ m (g + a_z), a_z the arm's vertical acceleration; its weight
-//! (and that acceleration) loads the contacts' stick springs, so the sensors read it and
-//! the fingertips sag under it. Otherwise it slips and falls. A block held between the
-//! fingers follows the pinch; a block let go, or slipping, rests on what is under it.
+//! its fingers hanging from the flange with their pinch line 170 mm below it, pinching
+//! along x. Dexter, the block between its fingers and the impedance law are the servo's
+//! ([`crate::servo`]), at 1 kHz: the normal forces on the block come from the law and
+//! the contact model. The servo's plane model knows nothing of gravity, so the held
+//! block is checked quasi-statically every tick: it is carried while friction can carry
+//! it, μ (N_left + N_right) ≥ m (g + a_z), a_z the arm's vertical acceleration; its
+//! weight (and that acceleration) loads the contacts' stick springs, so the sensors
+//! read it and the fingertips sag under it. Otherwise it slips and falls. A block held
+//! between the fingers follows the pinch; a block let go, or slipping, rests on what is
+//! under it. The loop is that of [`crate::loops`] on simulated time, the arm and the
+//! blocks stepped with the servo, each glove record used from the tick it is read
+//! (without the serial frame's transport time or the glove's clock drift).
 //!
 //! Failures: the tower toppling (the centre of mass of the blocks above any block
 //! beyond its top face, 25 mm from its centre on either axis), a block dropped onto the
-//! tower, a fingertip coming down on a block of the tower or pressing more than 2 mm into
-//! one beside it, the held block running into it, a block dropped where the arm cannot reach it, and the time limit. A block
-//! dropped within the robot's reach is picked up again. A fingertip coming down on a
-//! loose block slides off its nearer edge, pushing the block aside by the overlap.
+//! tower, a fingertip coming down on a block of the tower or pressing more than 2 mm
+//! into one beside it, the held block running into it, a block dropped where the arm
+//! cannot reach it, and the time limit. A block dropped within the robot's reach is
+//! picked up again. A fingertip coming down on a loose block slides off its nearer
+//! edge, pushing the block aside by the overlap.
 //!
 //! **The operator** ([`Plan`]) is the simulated person of [`crate::operator`] (their
 //! hand, glove and grip, behaviour [`Behaviour::Grip`]) with an arm: minimum-jerk reaches
 //! (Flash and Hogan) lasting by Fitts' law 0.3 s + 0.15 s·log2(1 + D/5 mm), between places
 //! they see. They see the robot hand's pinch, the blocks and the target spot 250 ms
 //! late, each look with 1.5 mm of Gaussian noise per axis, and whether the hand still
-//! moves; they know their own arm, and the arm's reach in height as a trained user does. They reach toward what they see, wait until the robot hand is seen to have
-//! stopped, and correct by the seen error until it is within 3 mm. Feeling the cables
+//! moves; they know their own arm, and the arm's reach in height as a trained user
+//! does. They reach toward what they see, wait until the robot hand is seen to have
+//! stopped, and correct by the seen error until it is within 5 mm. Feeling the cables
 //! (with feedback) they lift once the felt tension reaches 80 % of their 2 N target;
 //! without, once their fingers have closed. They raise the pinch within Dexter (an
 //! ideal channel at 40 mm/s beside the glove's: the operator's hand model moves along
