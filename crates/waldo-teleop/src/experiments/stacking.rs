@@ -887,6 +887,35 @@ mod tests {
         assert_eq!(w.failure.as_deref(), Some("a block dropped onto the tower"));
     }
 
+    /// The grip the plan sets: open, the fingers go to the opening; grasping without
+    /// feedback, they close until they touch; with feedback, they close while less than
+    /// contact is felt and open while more than the 2 N target is felt.
+    #[test]
+    fn the_grip_opens_closes_and_regulates_on_what_is_felt() {
+        let subject = Subject::new(1, 0).unwrap();
+        let grip = Behaviour::Grip { target_n: TARGET_FELT_N, open_mm: OPEN_MM };
+        let steps = |op: &mut Operator, feel: f64, n: usize| {
+            for k in 0..n {
+                op.step(k as f64 * 0.01, 0.01, (feel, feel, 0.0));
+            }
+            op.judge_separation()
+        };
+        let mut op = Operator::new(subject.seed, grip, false).unwrap();
+        assert!((steps(&mut op, 0.0, 200) / OPEN_MM - 1.0).abs() < 0.15);
+        op.grasp = true;
+        assert_eq!(steps(&mut op, 0.0, 300), 0.0);
+        let mut op = Operator::new(subject.seed, grip, true).unwrap();
+        let open = steps(&mut op, 0.0, 200);
+        op.grasp = true;
+        let closing = steps(&mut op, 0.0, 100);
+        assert!(closing < open - 20.0, "{open} → {closing}");
+        // Contact felt above the target: the squeeze eases (12 mm/s per newton).
+        let easing = steps(&mut op, 3.0, 100);
+        assert!(easing > closing + 5.0, "{closing} → {easing}");
+        let tighter = steps(&mut op, 1.0, 100);
+        assert!(tighter < easing - 5.0, "{easing} → {tighter}");
+    }
+
     /// One operator's whole trials, with feedback and without: four blocks stacked in
     /// 35 to 60 s, the tower's blocks within a few millimetres of each other, the
     /// squeeze regulated to a few newtons with feedback and pinched hard without.
