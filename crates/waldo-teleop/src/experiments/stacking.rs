@@ -460,6 +460,9 @@ struct Reach {
 
 impl Reach {
     fn at(&self, t: f64) -> Vector3<f64> {
+        if self.duration <= 0.0 {
+            return self.to;
+        }
         let s = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
         self.from + (self.to - self.from) * (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s))
     }
