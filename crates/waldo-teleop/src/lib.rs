@@ -19,12 +19,15 @@
 //!   the roll mapping of thumb and index for knob turning (Sec. 5.2.4.2);
 //! - [`operator`]: the simulated person who feels the cables and acts on what they feel;
 //! - [`rolling`]: that person's thumb–index rolling postures, from the true hand's IK;
+//! - [`scara`]: the Adept arm that carries Dexter, its speed and acceleration limits
+//!   and the lag they cause (Sec. 5.2.2.2);
 //! - [`servo`]: the 1 kHz tick in named stages, allocating nothing;
 //! - [`loops`]: the loops on simulated time or as real-time threads, and the watchdog;
 //! - [`session`]: a run set up from the command line's choices;
 //! - [`log`]: the servo log's CSV row;
-//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2), and knob
-//!   turning with its timed protocol (Sec. 5.2.4.2).
+//! - [`experiments`]: size, force and stiffness discrimination (Sec. 5.1.2), knob
+//!   turning and block stacking with their timed protocol (Sec. 5.2.4), and the same
+//!   with a person at the terminal.
 //!
 //! Units: mm, rad, N, s; positions in the robot's base frame.
 
@@ -39,6 +42,7 @@ pub mod object;
 pub mod operator;
 pub mod robot;
 pub mod rolling;
+pub mod scara;
 pub mod sensors;
 pub mod servo;
 pub mod session;

@@ -136,6 +136,11 @@ pub enum Behaviour {
     /// felt and held; without, "as hard as possible"), roll the pads past each other,
     /// open, roll back, again, until the knob is seen to have turned.
     Roll { target_n: f64, turn_rad: f64 },
+    /// Grasp while [`Operator::grasp`] is set, open to `open_mm` while it is not (block
+    /// stacking, Sec. 5.2.4.1: a task-level plan sets it). With feedback: close until
+    /// contact is felt, then regulate the felt tension to `target_n`; without: close at
+    /// full speed until the fingers touch ("just pinch as hard as possible").
+    Grip { target_n: f64, open_mm: f64 },
 }
 
 /// The posture path of the pinch and its true separations.
@@ -283,6 +288,10 @@ pub struct Operator {
     touch_seen: [bool; HISTORY],
     /// The person has finished the task (the source ends).
     pub finished: bool,
+    /// [`Behaviour::Grip`]: whether the person means to hold the object.
+    pub grasp: bool,
+    /// The tension the person felt at the last step (delayed, with noise; N).
+    pub felt_n: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -362,6 +371,8 @@ impl Operator {
             scene_now: (0.0, false),
             touch_seen: [false; HISTORY],
             finished: false,
+            grasp: false,
+            felt_n: 0.0,
         })
     }
 
@@ -425,6 +436,11 @@ impl Operator {
         Some([r.posture(w, -0.9 * lo), r.posture(w, 0.9 * hi)])
     }
 
+    /// Perceived own separation (one judgment, with the JND's noise; mm).
+    pub fn judge_separation(&mut self) -> f64 {
+        self.perceive_separation()
+    }
+
     /// Perceived own separation (one judgment).
     fn perceive_separation(&mut self) -> f64 {
         let sd = self.perception.separation_jnd / 0.954;
@@ -452,6 +468,7 @@ impl Operator {
         let seen_angle = self.scene[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
         let seen_touch = self.touch_seen[(self.head + HISTORY - lag(p.visual_delay_s)) % HISTORY];
         self.head = (self.head + 1) % HISTORY;
+        self.felt_n = felt;
         self.phase_t += dt;
         let open = (self.path.widest() * 0.9).min(110.0);
         let mut v = 0.0;
@@ -565,6 +582,19 @@ impl Operator {
                             self.finished = true;
                         }
                     }
+                }
+            }
+            Behaviour::Grip { target_n, open_mm } => {
+                if !self.grasp {
+                    self.phase = Phase::Opening;
+                    v = ((open_mm - self.sep) / dt).clamp(-MAX_SPEED_MM_S, MAX_SPEED_MM_S);
+                } else if !self.feedback {
+                    v = -MAX_SPEED_MM_S;
+                } else if self.phase == Phase::Opening && felt < CONTACT_N {
+                    v = -CLOSE_MM_S;
+                } else {
+                    self.phase = Phase::Holding;
+                    v = REGULATE_GAIN * (felt - target_n);
                 }
             }
             Behaviour::Regulate { target_n } => {

@@ -10,7 +10,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::{json, Value};
 use waldo_teleop::experiments::timed::{SubjectRuns, TimedSummary};
-use waldo_teleop::experiments::{force, knob, size, stiffness};
+use waldo_teleop::experiments::{force, knob, size, stacking, stiffness};
 use waldo_teleop::log::HEADER;
 use waldo_teleop::mapping::MappingKind;
 use waldo_teleop::{GloveChoice, ObjectSpec, Report, RunOptions, Session, SessionOptions};
@@ -567,7 +567,7 @@ fn interactive(e: &ExperimentArgs) -> Result<Value> {
             v["subjects"] = json!(subjects);
             v["summary"] = json!(summary);
         }
-        "stacking" => bail!("experiment `stacking`: not in this build"),
+        "stacking" => bail!("experiment `stacking`: no interactive protocol in this build (the simulated operators run it without --interactive)"),
         other => bail!("unknown experiment `{other}` (expected size, force, stiffness, stacking or knob)"),
     }
     Ok(v)
@@ -646,9 +646,16 @@ fn experiment(e: ExperimentArgs) -> Result<()> {
             }
             json!({"experiment": "knob", "operators": operators, "seed": e.seed, "subjects": subjects, "summary": summary})
         }
-        "stacking" => bail!(
-            "experiment `stacking`: not in this build (it needs the SCARA arm that carries the hand, docs/teleoperation.md)"
-        ),
+        "stacking" => {
+            let (subjects, summary) = stacking::run(operators, e.seed)?;
+            if !e.json {
+                outln!(
+                    "block stacking (a tower of four 50 mm blocks), {operators} simulated operators, 12 trials each:"
+                )?;
+                print_timed(&subjects, &summary)?;
+            }
+            json!({"experiment": "stacking", "operators": operators, "seed": e.seed, "subjects": subjects, "summary": summary})
+        }
         other => bail!("unknown experiment `{other}` (expected size, force, stiffness, stacking or knob)"),
     };
     if e.json {
