@@ -267,6 +267,22 @@ pub fn run(
     }
 }
 
+/// How long before a tick the servo thread stops sleeping and spins: the scheduler
+/// wakes a sleeping thread up to a few hundred microseconds late, a spinning one is
+/// already running (common real-time practice; it costs a fifth of a core).
+const SPIN: Duration = Duration::from_micros(200);
+
+/// Wait until `due`: sleep to [`SPIN`] before it, then spin.
+fn wait_until(due: Instant) {
+    let now = Instant::now();
+    if due > now + SPIN {
+        std::thread::sleep(due - now - SPIN);
+    }
+    while Instant::now() < due {
+        std::hint::spin_loop();
+    }
+}
+
 /// The monitor's force: the mean of the two fingertips' sensed force magnitudes.
 fn display(r: &LogRow) -> f64 {
     0.5 * (r.force[0].norm() + r.force[1].norm())
@@ -363,10 +379,7 @@ fn run_realtime(
         let mut unmeasured: [Option<Instant>; 64] = [None; 64];
         for k in 0..n {
             let due = epoch + period * k as u32;
-            let now = Instant::now();
-            if due > now {
-                std::thread::sleep(due - now);
-            }
+            wait_until(due);
             let began = Instant::now();
             let late = began.saturating_duration_since(due).as_secs_f64();
             tally.lateness.add(late);
