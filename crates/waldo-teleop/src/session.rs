@@ -164,7 +164,10 @@ impl Session {
             (GloveChoice::Sim { .. }, None) => unreachable!("the simulated wearer is made above"),
             (GloveChoice::File(path), _) => {
                 let pacing = if o.run.realtime { Pacing::Recorded { speed: 1.0 } } else { Pacing::AsFastAsPossible };
-                (Box::new(ReplaySource::open(path, pacing)?), None)
+                // Read whole first, as every glove CSV is: a bad row is an error naming
+                // its line and column, and nothing is half-read.
+                let rec = waldo_hand::GloveRecording::read(path)?;
+                (Box::new(ReplaySource::from_recording(rec, &path.display().to_string(), pacing)), None)
             }
             // The driver's reader thread owns the port; the glove thread takes each record
             // as it arrives (Sec. 5.2.3), and the watchdog holds the robot when none comes:

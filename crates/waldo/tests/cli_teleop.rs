@@ -126,17 +126,29 @@ fn bad_input_is_one_line_naming_the_file_and_field() {
     assert!(!o.status.success() && e.contains("baud") && e.trim().lines().count() == 1, "{e}");
     let o = waldo(&["teleop", "--glove", "file:/nonexistent/rec.csv"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("rec.csv"));
+    // A recording with a bad value is refused whole, naming its line and column.
+    let rec = dir.path().join("bad_rec.csv");
+    let mut csv = String::from("t,thumb_rotation,thumb_mpj,thumb_ij,thumb_index_abduction,index_mpj,index_pij,index_dij,middle_mpj,middle_pij,middle_dij,middle_index_abduction,ring_mpj,ring_pij,ring_dij,ring_middle_abduction,pinky_mpj,pinky_pij,pinky_dij,pinky_ring_abduction,palm_arch,wrist_pitch,wrist_yaw\n");
+    for k in 0..6 {
+        let v = if k == 4 { "abc".to_string() } else { "0.3".to_string() };
+        csv.push_str(&format!("{},0.3,0.3,{v}{}\n", k as f64 / 100.0, ",0.3".repeat(19)));
+    }
+    std::fs::write(&rec, csv).unwrap();
+    let o = waldo(&["teleop", "--glove", &format!("file:{}", s(&rec)), "--seconds", "0.5", "--log", s(&log)]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("bad_rec.csv") && e.contains("line 6") && e.contains("thumb_ij"), "{e}");
+    assert!(e.trim().lines().count() == 1 && !log.exists(), "{e}");
     let o = waldo(&["teleop", "--seconds", "nan"]);
     assert!(!o.status.success());
     let o = waldo(&["teleop", "--seconds", "1", "--log", "/nonexistent/folder/run.csv"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && e.contains("run.csv") && e.trim().lines().count() == 1, "{e}");
-    // Nothing but the finished log is left in the folder.
+    // Nothing but the inputs and the finished log is left in the folder.
     let log = dir.path().join("run.csv");
     let o = waldo(&["teleop", "--seconds", "1", "--log", s(&log)]);
     assert!(o.status.success());
     let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(names.len(), 2, "{names:?}");
+    assert_eq!(names.len(), 3, "{names:?}");
 }
 
 /// The sensor bytes of a hand held still, thumb and middle finger apart: the nominal map

@@ -61,8 +61,10 @@ pub struct Lab<'a> {
     term: &'a mut dyn Terminal,
     /// A serial glove stays open from trial to trial.
     serial: Option<SerialGlove>,
-    /// A recording's records for what the person shows, read on from one showing to
-    /// the next (each trial replays the recording from its start).
+    /// A recording, read whole (a bad row is an error naming its line and column), and
+    /// its records for what the person shows, read on from one showing to the next
+    /// (each trial replays the recording from its start).
+    recording: Option<waldo_hand::GloveRecording>,
     shown: Option<ReplaySource>,
 }
 
@@ -93,6 +95,10 @@ impl<'a> Lab<'a> {
         reconnect: Duration,
         term: &'a mut dyn Terminal,
     ) -> Result<Self, TeleopError> {
+        let recording = match &glove {
+            GloveChoice::File(p) => Some(waldo_hand::GloveRecording::read(p)?),
+            _ => None,
+        };
         let serial = match &glove {
             GloveChoice::Sim { .. } => {
                 return Err(TeleopError::Options(
@@ -102,7 +108,7 @@ impl<'a> Lab<'a> {
             GloveChoice::File(_) => None,
             GloveChoice::Serial(spec) => Some(SerialGlove::open_reconnecting(spec, reconnect)?),
         };
-        Ok(Lab { glove, hand, term, serial, shown: None })
+        Ok(Lab { glove, hand, term, serial, recording, shown: None })
     }
 
     fn realtime(&self) -> bool {
@@ -117,7 +123,8 @@ impl<'a> Lab<'a> {
         match (&self.glove, self.serial.as_mut()) {
             (_, Some(s)) => f(s, self.term),
             (GloveChoice::File(p), None) => {
-                let mut r = ReplaySource::open(p, Pacing::AsFastAsPossible)?;
+                let rec = self.recording.clone().expect("a recording is read with its lab");
+                let mut r = ReplaySource::from_recording(rec, &p.display().to_string(), Pacing::AsFastAsPossible);
                 f(&mut r, self.term)
             }
             _ => unreachable!("a lab has a recording or a serial glove"),
@@ -133,7 +140,10 @@ impl<'a> Lab<'a> {
             (_, Some(s)) => s,
             (GloveChoice::File(p), None) => match &mut self.shown {
                 Some(r) => r,
-                none => none.insert(ReplaySource::open(p, Pacing::AsFastAsPossible)?),
+                none => {
+                    let rec = self.recording.clone().expect("a recording is read with its lab");
+                    none.insert(ReplaySource::from_recording(rec, &p.display().to_string(), Pacing::AsFastAsPossible))
+                }
             },
             _ => unreachable!("a lab has a recording or a serial glove"),
         };
