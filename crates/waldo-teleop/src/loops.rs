@@ -100,6 +100,8 @@ pub struct Report {
     pub holds: u64,
     /// Rows the logger could not keep up with (realtime only).
     pub log_dropped: u64,
+    /// Whether the servo thread ran at real-time priority (realtime only).
+    pub servo_fifo: bool,
 }
 
 /// What the loops keep count of.
@@ -155,6 +157,7 @@ impl Tally {
             hold_ticks: self.hold_ticks,
             holds: self.holds,
             log_dropped,
+            servo_fifo: false,
         }
     }
 }
@@ -320,6 +323,7 @@ fn run_realtime(
     let n = (opts.seconds / setup.dt).round() as u64;
     let epoch = Instant::now();
     let mut servo_err = None;
+    let mut fifo = false;
     std::thread::scope(|s| {
         // The glove: blocking reads at the device's pace, mapped at once.
         s.spawn(|| {
@@ -371,7 +375,8 @@ fn run_realtime(
                 None => std::thread::sleep(Duration::from_millis(2)),
             }
         });
-        // The servo, on this thread.
+        // The servo, on this thread, at real-time priority where the system grants it.
+        fifo = realtime_priority();
         let period = Duration::from_secs_f64(setup.dt);
         let mut cur = (0.0, start);
         let mut last_arrival = Instant::now();
@@ -434,6 +439,9 @@ fn run_realtime(
                 log_dropped.fetch_add(1, Ordering::Relaxed);
             }
         }
+        if fifo {
+            ordinary_priority();
+        }
         stop.store(true, Ordering::Relaxed);
         servo_done.store(true, Ordering::Release);
     });
@@ -444,5 +452,37 @@ fn run_realtime(
         std::mem::replace(&mut *glove_result.lock().unwrap_or_else(|p| p.into_inner()), Ok((0, 0)))?;
     tally.records += records;
     tally.errors += errors;
-    Ok(tally.report(setup, log_dropped.load(Ordering::Relaxed)))
+    Ok(Report { servo_fifo: fifo, ..tally.report(setup, log_dropped.load(Ordering::Relaxed)) })
+}
+
+/// Ask the scheduler to run the calling thread before every ordinary one: SCHED_FIFO at
+/// priority 50 (Sec. 5.2.3: the thesis's servo ran at high priority under QNX). Granted
+/// to root, to a process with CAP_SYS_NICE, or under an `rtprio` limit; otherwise the
+/// thread keeps its ordinary priority. The servo sleeps most of each period, so it never
+/// holds a core.
+fn realtime_priority() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 50 };
+        // SAFETY: sched_setscheduler reads `param` and changes only the calling thread's
+        // policy (pid 0); it has no other effect on memory.
+        unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) == 0 }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
+/// Back to the ordinary scheduler once the servo is over (the thread goes on with the
+/// report).
+fn ordinary_priority() {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: as in `realtime_priority`.
+        unsafe {
+            libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
+        }
+    }
 }

@@ -437,6 +437,7 @@ fn report_json(r: &Report, o: &SessionOptions) -> Value {
         "holds": r.holds,
         "hold_ticks": r.hold_ticks,
         "log_dropped": r.log_dropped,
+        "servo_priority": if r.servo_fifo { "fifo" } else { "normal" },
         "feedback": o.feedback,
         "realtime": o.run.realtime,
     })
