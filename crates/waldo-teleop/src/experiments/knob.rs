@@ -21,6 +21,7 @@ use super::timed::{order, summarise, SubjectRuns, TimedSummary, TimedTrial};
 use super::{chooser, coin, Subject};
 use crate::error::TeleopError;
 use crate::impedance::STIFFNESS_N_PER_M;
+use crate::log::LogRow;
 use crate::loops::{run as run_loops, RunOptions};
 use crate::mapping::Mapping;
 use crate::object::{ObjectSpec, Shape};
@@ -54,6 +55,52 @@ pub fn knob_weight_n() -> f64 {
 /// down) would lift the knob out of 45° notches against its weight.
 pub fn dislodges(force: &nalgebra::Vector2<f64>) -> bool {
     -force.y + force.x.abs() > knob_weight_n()
+}
+
+/// The experimenter's watch over one trial: the full turn, the knob knocked out, how
+/// far it turned and the largest fingertip force.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Judge {
+    done: Option<f64>,
+    knocked: Option<f64>,
+    over_s: f64,
+    pub turned_rad: f64,
+    pub max_force_n: f64,
+}
+
+impl Judge {
+    /// One servo row (`dt` its period); `true` when the trial has just ended.
+    pub fn see(&mut self, r: &LogRow, dt: f64) -> bool {
+        self.turned_rad = self.turned_rad.max(-r.object_angle);
+        self.max_force_n = self.max_force_n.max(r.force[0].norm()).max(r.force[1].norm());
+        if self.done.is_some() || self.knocked.is_some() {
+            return false;
+        }
+        if -r.object_angle >= TAU {
+            self.done = Some(r.t);
+            return true;
+        }
+        self.over_s = if dislodges(&r.object_force) { self.over_s + dt } else { 0.0 };
+        if self.over_s >= KNOCK_S {
+            self.knocked = Some(r.t);
+            return true;
+        }
+        false
+    }
+
+    /// The trial's outcome.
+    pub fn outcome(&self, feedback: bool) -> TimedTrial {
+        match (self.done, self.knocked) {
+            (Some(t), _) => TimedTrial::done(feedback, t),
+            (None, Some(t)) => {
+                TimedTrial::failed(feedback, format!("knocked the knob out of its supports at {t:.1} s"))
+            }
+            (None, None) => TimedTrial::failed(
+                feedback,
+                format!("not turned a full turn in {LIMIT_S} s ({:.0}°)", self.turned_rad.to_degrees()),
+            ),
+        }
+    }
 }
 
 /// What one trial did, beside its time.
@@ -90,32 +137,15 @@ pub fn trial(subject: &Subject, noise_seed: u64, feedback: bool) -> Result<(Time
         ))
     })?;
     let opts = RunOptions { seconds: LIMIT_S, seed: noise_seed, end_with_source: true, ..RunOptions::default() };
-    let (mut done, mut knocked, mut over_s, mut turned, mut max_force) = (None, None, 0.0, 0.0f64, 0.0f64);
+    let mut judge = Judge::default();
     let ender = feel.clone();
     run_loops(&setup, &mapping, &mut src, Some(&feel), &opts, &mut |r| {
-        turned = turned.max(-r.object_angle);
-        max_force = max_force.max(r.force[0].norm()).max(r.force[1].norm());
-        if done.is_some() || knocked.is_some() {
-            return;
-        }
-        if -r.object_angle >= TAU {
-            done = Some(r.t);
-            ender.end_task();
-        }
-        over_s = if dislodges(&r.object_force) { over_s + setup.dt } else { 0.0 };
-        if over_s >= KNOCK_S {
-            knocked = Some(r.t);
+        if judge.see(r, setup.dt) {
             ender.end_task();
         }
     })?;
-    let run = KnobRun { turned_rad: turned, max_force_n: max_force };
-    let t = match (done, knocked) {
-        (Some(t), _) => TimedTrial::done(feedback, t),
-        (None, Some(t)) => TimedTrial::failed(feedback, format!("knocked the knob out of its supports at {t:.1} s")),
-        (None, None) => {
-            TimedTrial::failed(feedback, format!("not turned a full turn in {LIMIT_S} s ({:.0}°)", turned.to_degrees()))
-        }
-    };
+    let run = KnobRun { turned_rad: judge.turned_rad, max_force_n: judge.max_force_n };
+    let t = judge.outcome(feedback);
     Ok((t, run))
 }
 

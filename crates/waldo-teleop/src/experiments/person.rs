@@ -14,21 +14,19 @@
 //! [`crate::mapping::Mapping::calibrate_roll`]); the records for each come from the
 //! glove after the person presses Enter.
 
-use std::f64::consts::TAU;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use rand::seq::SliceRandom;
 use waldo_device::SerialGlove;
 use waldo_glove::{GloveSource, Pacing, ReplaySource, SourceError, TimedRecord};
 use waldo_hand::{GloveRecord, HandModel, HandProfile};
 
 use super::force::{best_span, ForceRow, SECONDS as FORCE_SECONDS, SPAN_S, TARGET_N};
-use super::knob::{dislodges, KNOB_RADIUS_MM, KNOB_Y_MM, KNOCK_S, LIMIT_S};
-use super::size::{SizeRow, GRASPS_PER_BLOCK, OTHERS_MM, REFERENCE_MM};
+use super::knob::{Judge, KNOB_RADIUS_MM, KNOB_Y_MM, LIMIT_S};
+use super::size::{pairing_order, rows, SizeRow, GRASPS_PER_BLOCK, OTHERS_MM, REFERENCE_MM};
 use super::stiffness::{StiffnessRow, FOAM_N_PER_M, PAIRS};
-use super::timed::{order, summarise, SubjectRuns, TimedSummary, TimedTrial};
+use super::timed::{order, summarise, SubjectRuns, TimedSummary};
 use super::{chooser, coin};
 use crate::error::TeleopError;
 use crate::impedance::STIFFNESS_N_PER_M;
@@ -222,10 +220,7 @@ impl<'a> Lab<'a> {
 pub fn size(lab: &mut Lab, seed: u64) -> Result<Vec<SizeRow>, TeleopError> {
     let mapping = lab.distance_mapping(MappingKind::Distance, 0.0)?;
     let mut rng = chooser(seed);
-    let mut order: Vec<usize> = (0..OTHERS_MM.len()).collect();
-    let mut second = order.clone();
-    second.shuffle(&mut rng);
-    order.extend(second);
+    let order = pairing_order(&mut rng);
     let (mut correct, mut trials) = ([0usize; 5], [0usize; 5]);
     for (n, &i) in order.iter().enumerate() {
         let big_first = coin(&mut rng);
@@ -249,15 +244,7 @@ pub fn size(lab: &mut Lab, seed: u64) -> Result<Vec<SizeRow>, TeleopError> {
             correct[i] += 1;
         }
     }
-    Ok((0..OTHERS_MM.len())
-        .map(|i| SizeRow {
-            other_mm: OTHERS_MM[i],
-            difference_percent: ((OTHERS_MM[i] / REFERENCE_MM - 1.0) * 100.0).round(),
-            trials: trials[i],
-            correct: correct[i],
-            success_rate: correct[i] as f64 / trials[i].max(1) as f64,
-        })
-        .collect())
+    Ok(rows(&correct, &trials))
 }
 
 /// Force regulation (Sec. 5.1.2.2) with a person: 2.5 N held on the acrylic block for
@@ -347,30 +334,14 @@ pub fn knob(lab: &mut Lab, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummary)
             "Trial {} of 12, force feedback {state}: turn the knob a full turn clockwise; press Enter to start",
             n + 1
         ))?;
-        let (mut done, mut knocked, mut over_s, mut turned) = (None, None, 0.0, 0.0f64);
+        let mut judge = Judge::default();
         let dt = setup.dt;
         lab.trial(knob, on, &mapping, LIMIT_S, &mut |r, stop| {
-            turned = turned.max(-r.object_angle);
-            if done.is_some() || knocked.is_some() {
-                return;
-            }
-            if -r.object_angle >= TAU {
-                done = Some(r.t);
-                stop.store(true, Ordering::Relaxed);
-            }
-            over_s = if dislodges(&r.object_force) { over_s + dt } else { 0.0 };
-            if over_s >= KNOCK_S {
-                knocked = Some(r.t);
+            if judge.see(r, dt) {
                 stop.store(true, Ordering::Relaxed);
             }
         })?;
-        let t = match (done, knocked) {
-            (Some(t), _) => TimedTrial::done(on, t),
-            (None, Some(t)) => TimedTrial::failed(on, format!("knocked the knob out of its supports at {t:.1} s")),
-            (None, None) => {
-                TimedTrial::failed(on, format!("not turned a full turn in {LIMIT_S} s ({:.0}°)", turned.to_degrees()))
-            }
-        };
+        let t = judge.outcome(on);
         lab.term.say(&match (&t.seconds, &t.failure) {
             (Some(s), _) => format!("Done in {s:.1} s."),
             (None, Some(f)) => format!("Not done: {f}."),
@@ -453,7 +424,7 @@ mod tests {
     /// and then closing on nothing for a second; and their calibrated hand.
     fn roll_recording(dir: &std::path::Path) -> (GloveChoice, HandProfile) {
         use crate::operator::{Behaviour, Feel, Operator, OperatorSource};
-        let op = Operator::new(4, Behaviour::Roll { target_n: 2.0, turn_rad: TAU }, true).unwrap();
+        let op = Operator::new(4, Behaviour::Roll { target_n: 2.0, turn_rad: std::f64::consts::TAU }, true).unwrap();
         let hand = op.calibrated_hand(4).unwrap();
         let mut src = OperatorSource::new(op, Arc::new(Feel::default()), 100.0, 4, false);
         let mut records = src.touching_records(SHOW_RECORDS);

@@ -38,11 +38,7 @@ pub fn run(operators: usize, seed: u64, feedback: bool) -> Result<Vec<SizeRow>, 
     let mut noise = seed.wrapping_mul(7919);
     for k in 0..operators {
         let subject = Subject::new(seed, k)?;
-        let mut order: Vec<usize> = (0..5).collect();
-        let mut second = order.clone();
-        second.shuffle(&mut rng);
-        order.extend(second);
-        for &i in &order {
+        for i in pairing_order(&mut rng) {
             let big_first = coin(&mut rng);
             let sizes = if big_first { [OTHERS_MM[i], REFERENCE_MM] } else { [REFERENCE_MM, OTHERS_MM[i]] };
             let mut perceived = [0.0; 2];
@@ -69,7 +65,22 @@ pub fn run(operators: usize, seed: u64, feedback: bool) -> Result<Vec<SizeRow>, 
             }
         }
     }
-    Ok((0..5)
+    Ok(rows(&correct, &trials))
+}
+
+/// The order of the pairings: every size difference from the largest down, then every
+/// one again in a shuffled order.
+pub fn pairing_order(rng: &mut rand_chacha::ChaCha8Rng) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..OTHERS_MM.len()).collect();
+    let mut second = order.clone();
+    second.shuffle(rng);
+    order.extend(second);
+    order
+}
+
+/// The table of the answers: correct of trials at each size difference.
+pub fn rows(correct: &[usize; 5], trials: &[usize; 5]) -> Vec<SizeRow> {
+    (0..OTHERS_MM.len())
         .map(|i| SizeRow {
             other_mm: OTHERS_MM[i],
             difference_percent: ((OTHERS_MM[i] / REFERENCE_MM - 1.0) * 100.0).round(),
@@ -77,5 +88,5 @@ pub fn run(operators: usize, seed: u64, feedback: bool) -> Result<Vec<SizeRow>, 
             correct: correct[i],
             success_rate: correct[i] as f64 / trials[i].max(1) as f64,
         })
-        .collect())
+        .collect()
 }
