@@ -2,9 +2,9 @@
 //! seed and each variant, `waldo demo --json` (the command line itself, so the figures
 //! are the command's), then a Markdown table of the means and the worst wearer.
 //!
-//! Variants: waldo as it ships (rods, re-zero, the glove's coupling fitted), without the
-//! re-zero, calibrated from pinches alone (the thesis's method), without the coupling
-//! fit, the ideal wearer, and the realistic wearer with
+//! Variants: waldo as it ships (rods, re-zero, the linear sensor model), without the
+//! re-zero, calibrated from pinches alone (the thesis's method), with the glove's
+//! coupling fitted (`--coupling`), the ideal wearer, and the realistic wearer with
 //! each imperfection switched off in turn. The true hand's row comes from the shipped
 //! runs (the true profile decoding the same recordings: the glove's own floor).
 //!
@@ -32,7 +32,7 @@ fn variants() -> Vec<(String, Vec<String>)> {
         ("waldo (rods, re-zero)".into(), vec![]),
         ("without the re-zero".into(), vec!["--no-rezero".into()]),
         ("pinches only (thesis)".into(), vec!["--pinches-only".into()]),
-        ("without the coupling fit".into(), vec!["--no-coupling".into()]),
+        ("with the coupling fit".into(), vec!["--coupling".into()]),
         ("ideal wearer".into(), vec!["--wearer".into(), "ideal".into()]),
     ];
     for name in waldo_glove::Imperfections::NAMES {

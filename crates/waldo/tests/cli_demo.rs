@@ -42,11 +42,12 @@ fn assert_robot(r: &Value, who: &str) {
 
 /// The realistic wearer (the default): every figure within about 1.5× of what wearers
 /// 1–5 give today (docs/wearer.md), so that a regression of a few times fails. Over
-/// wearers 1–5: pinch closure 2.0–3.1 mm (two-finger 2.0–2.2), held-out rod slope
-/// 0.97–1.04 with 1.9–2.7 mm error; motion from the start on the sphere 1.5–2.7 mm and
-/// 0.06–0.13 rad, the regrasp 1.1–2.6 mm / 0.04–0.08, the slide 0.8–3.3 mm / 0.06–0.18,
-/// the brisk sphere 1.7–3.1 mm / 0.05–0.13, the pencil 0.8–2.1 mm (its roll, 0.25–0.56
-/// rad, is below the glove's resolution: docs/limits.md).
+/// wearers 1–5, with the linear sensor model (the default): pinch closure 2.3–3.4 mm
+/// (two-finger 2.0–2.2), held-out rod slope 0.97–1.05 with 2.0–3.3 mm error; motion from
+/// the start on the sphere 1.4–2.7 mm and 0.07–0.12 rad, the regrasp 1.1–2.7 mm /
+/// 0.05–0.08, the slide 1.3–3.3 mm / 0.09–0.20, the brisk sphere 1.6–3.2 mm / 0.06–0.11,
+/// the pencil 1.0–9.8 mm (its roll, 0.24–1.18 rad, is below the glove's resolution:
+/// docs/limits.md; the pencil of wearers 1 and 2 needs the coupling fit, below).
 fn assert_realistic_targets(r: &Value, who: &str) {
     let f = |k: &str| r[k].as_f64().unwrap_or_else(|| panic!("{who}: {k}: {r}"));
     assert_eq!(r["wearer"], "realistic", "{who}");
@@ -57,8 +58,13 @@ fn assert_realistic_targets(r: &Value, who: &str) {
     // The true hand's own rod error on the same held-out rows is larger: the glove is not
     // its linear model, and waldo's calibration describes it better.
     assert!(f("separation_error_mm") < f("separation_truth_error_mm"), "{who}: {r}");
-    let limits =
-        [("sphere", 3.5, 0.16), ("regrasp", 4.5, 0.17), ("slide", 4.5, 0.2), ("brisk", 4.5, 0.2), ("pencil", 4.0, 1.0)];
+    let limits = [
+        ("sphere", 3.5, 0.16),
+        ("regrasp", 4.5, 0.17),
+        ("slide", 4.5, 0.3),
+        ("brisk", 4.5, 0.2),
+        ("pencil", 15.0, 1.8),
+    ];
     let tracking = r["tracking"].as_array().unwrap();
     assert_eq!(tracking.len(), 5, "{who}: {r}");
     for (name, mm, rad) in limits {
@@ -110,6 +116,22 @@ fn the_demo_runs_end_to_end_and_meets_its_targets() {
     let e = |r: &Value| r["separation_error_mm"].as_f64().unwrap();
     assert!(e(&plain) >= 2.0 * e(&r), "re-zero {} mm, without {} mm", e(&r), e(&plain));
     assert!(plain["rezero_max_shift_deg"].is_null() && r["rezero_max_shift_deg"].as_f64().unwrap() > 1.0);
+    // The profiles are the linear sensor model's (no coupling block) unless the coupling
+    // is asked for; fitted, it closes the pinches better and tracks wearer 1's pencil to a
+    // third (2.1 against 7.6 mm).
+    assert!(r["calibration_coupling"].is_null());
+    assert!(!std::fs::read_to_string(out.join("hand.json")).unwrap().contains("coupling"));
+    let coupled = demo(&dir.path().join("coupled"), &["--coupling"]);
+    assert_eq!(coupled["calibration_coupling"].as_array().map(|c| c.len()), Some(4), "{coupled}");
+    assert!(std::fs::read_to_string(dir.path().join("coupled/hand.json")).unwrap().contains("coupling"));
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap();
+    assert!(f(&coupled, "calibration_rms_mm") < f(&r, "calibration_rms_mm"), "{coupled}");
+    let pencil = |r: &Value| {
+        r["tracking"].as_array().unwrap().iter().find(|t| t["demonstration"] == "pencil").unwrap()["motion_rms_mm"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(pencil(&coupled) < 0.5 * pencil(&r), "{} against {}", pencil(&coupled), pencil(&r));
 }
 
 /// The ideal wearer keeps the figures of a glove that the calibration's model

@@ -60,8 +60,12 @@ pub struct DemoArgs {
     /// rods that give the hand its size.
     #[arg(long)]
     pub pinches_only: bool,
-    /// Calibrate with the linear sensor model alone, without fitting the glove's
-    /// abduction–flexion coupling.
+    /// Fit the glove's abduction–flexion coupling with the hand (as `waldo calibrate
+    /// --coupling`): the profiles then carry a `coupling` block, which the linear sensor
+    /// model of docs/hand-model.md does not have.
+    #[arg(long, conflicts_with = "no_coupling")]
+    pub coupling: bool,
+    /// Calibrate with the linear sensor model alone (the default).
     #[arg(long)]
     pub no_coupling: bool,
     /// Print one JSON document (the report) on stdout.
@@ -95,7 +99,7 @@ pub struct DemoReport {
     pub calibration_pairs: Vec<(String, f64)>,
     pub calibration_iterations: usize,
     /// The glove coupling fitted with the hand (by abduction sensor, docs/hand-model.md),
-    /// and the closure the linear model alone reached (mm RMS); none with `--no-coupling`.
+    /// and the closure the linear model alone reached (mm RMS); only with `--coupling`.
     pub calibration_coupling: Option<[f64; 4]>,
     pub calibration_linear_rms_mm: Option<f64>,
     /// The two-fingered calibration of Sec. 4.2.1 (thumb–index pinches alone, no rods):
@@ -427,7 +431,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         set: wearer_options(a.seed, a.wearer, &a.without)?,
         rezero: !a.no_rezero,
         pinches_only: a.pinches_only,
-        coupling: !a.no_coupling,
+        coupling: a.coupling,
     };
     let (r, live) = run_demo(&a.out, &settings, &a.demonstration, a.live.view.then_some(&a.live))?;
     let printed = if a.json { print_json(&json!(r)) } else { print_report(&a, &r) };
