@@ -12,10 +12,16 @@
 //! - [`execute`]: the program run against the tracker's quasi-static object model
 //!   (`waldo_track`, driven by the robot's fingertips), compared with the
 //!   demonstration; dropped grasps and slides are noticed.
+//! - [`hand`]: the planner for multi-fingered hands described by URDF (Allegro, LEAP,
+//!   Shadow): the grasp chosen from the human one by virtual fingers, Ferrari–Canny
+//!   quality and how far the demonstrated motion can be carried; rolling fingertips by
+//!   damped-least-squares IK inside the exact joint limits; the nearest feasible motion
+//!   where a finger cannot follow; the simulated run on the tracker's object model.
 //! - [`run`]: a program run against the object it names, compared with the plan and the
 //!   demonstration, and the `waldo-execution/1` file that records the run.
 
 pub mod execute;
+pub mod hand;
 pub mod planner;
 pub mod program;
 pub mod run;

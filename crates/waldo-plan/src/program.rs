@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use waldo_robot::RobotModel;
+use waldo_robot::{RobotModel, TreeModel};
 use waldo_scene::{MAX_LENGTH_MM, MAX_POSITION_MM, MIN_LENGTH_MM};
 
 /// The `format` string of a program file.
@@ -186,6 +186,103 @@ impl Program {
             }
         }
         Ok(())
+    }
+
+    /// Validate against a URDF robot (a [`TreeModel`]): the format, `robot` the URDF's
+    /// name, `joints` its movable joints in URDF order (mimic joints included), finite
+    /// strictly increasing times, and every value inside its joint's URDF range exactly
+    /// (the file's units: rad, or metres for a prismatic joint; no tolerance), every
+    /// mimic joint equal to multiplier · master + offset (to 1e-9 of the value's size);
+    /// events name links of the robot (its fingertips). `object` is for planar hands
+    /// and must be absent.
+    pub fn validate_urdf(&self, robot: &TreeModel, file: &str) -> Result<(), ProgramError> {
+        let bad = |msg: String| Err(ProgramError::Invalid { file: file.into(), msg });
+        if let Err(msg) = waldo_io::check_format_name(&self.format, PROGRAM_FORMAT) {
+            return bad(format!("field `format`: {msg}"));
+        }
+        if self.robot != robot.name {
+            return bad(format!("field `robot`: the program is for `{}`, the model is `{}`", self.robot, robot.name));
+        }
+        let names: Vec<&str> = robot.movable.iter().map(|&j| robot.joints[j].name.as_str()).collect();
+        if self.joints.iter().map(String::as_str).ne(names.iter().copied()) {
+            return bad(format!("field `joints`: expected {names:?}, got {:?}", self.joints));
+        }
+        if self.samples.is_empty() {
+            return bad("field `samples`: a program needs at least one sample".into());
+        }
+        if !self.squeeze_mm.is_finite() || self.squeeze_mm < 0.0 {
+            return bad(format!("field `squeeze_mm`: must be a finite non-negative number, got {}", self.squeeze_mm));
+        }
+        if self.object.is_some() {
+            return bad("field `object`: a planar object has no meaning for a URDF hand".into());
+        }
+        let column: std::collections::HashMap<&str, usize> = names.iter().enumerate().map(|(i, n)| (*n, i)).collect();
+        let mut last_t = f64::NEG_INFINITY;
+        for (i, s) in self.samples.iter().enumerate() {
+            if !s.t.is_finite() {
+                return bad(format!("samples[{i}].t: not a finite number"));
+            }
+            if s.t.abs() > waldo_io::MAX_TIME_S {
+                return bad(format!("samples[{i}].t: a time of {:e} s is beyond ±{:e} s", s.t, waldo_io::MAX_TIME_S));
+            }
+            if s.t <= last_t {
+                return bad(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+            }
+            last_t = s.t;
+            if s.q.len() != names.len() {
+                return bad(format!("samples[{i}].q: {} values for {} joints", s.q.len(), names.len()));
+            }
+            for (k, &j) in robot.movable.iter().enumerate() {
+                let joint = &robot.joints[j];
+                let v = s.q[k];
+                if !v.is_finite() {
+                    return bad(format!("samples[{i}].q[{k}] ({}): not a finite number", joint.name));
+                }
+                if v < joint.file_lower || v > joint.file_upper {
+                    return bad(format!(
+                        "samples[{i}].q[{k}] ({}): {v} is outside the joint's URDF range [{}, {}]",
+                        joint.name, joint.file_lower, joint.file_upper
+                    ));
+                }
+                if let Some(m) = &joint.mimic {
+                    let master = s.q[column[m.joint.as_str()]];
+                    let want = m.multiplier * master + m.file_offset;
+                    if (v - want).abs() > 1e-9 * want.abs().max(1.0) {
+                        return bad(format!(
+                            "samples[{i}].q[{k}] ({}): {v} is not its mimic value {want} ({} × {} + {})",
+                            joint.name, m.multiplier, m.joint, m.file_offset
+                        ));
+                    }
+                }
+            }
+        }
+        let (t0, t1) = (self.samples[0].t, last_t);
+        for (i, e) in self.events.iter().enumerate() {
+            if !e.t.is_finite() || e.t < t0 - 1e-9 || e.t > t1 + 1e-9 {
+                return bad(format!("events[{i}].t: {} is outside the trajectory's [{t0}, {t1}] s", e.t));
+            }
+            if robot.link(&e.finger).is_none() {
+                return bad(format!("events[{i}].finger: the robot has no link `{}`", e.finger));
+            }
+        }
+        Ok(())
+    }
+
+    /// Read and validate a program file against a URDF robot.
+    pub fn read_urdf(path: &Path, robot: &TreeModel) -> Result<Self, ProgramError> {
+        let text = waldo_io::read_text(path)?;
+        let text = waldo_io::strip_bom(&text);
+        let p: Program = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
+        p.validate_urdf(robot, &path.display().to_string())?;
+        Ok(p)
+    }
+
+    /// Validate against a URDF robot, then write atomically (pretty JSON).
+    pub fn write_urdf(&self, path: &Path, robot: &TreeModel) -> Result<(), ProgramError> {
+        self.validate_urdf(robot, &path.display().to_string())?;
+        let mut text = serde_json::to_string_pretty(self).expect("a program serialises");
+        text.push('\n');
+        Ok(waldo_io::write_atomic(path, text.as_bytes())?)
     }
 
     /// Read and validate a program file against a robot model.

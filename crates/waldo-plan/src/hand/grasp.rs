@@ -1,0 +1,392 @@
+//! Stage 1: the robot's grasp from the demonstration's (Sec. 7.2.2).
+//!
+//! 1. **Virtual fingers** (Iberall and MacKenzie, as Sec. 7.2.2 proposes): the robot's
+//!    thumb takes the human thumb's contact; the robot's other fingers take the human
+//!    fingers that touch the object at the first frame, in order (index first). With
+//!    more human fingers than robot fingers, consecutive human fingers form one virtual
+//!    finger, whose contact is the surface point nearest their contacts' mean; with
+//!    fewer, the robot's last fingers stay out of the grasp.
+//! 2. **The commanded points**: a fingertip sphere touching the object at surface point
+//!    p (outward normal n) has its centre at p + r·n; it is commanded s_k deeper, to
+//!    p + (r − s_k)·n, so that it presses with k·s_k. The squeezes s_k are the nominal
+//!    squeeze projected onto the squeezes whose pushes balance (Σ s_k n_k = 0 and
+//!    Σ s_k p_k × n_k = 0, least change), so that the object's equilibrium under the
+//!    tracker's springs is where the plan puts it.
+//! 3. **Placement**: the robot's palm is placed relative to the object (not from the
+//!    simulator, from the grasp alone): the object pose and the fingers' joints are
+//!    solved together ([`super::fit`], mid-range regulariser) from the rigid fit
+//!    (Kabsch) of the commanded points onto the fingertips at the middle of their ranges;
+//!    then each finger's exact IK. The demonstration's object motion is carried into
+//!    the robot's frame by the same rigid map (robot base ← human base) that takes the
+//!    object's first tracked pose to its placed pose: the robot holds the object where
+//!    its fingers are most comfortable and moves it as the human hand moved it.
+//! 4. **Candidates and choice**: from the virtual fingers' contacts, a local search
+//!    moves one finger's contact at a time along the surface (±[`SHIFT_RAD`] times the
+//!    object's bounding radius, in the two tangent directions) and keeps a move when the
+//!    grasp gets better, up to [`SEARCH_ROUNDS`] rounds. A grasp is better when it can
+//!    be carried further into the demonstrated motion before a joint limit stops a
+//!    finger (contacts held fixed on the object, every [`CARRY_STRIDE`]th sample, exact
+//!    IK), then when its Ferrari–Canny ε (L1, `waldo_grasp`, the scene's friction) is
+//!    larger. A grasp that is not in force closure, or that a finger cannot reach at the
+//!    first frame, is not a candidate.
+
+use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use waldo_grasp::{epsilon_l1, Contact, Grasp, GraspData};
+use waldo_robot::forward_kinematics;
+use waldo_scene::{tangent_basis, Shape, Surface};
+
+use super::fit::{fit, FitGrasp, Regulariser};
+use super::ik::{solve, solve_restarts, IkData, IkOptions};
+use super::model::RobotHand;
+use super::{HandDemonstration, HandPlanError, HandPlanOptions};
+
+/// A contact shift of the local search, as a fraction of the bounding radius (≈ 11°).
+pub const SHIFT_RAD: f64 = 0.2;
+/// Rounds of the local search.
+pub const SEARCH_ROUNDS: usize = 3;
+/// The carry test looks at every this many samples (and always the last).
+pub const CARRY_STRIDE: usize = 5;
+
+/// Which human digits (thumb 0 … pinky 4) a robot finger stands for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VirtualFinger {
+    /// The robot finger (index into [`RobotHand::fingers`]).
+    pub robot: usize,
+    /// The human digits it stands for.
+    pub human: Vec<usize>,
+}
+
+/// Step 1 of the module docs.
+pub fn virtual_fingers(robot_fingers: usize, human_in_contact: &[usize]) -> Vec<VirtualFinger> {
+    let mut out = vec![VirtualFinger { robot: 0, human: vec![0] }];
+    let others: Vec<usize> = human_in_contact.iter().copied().filter(|d| *d != 0).collect();
+    let r = robot_fingers - 1;
+    if others.len() >= r {
+        for i in 0..r {
+            let (a, b) = (i * others.len() / r, (i + 1) * others.len() / r);
+            out.push(VirtualFinger { robot: i + 1, human: others[a..b].to_vec() });
+        }
+    } else {
+        for (i, d) in others.iter().enumerate() {
+            out.push(VirtualFinger { robot: i + 1, human: vec![*d] });
+        }
+    }
+    out
+}
+
+/// A robot grasp: the grasping fingers and their contacts in the object frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandGrasp {
+    pub fingers: Vec<usize>,
+    /// Contact points on the object's surface (object frame, mm).
+    pub points: Vec<Point3<f64>>,
+    /// Outward unit normals there.
+    pub normals: Vec<Vector3<f64>>,
+}
+
+impl HandGrasp {
+    /// The fingertip centres touching the contacts (object frame).
+    pub fn tips(&self, r: f64) -> Vec<Point3<f64>> {
+        self.points.iter().zip(&self.normals).map(|(p, n)| p + n * r).collect()
+    }
+
+    /// The Ferrari–Canny ε (L1) of the grasp, `waldo_grasp`'s definition (contract
+    /// section 4: 8 cone edges, torques about the contacts' centroid scaled by the
+    /// largest distance from it), normals into the object; 0 when not in force closure
+    /// or degenerate.
+    pub fn epsilon(&self, friction: f64, data: &mut GraspData) -> f64 {
+        epsilon_of(&self.points, &self.normals, friction, data)
+    }
+}
+
+/// ε of contacts given with outward normals (see [`HandGrasp::epsilon`]).
+pub fn epsilon_of(points: &[Point3<f64>], outward: &[Vector3<f64>], friction: f64, data: &mut GraspData) -> f64 {
+    let contacts = points.iter().zip(outward).map(|(p, n)| Contact { point: p.coords, normal: -n }).collect();
+    match epsilon_l1(&Grasp::new(contacts, friction), data) {
+        Ok((true, e)) if e.is_finite() => e,
+        _ => 0.0,
+    }
+}
+
+/// Step 2: the squeezes whose pushes balance, nearest `nominal` each.
+pub fn balanced_squeeze(points: &[Point3<f64>], outward: &[Vector3<f64>], nominal: f64) -> Vec<f64> {
+    let m = points.len();
+    let mut a = DMatrix::<f64>::zeros(6, m);
+    let scale = points.iter().map(|p| p.coords.norm()).fold(1.0, f64::max);
+    for k in 0..m {
+        let n = outward[k];
+        let t = points[k].coords.cross(&n) / scale;
+        for i in 0..3 {
+            a[(i, k)] = n[i];
+            a[(3 + i, k)] = t[i];
+        }
+    }
+    let s0 = nominal * nalgebra::DVector::from_element(m, 1.0);
+    // s = s0 − A⁺ A s0: the least change that balances.
+    let pinv = a.clone().pseudo_inverse(1e-9).unwrap_or_else(|_| DMatrix::zeros(m, 6));
+    let s = &s0 - pinv * (&a * &s0);
+    s.iter().map(|v| v.max(0.2 * nominal)).collect()
+}
+
+/// The commanded points (object frame) of a grasp with its squeezes.
+pub fn commanded_points(g: &HandGrasp, r: f64, squeeze: &[f64]) -> Vec<Point3<f64>> {
+    g.points.iter().zip(&g.normals).zip(squeeze).map(|((p, n), s)| p + n * (r - s)).collect()
+}
+
+/// The rigid map that takes points `a` onto points `b` best (Kabsch), with the
+/// shortest-arc rotation of the first pair's difference when the points are fewer than
+/// three or collinear.
+pub fn kabsch(a: &[Point3<f64>], b: &[Point3<f64>]) -> Isometry3<f64> {
+    let n = a.len() as f64;
+    let ca = a.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+    let cb = b.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+    let mut h = Matrix3::zeros();
+    for (p, q) in a.iter().zip(b) {
+        h += (p.coords - ca) * (q.coords - cb).transpose();
+    }
+    let svd = h.svd(true, true);
+    let rot = match (svd.u, svd.v_t) {
+        (Some(u), Some(vt)) if svd.singular_values[1] > 1e-9 * svd.singular_values[0].max(1e-300) => {
+            let v = vt.transpose();
+            let d = (v * u.transpose()).determinant().signum();
+            let dm = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d));
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(v * dm * u.transpose()))
+        }
+        _ => {
+            let (da, db) = (a[a.len() - 1] - a[0], b[b.len() - 1] - b[0]);
+            UnitQuaternion::rotation_between(&da, &db).unwrap_or_else(UnitQuaternion::identity)
+        }
+    };
+    Isometry3::from_parts(Translation3::from(cb - rot * ca), rot)
+}
+
+/// A grasp placed in the robot's frame.
+#[derive(Debug, Clone)]
+pub struct Placed {
+    pub grasp: HandGrasp,
+    pub squeeze: Vec<f64>,
+    /// The object's pose in the robot's base frame at the first sample.
+    pub start: Isometry3<f64>,
+    /// The configuration holding it there.
+    pub q: Vec<f64>,
+    /// Robot base ← human base: the demonstration carried into the robot's frame.
+    pub transfer: Isometry3<f64>,
+    pub epsilon: f64,
+    /// Samples of the demonstration the grasp carries before a joint limit stops a
+    /// finger (all of them when none does).
+    pub carried: usize,
+}
+
+/// Step 3, then the carry test and ε: `None` when a finger cannot reach at the start
+/// or the grasp is not in force closure.
+pub fn place(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    demo: &HandDemonstration,
+    grasp: &HandGrasp,
+    opts: &HandPlanOptions,
+    gdata: &mut GraspData,
+) -> Option<Placed> {
+    let epsilon = grasp.epsilon(demo.friction, gdata);
+    if !(epsilon > 0.0) {
+        return None;
+    }
+    let r = hand.tip_radius;
+    let squeeze = balanced_squeeze(&grasp.points, &grasp.normals, opts.squeeze_mm);
+    let commanded = commanded_points(grasp, r, &squeeze);
+    let mut q = hand.mid_range();
+    for (i, v) in q.iter_mut().enumerate() {
+        if !hand.fingers.iter().any(|f| f.coords.contains(&i)) {
+            *v = hand.neutral[i];
+        }
+    }
+    forward_kinematics(&hand.model, &mut ws.data, &q);
+    let tips: Vec<Point3<f64>> = grasp.fingers.iter().map(|&k| hand.tip(&ws.data, k)).collect();
+    let mut x = kabsch(&commanded, &tips);
+    let g = FitGrasp { fingers: &grasp.fingers, commanded: &commanded };
+    fit(hand, ws, &g, &Regulariser::MidRange { weight: opts.placement_weight }, &mut x, &mut q, 200);
+    // Each finger's exact IK at the placement.
+    let ik = IkOptions::default();
+    for (&k, c) in grasp.fingers.iter().zip(&commanded) {
+        let o = solve_restarts(hand, ws, k, &(x * c), &mut q, &ik);
+        if !o.converged {
+            return None;
+        }
+    }
+    let transfer = x * demo.poses[0].inverse();
+    let carried = carry(hand, ws, demo, &transfer, &g, &q);
+    Some(Placed { grasp: grasp.clone(), squeeze, start: x, q, transfer, epsilon, carried })
+}
+
+/// The samples the grasp carries (contacts fixed on the object) before a finger's IK
+/// cannot reach within [`HandPlanOptions::follow_tolerance_mm`].
+fn carry(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    demo: &HandDemonstration,
+    transfer: &Isometry3<f64>,
+    g: &FitGrasp,
+    q0: &[f64],
+) -> usize {
+    let n = demo.poses.len();
+    let mut q = q0.to_vec();
+    let ik = IkOptions { tolerance_mm: 1e-4, ..IkOptions::default() };
+    let mut i = 0;
+    let mut last_ok = 0;
+    while i < n {
+        let x = transfer * demo.poses[i];
+        for (&k, c) in g.fingers.iter().zip(g.commanded) {
+            if !solve(hand, ws, k, &(x * c), &mut q, &ik).converged {
+                return last_ok;
+            }
+        }
+        last_ok = i + 1;
+        if i + 1 == n {
+            break;
+        }
+        i = (i + CARRY_STRIDE).min(n - 1);
+    }
+    n
+}
+
+fn better(a: &Placed, b: &Placed) -> bool {
+    (a.carried, a.epsilon) > (b.carried, b.epsilon)
+}
+
+/// The grasp's contacts from the virtual fingers (step 1).
+pub fn initial_grasp(shape: &Shape, demo: &HandDemonstration, vf: &[VirtualFinger]) -> HandGrasp {
+    let mut g = HandGrasp { fingers: Vec::new(), points: Vec::new(), normals: Vec::new() };
+    for v in vf {
+        let pts: Vec<Point3<f64>> = v.human.iter().filter_map(|d| demo.human_contacts[*d]).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mean = Point3::from(pts.iter().map(|p| p.coords).sum::<Vector3<f64>>() / pts.len() as f64);
+        let sp = shape.closest(&mean);
+        g.fingers.push(v.robot);
+        g.points.push(sp.point);
+        g.normals.push(sp.normal);
+    }
+    g
+}
+
+/// What the choice looked at.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub virtual_fingers: Vec<VirtualFinger>,
+    /// Grasps placed and scored (the infeasible ones included).
+    pub candidates: usize,
+    /// Candidates that were feasible (reachable at the start, force closure).
+    pub feasible: usize,
+    /// ε and samples carried of the virtual fingers' own grasp (when feasible).
+    pub initial: Option<(f64, usize)>,
+}
+
+/// Steps 1–4: the chosen grasp, placed.
+pub fn choose(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    demo: &HandDemonstration,
+    opts: &HandPlanOptions,
+) -> Result<(Placed, Choice), HandPlanError> {
+    let in_contact: Vec<usize> = (0..5).filter(|d| demo.human_contacts[*d].is_some()).collect();
+    if !in_contact.contains(&0) || in_contact.len() < 2 {
+        return Err(HandPlanError::NoGrasp);
+    }
+    let vf = virtual_fingers(hand.fingers.len(), &in_contact);
+    let shape = &demo.shape;
+    let g0 = initial_grasp(shape, demo, &vf);
+    let mut gdata = GraspData::new();
+    let mut candidates = 1;
+    let mut feasible = 0;
+    let mut best = place(hand, ws, demo, &g0, opts, &mut gdata);
+    let initial = best.as_ref().map(|p| (p.epsilon, p.carried));
+    feasible += best.is_some() as usize;
+    let step = SHIFT_RAD * shape.bounding_radius();
+    let mut current = g0.clone();
+    for _ in 0..SEARCH_ROUNDS {
+        let mut round_best: Option<Placed> = None;
+        for i in 0..current.fingers.len() {
+            let (e1, e2) = tangent_basis(&current.normals[i]);
+            for d in [e1, -e1, e2, -e2] {
+                let mut g = current.clone();
+                let sp = shape.closest(&(current.points[i] + d * step));
+                g.points[i] = sp.point;
+                g.normals[i] = sp.normal;
+                candidates += 1;
+                if let Some(p) = place(hand, ws, demo, &g, opts, &mut gdata) {
+                    feasible += 1;
+                    if round_best.as_ref().map_or(true, |b| better(&p, b)) {
+                        round_best = Some(p);
+                    }
+                }
+            }
+        }
+        match (round_best, &best) {
+            (Some(rb), Some(b)) if better(&rb, b) => {
+                current = rb.grasp.clone();
+                best = Some(rb);
+            }
+            (Some(rb), None) => {
+                current = rb.grasp.clone();
+                best = Some(rb);
+            }
+            _ => break,
+        }
+    }
+    let chosen = best.ok_or(HandPlanError::NoReach { candidates })?;
+    Ok((chosen, Choice { virtual_fingers: vf, candidates, feasible, initial }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn virtual_fingers_pair_thumb_with_thumb_and_group_the_rest() {
+        // Three human fingers on a four-fingered robot: one each, the ring left out.
+        let v = virtual_fingers(4, &[0, 1, 2]);
+        assert_eq!(
+            v,
+            vec![
+                VirtualFinger { robot: 0, human: vec![0] },
+                VirtualFinger { robot: 1, human: vec![1] },
+                VirtualFinger { robot: 2, human: vec![2] },
+            ]
+        );
+        // Four human fingers on a two-fingered robot: one virtual finger of all four.
+        let v = virtual_fingers(2, &[0, 1, 2, 3, 4]);
+        assert_eq!(v[1], VirtualFinger { robot: 1, human: vec![1, 2, 3, 4] });
+        // Four on three: two virtual fingers of two.
+        let v = virtual_fingers(3, &[0, 1, 2, 3, 4]);
+        assert_eq!((v[1].human.clone(), v[2].human.clone()), (vec![1, 2], vec![3, 4]));
+    }
+
+    #[test]
+    fn balanced_squeezes_push_to_zero_net_force() {
+        // Thumb opposite two fingers at ±40° on a 25 mm sphere.
+        let dirs = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.766, 0.643, 0.0), Vector3::new(0.766, -0.643, 0.0)];
+        let pts: Vec<Point3<f64>> = dirs.iter().map(|d| Point3::from(d * 25.0)).collect();
+        let s = balanced_squeeze(&pts, &dirs, 2.0);
+        let net: Vector3<f64> = dirs.iter().zip(&s).map(|(n, s)| n * *s).sum();
+        assert!(net.norm() < 1e-9, "{net}");
+        // The thumb presses as hard as the two fingers together along x.
+        assert!((s[0] - 2.0 * 0.766 * s[1]).abs() < 1e-9 && (s[1] - s[2]).abs() < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn kabsch_recovers_a_rigid_map() {
+        let a = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(30.0, 0.0, 0.0),
+            Point3::new(0.0, 20.0, 5.0),
+            Point3::new(3.0, 4.0, 9.0),
+        ];
+        let t = Isometry3::new(Vector3::new(10.0, -5.0, 40.0), Vector3::new(0.3, -0.5, 1.1));
+        let b: Vec<Point3<f64>> = a.iter().map(|p| t * p).collect();
+        let k = kabsch(&a, &b);
+        for (p, q) in a.iter().zip(&b) {
+            assert!((k * p - q).norm() < 1e-9);
+        }
+    }
+}
