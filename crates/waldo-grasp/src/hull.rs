@@ -116,6 +116,10 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
         return Err(if n == 0 { HullOutcome::OriginOutside } else { HullOutcome::Flat });
     }
     let tol = 1e-11 * scale_of(points).max(1.0);
+    // A pivot smaller than this would blow the tableau up by its inverse and lose the
+    // digits the infeasibility test needs (a grasp in force closure then looked as if it
+    // were not, at isolated contact positions): such a row does not leave.
+    let pivot_tol = 1e-9 * scale_of(points).max(1.0);
     // Columns: the n points, then M artificials, then the right-hand side.
     let cols = n + M + 1;
     let t = &mut data.tableau;
@@ -171,7 +175,7 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
         let mut leave: Option<(usize, f64)> = None;
         for r in 0..M {
             let a = t[r * cols + j];
-            if a > tol {
+            if a > pivot_tol {
                 let ratio = t[r * cols + cols - 1] / a;
                 let better = match leave {
                     None => true,

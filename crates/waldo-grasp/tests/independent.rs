@@ -136,6 +136,29 @@ fn a_four_finger_grasp_with_eight_edges_equals_the_brute_force_hull() {
     assert!((q.epsilon_l1 - eps_bf).abs() <= 1e-9, "{} vs {eps_bf}", q.epsilon_l1);
 }
 
+/// Three fingertips on a 25 mm sphere as a robot hand holds it (μ = 1, 8 edges), where
+/// the phase-1 simplex once pivoted on an element of 1e-11 and called the grasp open at
+/// these positions while a nanometre away it was closed: both now equal the brute force.
+#[test]
+fn a_grasp_that_a_tiny_pivot_once_opened_equals_the_brute_force_hull() {
+    let base = [
+        Vector3::new(-21.55389002599756, 8.765740137578078, 9.142845541075296),
+        Vector3::new(22.98836299681362, 4.064705151343546, 8.945017538243427),
+        Vector3::new(20.856549206777473, 3.2926230826023613, -13.385177937610159),
+    ];
+    let mut data = GraspData::new();
+    for shift in [0.0, 1e-9, 1e-6, 1e-3] {
+        let p = base.map(|p| p + Vector3::new(shift, 0.0, -shift));
+        let g = on_sphere(&p, 1.0, 8);
+        let mut w = Vec::new();
+        contact_wrenches(&g, &mut w);
+        let (fc_bf, eps_bf) = brute_force(&w);
+        let (fc, eps) = epsilon_l1(&g, &mut data).unwrap();
+        assert!(fc_bf && fc, "shift {shift}: {fc} {eps} vs {fc_bf} {eps_bf}");
+        assert!((eps - eps_bf).abs() <= 1e-9, "shift {shift}: {eps} vs {eps_bf}");
+    }
+}
+
 #[test]
 fn known_grasps() {
     let mut data = GraspData::new();
