@@ -7,11 +7,14 @@
 //!    finger, whose contact is the surface point nearest their contacts' mean; with
 //!    fewer, the robot's last fingers stay out of the grasp.
 //! 2. **The commanded points**: a fingertip sphere touching the object at surface point
-//!    p (outward normal n) has its centre at p + r·n; it is commanded s_k deeper, to
-//!    p + (r − s_k)·n, so that it presses with k·s_k. The squeezes s_k are the nominal
-//!    squeeze projected onto the squeezes whose pushes balance (Σ s_k n_k = 0 and
-//!    Σ s_k p_k × n_k = 0, least change), so that the object's equilibrium under the
-//!    tracker's springs is where the plan puts it.
+//!    p (outward normal n) has its centre at p + r·n; it is commanded to that centre
+//!    plus a spring displacement d_k, and presses with k·d_k (the tracker's spring,
+//!    Eq. 6-1). The displacements are the nominal push (the squeeze s along −n) changed
+//!    as little as possible, tangential changes costing more than normal ones, so that
+//!    the springs exert no net force and no net torque on the object ([`balance`]): the
+//!    object's equilibrium is where the plan puts it. A grasp whose balance needs a
+//!    finger to press with less than [`MIN_DEPTH_FRACTION`] of the squeeze, or a
+//!    tangential push beyond [`MAX_FRICTION_SHARE`] of μ, is not a candidate.
 //! 3. **Placement**: the robot's palm is placed relative to the object (not from the
 //!    simulator, from the grasp alone): the object pose and the fingers' joints are
 //!    solved together ([`super::fit`], mid-range regulariser) from the rigid fit
@@ -108,30 +111,69 @@ pub fn epsilon_of(points: &[Point3<f64>], outward: &[Vector3<f64>], friction: f6
     }
 }
 
-/// Step 2: the squeezes whose pushes balance, nearest `nominal` each.
-pub fn balanced_squeeze(points: &[Point3<f64>], outward: &[Vector3<f64>], nominal: f64) -> Vec<f64> {
-    let m = points.len();
-    let mut a = DMatrix::<f64>::zeros(6, m);
-    let scale = points.iter().map(|p| p.coords.norm()).fold(1.0, f64::max);
-    for k in 0..m {
-        let n = outward[k];
-        let t = points[k].coords.cross(&n) / scale;
-        for i in 0..3 {
-            a[(i, k)] = n[i];
-            a[(3 + i, k)] = t[i];
-        }
-    }
-    let s0 = nominal * nalgebra::DVector::from_element(m, 1.0);
-    // s = s0 − A⁺ A s0: the least change that balances.
-    let pinv = a.clone().pseudo_inverse(1e-9).unwrap_or_else(|_| DMatrix::zeros(m, 6));
-    let s = &s0 - pinv * (&a * &s0);
-    s.iter().map(|v| v.max(0.2 * nominal)).collect()
+/// How much more a tangential spring displacement costs than a normal one in
+/// [`balance`].
+pub const TANGENTIAL_COST: f64 = 4.0;
+
+/// The spring displacements that hold the object still (step 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Balance {
+    /// Per finger, commanded point − fingertip centre (object frame, mm).
+    pub offsets: Vec<Vector3<f64>>,
+    /// Their depths along the inward normal (mm).
+    pub depths: Vec<f64>,
+    /// The largest tangential / normal ratio (what friction must hold).
+    pub friction_ratio: f64,
 }
 
-/// The commanded points (object frame) of a grasp with its squeezes.
-pub fn commanded_points(g: &HandGrasp, r: f64, squeeze: &[f64]) -> Vec<Point3<f64>> {
-    g.points.iter().zip(&g.normals).zip(squeeze).map(|((p, n), s)| p + n * (r - s)).collect()
+/// Step 2: per finger the spring displacement d_k (commanded point − fingertip centre
+/// `tips[k]`, outward normal `outward[k]`) nearest the nominal push d⁰_k = −s·n_k under
+/// the metric n nᵀ + [`TANGENTIAL_COST`]·(I − n nᵀ) such that the springs' forces k·d_k,
+/// applied at the fingertip centres, have no net force and no net torque: the object's
+/// equilibrium under the tracker's springs (Eq. 6-1, 6-2) is then where the plan puts
+/// it. Closed form: d = d⁰ − W⁻¹Gᵀ(GW⁻¹Gᵀ)⁺Gd⁰, with G the 6 × 3m map to the net
+/// wrench (torques scaled by the largest lever).
+pub fn balance(tips: &[Point3<f64>], outward: &[Vector3<f64>], nominal: f64) -> Balance {
+    let m = tips.len();
+    let scale = tips.iter().map(|p| p.coords.norm()).fold(1.0, f64::max);
+    let mut g = DMatrix::<f64>::zeros(6, 3 * m);
+    let mut winv = DMatrix::<f64>::zeros(3 * m, 3 * m);
+    let mut d0 = nalgebra::DVector::<f64>::zeros(3 * m);
+    for k in 0..m {
+        let n = outward[k];
+        let lever = (tips[k].coords / scale).cross_matrix();
+        let nn = n * n.transpose();
+        let wk = nn + (Matrix3::identity() - nn) / TANGENTIAL_COST;
+        for a in 0..3 {
+            g[(a, 3 * k + a)] = 1.0;
+            d0[3 * k + a] = -nominal * n[a];
+            for b in 0..3 {
+                g[(3 + a, 3 * k + b)] = lever[(a, b)];
+                winv[(3 * k + a, 3 * k + b)] = wk[(a, b)];
+            }
+        }
+    }
+    let gw = &g * &winv;
+    let inner = (&gw * g.transpose()).pseudo_inverse(1e-12).unwrap_or_else(|_| DMatrix::zeros(6, 6));
+    let d = &d0 - gw.transpose() * (inner * (&g * &d0));
+    let mut out = Balance { offsets: Vec::with_capacity(m), depths: Vec::with_capacity(m), friction_ratio: 0.0 };
+    for k in 0..m {
+        let v = Vector3::new(d[3 * k], d[3 * k + 1], d[3 * k + 2]);
+        let depth = -v.dot(&outward[k]);
+        let tangential = (v + outward[k] * depth).norm();
+        out.friction_ratio = out.friction_ratio.max(if depth > 0.0 { tangential / depth } else { f64::INFINITY });
+        out.offsets.push(v);
+        out.depths.push(depth);
+    }
+    out
 }
+
+/// The smallest depth a balanced finger may press with, as a fraction of the nominal
+/// squeeze, and the largest share of μ its tangential push may use, for the grasp to be
+/// a candidate: the springs then hold the object with a margin before a finger lets go
+/// or slides.
+pub const MIN_DEPTH_FRACTION: f64 = 0.25;
+pub const MAX_FRICTION_SHARE: f64 = 0.7;
 
 /// The rigid map that takes points `a` onto points `b` best (Kabsch), with the
 /// shortest-arc rotation of the first pair's difference when the points are fewer than
@@ -164,7 +206,8 @@ pub fn kabsch(a: &[Point3<f64>], b: &[Point3<f64>]) -> Isometry3<f64> {
 #[derive(Debug, Clone)]
 pub struct Placed {
     pub grasp: HandGrasp,
-    pub squeeze: Vec<f64>,
+    /// The springs' balance at the start.
+    pub balance: Balance,
     /// The object's pose in the robot's base frame at the first sample.
     pub start: Isometry3<f64>,
     /// The configuration holding it there.
@@ -192,8 +235,14 @@ pub fn place(
         return None;
     }
     let r = hand.tip_radius;
-    let squeeze = balanced_squeeze(&grasp.points, &grasp.normals, opts.squeeze_mm);
-    let commanded = commanded_points(grasp, r, &squeeze);
+    let tips = grasp.tips(r);
+    let balance = balance(&tips, &grasp.normals, opts.squeeze_mm);
+    let holds = balance.depths.iter().all(|d| *d >= MIN_DEPTH_FRACTION * opts.squeeze_mm)
+        && balance.friction_ratio <= MAX_FRICTION_SHARE * demo.friction;
+    if !holds {
+        return None;
+    }
+    let commanded: Vec<Point3<f64>> = tips.iter().zip(&balance.offsets).map(|(t, d)| t + d).collect();
     let mut q = hand.mid_range();
     for (i, v) in q.iter_mut().enumerate() {
         if !hand.fingers.iter().any(|f| f.coords.contains(&i)) {
@@ -201,8 +250,8 @@ pub fn place(
         }
     }
     forward_kinematics(&hand.model, &mut ws.data, &q);
-    let tips: Vec<Point3<f64>> = grasp.fingers.iter().map(|&k| hand.tip(&ws.data, k)).collect();
-    let mut x = kabsch(&commanded, &tips);
+    let at_mid: Vec<Point3<f64>> = grasp.fingers.iter().map(|&k| hand.tip(&ws.data, k)).collect();
+    let mut x = kabsch(&commanded, &at_mid);
     let g = FitGrasp { fingers: &grasp.fingers, commanded: &commanded };
     fit(hand, ws, &g, &Regulariser::MidRange { weight: opts.placement_weight }, &mut x, &mut q, 200);
     // Each finger's exact IK at the placement.
@@ -215,7 +264,7 @@ pub fn place(
     }
     let transfer = x * demo.poses[0].inverse();
     let carried = carry(hand, ws, demo, &transfer, &g, &q);
-    Some(Placed { grasp: grasp.clone(), squeeze, start: x, q, transfer, epsilon, carried })
+    Some(Placed { grasp: grasp.clone(), balance, start: x, q, transfer, epsilon, carried })
 }
 
 /// The samples the grasp carries (contacts fixed on the object) before a finger's IK
@@ -363,15 +412,46 @@ mod tests {
     }
 
     #[test]
-    fn balanced_squeezes_push_to_zero_net_force() {
-        // Thumb opposite two fingers at ±40° on a 25 mm sphere.
+    fn balanced_springs_hold_the_object_with_no_net_wrench() {
+        // Thumb opposite two fingers at ±40° on a 25 mm sphere, fingertips of 10 mm.
         let dirs = [Vector3::new(-1.0, 0.0, 0.0), Vector3::new(0.766, 0.643, 0.0), Vector3::new(0.766, -0.643, 0.0)];
-        let pts: Vec<Point3<f64>> = dirs.iter().map(|d| Point3::from(d * 25.0)).collect();
-        let s = balanced_squeeze(&pts, &dirs, 2.0);
-        let net: Vector3<f64> = dirs.iter().zip(&s).map(|(n, s)| n * *s).sum();
-        assert!(net.norm() < 1e-9, "{net}");
-        // The thumb presses as hard as the two fingers together along x.
-        assert!((s[0] - 2.0 * 0.766 * s[1]).abs() < 1e-9 && (s[1] - s[2]).abs() < 1e-12, "{s:?}");
+        let dirs = dirs.map(|d| d.normalize());
+        let tips: Vec<Point3<f64>> = dirs.iter().map(|d| Point3::from(d * 35.0)).collect();
+        let b = balance(&tips, &dirs, 2.0);
+        let wrench = |offsets: &[Vector3<f64>]| {
+            let f: Vector3<f64> = offsets.iter().sum();
+            let t: Vector3<f64> = tips.iter().zip(offsets).map(|(p, d)| p.coords.cross(d)).sum();
+            (f.norm(), t.norm())
+        };
+        let (f, t) = wrench(&b.offsets);
+        assert!(f < 1e-9 && t < 1e-9, "{f} {t}");
+        assert!(b.friction_ratio < 0.1 && b.depths.iter().all(|d| *d > 1.0), "{b:?}");
+        // It is the nearest balanced displacement: no worse than pure pushes that balance
+        // (the fingers at the nominal 2 mm, the thumb as hard as both along x).
+        let cost = |offsets: &[Vector3<f64>]| -> f64 {
+            offsets
+                .iter()
+                .zip(&dirs)
+                .map(|(d, n)| {
+                    let e = d + n * 2.0;
+                    let en = e.dot(n);
+                    en * en + TANGENTIAL_COST * (e - n * en).norm_squared()
+                })
+                .sum()
+        };
+        let pushes = [dirs[0] * -(2.0 * 2.0 * dirs[1].x), dirs[1] * -2.0, dirs[2] * -2.0];
+        let (f, t) = wrench(&pushes);
+        assert!(f < 1e-9 && t < 1e-9);
+        assert!(cost(&b.offsets) <= cost(&pushes) + 1e-12, "{} > {}", cost(&b.offsets), cost(&pushes));
+        // All three on one side of y = 0: no pure pushes balance, the tangential parts do.
+        let dirs = [Vector3::new(-0.9, 0.36, 0.22), Vector3::new(0.92, 0.18, 0.37), Vector3::new(0.86, 0.12, -0.51)];
+        let dirs = dirs.map(|d| d.normalize());
+        let tips: Vec<Point3<f64>> = dirs.iter().map(|d| Point3::from(d * 35.0)).collect();
+        let b = balance(&tips, &dirs, 2.0);
+        let f: Vector3<f64> = b.offsets.iter().sum();
+        let t: Vector3<f64> = tips.iter().zip(&b.offsets).map(|(p, d)| p.coords.cross(d)).sum();
+        assert!(f.norm() < 1e-9 && t.norm() < 1e-9, "{b:?}");
+        assert!(b.friction_ratio > 0.05 && b.depths.iter().all(|d| *d > 0.5), "{b:?}");
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! | 2. motion | tracked object poses ⇒ joints per sample, rolling contacts, deviations (Sec. 7.2.1) | [`motion`] |
 //! | program | joints ⇒ `waldo-program/1`, URDF joint names and units | here |
 //! | 3. execute | program ⇒ object motion on the tracker's model, ε per sample, drops, slides | [`execute`] |
+//! | report | plan, run ⇒ the figures `waldo plan` and `waldo demo` print | [`report`] |
 //!
 //! The demonstration is the tracker's output (the tracked poses and contacts, and the
 //! human fingertips at the first frame through the calibrated hand), never the
@@ -26,6 +27,7 @@ pub mod grasp;
 pub mod ik;
 pub mod model;
 pub mod motion;
+pub mod report;
 
 use nalgebra::{Isometry3, Point3};
 use waldo_scene::{Scene, Shape, Surface, Trajectory};
@@ -35,6 +37,7 @@ pub use grasp::{Choice, HandGrasp, Placed, VirtualFinger};
 pub use ik::{IkData, IkOptions, IkOutcome};
 pub use model::{HandError, HandFinger, RobotHand, ShippedHand, SHIPPED_HANDS};
 pub use motion::{FingerDeviation, HandDeviation, HandMotion};
+pub use report::{report, HandReport, MotionErrors, PlanReport, RunReport};
 
 use crate::program::{Event, EventKind, Program, Sample, PROGRAM_FORMAT};
 

@@ -25,7 +25,7 @@ use waldo_scene::Surface;
 use waldo_track::roll::{roll_contact, RollOptions, RollReference};
 
 use super::fit::{fit, FitGrasp, Regulariser};
-use super::grasp::{balanced_squeeze, Placed};
+use super::grasp::{balance, Placed};
 use super::ik::{solve, IkData, IkOptions};
 use super::model::RobotHand;
 use super::{HandDemonstration, HandPlanOptions};
@@ -138,12 +138,7 @@ pub fn plan_motion(
         let q_prev = q.clone();
         // Can every finger reach its commanded point at the wanted pose (contacts as
         // they were)? If not, the nearest feasible pose.
-        let squeeze = balanced_squeeze(
-            &contacts.iter().map(|c| c.contact).collect::<Vec<_>>(),
-            &contacts.iter().map(|c| c.normal).collect::<Vec<_>>(),
-            opts.squeeze_mm,
-        );
-        let commanded: Vec<Point3<f64>> = contacts.iter().zip(&squeeze).map(|(c, sq)| c.tip - c.normal * *sq).collect();
+        let commanded = commanded_of(&contacts, opts.squeeze_mm);
         let mut blocked = vec![false; m];
         for i in 0..m {
             let o = solve(hand, ws, g.fingers[i], &(x * commanded[i]), &mut q, &ik);
@@ -174,16 +169,12 @@ pub fn plan_motion(
         let rot_t = *x.rotation.to_rotation_matrix().matrix();
         if s > 0 {
             for _pass in 0..8 {
-                let squeeze = balanced_squeeze(
-                    &contacts.iter().map(|c| c.contact).collect::<Vec<_>>(),
-                    &contacts.iter().map(|c| c.normal).collect::<Vec<_>>(),
-                    opts.squeeze_mm,
-                );
+                let commanded = commanded_of(&contacts, opts.squeeze_mm);
                 let mut moved: f64 = 0.0;
                 for i in 0..m {
                     let k = g.fingers[i];
                     let c = contacts[i];
-                    solve(hand, ws, k, &(x * (c.tip - c.normal * squeeze[i])), &mut q, &ik);
+                    solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
                     let orient = rot_t.transpose() * tip_rotation(hand, ws, k);
                     let rf = &reference[i];
                     let rref =
@@ -202,15 +193,10 @@ pub fn plan_motion(
                 }
             }
             // The final joints for the final contacts, and the fingertip frames.
-            let squeeze = balanced_squeeze(
-                &contacts.iter().map(|c| c.contact).collect::<Vec<_>>(),
-                &contacts.iter().map(|c| c.normal).collect::<Vec<_>>(),
-                opts.squeeze_mm,
-            );
+            let commanded = commanded_of(&contacts, opts.squeeze_mm);
             for i in 0..m {
                 let k = g.fingers[i];
-                let c = contacts[i];
-                let o = solve(hand, ws, k, &(x * (c.tip - c.normal * squeeze[i])), &mut q, &ik);
+                let o = solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
                 out.deviation.max_tip_miss_mm =
                     out.deviation.max_tip_miss_mm.max(if o.converged { 0.0 } else { o.error_mm });
                 contacts[i].tip_rot = rot_t.transpose() * tip_rotation(hand, ws, k);
@@ -248,8 +234,17 @@ pub fn plan_motion(
     out
 }
 
-/// The largest distance of the fingertips from their
-/// commanded points over a motion (mm).
+/// The commanded points (object frame) of rolled contacts: each fingertip centre moved
+/// by its balanced spring displacement ([`balance`]).
+pub fn commanded_of(contacts: &[RollingContact], squeeze_mm: f64) -> Vec<Point3<f64>> {
+    let tips: Vec<Point3<f64>> = contacts.iter().map(|c| c.tip).collect();
+    let normals: Vec<Vector3<f64>> = contacts.iter().map(|c| c.normal).collect();
+    let b = balance(&tips, &normals, squeeze_mm);
+    tips.iter().zip(&b.offsets).map(|(t, d)| t + d).collect()
+}
+
+/// The largest distance of the fingertips from their commanded points over a motion
+/// (mm).
 pub fn max_reach_error(
     hand: &RobotHand,
     ws: &mut IkData,
@@ -260,14 +255,8 @@ pub fn max_reach_error(
     let mut worst: f64 = 0.0;
     for ((q, x), cs) in motion.q.iter().zip(&motion.planned).zip(&motion.contacts) {
         forward_kinematics(&hand.model, &mut ws.data, q);
-        let sq = balanced_squeeze(
-            &cs.iter().map(|c| c.contact).collect::<Vec<_>>(),
-            &cs.iter().map(|c| c.normal).collect::<Vec<_>>(),
-            squeeze_mm,
-        );
-        for (i, c) in cs.iter().enumerate() {
-            let want = x * (c.tip - c.normal * sq[i]);
-            worst = worst.max((hand.tip(&ws.data, placed.grasp.fingers[i]) - want).norm());
+        for (i, c) in commanded_of(cs, squeeze_mm).iter().enumerate() {
+            worst = worst.max((hand.tip(&ws.data, placed.grasp.fingers[i]) - x * c).norm());
         }
     }
     worst

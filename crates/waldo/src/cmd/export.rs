@@ -6,6 +6,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use serde_json::json;
 use waldo_export::{write_program_mcap, JointProgram};
+use waldo_plan::hand::ShippedHand;
 use waldo_plan::Program;
 
 use crate::cmd::plan::load_robot;
@@ -18,10 +19,15 @@ pub struct ExportArgs {
     /// Write an MCAP file (ROS 2 profile: /joint_trajectory and /joint_states, CDR).
     #[arg(long, value_name = "OUT.mcap")]
     pub mcap: PathBuf,
-    /// The robot the program is checked against: a shipped robot's name or a
+    /// The robot the program is checked against: a shipped robot's name (`dexter`,
+    /// `explorer`, `allegro`, `leap`, `shadow` or a shipped hand's URDF name) or a
     /// description file (default: the program's own `robot`).
     #[arg(long)]
     pub robot: Option<String>,
+    /// Check the program against a robot hand described by this URDF file (its movable
+    /// joints and their limits, exactly) instead of `--robot`.
+    #[arg(long, value_name = "HAND.urdf", conflicts_with = "robot")]
+    pub urdf: Option<PathBuf>,
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
@@ -38,20 +44,34 @@ fn robot_named_in(path: &std::path::Path) -> Result<String> {
         .ok_or_else(|| anyhow!("{}: field `robot`: missing (the program names its robot)", path.display()))
 }
 
-pub fn run(a: ExportArgs) -> Result<()> {
+/// The program read and checked against its robot: a URDF hand (`--urdf`, or a
+/// shipped hand by name) or a planar one.
+fn read_checked(a: &ExportArgs) -> Result<Program> {
+    if let Some(path) = &a.urdf {
+        let model = waldo_robot::read_urdf(path)?;
+        return Ok(Program::read_urdf(&a.program, &model)?);
+    }
+    let spec = match &a.robot {
+        Some(r) => r.clone(),
+        None => robot_named_in(&a.program)?,
+    };
+    if let Some(h) = ShippedHand::find(&spec) {
+        return Ok(Program::read_urdf(&a.program, &h.hand()?.model)?);
+    }
     let robot = match &a.robot {
         Some(r) => load_robot(r)?,
-        None => {
-            let spec = robot_named_in(&a.program)?;
-            load_robot(&spec).with_context(|| {
-                format!(
-                    "{}: the program's robot `{spec}` is not a shipped robot; give its description with --robot",
-                    a.program.display()
-                )
-            })?
-        }
+        None => load_robot(&spec).with_context(|| {
+            format!(
+                "{}: the program's robot `{spec}` is not a shipped robot; give its description with --robot or --urdf",
+                a.program.display()
+            )
+        })?,
     };
-    let prog = Program::read(&a.program, &robot)?;
+    Ok(Program::read(&a.program, &robot)?)
+}
+
+pub fn run(a: ExportArgs) -> Result<()> {
+    let prog = read_checked(&a)?;
     let p = JointProgram {
         robot: &prog.robot,
         joints: &prog.joints,

@@ -6,6 +6,10 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::json;
 use waldo_hand::GloveRecording;
+use waldo_plan::hand::{
+    execute_hand, plan_hand, report as hand_report, HandDemonstration, HandExecuteOptions, HandPlan, HandPlanOptions,
+    HandReport, RobotHand, ShippedHand,
+};
 use waldo_plan::{plan, run_program, Plan, PlanOptions, Priority, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Trajectory};
@@ -52,9 +56,12 @@ pub struct PlanArgs {
     /// Hand profile of the demonstrator (default: the defaults).
     #[arg(long)]
     pub hand: Option<PathBuf>,
-    /// Robot: `dexter`, `explorer`, or a description file.
+    /// Robot: `dexter`, `explorer`, a description file, or a multi-fingered hand that
+    /// ships with waldo (`allegro`, `leap`, `shadow`).
     #[arg(long, default_value = "dexter")]
     pub robot: String,
+    #[command(flatten)]
+    pub urdf: UrdfHandArgs,
     /// Output program (JSON).
     #[arg(long)]
     pub out: PathBuf,
@@ -92,7 +99,158 @@ pub fn plan_json(p: &Plan) -> serde_json::Value {
     waldo_pipeline::plan_summary(p)
 }
 
+/// A multi-fingered hand described by URDF, for `plan`, `demo` and `export`.
+#[derive(Args, Clone, Default)]
+pub struct UrdfHandArgs {
+    /// A robot hand described by a URDF file (instead of `--robot`).
+    #[arg(long, value_name = "HAND.urdf")]
+    pub urdf: Option<PathBuf>,
+    /// With `--urdf`: the fingertip links, thumb first (default: a shipped hand's, when
+    /// the URDF's robot name is one's).
+    #[arg(long, value_delimiter = ',', value_name = "LINK")]
+    pub tips: Vec<String>,
+    /// With `--urdf`: the fingertip spheres' radius (mm; default: a shipped hand's, else 10).
+    #[arg(long, value_name = "MM")]
+    pub tip_radius: Option<f64>,
+}
+
+/// The multi-fingered hand that `--urdf` or `--robot` names, if either does.
+pub fn load_hand(robot: &str, u: &UrdfHandArgs) -> Result<Option<RobotHand>> {
+    if let Some(path) = &u.urdf {
+        let model = waldo_robot::read_urdf(path)?;
+        let shipped = ShippedHand::find(&model.name);
+        let tips: Vec<String> = if !u.tips.is_empty() {
+            u.tips.clone()
+        } else if let Some(h) = shipped {
+            h.tips.iter().map(|s| s.to_string()).collect()
+        } else {
+            bail!(
+                "{}: --tips: name the fingertip links, thumb first (the URDF's robot `{}` is not a shipped hand)",
+                path.display(),
+                model.name
+            )
+        };
+        let radius = u.tip_radius.or(shipped.map(|h| h.tip_radius_mm)).unwrap_or(10.0);
+        return Ok(Some(RobotHand::new(model, &tips, radius).with_context(|| path.display().to_string())?));
+    }
+    if !u.tips.is_empty() || u.tip_radius.is_some() {
+        bail!("--tips and --tip-radius go with --urdf");
+    }
+    match ShippedHand::find(robot) {
+        Some(h) => Ok(Some(h.hand()?)),
+        None => Ok(None),
+    }
+}
+
+/// The demonstration for a multi-fingered hand from files: the human fingertips at the
+/// recording's first record through the hand profile.
+pub fn hand_demonstration_files(
+    trajectory: &Path,
+    scene: &Path,
+    demo: &Path,
+    hand: Option<&Path>,
+) -> Result<HandDemonstration> {
+    let traj = Trajectory::read(trajectory)?;
+    let scene = Scene::read(scene)?;
+    let rec = GloveRecording::read(demo)?;
+    let Some(first) = rec.rows.first() else { bail!("{}: the recording has no rows", demo.display()) };
+    let model = waldo_hand::HandModel::new(load_profile(hand)?);
+    let mut data = waldo_hand::HandData::new();
+    waldo_hand::forward_kinematics_record(&model, &mut data, &first.record);
+    HandDemonstration::from_trajectory(&traj, &scene, &data.tips()).with_context(|| trajectory.display().to_string())
+}
+
+/// Plan for a multi-fingered hand, run the program on the tracker's object model, and
+/// report both.
+pub fn plan_and_run_hand(demo: &HandDemonstration, hand: &RobotHand, squeeze: f64) -> Result<(HandPlan, HandReport)> {
+    if !(squeeze.is_finite() && squeeze > 0.0 && squeeze < hand.tip_radius) {
+        bail!("--squeeze: {squeeze} mm is not between 0 and the fingertip radius {} mm", hand.tip_radius);
+    }
+    let opts = HandPlanOptions { squeeze_mm: squeeze, ..HandPlanOptions::default() };
+    let plan = plan_hand(demo, hand, &opts)?;
+    let run = execute_hand(
+        &plan.program,
+        hand,
+        &demo.shape,
+        plan.motion.planned[0],
+        &HandExecuteOptions { friction: demo.friction, stiffness: demo.stiffness },
+    )?;
+    let r = hand_report(hand, &plan, &run);
+    Ok((plan, r))
+}
+
+/// The text report of a multi-fingered plan and its run.
+pub fn print_hand_report(r: &HandReport) -> Result<()> {
+    let (p, run) = (&r.plan, &r.run);
+    let vf: Vec<String> = p.virtual_fingers.iter().map(|v| format!("{} ← {}", v.finger, v.human.join("+"))).collect();
+    outln!("grasp (virtual fingers, Sec. 7.2.2): {}", vf.join(", "))?;
+    outln!(
+        "   Ferrari–Canny ε {:.4} (the human grasp's own {}), {} of {} candidates feasible; it carries {} of {} samples before a limit",
+        p.epsilon,
+        p.epsilon_initial.map_or("infeasible".to_string(), |e| format!("{e:.4}")),
+        p.feasible,
+        p.candidates,
+        p.carried_samples,
+        p.samples
+    )?;
+    if p.deviating_samples == 0 {
+        outln!("motion: every finger follows the demonstration ({} samples)", p.samples)?;
+    } else {
+        outln!(
+            "motion: {} samples deviate from t = {:.2} s, RMS {:.2} mm, {:.4} rad (max {:.2} mm, {:.4} rad)",
+            p.deviating_samples,
+            p.deviation_first_t.unwrap_or(0.0),
+            p.deviation_rms_mm,
+            p.deviation_rms_rad,
+            p.deviation_max_mm,
+            p.deviation_max_rad
+        )?;
+        for d in &p.deviations {
+            outln!("   {} cannot follow from t = {:.2} s ({} samples)", d.finger, d.from_t, d.samples)?;
+        }
+    }
+    match run.dropped_at {
+        Some(t) => outln!("run: the object was DROPPED at t = {t:.2} s")?,
+        None => outln!("run: the object was held through all {} samples", run.samples_run)?,
+    }
+    let (a, f) = (&run.against_demonstration, &run.against_demonstration_where_followed);
+    outln!(
+        "   object vs the demonstration: {:.3} mm, {:.4} rad RMS; where the hand follows ({} samples): {:.3} mm, {:.4} rad",
+        a.rms_mm,
+        a.rms_rad,
+        f.samples,
+        f.rms_mm,
+        f.rms_rad
+    )?;
+    outln!(
+        "   minimum Ferrari–Canny ε {:.4}; {} samples with a slide; fingertip forces up to {:.2} N",
+        run.min_epsilon,
+        run.slides,
+        run.max_force_n
+    )?;
+    for (finger, t) in &run.lost {
+        outln!("   {finger} lost contact at t = {t:.2} s")?;
+    }
+    Ok(())
+}
+
 pub fn run_plan(a: PlanArgs) -> Result<()> {
+    if let Some(hand) = load_hand(&a.robot, &a.urdf)? {
+        let demo = hand_demonstration_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref())?;
+        let (plan, r) = plan_and_run_hand(&demo, &hand, a.squeeze)?;
+        plan.program.write_urdf(&a.out, &hand.model)?;
+        if a.json {
+            return print_json(&json!(r));
+        }
+        outln!(
+            "program for {} written to {} ({} samples of {} joints)",
+            hand.name(),
+            a.out.display(),
+            plan.program.samples.len(),
+            plan.program.joints.len()
+        )?;
+        return print_hand_report(&r);
+    }
     let robot = load_robot(&a.robot)?;
     let opts = waldo_pipeline::plan_options(parse_priority(&a.priority)?, a.squeeze)?;
     let p = plan_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref(), &robot, &opts)?;
