@@ -2,7 +2,8 @@
 //!
 //! A simulated person (a hidden true hand) calibrates the glove with thumb–finger
 //! pinches, demonstrates the Sec. 6.4.2 manipulation of a 50 mm sphere, the tracker
-//! infers the object motion, the planner turns it into a program for Dexter, and the
+//! infers the object motion, the planner turns it into a program for Dexter (or, with
+//! `--robot allegro|leap|shadow` or `--urdf`, for a multi-fingered hand), and the
 //! program runs in simulation. Every intermediate file lands in the output folder; the
 //! report gives the figures the tests check.
 
@@ -27,8 +28,9 @@ use waldo_scene::compare;
 use waldo_scene::{Scene, Trajectory};
 use waldo_track::{TrackModel, TrackOptions};
 
-use crate::cmd::plan::plan_files;
+use crate::cmd::plan::{hand_demonstration_files, load_hand, plan_and_run_hand, plan_files, print_hand_report};
 use crate::output::print_json;
+use waldo_plan::hand::ShippedHand;
 
 #[derive(Args)]
 pub struct DemoArgs {
@@ -64,6 +66,13 @@ pub struct DemoArgs {
     /// abduction–flexion coupling.
     #[arg(long)]
     pub no_coupling: bool,
+    /// The robot the demonstration is programmed for: `dexter` (planar, two fingers), or
+    /// a multi-fingered hand that ships with waldo (`allegro`, `leap`, `shadow`; their
+    /// URDFs are built into waldo from the repository's `fixtures/robots`).
+    #[arg(long, default_value = "dexter")]
+    pub robot: String,
+    #[command(flatten)]
+    pub urdf: crate::cmd::plan::UrdfHandArgs,
     /// Print one JSON document (the report) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -123,6 +132,8 @@ pub struct DemoReport {
     pub us_per_step: f64,
     /// Every demonstration's tracking, the chosen one among them.
     pub tracking: Vec<DemoTracking>,
+    /// The robot programmed (`dexter`, or the URDF's robot name).
+    pub robot: String,
     /// Planner: frames where the demonstration could not be followed, and the plane's drops.
     pub plan_frames_deviating: usize,
     pub plan_out_of_plane_rms_mm: f64,
@@ -133,6 +144,9 @@ pub struct DemoReport {
     /// Steps in which a robot fingertip slid, and the largest fingertip force (N).
     pub robot_slides: u64,
     pub robot_max_force_n: f64,
+    /// For a multi-fingered hand: the plan and its run in full (grasp, ε, deviations,
+    /// the object motion where the hand follows); `null` for Dexter.
+    pub hand: Option<waldo_plan::hand::HandReport>,
     /// Wall time per stage (s).
     pub seconds: Vec<(String, f64)>,
     /// The plots written (SVG).
@@ -165,6 +179,8 @@ pub struct DemoSettings {
     pub pinches_only: bool,
     /// Fit the glove's coupling with the hand.
     pub coupling: bool,
+    /// The multi-fingered hand to program instead of Dexter.
+    pub hand: Option<waldo_plan::hand::RobotHand>,
 }
 
 struct Stages {
@@ -204,6 +220,19 @@ impl Stages {
     }
 }
 
+/// What the robot stage gives the report.
+struct RobotOutcome {
+    robot: String,
+    frames_deviating: usize,
+    out_of_plane_rms_mm: f64,
+    rms_mm: f64,
+    rms_rad: f64,
+    dropped_at: Option<f64>,
+    slides: u64,
+    max_force_n: f64,
+    hand: Option<waldo_plan::hand::HandReport>,
+}
+
 /// Run the whole path into `out`.
 /// With `view`, the tracking stage is shown in the live view as it runs, paced at the
 /// recording's time; the view is returned to keep serving.
@@ -225,7 +254,7 @@ pub fn run_demo(
     // path has run: a failed demo leaves nothing.
     let stage = StagedDir::new(out)?;
     let work = stage.path().to_path_buf();
-    let mut st = Stages::new(6);
+    let mut st = Stages::new(if settings.hand.is_some() { 5 } else { 6 });
 
     st.begin("simulating the glove wearer");
     let set = write_set(&work, set_opts).context("simulating the wearer")?;
@@ -359,19 +388,60 @@ pub fn run_demo(
     let tracked_path = folder.demo(demonstration, DemoFile::Tracked);
     st.end("track");
 
-    st.begin("planning for Dexter (Ch. 7)");
-    let robot = RobotModel::dexter();
     let demo_hand_path = folder.demo(demonstration, DemoFile::Hand);
-    let plan =
-        plan_files(&tracked_path, &scene_path, &demo_csv, Some(&demo_hand_path), &robot, &PlanOptions::default())?;
-    let program_path = folder.demo(demonstration, DemoFile::Program);
-    plan.program.write(&program_path, &robot)?;
-    st.end("plan");
-
-    st.begin("running the program in simulation");
-    let exec = run_program(&plan.program, &robot).context("running the program")?;
-    exec.write(&folder.demo(demonstration, DemoFile::Execution))?;
-    st.end("execute");
+    let outcome = match &settings.hand {
+        None => {
+            st.begin("planning for Dexter (Ch. 7)");
+            let robot = RobotModel::dexter();
+            let plan = plan_files(
+                &tracked_path,
+                &scene_path,
+                &demo_csv,
+                Some(&demo_hand_path),
+                &robot,
+                &PlanOptions::default(),
+            )?;
+            let program_path = folder.demo(demonstration, DemoFile::Program);
+            plan.program.write(&program_path, &robot)?;
+            st.end("plan");
+            st.begin("running the program in simulation");
+            let exec = run_program(&plan.program, &robot).context("running the program")?;
+            exec.write(&folder.demo(demonstration, DemoFile::Execution))?;
+            st.end("execute");
+            RobotOutcome {
+                robot: robot.name.clone(),
+                frames_deviating: plan.deviation.frames_deviating,
+                out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
+                rms_mm: exec.against_demonstration.rms_mm,
+                rms_rad: exec.against_demonstration.rms_rad,
+                dropped_at: exec.run.dropped_at,
+                slides: exec.run.slides,
+                max_force_n: exec.run.max_force_n,
+                hand: None,
+            }
+        }
+        Some(hand) => {
+            // The multi-fingered planner: its program beside Dexter's name, so that the
+            // folder's views of the planar program are not confused by it.
+            st.begin("planning for the hand and running it (Ch. 7)");
+            let demo = hand_demonstration_files(&tracked_path, &scene_path, &demo_csv, Some(&demo_hand_path))?;
+            let (plan, r) = plan_and_run_hand(&demo, hand, PlanOptions::default().squeeze_mm)?;
+            let name = ShippedHand::find(hand.name()).map_or(hand.name(), |h| h.name);
+            plan.program.write_urdf(&folder.file(&format!("demo_{demonstration}_{name}_program.json")), &hand.model)?;
+            st.end("plan");
+            RobotOutcome {
+                robot: hand.name().into(),
+                frames_deviating: r.plan.deviating_samples,
+                out_of_plane_rms_mm: 0.0,
+                rms_mm: r.run.against_demonstration.rms_mm,
+                rms_rad: r.run.against_demonstration.rms_rad,
+                dropped_at: r.run.dropped_at,
+                slides: r.run.slides as u64,
+                max_force_n: r.run.max_force_n,
+                hand: Some(r),
+            }
+        }
+    };
 
     st.begin("drawing the plots");
     let opts = waldo_view::FolderOptions { demo: Some(demonstration.to_string()), ..Default::default() };
@@ -409,13 +479,15 @@ pub fn run_demo(
         tracking_motion_rms_rad: errors.motion_rms_rad,
         us_per_step,
         tracking,
-        plan_frames_deviating: plan.deviation.frames_deviating,
-        plan_out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
-        robot_rms_mm: exec.against_demonstration.rms_mm,
-        robot_rms_rad: exec.against_demonstration.rms_rad,
-        robot_dropped_at: exec.run.dropped_at,
-        robot_slides: exec.run.slides,
-        robot_max_force_n: exec.run.max_force_n,
+        robot: outcome.robot,
+        plan_frames_deviating: outcome.frames_deviating,
+        plan_out_of_plane_rms_mm: outcome.out_of_plane_rms_mm,
+        robot_rms_mm: outcome.rms_mm,
+        robot_rms_rad: outcome.rms_rad,
+        robot_dropped_at: outcome.dropped_at,
+        robot_slides: outcome.slides,
+        robot_max_force_n: outcome.max_force_n,
+        hand: outcome.hand,
         seconds: st.times.clone(),
         plots: plots.iter().map(|p| p.display().to_string()).collect(),
     };
@@ -428,6 +500,16 @@ pub fn run(a: DemoArgs) -> Result<()> {
         rezero: !a.no_rezero,
         pinches_only: a.pinches_only,
         coupling: !a.no_coupling,
+        hand: if a.robot == "dexter" && a.urdf.urdf.is_none() {
+            None
+        } else {
+            Some(load_hand(&a.robot, &a.urdf)?.with_context(|| {
+                format!(
+                    "--robot: `{}` is neither dexter nor a shipped hand (allegro, leap, shadow); or give --urdf",
+                    a.robot
+                )
+            })?)
+        },
     };
     let (r, live) = run_demo(&a.out, &settings, &a.demonstration, a.live.view.then_some(&a.live))?;
     let printed = if a.json { print_json(&json!(r)) } else { print_report(&a, &r) };
@@ -489,6 +571,14 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
         .map(|t| format!("{} {:.2} mm, {:.3} rad", t.demonstration, t.motion_rms_mm, t.motion_rms_rad))
         .collect();
     outln!("   the other demonstrations, motion from the start: {}", others.join("; "))?;
+    if let Some(h) = &r.hand {
+        outln!("3. program for {} (Ch. 7), run on the tracker's object model", r.robot)?;
+        print_hand_report(h, "   ")?;
+        let times: Vec<String> = r.seconds.iter().map(|(s, t)| format!("{s} {t:.2} s")).collect();
+        outln!("time: {}", times.join(", "))?;
+        outln!("plots: {}", r.plots.join(", "))?;
+        return Ok(());
+    }
     outln!(
         "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
         r.plan_frames_deviating,

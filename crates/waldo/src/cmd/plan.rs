@@ -179,25 +179,25 @@ pub fn plan_and_run_hand(demo: &HandDemonstration, hand: &RobotHand, squeeze: f6
     Ok((plan, r))
 }
 
-/// The text report of a multi-fingered plan and its run.
-pub fn print_hand_report(r: &HandReport) -> Result<()> {
+/// The text report of a multi-fingered plan and its run, each line after `indent`.
+pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
     let (p, run) = (&r.plan, &r.run);
     let vf: Vec<String> = p.virtual_fingers.iter().map(|v| format!("{} ← {}", v.finger, v.human.join("+"))).collect();
-    outln!("grasp (virtual fingers, Sec. 7.2.2): {}", vf.join(", "))?;
+    outln!("{indent}grasp by virtual fingers (Sec. 7.2.2): {}", vf.join(", "))?;
     outln!(
-        "   Ferrari–Canny ε {:.4} (the human grasp's own {}), {} of {} candidates feasible; it carries {} of {} samples before a limit",
+        "{indent}   Ferrari–Canny ε {:.4} (at the human contacts: {}); {} of {} candidates feasible; it carries {} of {} samples before a joint limit",
         p.epsilon,
-        p.epsilon_initial.map_or("infeasible".to_string(), |e| format!("{e:.4}")),
+        p.epsilon_initial.map_or("not feasible".to_string(), |e| format!("{e:.4}")),
         p.feasible,
         p.candidates,
         p.carried_samples,
         p.samples
     )?;
     if p.deviating_samples == 0 {
-        outln!("motion: every finger follows the demonstration ({} samples)", p.samples)?;
+        outln!("{indent}motion: every finger follows the demonstration ({} samples, rolling fingertips)", p.samples)?;
     } else {
         outln!(
-            "motion: {} samples deviate from t = {:.2} s, RMS {:.2} mm, {:.4} rad (max {:.2} mm, {:.4} rad)",
+            "{indent}motion: {} samples deviate from t = {:.2} s, RMS {:.2} mm, {:.4} rad (max {:.2} mm, {:.4} rad)",
             p.deviating_samples,
             p.deviation_first_t.unwrap_or(0.0),
             p.deviation_rms_mm,
@@ -206,16 +206,16 @@ pub fn print_hand_report(r: &HandReport) -> Result<()> {
             p.deviation_max_rad
         )?;
         for d in &p.deviations {
-            outln!("   {} cannot follow from t = {:.2} s ({} samples)", d.finger, d.from_t, d.samples)?;
+            outln!("{indent}   {} cannot follow from t = {:.2} s ({} samples)", d.finger, d.from_t, d.samples)?;
         }
     }
     match run.dropped_at {
-        Some(t) => outln!("run: the object was DROPPED at t = {t:.2} s")?,
-        None => outln!("run: the object was held through all {} samples", run.samples_run)?,
+        Some(t) => outln!("{indent}run: the object was DROPPED at t = {t:.2} s")?,
+        None => outln!("{indent}run: the object was held through all {} samples", run.samples_run)?,
     }
     let (a, f) = (&run.against_demonstration, &run.against_demonstration_where_followed);
     outln!(
-        "   object vs the demonstration: {:.3} mm, {:.4} rad RMS; where the hand follows ({} samples): {:.3} mm, {:.4} rad",
+        "{indent}   object vs the demonstration: {:.4} mm, {:.5} rad RMS; where the hand follows ({} samples): {:.4} mm, {:.5} rad",
         a.rms_mm,
         a.rms_rad,
         f.samples,
@@ -223,13 +223,13 @@ pub fn print_hand_report(r: &HandReport) -> Result<()> {
         f.rms_rad
     )?;
     outln!(
-        "   minimum Ferrari–Canny ε {:.4}; {} samples with a slide; fingertip forces up to {:.2} N",
+        "{indent}   minimum Ferrari–Canny ε {:.4}; {} samples with a slide; fingertip forces up to {:.2} N",
         run.min_epsilon,
         run.slides,
         run.max_force_n
     )?;
     for (finger, t) in &run.lost {
-        outln!("   {finger} lost contact at t = {t:.2} s")?;
+        outln!("{indent}   {finger} lost contact at t = {t:.2} s")?;
     }
     Ok(())
 }
@@ -249,7 +249,7 @@ pub fn run_plan(a: PlanArgs) -> Result<()> {
             plan.program.samples.len(),
             plan.program.joints.len()
         )?;
-        return print_hand_report(&r);
+        return print_hand_report(&r, "");
     }
     let robot = load_robot(&a.robot)?;
     let opts = waldo_pipeline::plan_options(parse_priority(&a.priority)?, a.squeeze)?;
