@@ -384,4 +384,73 @@ mod tests {
         std::fs::write(&path, serde_json::to_string(&program()).unwrap().replace("-0.3", "null")).unwrap();
         assert!(Program::read(&path, &robot).is_err());
     }
+    /// A finger of two joints, the second a mimic of the first (× 0.5 + 0.1).
+    fn mimic_tree() -> TreeModel {
+        let urdf = r#"<robot name="pinch">
+          <link name="palm"/><link name="a"/><link name="tip"/>
+          <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/>
+            <axis xyz="0 0 1"/><limit lower="-1.0" upper="1.0"/></joint>
+          <joint name="j2" type="revolute"><parent link="a"/><child link="tip"/>
+            <origin xyz="0.05 0 0"/><axis xyz="0 0 1"/><limit lower="-0.5" upper="0.6"/>
+            <mimic joint="j1" multiplier="0.5" offset="0.1"/></joint>
+        </robot>"#;
+        waldo_robot::parse_urdf(urdf, "pinch.urdf".as_ref()).unwrap()
+    }
+
+    fn tree_program(q: Vec<Vec<f64>>) -> Program {
+        Program {
+            format: PROGRAM_FORMAT.into(),
+            robot: "pinch".into(),
+            joints: vec!["j1".into(), "j2".into()],
+            samples: q.into_iter().enumerate().map(|(i, q)| Sample { t: i as f64 * 0.01, q }).collect(),
+            events: vec![Event { t: 0.0, kind: EventKind::Grasp, finger: "tip".into() }],
+            squeeze_mm: 2.0,
+            object: None,
+        }
+    }
+
+    #[test]
+    fn a_urdf_program_is_held_to_the_exact_limits_and_its_mimic_joints() {
+        let tree = mimic_tree();
+        // At the limits exactly, the mimic at its master's image: valid, and it round-trips.
+        let good = tree_program(vec![vec![1.0, 0.6], vec![-1.0, -0.4], vec![0.2, 0.2]]);
+        good.validate_urdf(&tree, "p.json").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        good.write_urdf(&path, &tree).unwrap();
+        assert_eq!(Program::read_urdf(&path, &tree).unwrap(), good);
+        // One ulp beyond a limit is refused (no tolerance), naming the sample and joint.
+        let over = tree_program(vec![vec![1.0f64.next_up_compat(), 0.6]]);
+        let e = over.validate_urdf(&tree, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[0].q[0] (j1)") && e.contains("URDF range"), "{e}");
+        // A mimic joint off its master's image.
+        let off = tree_program(vec![vec![0.2, 0.25]]);
+        let e = off.validate_urdf(&tree, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[0].q[1] (j2)") && e.contains("mimic"), "{e}");
+        // Joints in another order, an unknown fingertip, a planar object, NaN.
+        let mut p = good.clone();
+        p.joints.swap(0, 1);
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("field `joints`"));
+        let mut p = good.clone();
+        p.events[0].finger = "thumb".into();
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("no link `thumb`"));
+        let mut p = good.clone();
+        p.object = Some(ProgramObject { radius: 25.0, planned: vec![], demonstrated: vec![] });
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("field `object`"));
+        let mut p = good;
+        p.samples[1].q[0] = f64::NAN;
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("finite"));
+        assert!(p.write_urdf(&dir.path().join("q.json"), &tree).is_err() && !dir.path().join("q.json").exists());
+    }
+
+    /// `f64::next_up` (Rust 1.86) for the workspace's minimum Rust.
+    trait NextUp {
+        fn next_up_compat(self) -> f64;
+    }
+
+    impl NextUp for f64 {
+        fn next_up_compat(self) -> f64 {
+            f64::from_bits(self.to_bits() + 1)
+        }
+    }
 }
