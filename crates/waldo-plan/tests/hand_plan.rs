@@ -118,6 +118,7 @@ fn allegro_carries_a_small_turn_of_a_sphere_within_its_limits() {
     plan.program.validate_urdf(&hand.model, "test").unwrap();
     assert_within_limits(&hand, &plan.program);
     assert_eq!(plan.motion.deviation.samples_deviating, 0, "{:?}", plan.motion.deviation);
+    assert_eq!(plan.motion.deviation.unconverged_rolls, 0, "{:?}", plan.motion.deviation);
     assert!(plan.motion.follows.iter().all(|f| *f));
     let exec = run(&plan, &hand, &demo);
     let r = report(&hand, &plan, &exec);

@@ -9,8 +9,10 @@
 //! point, which moves the joints. This fixed point is iterated (rolling with the
 //! fingertip orientation of the last IK, then the IK of the rolled contact, each
 //! finger's IK warm-started from the previous sample's joints) until no fingertip
-//! centre moves by more than 1e-7 mm; the squeezes are re-balanced for the rolled
-//! normals on every pass. The execution replays the very same model.
+//! centre moves by more than 1e-7 mm (at most [`ROLL_ITERATIONS`] passes; the samples
+//! that end unconverged are counted); the springs are re-balanced for the rolled
+//! contacts on every pass. The execution replays the very same model. Where the rolled
+//! contacts take a finger out of reach, the pose is re-fitted as below and rolled again.
 //!
 //! Where a finger cannot follow (its IK misses the commanded point by more than
 //! [`HandPlanOptions::follow_tolerance_mm`](super::HandPlanOptions) at its limits), the
@@ -29,6 +31,13 @@ use super::grasp::{balance, Placed};
 use super::ik::{solve, IkData, IkOptions};
 use super::model::RobotHand;
 use super::{HandDemonstration, HandPlanOptions};
+
+/// How many times a sample's pose is re-fitted when the rolled contacts take a finger
+/// out of reach.
+pub const REFITS: usize = 3;
+
+/// The most passes of a sample's rolling fixed point.
+pub const ROLL_ITERATIONS: usize = 40;
 
 /// One grasping finger's contact, in the object frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +77,9 @@ pub struct HandDeviation {
     /// The largest fingertip miss left where even the nearest feasible pose could not be
     /// reached exactly (mm; 0 when every finger reached).
     pub max_tip_miss_mm: f64,
+    /// Samples whose rolling fixed point had not converged (to 1e-7 mm) after
+    /// [`ROLL_ITERATIONS`] passes.
+    pub unconverged_rolls: usize,
 }
 
 /// The planned motion.
@@ -144,62 +156,80 @@ pub fn plan_motion(
             let o = solve(hand, ws, g.fingers[i], &(x * commanded[i]), &mut q, &ik);
             blocked[i] = o.error_mm > opts.follow_tolerance_mm;
         }
-        let follows = !blocked.iter().any(|b| *b);
+        let mut follows = !blocked.iter().any(|b| *b);
+        let reg = Regulariser::Pose {
+            want,
+            w_mm: opts.priority_mm,
+            w_rot: opts.priority_rot,
+            radius: shape.bounding_radius(),
+        };
         if !follows {
             q.copy_from_slice(&q_prev);
             x = last_x;
-            let reg = Regulariser::Pose {
-                want,
-                w_mm: opts.priority_mm,
-                w_rot: opts.priority_rot,
-                radius: shape.bounding_radius(),
-            };
             fit(hand, ws, &FitGrasp { fingers: &g.fingers, commanded: &commanded }, &reg, &mut x, &mut q, 100);
             for i in 0..m {
                 solve(hand, ws, g.fingers[i], &(x * commanded[i]), &mut q, &ik);
+            }
+        }
+        // The rolling fixed point at pose x (sample 0 is the placement itself); where
+        // the rolled contacts take a finger out of reach, the nearest feasible pose for
+        // them and the rolling again, up to REFITS times.
+        if s > 0 {
+            for attempt in 0..=REFITS {
+                let rot_t = *x.rotation.to_rotation_matrix().matrix();
+                let mut converged = false;
+                for _pass in 0..ROLL_ITERATIONS {
+                    let commanded = commanded_of(&contacts, opts.squeeze_mm);
+                    let mut moved: f64 = 0.0;
+                    for i in 0..m {
+                        let k = g.fingers[i];
+                        let c = contacts[i];
+                        solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
+                        let orient = rot_t.transpose() * tip_rotation(hand, ws, k);
+                        let rf = &reference[i];
+                        let rref =
+                            RollReference { tip: rf.tip, contact: rf.contact, normal: rf.normal, tip_rot: rf.tip_rot };
+                        let Some(o) =
+                            roll_contact(shape, r, &rref, Vector2::zeros(), &mut jacs[i], &roll_opts, |_| Some(orient))
+                        else {
+                            continue;
+                        };
+                        moved = moved.max((o.tip - c.tip).norm());
+                        contacts[i] =
+                            RollingContact { tip: o.tip, contact: o.contact, normal: o.normal, tip_rot: o.tip_rot };
+                    }
+                    if moved < 1e-7 {
+                        converged = true;
+                        break;
+                    }
+                }
+                if !converged && attempt == 0 {
+                    out.deviation.unconverged_rolls += 1;
+                }
+                // The final joints for the final contacts, and the fingertip frames.
+                let commanded = commanded_of(&contacts, opts.squeeze_mm);
+                let mut miss: f64 = 0.0;
+                for i in 0..m {
+                    let k = g.fingers[i];
+                    let o = solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
+                    if o.error_mm > opts.follow_tolerance_mm {
+                        blocked[i] = true;
+                    }
+                    miss = miss.max(if o.converged { 0.0 } else { o.error_mm });
+                    contacts[i].tip_rot = rot_t.transpose() * tip_rotation(hand, ws, k);
+                }
+                if miss <= opts.follow_tolerance_mm || attempt == REFITS {
+                    out.deviation.max_tip_miss_mm = out.deviation.max_tip_miss_mm.max(miss);
+                    break;
+                }
+                follows = false;
+                fit(hand, ws, &FitGrasp { fingers: &g.fingers, commanded: &commanded }, &reg, &mut x, &mut q, 100);
             }
         }
         for i in 0..m {
             if blocked[i] {
                 let e = blocked_from[i].get_or_insert((s, 0));
                 e.1 += 1;
-            }
-        }
-        // The rolling fixed point at pose x (sample 0 is the placement itself).
-        let rot_t = *x.rotation.to_rotation_matrix().matrix();
-        if s > 0 {
-            for _pass in 0..8 {
-                let commanded = commanded_of(&contacts, opts.squeeze_mm);
-                let mut moved: f64 = 0.0;
-                for i in 0..m {
-                    let k = g.fingers[i];
-                    let c = contacts[i];
-                    solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
-                    let orient = rot_t.transpose() * tip_rotation(hand, ws, k);
-                    let rf = &reference[i];
-                    let rref =
-                        RollReference { tip: rf.tip, contact: rf.contact, normal: rf.normal, tip_rot: rf.tip_rot };
-                    let Some(o) =
-                        roll_contact(shape, r, &rref, Vector2::zeros(), &mut jacs[i], &roll_opts, |_| Some(orient))
-                    else {
-                        continue;
-                    };
-                    moved = moved.max((o.tip - c.tip).norm());
-                    contacts[i] =
-                        RollingContact { tip: o.tip, contact: o.contact, normal: o.normal, tip_rot: o.tip_rot };
-                }
-                if moved < 1e-7 {
-                    break;
-                }
-            }
-            // The final joints for the final contacts, and the fingertip frames.
-            let commanded = commanded_of(&contacts, opts.squeeze_mm);
-            for i in 0..m {
-                let k = g.fingers[i];
-                let o = solve(hand, ws, k, &(x * commanded[i]), &mut q, &ik);
-                out.deviation.max_tip_miss_mm =
-                    out.deviation.max_tip_miss_mm.max(if o.converged { 0.0 } else { o.error_mm });
-                contacts[i].tip_rot = rot_t.transpose() * tip_rotation(hand, ws, k);
             }
         }
         let dmm = (x.translation.vector - want.translation.vector).norm();

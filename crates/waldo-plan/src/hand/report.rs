@@ -89,6 +89,8 @@ pub struct PlanReport {
     pub deviation_max_rad: f64,
     pub deviations: Vec<DeviationReport>,
     pub max_tip_miss_mm: f64,
+    /// Samples whose rolling fixed point had not converged to 1e-7 mm.
+    pub unconverged_rolls: usize,
 }
 
 /// The simulated run.
@@ -156,6 +158,7 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
             .map(|f| DeviationReport { finger: f.finger.clone(), from_t: f.from_t, samples: f.samples })
             .collect(),
         max_tip_miss_mm: d.max_tip_miss_mm,
+        unconverged_rolls: d.unconverged_rolls,
     };
     let follows = |i: usize| m.follows.get(i).copied().unwrap_or(false);
     let run_r = RunReport {
