@@ -120,6 +120,10 @@ fn allegro_carries_a_small_turn_of_a_sphere_within_its_limits() {
     assert_eq!(plan.motion.deviation.samples_deviating, 0, "{:?}", plan.motion.deviation);
     assert_eq!(plan.motion.deviation.unconverged_rolls, 0, "{:?}", plan.motion.deviation);
     assert!(plan.motion.follows.iter().all(|f| *f));
+    // Every sample's fingertips are at their commanded points (the IK's tolerance).
+    let mut ws = waldo_plan::hand::IkData::new(&hand);
+    let miss = waldo_plan::hand::motion::max_reach_error(&hand, &mut ws, &plan.motion, &plan.placed, 2.0);
+    assert!(miss <= 1e-6, "{miss}");
     let exec = run(&plan, &hand, &demo);
     let r = report(&hand, &plan, &exec);
     let e = r.run.against_demonstration;
@@ -162,6 +166,17 @@ fn a_motion_beyond_reach_deviates_by_name_inside_the_limits() {
     assert!(r.run.against_plan.rms_mm < 0.05, "{:?}", r.run.against_plan);
     assert!(r.run.against_demonstration_where_followed.rms_mm < 0.05, "{:?}", r.run);
     assert!(r.run.against_demonstration.max_mm > 10.0, "{:?}", r.run);
+    // A program whose grasp events name one finger cannot be run.
+    let mut one = plan.program.clone();
+    one.events.truncate(1);
+    let e = execute_hand(
+        &one,
+        &hand,
+        &demo.shape,
+        plan.motion.planned[0],
+        &HandExecuteOptions { friction: 1.0, stiffness: 0.5 },
+    );
+    assert_eq!(e.unwrap_err(), waldo_plan::hand::HandExecuteError::TooFewFingers(1));
 }
 
 /// The program exported to MCAP and read back by the `mcap` crate's reader: one

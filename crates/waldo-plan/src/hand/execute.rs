@@ -87,8 +87,10 @@ pub struct HandExecution {
 pub enum HandExecuteError {
     #[error("the program's joints are not the robot `{0}`'s")]
     Joints(String),
-    #[error("the program grasps with no finger, or with a finger `{0}` the robot does not have")]
+    #[error("the program grasps with a finger `{0}` the robot does not have")]
     Fingers(String),
+    #[error("the program grasps the object with {0} fingers at its start; a run needs two or more")]
+    TooFewFingers(usize),
 }
 
 /// The configuration (coordinates) of a program sample: each coordinate's joint value,
@@ -122,8 +124,9 @@ pub fn execute_hand(
             .ok_or_else(|| HandExecuteError::Fingers(e.finger.clone()))?;
         grasping[k] = true;
     }
-    if grasping.iter().filter(|g| **g).count() < 2 {
-        return Err(HandExecuteError::Fingers(String::new()));
+    let count = grasping.iter().filter(|g| **g).count();
+    if count < 2 {
+        return Err(HandExecuteError::TooFewFingers(count));
     }
     // The program's value of each movable joint: index by joint.
     let mut index = vec![usize::MAX; hand.model.joints.len()];
