@@ -111,8 +111,14 @@ fn export_writes_a_ros2_mcap_of_the_program() {
     assert!(err.contains("bad.json") && err.contains("samples[2].q[0]"), "{err}");
     assert!(!out2.exists());
     // An unknown robot names the program and the way out.
-    let other = write(dir.path(), "other.json", &PROGRAM.replace("\"dexter\"", "\"allegro\""));
+    let other = write(dir.path(), "other.json", &PROGRAM.replace("\"dexter\"", "\"nohand\""));
     let o = waldo(&["export", &other, "--mcap", out2.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("other.json: the program's robot `allegro`") && err.contains("--robot"), "{err}");
+    assert!(err.contains("other.json: the program's robot `nohand`") && err.contains("--robot"), "{err}");
+    // A shipped hand by its short name is checked against that hand's URDF: Dexter's
+    // joints are not Allegro's.
+    let allegro = write(dir.path(), "allegro.json", &PROGRAM.replace("\"dexter\"", "\"allegro_right\""));
+    let o = waldo(&["export", &allegro, "--mcap", out2.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("allegro.json: field `joints`") && !out2.exists(), "{err}");
 }

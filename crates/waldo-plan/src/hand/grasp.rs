@@ -263,7 +263,7 @@ pub fn place(
         }
     }
     let transfer = x * demo.poses[0].inverse();
-    let carried = carry(hand, ws, demo, &transfer, &g, &q);
+    let carried = carry(hand, ws, demo, &transfer, &g, &q, opts.follow_tolerance_mm);
     Some(Placed { grasp: grasp.clone(), balance, start: x, q, transfer, epsilon, carried })
 }
 
@@ -276,10 +276,11 @@ fn carry(
     transfer: &Isometry3<f64>,
     g: &FitGrasp,
     q0: &[f64],
+    tolerance_mm: f64,
 ) -> usize {
     let n = demo.poses.len();
     let mut q = q0.to_vec();
-    let ik = IkOptions { tolerance_mm: 1e-4, ..IkOptions::default() };
+    let ik = IkOptions { tolerance_mm, ..IkOptions::default() };
     let mut i = 0;
     let mut last_ok = 0;
     while i < n {
