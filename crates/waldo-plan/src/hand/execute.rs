@@ -8,8 +8,8 @@
 //! put it, the pad taking up the squeeze: its fingertip frame for the rolling step is
 //! the fingertip link's orientation at those joints ([`JointTipFrames`]). The object
 //! starts where the plan puts it at the first sample, the grasping fingers in contact;
-//! no offsets are compensated and no filter runs (they are a glove's); the pose and the
-//! rolling are solved together in up to [`ROLL_PASSES`] passes per step.
+//! no offsets are compensated and no filter runs (they are a glove's); the tracker's
+//! other options are its defaults.
 //!
 //! Reported: the object's poses; a drop (the first sample where fewer than two grasping
 //! fingers push, or the tracker refuses the step); the samples in which a finger slid
@@ -27,13 +27,6 @@ use waldo_track::{step_commanded, TipFrames, TrackModel, TrackOptions, TrackStat
 use super::grasp::epsilon_of;
 use super::model::{RobotHand, MAX_FINGERS};
 use crate::program::Program;
-
-/// The tracker's (A, E) passes per step in the run. Its default of 2 suits a glove's
-/// noise; a robot's fingertips turn against the object by more per step, and two passes
-/// leave a lag of the rolling: on the simulated wearer's sphere, Allegro's object turned
-/// 0.0018 rad RMS from the plan with 2 passes, 0.00003 rad with 6. The passes stop early
-/// once the pose no longer moves.
-pub const ROLL_PASSES: usize = 6;
 
 /// The fingertip frames of the robot at the joints of the sample being run: set before
 /// each step, read by the tracker's rolling step (E) and Step F.
