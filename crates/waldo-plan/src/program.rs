@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use waldo_robot::RobotModel;
+use waldo_robot::{RobotModel, TreeModel};
 use waldo_scene::{MAX_LENGTH_MM, MAX_POSITION_MM, MIN_LENGTH_MM};
 
 /// The `format` string of a program file.
@@ -188,6 +188,103 @@ impl Program {
         Ok(())
     }
 
+    /// Validate against a URDF robot (a [`TreeModel`]): the format, `robot` the URDF's
+    /// name, `joints` its movable joints in URDF order (mimic joints included), finite
+    /// strictly increasing times, and every value inside its joint's URDF range exactly
+    /// (the file's units: rad, or metres for a prismatic joint; no tolerance), every
+    /// mimic joint equal to multiplier · master + offset (to 1e-9 of the value's size);
+    /// events name links of the robot (its fingertips). `object` is for planar hands
+    /// and must be absent.
+    pub fn validate_urdf(&self, robot: &TreeModel, file: &str) -> Result<(), ProgramError> {
+        let bad = |msg: String| Err(ProgramError::Invalid { file: file.into(), msg });
+        if let Err(msg) = waldo_io::check_format_name(&self.format, PROGRAM_FORMAT) {
+            return bad(format!("field `format`: {msg}"));
+        }
+        if self.robot != robot.name {
+            return bad(format!("field `robot`: the program is for `{}`, the model is `{}`", self.robot, robot.name));
+        }
+        let names: Vec<&str> = robot.movable.iter().map(|&j| robot.joints[j].name.as_str()).collect();
+        if self.joints.iter().map(String::as_str).ne(names.iter().copied()) {
+            return bad(format!("field `joints`: expected {names:?}, got {:?}", self.joints));
+        }
+        if self.samples.is_empty() {
+            return bad("field `samples`: a program needs at least one sample".into());
+        }
+        if !self.squeeze_mm.is_finite() || self.squeeze_mm < 0.0 {
+            return bad(format!("field `squeeze_mm`: must be a finite non-negative number, got {}", self.squeeze_mm));
+        }
+        if self.object.is_some() {
+            return bad("field `object`: a planar object has no meaning for a URDF hand".into());
+        }
+        let column: std::collections::HashMap<&str, usize> = names.iter().enumerate().map(|(i, n)| (*n, i)).collect();
+        let mut last_t = f64::NEG_INFINITY;
+        for (i, s) in self.samples.iter().enumerate() {
+            if !s.t.is_finite() {
+                return bad(format!("samples[{i}].t: not a finite number"));
+            }
+            if s.t.abs() > waldo_io::MAX_TIME_S {
+                return bad(format!("samples[{i}].t: a time of {:e} s is beyond ±{:e} s", s.t, waldo_io::MAX_TIME_S));
+            }
+            if s.t <= last_t {
+                return bad(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+            }
+            last_t = s.t;
+            if s.q.len() != names.len() {
+                return bad(format!("samples[{i}].q: {} values for {} joints", s.q.len(), names.len()));
+            }
+            for (k, &j) in robot.movable.iter().enumerate() {
+                let joint = &robot.joints[j];
+                let v = s.q[k];
+                if !v.is_finite() {
+                    return bad(format!("samples[{i}].q[{k}] ({}): not a finite number", joint.name));
+                }
+                if v < joint.file_lower || v > joint.file_upper {
+                    return bad(format!(
+                        "samples[{i}].q[{k}] ({}): {v} is outside the joint's URDF range [{}, {}]",
+                        joint.name, joint.file_lower, joint.file_upper
+                    ));
+                }
+                if let Some(m) = &joint.mimic {
+                    let master = s.q[column[m.joint.as_str()]];
+                    let want = m.multiplier * master + m.file_offset;
+                    if (v - want).abs() > 1e-9 * want.abs().max(1.0) {
+                        return bad(format!(
+                            "samples[{i}].q[{k}] ({}): {v} is not its mimic value {want} ({} × {} + {})",
+                            joint.name, m.multiplier, m.joint, m.file_offset
+                        ));
+                    }
+                }
+            }
+        }
+        let (t0, t1) = (self.samples[0].t, last_t);
+        for (i, e) in self.events.iter().enumerate() {
+            if !e.t.is_finite() || e.t < t0 - 1e-9 || e.t > t1 + 1e-9 {
+                return bad(format!("events[{i}].t: {} is outside the trajectory's [{t0}, {t1}] s", e.t));
+            }
+            if robot.link(&e.finger).is_none() {
+                return bad(format!("events[{i}].finger: the robot has no link `{}`", e.finger));
+            }
+        }
+        Ok(())
+    }
+
+    /// Read and validate a program file against a URDF robot.
+    pub fn read_urdf(path: &Path, robot: &TreeModel) -> Result<Self, ProgramError> {
+        let text = waldo_io::read_text(path)?;
+        let text = waldo_io::strip_bom(&text);
+        let p: Program = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(path, text, &e))?;
+        p.validate_urdf(robot, &path.display().to_string())?;
+        Ok(p)
+    }
+
+    /// Validate against a URDF robot, then write atomically (pretty JSON).
+    pub fn write_urdf(&self, path: &Path, robot: &TreeModel) -> Result<(), ProgramError> {
+        self.validate_urdf(robot, &path.display().to_string())?;
+        let mut text = serde_json::to_string_pretty(self).expect("a program serialises");
+        text.push('\n');
+        Ok(waldo_io::write_atomic(path, text.as_bytes())?)
+    }
+
     /// Read and validate a program file against a robot model.
     pub fn read(path: &Path, robot: &RobotModel) -> Result<Self, ProgramError> {
         let text = waldo_io::read_text(path)?;
@@ -286,5 +383,74 @@ mod tests {
         // JSON cannot carry NaN: a file with a null or a string there is refused.
         std::fs::write(&path, serde_json::to_string(&program()).unwrap().replace("-0.3", "null")).unwrap();
         assert!(Program::read(&path, &robot).is_err());
+    }
+    /// A finger of two joints, the second a mimic of the first (× 0.5 + 0.1).
+    fn mimic_tree() -> TreeModel {
+        let urdf = r#"<robot name="pinch">
+          <link name="palm"/><link name="a"/><link name="tip"/>
+          <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/>
+            <axis xyz="0 0 1"/><limit lower="-1.0" upper="1.0"/></joint>
+          <joint name="j2" type="revolute"><parent link="a"/><child link="tip"/>
+            <origin xyz="0.05 0 0"/><axis xyz="0 0 1"/><limit lower="-0.5" upper="0.6"/>
+            <mimic joint="j1" multiplier="0.5" offset="0.1"/></joint>
+        </robot>"#;
+        waldo_robot::parse_urdf(urdf, "pinch.urdf".as_ref()).unwrap()
+    }
+
+    fn tree_program(q: Vec<Vec<f64>>) -> Program {
+        Program {
+            format: PROGRAM_FORMAT.into(),
+            robot: "pinch".into(),
+            joints: vec!["j1".into(), "j2".into()],
+            samples: q.into_iter().enumerate().map(|(i, q)| Sample { t: i as f64 * 0.01, q }).collect(),
+            events: vec![Event { t: 0.0, kind: EventKind::Grasp, finger: "tip".into() }],
+            squeeze_mm: 2.0,
+            object: None,
+        }
+    }
+
+    #[test]
+    fn a_urdf_program_is_held_to_the_exact_limits_and_its_mimic_joints() {
+        let tree = mimic_tree();
+        // At the limits exactly, the mimic at its master's image: valid, and it round-trips.
+        let good = tree_program(vec![vec![1.0, 0.6], vec![-1.0, -0.4], vec![0.2, 0.2]]);
+        good.validate_urdf(&tree, "p.json").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        good.write_urdf(&path, &tree).unwrap();
+        assert_eq!(Program::read_urdf(&path, &tree).unwrap(), good);
+        // One ulp beyond a limit is refused (no tolerance), naming the sample and joint.
+        let over = tree_program(vec![vec![1.0f64.next_up_compat(), 0.6]]);
+        let e = over.validate_urdf(&tree, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[0].q[0] (j1)") && e.contains("URDF range"), "{e}");
+        // A mimic joint off its master's image.
+        let off = tree_program(vec![vec![0.2, 0.25]]);
+        let e = off.validate_urdf(&tree, "p.json").unwrap_err().to_string();
+        assert!(e.contains("samples[0].q[1] (j2)") && e.contains("mimic"), "{e}");
+        // Joints in another order, an unknown fingertip, a planar object, NaN.
+        let mut p = good.clone();
+        p.joints.swap(0, 1);
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("field `joints`"));
+        let mut p = good.clone();
+        p.events[0].finger = "thumb".into();
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("no link `thumb`"));
+        let mut p = good.clone();
+        p.object = Some(ProgramObject { radius: 25.0, planned: vec![], demonstrated: vec![] });
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("field `object`"));
+        let mut p = good;
+        p.samples[1].q[0] = f64::NAN;
+        assert!(p.validate_urdf(&tree, "p.json").unwrap_err().to_string().contains("finite"));
+        assert!(p.write_urdf(&dir.path().join("q.json"), &tree).is_err() && !dir.path().join("q.json").exists());
+    }
+
+    /// `f64::next_up` (Rust 1.86) for the workspace's minimum Rust.
+    trait NextUp {
+        fn next_up_compat(self) -> f64;
+    }
+
+    impl NextUp for f64 {
+        fn next_up_compat(self) -> f64 {
+            f64::from_bits(self.to_bits() + 1)
+        }
     }
 }
