@@ -1,11 +1,11 @@
-//! The servo log: one CSV row per tick (`docs/formats.md`), the header the contract
-//! gives, then a `hold` column (1 while the watchdog holds the robot).
+//! The servo log: one CSV row per tick (`docs/formats.md`), the header of
+//! docs/formats.md, then a `hold` column (1 while the watchdog holds the robot).
 
 use std::fmt::Write;
 
 use nalgebra::{Point2, Vector2};
 
-/// The contract's header, then waldo's further column.
+/// The log's header (docs/formats.md), then waldo's further column.
 pub const HEADER: &str = "t,glove_t,cmd_left_x,cmd_left_y,cmd_right_x,cmd_right_y,pos_left_x,pos_left_y,pos_right_x,pos_right_y,force_left_x,force_left_y,force_right_x,force_right_y,render_thumb,render_middle,delivered_thumb,delivered_middle,hold";
 
 /// One servo tick as logged.

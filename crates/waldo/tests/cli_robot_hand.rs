@@ -1,5 +1,5 @@
 //! `waldo demo --robot allegro`, `waldo plan --robot leap` on its folder, and `waldo
-//! export` of the programs, through the built binary: the figures on the
+//! export` of the programs, through the built binary: waldo's goals on the
 //! simulated wearer's sphere demonstration (the object motion where the hand follows
 //! within 1 mm and 0.02 rad RMS, force closure at every sample).
 

@@ -93,8 +93,8 @@ impl HandGrasp {
         self.points.iter().zip(&self.normals).map(|(p, n)| p + n * r).collect()
     }
 
-    /// The Ferrari–Canny ε (L1) of the grasp, `waldo_grasp`'s definition (contract
-    /// section 4: 8 cone edges, torques about the contacts' centroid scaled by the
+    /// The Ferrari–Canny ε (L1) of the grasp, `waldo_grasp`'s definition (docs/formats.md,
+    /// the grasp file: 8 cone edges, torques about the contacts' centroid scaled by the
     /// largest distance from it), normals into the object; 0 when not in force closure
     /// or degenerate.
     pub fn epsilon(&self, friction: f64, data: &mut GraspData) -> f64 {
