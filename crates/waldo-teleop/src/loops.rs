@@ -47,8 +47,8 @@ pub struct RunOptions {
     pub glove_clock: f64,
     /// A seed for the sensors' noise.
     pub seed: u64,
-    /// Simulated time: end the run when the glove source ends (an experiment's trial
-    /// that is over), rather than holding the robot until `seconds`.
+    /// End the run when the glove source ends (an experiment's trial that is over),
+    /// rather than holding the robot until `seconds`.
     pub end_with_source: bool,
 }
 
@@ -260,7 +260,7 @@ pub fn run(
                 return Err(TeleopError::NonFinite(t));
             }
             if let Some(f) = feel {
-                f.set(row.delivered[0], row.delivered[1], display(&row));
+                f.set(row.delivered[0], row.delivered[1], row.display_force());
                 f.set_scene(row.object_angle, row.touching[0] && row.touching[1]);
             }
             tally.row(&row);
@@ -284,11 +284,6 @@ fn wait_until(due: Instant) {
     while Instant::now() < due {
         std::hint::spin_loop();
     }
-}
-
-/// The monitor's force: the mean of the two fingertips' sensed force magnitudes.
-fn display(r: &LogRow) -> f64 {
-    0.5 * (r.force[0].norm() + r.force[1].norm())
 }
 
 /// A glove record on its way to the servo.
@@ -318,6 +313,7 @@ fn run_realtime(
     let log_q: ArrayQueue<LogRow> = ArrayQueue::new(16_384);
     let stop = AtomicBool::new(false);
     let servo_done = AtomicBool::new(false);
+    let source_ended = AtomicBool::new(false);
     let glove_result: std::sync::Mutex<Result<(u64, u64), TeleopError>> = std::sync::Mutex::new(Ok((0, 0)));
     let log_dropped = std::sync::atomic::AtomicU64::new(0);
     let n = (opts.seconds / setup.dt).round() as u64;
@@ -336,7 +332,10 @@ fn run_realtime(
                         records += 1;
                         glove_q.force_push(GloveMsg { glove_t: tg - t0, cmd, arrived: Instant::now() });
                     }
-                    Ok(None) => break,
+                    Ok(None) => {
+                        source_ended.store(true, Ordering::Release);
+                        break;
+                    }
                     Err(e) => {
                         *glove_result.lock().unwrap_or_else(|p| p.into_inner()) = Err(e);
                         return;
@@ -376,6 +375,7 @@ fn run_realtime(
             }
         });
         // The servo, on this thread, at real-time priority where the system grants it.
+        let before = current_priority();
         fifo = realtime_priority();
         let period = Duration::from_secs_f64(setup.dt);
         let mut cur = (0.0, start);
@@ -383,6 +383,9 @@ fn run_realtime(
         let mut hold_until: Option<Instant> = None;
         let mut unmeasured: [Option<Instant>; 64] = [None; 64];
         for k in 0..n {
+            if opts.end_with_source && source_ended.load(Ordering::Acquire) && glove_q.is_empty() {
+                break;
+            }
             let due = epoch + period * k as u32;
             wait_until(due);
             let began = Instant::now();
@@ -431,7 +434,7 @@ fn run_realtime(
                 q_out.force_push(data.q);
             }
             if let Some(f) = feel {
-                f.set(row.delivered[0], row.delivered[1], display(&row));
+                f.set(row.delivered[0], row.delivered[1], row.display_force());
                 f.set_scene(row.object_angle, row.touching[0] && row.touching[1]);
             }
             tally.row(&row);
@@ -440,7 +443,7 @@ fn run_realtime(
             }
         }
         if fifo {
-            ordinary_priority();
+            restore_priority(before);
         }
         stop.store(true, Ordering::Relaxed);
         servo_done.store(true, Ordering::Release);
@@ -474,15 +477,38 @@ fn realtime_priority() -> bool {
     }
 }
 
-/// Back to the ordinary scheduler once the servo is over (the thread goes on with the
-/// report).
-fn ordinary_priority() {
+/// The calling thread's scheduling policy and priority, to restore after the servo.
+fn current_priority() -> (i32, i32) {
     #[cfg(target_os = "linux")]
     {
-        let param = libc::sched_param { sched_priority: 0 };
+        let mut param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: both calls read the calling thread's scheduling (pid 0); the second
+        // writes only into `param`.
+        unsafe {
+            let policy = libc::sched_getscheduler(0);
+            libc::sched_getparam(0, &mut param);
+            (policy.max(0), param.sched_priority)
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        (0, 0)
+    }
+}
+
+/// Back to the scheduling the thread had before the servo (the thread goes on with the
+/// report).
+fn restore_priority((policy, priority): (i32, i32)) {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: priority };
         // SAFETY: as in `realtime_priority`.
         unsafe {
-            libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
+            libc::sched_setscheduler(0, policy, &param);
         }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = (policy, priority);
     }
 }

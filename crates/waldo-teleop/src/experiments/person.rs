@@ -23,7 +23,7 @@ use waldo_glove::{GloveSource, Pacing, ReplaySource, SourceError, TimedRecord};
 use waldo_hand::{GloveRecord, HandModel, HandProfile};
 
 use super::force::{best_span, ForceRow, SECONDS as FORCE_SECONDS, SPAN_S, TARGET_N};
-use super::knob::{Judge, KNOB_RADIUS_MM, KNOB_Y_MM, LIMIT_S};
+use super::knob::{knob_setup, Judge, KNOB_RADIUS_MM, LIMIT_S};
 use super::size::{pairing_order, rows, SizeRow, GRASPS_PER_BLOCK, OTHERS_MM, REFERENCE_MM};
 use super::stiffness::{StiffnessRow, FOAM_N_PER_M, PAIRS};
 use super::timed::{order, summarise, SubjectRuns, TimedSummary};
@@ -33,7 +33,7 @@ use crate::impedance::STIFFNESS_N_PER_M;
 use crate::log::LogRow;
 use crate::loops::{run, RunOptions};
 use crate::mapping::{Mapping, MappingKind};
-use crate::object::{ObjectSpec, Shape};
+use crate::object::ObjectSpec;
 use crate::servo::Setup;
 use crate::session::{set_zero_from, GloveChoice, LINE_Y_MM};
 
@@ -129,9 +129,18 @@ impl<'a> Lab<'a> {
         }
     }
 
+    /// A serial glove's records queued while the person read and answered are old:
+    /// drop them, so that what follows starts from the hand as it is now.
+    fn drain(&mut self) {
+        if let Some(s) = self.serial.as_mut() {
+            while s.poll().is_some() {}
+        }
+    }
+
     /// `n` records from the glove once the person has done `what` and pressed Enter.
     fn show(&mut self, what: &str) -> Result<Vec<GloveRecord>, TeleopError> {
         self.term.ask(&format!("{what}, and press Enter"))?;
+        self.drain();
         let name = self.glove_name();
         let mut out = Vec::with_capacity(SHOW_RECORDS);
         let src: &mut dyn GloveSource = match (&self.glove, self.serial.as_mut()) {
@@ -177,13 +186,24 @@ impl<'a> Lab<'a> {
         seconds: f64,
         sink: &mut (dyn FnMut(&LogRow, &AtomicBool) + Send),
     ) -> Result<(), TeleopError> {
-        let setup = Setup::dexter(Some(object), STIFFNESS_N_PER_M, feedback);
+        self.trial_on(&Setup::dexter(Some(object), STIFFNESS_N_PER_M, feedback), mapping, seconds, sink)
+    }
+
+    /// [`Lab::trial`] on a set-up of its own (the knob's, with its inertia).
+    fn trial_on(
+        &mut self,
+        setup: &Setup,
+        mapping: &Mapping,
+        seconds: f64,
+        sink: &mut (dyn FnMut(&LogRow, &AtomicBool) + Send),
+    ) -> Result<(), TeleopError> {
         let opts = RunOptions { seconds, realtime: self.realtime(), end_with_source: true, ..RunOptions::default() };
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
+        self.drain();
         self.with_source(|inner, _| {
             let mut src = Stoppable { inner, stop };
-            run(&setup, mapping, &mut src, None, &opts, &mut |r| sink(r, &flag))?;
+            run(setup, mapping, &mut src, None, &opts, &mut |r| sink(r, &flag))?;
             Ok(())
         })
     }
@@ -310,14 +330,7 @@ pub fn stiffness(lab: &mut Lab, seed: u64) -> Result<StiffnessRow, TeleopError> 
 /// the pattern AAAA-BBBB-AA-BB (A by a coin), each until the knob has turned a full
 /// turn clockwise, it is knocked out of its supports, or [`LIMIT_S`] has passed.
 pub fn knob(lab: &mut Lab, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummary), TeleopError> {
-    let knob = ObjectSpec {
-        shape: Shape::Cylinder { radius_mm: KNOB_RADIUS_MM },
-        position_mm: Some([0.0, KNOB_Y_MM]),
-        against_wall: false,
-    };
-    let setup = Setup::dexter(Some(knob), STIFFNESS_N_PER_M, true);
-    let mut mapping = Mapping::roll(HandModel::new(lab.hand), setup.tip_radius(), 0.0, KNOB_Y_MM);
-    mapping.fit_reach(&setup.robot.model);
+    let (setup, mut mapping) = knob_setup(true, lab.hand);
     let touch = lab.show("Touch your thumb to your index finger and hold it")?;
     let minus = lab.show(
         "Hold thumb and index as if around a 50 mm knob, and roll them one way as far as is comfortable: the index drawn back, the thumb forward",
@@ -336,7 +349,8 @@ pub fn knob(lab: &mut Lab, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummary)
         ))?;
         let mut judge = Judge::default();
         let dt = setup.dt;
-        lab.trial(knob, on, &mapping, LIMIT_S, &mut |r, stop| {
+        let (trial_setup, _) = knob_setup(on, lab.hand);
+        lab.trial_on(&trial_setup, &mapping, LIMIT_S, &mut |r, stop| {
             if judge.see(r, dt) {
                 stop.store(true, Ordering::Relaxed);
             }
@@ -451,8 +465,8 @@ mod tests {
     }
 
     /// Knob turning with a recording that never turns the knob: the roll is shown and
-    /// calibrated, then twelve trials in the pattern, each failing as not turned, no
-    /// ratio.
+    /// calibrated, then twelve trials in the pattern, each stopped short when the
+    /// recording ends, no ratio.
     #[test]
     fn knob_with_a_person_times_twelve_trials() {
         let dir = tempfile::tempdir().unwrap();
@@ -463,7 +477,7 @@ mod tests {
         let s = &subjects[0];
         assert_eq!(s.trials.len(), 12);
         assert_eq!(s.trials.iter().map(|t| t.feedback).collect::<Vec<_>>(), order(s.first_feedback));
-        assert!(s.trials.iter().all(|t| t.failure.as_deref().is_some_and(|f| f.starts_with("not turned"))), "{s:?}");
+        assert!(s.trials.iter().all(|t| t.failure.as_deref().is_some_and(|f| f.starts_with("stopped at"))), "{s:?}");
         assert_eq!((summary.failures_on, summary.failures_off, summary.mean_ratio), (6, 6, None));
     }
 
