@@ -260,7 +260,10 @@ impl LiveTeleop {
         if r.t + 1e-9 < self.next_t {
             return;
         }
-        self.next_t = r.t + 1.0 / VIEW_HZ;
+        // On a fixed schedule of frames (not from the row drawn, which would lose the
+        // part of a tick each frame), catching up after a gap.
+        let next = self.next_t + 1.0 / VIEW_HZ;
+        self.next_t = if next < r.t { r.t + 1.0 / VIEW_HZ } else { next };
         let frame = teleop_frame(&self.robot, &self.object, r, &mut self.q, &mut self.points);
         self.live.push(frame);
         if !self.realtime {
