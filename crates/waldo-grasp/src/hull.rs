@@ -168,10 +168,9 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
             }
         }
     };
-    for _ in 0..(50 * (n + M)) {
-        // Bland: the first column that lowers the objective enters ...
-        let Some(j) = (0..n).find(|&j| !basis.contains(&j) && reduced(t, basis, j) < -tol) else { break };
-        // ... and the first row (by basic variable) of the ratio test leaves.
+    // The first row (by basic variable) of the ratio test for entering column `j`, among
+    // the rows whose element is a safe pivot.
+    let leaving = |t: &[f64], basis: &[usize], j: usize| -> Option<usize> {
         let mut leave: Option<(usize, f64)> = None;
         for r in 0..M {
             let a = t[r * cols + j];
@@ -186,7 +185,18 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
                 }
             }
         }
-        let Some((r, _)) = leave else { break };
+        leave.map(|(r, _)| r)
+    };
+    for _ in 0..(50 * (n + M)) {
+        // Bland: the first column that lowers the objective and has a safe pivot enters
+        // (a column whose only positive elements are below the pivot tolerance is passed
+        // over, not taken for the end of phase 1), and the ratio test's row leaves.
+        let Some((j, r)) = (0..n)
+            .filter(|&j| !basis.contains(&j) && reduced(t, basis, j) < -tol)
+            .find_map(|j| leaving(t, basis, j).map(|r| (j, r)))
+        else {
+            break;
+        };
         pivot(t, r, j);
         basis[r] = j;
     }
