@@ -56,6 +56,12 @@ impl LogRow {
         ]
     }
 
+    /// The monitor's force (Sec. 5.1.2.2): the mean of the two fingertips' sensed force
+    /// magnitudes (N).
+    pub fn display_force(&self) -> f64 {
+        0.5 * (self.force[0].norm() + self.force[1].norm())
+    }
+
     /// Whether every number is finite.
     pub fn is_finite(&self) -> bool {
         self.values().iter().all(|v| v.is_finite())

@@ -240,12 +240,14 @@ fn the_knob_experiment_times_twelve_trials() {
     }
     let sum = &v["summary"];
     assert_eq!((sum["trials_on"].as_u64(), sum["trials_off"].as_u64()), (Some(6), Some(6)));
-    if let Some(r) = s["ratio"].as_f64() {
-        let want = s["best_off_s"].as_f64().unwrap() / s["best_on_s"].as_f64().unwrap();
-        assert!((r - want).abs() < 1e-12);
-        assert_eq!(sum["mean_ratio"].as_f64(), Some(r));
-        assert_eq!(sum["ratio_ci95"][0].as_f64(), Some(r), "one operator: no spread");
-    }
+    // This operator turns the knob in both conditions (docs/teleoperation.md: operator 1
+    // of seed 1, best 21.8 s with feedback and 17.4 s without).
+    assert_eq!(sum["with_ratio"], 1, "{v}");
+    let r = s["ratio"].as_f64().unwrap();
+    let want = s["best_off_s"].as_f64().unwrap() / s["best_on_s"].as_f64().unwrap();
+    assert!((r - want).abs() < 1e-12);
+    assert_eq!(sum["mean_ratio"].as_f64(), Some(r));
+    assert_eq!(sum["ratio_ci95"][0].as_f64(), Some(r), "one operator: no spread");
 }
 
 /// A person's experiment, with a recording standing in for the hand and the answers on

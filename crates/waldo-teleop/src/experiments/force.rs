@@ -32,7 +32,7 @@ pub struct ForceRow {
 /// The most consistent span of `rows` (the force the robot applies: the mean of the two
 /// fingertips' sensed magnitudes): (standard deviation, mean), spans stepped by 0.1 s.
 pub fn best_span(rows: &[LogRow], span_ticks: usize) -> (f64, f64) {
-    let f: Vec<f64> = rows.iter().map(|r| 0.5 * (r.force[0].norm() + r.force[1].norm())).collect();
+    let f: Vec<f64> = rows.iter().map(LogRow::display_force).collect();
     let mut best = (f64::INFINITY, 0.0);
     let mut start = 0;
     while start + span_ticks <= f.len() {

@@ -64,6 +64,8 @@ pub struct Judge {
     done: Option<f64>,
     knocked: Option<f64>,
     over_s: f64,
+    /// The last row's time (s).
+    last_t: f64,
     pub turned_rad: f64,
     pub max_force_n: f64,
 }
@@ -72,6 +74,7 @@ impl Judge {
     /// One servo row (`dt` its period); `true` when the trial has just ended.
     pub fn see(&mut self, r: &LogRow, dt: f64) -> bool {
         self.turned_rad = self.turned_rad.max(-r.object_angle);
+        self.last_t = r.t;
         self.max_force_n = self.max_force_n.max(r.force[0].norm()).max(r.force[1].norm());
         if self.done.is_some() || self.knocked.is_some() {
             return false;
@@ -95,12 +98,37 @@ impl Judge {
             (None, Some(t)) => {
                 TimedTrial::failed(feedback, format!("knocked the knob out of its supports at {t:.1} s"))
             }
+            // The operator stopped before the limit, believing the turn done.
+            (None, None) if self.last_t < LIMIT_S - 0.01 => TimedTrial::failed(
+                feedback,
+                format!(
+                    "stopped at {:.1} s with the knob turned {:.0}°, short of a full turn",
+                    self.last_t,
+                    self.turned_rad.to_degrees()
+                ),
+            ),
             (None, None) => TimedTrial::failed(
                 feedback,
                 format!("not turned a full turn in {LIMIT_S} s ({:.0}°)", self.turned_rad.to_degrees()),
             ),
         }
     }
+}
+
+/// The knob (the 50 mm cylinder in its supports, above Dexter) and the set-up that
+/// turns it: Dexter with the knob's inertia, and the roll mapping of `hand` about its
+/// axis, within Dexter's reach (not yet calibrated to the person's roll).
+pub fn knob_setup(feedback: bool, hand: waldo_hand::HandProfile) -> (Setup, Mapping) {
+    let object = ObjectSpec {
+        shape: Shape::Cylinder { radius_mm: KNOB_RADIUS_MM },
+        position_mm: Some([0.0, KNOB_Y_MM]),
+        against_wall: false,
+    };
+    let mut setup = Setup::dexter(Some(object), STIFFNESS_N_PER_M, feedback);
+    setup.contact.cylinder_kg_mm2 = KNOB_KG * KNOB_RADIUS_MM * KNOB_RADIUS_MM / 2.0;
+    let mut mapping = Mapping::roll(HandModel::new(hand), setup.tip_radius(), 0.0, KNOB_Y_MM);
+    mapping.fit_reach(&setup.robot.model);
+    (setup, mapping)
 }
 
 /// What one trial did, beside its time.
@@ -116,15 +144,7 @@ pub fn trial(subject: &Subject, noise_seed: u64, feedback: bool) -> Result<(Time
     let behaviour = Behaviour::Roll { target_n: GRIP_N, turn_rad: TAU };
     let op =
         Operator::new(subject.seed, behaviour, feedback).map_err(TeleopError::Options)?.with_noise_seed(noise_seed);
-    let object = ObjectSpec {
-        shape: Shape::Cylinder { radius_mm: KNOB_RADIUS_MM },
-        position_mm: Some([0.0, KNOB_Y_MM]),
-        against_wall: false,
-    };
-    let mut setup = Setup::dexter(Some(object), STIFFNESS_N_PER_M, feedback);
-    setup.contact.cylinder_kg_mm2 = KNOB_KG * KNOB_RADIUS_MM * KNOB_RADIUS_MM / 2.0;
-    let mut mapping = Mapping::roll(HandModel::new(subject.hand), setup.tip_radius(), 0.0, KNOB_Y_MM);
-    mapping.fit_reach(&setup.robot.model);
+    let (setup, mut mapping) = knob_setup(feedback, subject.hand);
     let feel = Arc::new(Feel::default());
     let mut src = OperatorSource::new(op, feel.clone(), SIM_GLOVE_HZ, noise_seed, false);
     set_zero(&mut mapping, &mut src);

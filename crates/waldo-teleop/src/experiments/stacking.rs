@@ -71,6 +71,8 @@ pub const G_MM_S2: f64 = 9810.0;
 pub const TABLE_MU: f64 = 0.4;
 /// A trial that has not finished this long after the arm left the safe area fails (s).
 pub const TIME_LIMIT_S: f64 = 120.0;
+/// A trial whose arm has not left the safe area by then fails (s).
+const START_LIMIT_S: f64 = 30.0;
 /// The safe area: the arm within this distance of its start on every axis (mm).
 pub const SAFE_MM: f64 = 20.0;
 /// Trials per operator (Sec. 5.2.4).
@@ -622,8 +624,9 @@ impl Plan {
                 if ready {
                     self.stage = Stage::Up;
                     self.grip_dz = blk.z - hand.z;
-                    // Carry the block's bottom 25 mm over the tower (and the loose
-                    // blocks), raising the pinch within Dexter when the arm cannot.
+                    // Carry the block's centre 70 mm over the tower's top, its bottom
+                    // 45 mm over it (and over the loose blocks), raising the pinch
+                    // within Dexter when the arm cannot.
                     self.carry_z = (top + BLOCK_MM + 20.0).max(2.0 * BLOCK_MM + 10.0) - self.grip_dz;
                     let arm_top = w.arm_model.max_mm.z - LINE_MM;
                     self.lift_goal = (self.carry_z - arm_top + 10.0).clamp(0.0, LIFT_MAX_MM);
@@ -742,7 +745,7 @@ pub fn trial(subject: &Subject, noise_seed: u64, feedback: bool, layout: &Layout
         if !row.is_finite() {
             return Err(TeleopError::NonFinite(t));
         }
-        feel.set(row.delivered[0], row.delivered[1], 0.5 * (row.force[0].norm() + row.force[1].norm()));
+        feel.set(row.delivered[0], row.delivered[1], row.display_force());
         max_force = max_force.max(row.force[0].norm()).max(row.force[1].norm());
         if started.is_none() && (w.arm.reported(&w.arm_model) - layout.safe).iter().any(|d| d.abs() > SAFE_MM) {
             started = Some(t);
@@ -752,8 +755,10 @@ pub fn trial(subject: &Subject, noise_seed: u64, feedback: bool, layout: &Layout
             Some(TimedTrial::failed(feedback, why.clone()))
         } else if w.done() {
             Some(TimedTrial::done(feedback, elapsed))
-        } else if elapsed > TIME_LIMIT_S || (started.is_none() && t > 30.0) {
+        } else if elapsed > TIME_LIMIT_S {
             Some(TimedTrial::failed(feedback, "time limit"))
+        } else if started.is_none() && t > START_LIMIT_S {
+            Some(TimedTrial::failed(feedback, "the arm did not leave the safe area"))
         } else {
             None
         };
