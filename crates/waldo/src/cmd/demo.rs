@@ -140,7 +140,8 @@ pub struct DemoReport {
     pub robot: String,
     /// Planner: frames where the demonstration could not be followed, and the plane's drops.
     pub plan_frames_deviating: usize,
-    pub plan_out_of_plane_rms_mm: f64,
+    /// (Dexter's: a planar robot's; `null` for a hand in space.)
+    pub plan_out_of_plane_rms_mm: Option<f64>,
     /// The robot's object motion against the demonstration brought into its plane.
     pub robot_rms_mm: f64,
     pub robot_rms_rad: f64,
@@ -228,7 +229,7 @@ impl Stages {
 struct RobotOutcome {
     robot: String,
     frames_deviating: usize,
-    out_of_plane_rms_mm: f64,
+    out_of_plane_rms_mm: Option<f64>,
     rms_mm: f64,
     rms_rad: f64,
     dropped_at: Option<f64>,
@@ -415,7 +416,7 @@ pub fn run_demo(
             RobotOutcome {
                 robot: robot.name.clone(),
                 frames_deviating: plan.deviation.frames_deviating,
-                out_of_plane_rms_mm: plan.mapping.out_of_plane_rms_mm,
+                out_of_plane_rms_mm: Some(plan.mapping.out_of_plane_rms_mm),
                 rms_mm: exec.against_demonstration.rms_mm,
                 rms_rad: exec.against_demonstration.rms_rad,
                 dropped_at: exec.run.dropped_at,
@@ -436,7 +437,7 @@ pub fn run_demo(
             RobotOutcome {
                 robot: hand.name().into(),
                 frames_deviating: r.plan.deviating_samples,
-                out_of_plane_rms_mm: 0.0,
+                out_of_plane_rms_mm: None,
                 rms_mm: r.run.against_demonstration.rms_mm,
                 rms_rad: r.run.against_demonstration.rms_rad,
                 dropped_at: r.run.dropped_at,
@@ -586,7 +587,7 @@ fn print_report(a: &DemoArgs, r: &DemoReport) -> Result<()> {
     outln!(
         "3. program for Dexter (Ch. 7): {} frames off the demonstration, {:.2} mm RMS out of its plane dropped",
         r.plan_frames_deviating,
-        r.plan_out_of_plane_rms_mm
+        r.plan_out_of_plane_rms_mm.unwrap_or(0.0)
     )?;
     match r.robot_dropped_at {
         Some(t) => outln!("4. the robot DROPPED the object at t = {t:.2} s")?,
