@@ -135,7 +135,8 @@ pub fn execute_hand(
         stiffness: opts.stiffness,
         contacts: Some(grasping),
     };
-    let options = TrackOptions { fingers: grasping, compensate_offsets: false, ..TrackOptions::default() };
+    let options =
+        TrackOptions { fingers: grasping, compensate_offsets: false, roll_passes: 6, ..TrackOptions::default() };
     let model = TrackModel::with_tip_frames(scene, options, frames.clone());
     let mut state = TrackState::new(&model);
     let mut data = TreeData::new(&hand.model);
