@@ -8,8 +8,9 @@
 //! put it, the pad taking up the squeeze: its fingertip frame for the rolling step is
 //! the fingertip link's orientation at those joints ([`JointTipFrames`]). The object
 //! starts where the plan puts it at the first sample, the grasping fingers in contact;
-//! no offsets are compensated and no filter runs (they are a glove's); the tracker's
-//! other options are its defaults.
+//! no offsets are compensated and no filter runs (they are a glove's); six rolling passes
+//! a step (the tracker's default two leave the plan by 0.01–0.02 mm and 0.002 rad RMS on
+//! the sphere demonstration); the tracker's other options are its defaults.
 //!
 //! Reported: the object's poses; a drop (the first sample where fewer than two grasping
 //! fingers push, or the tracker refuses the step); the samples in which a finger slid
