@@ -113,19 +113,10 @@ impl Program {
         }
         let mut last_t = f64::NEG_INFINITY;
         for (i, s) in self.samples.iter().enumerate() {
-            if !s.t.is_finite() {
-                return bad(format!("samples[{i}].t: not a finite number"));
-            }
-            if s.t.abs() > waldo_io::MAX_TIME_S {
-                return bad(format!("samples[{i}].t: a time of {:e} s is beyond ±{:e} s", s.t, waldo_io::MAX_TIME_S));
-            }
-            if s.t <= last_t {
-                return bad(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+            if let Err(msg) = check_sample(i, s, last_t, names.len()) {
+                return bad(msg);
             }
             last_t = s.t;
-            if s.q.len() != names.len() {
-                return bad(format!("samples[{i}].q: {} values for {} joints", s.q.len(), names.len()));
-            }
             let mut k = 0;
             for f in &robot.fingers {
                 for j in &f.joints {
@@ -219,19 +210,10 @@ impl Program {
         let column: std::collections::HashMap<&str, usize> = names.iter().enumerate().map(|(i, n)| (*n, i)).collect();
         let mut last_t = f64::NEG_INFINITY;
         for (i, s) in self.samples.iter().enumerate() {
-            if !s.t.is_finite() {
-                return bad(format!("samples[{i}].t: not a finite number"));
-            }
-            if s.t.abs() > waldo_io::MAX_TIME_S {
-                return bad(format!("samples[{i}].t: a time of {:e} s is beyond ±{:e} s", s.t, waldo_io::MAX_TIME_S));
-            }
-            if s.t <= last_t {
-                return bad(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+            if let Err(msg) = check_sample(i, s, last_t, names.len()) {
+                return bad(msg);
             }
             last_t = s.t;
-            if s.q.len() != names.len() {
-                return bad(format!("samples[{i}].q: {} values for {} joints", s.q.len(), names.len()));
-            }
             for (k, &j) in robot.movable.iter().enumerate() {
                 let joint = &robot.joints[j];
                 let v = s.q[k];
@@ -313,6 +295,23 @@ impl Program {
         let text = self.to_json_string(robot, &path.display().to_string())?;
         Ok(waldo_io::write_atomic(path, text.as_bytes())?)
     }
+}
+
+/// A sample's time (finite, within range, after `last_t`) and its number of values.
+fn check_sample(i: usize, s: &Sample, last_t: f64, joints: usize) -> Result<(), String> {
+    if !s.t.is_finite() {
+        return Err(format!("samples[{i}].t: not a finite number"));
+    }
+    if s.t.abs() > waldo_io::MAX_TIME_S {
+        return Err(format!("samples[{i}].t: a time of {:e} s is beyond ±{:e} s", s.t, waldo_io::MAX_TIME_S));
+    }
+    if s.t <= last_t {
+        return Err(format!("samples[{i}].t: time {} does not follow {} (time must increase)", s.t, last_t));
+    }
+    if s.q.len() != joints {
+        return Err(format!("samples[{i}].q: {} values for {} joints", s.q.len(), joints));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
