@@ -247,7 +247,7 @@ mod tests {
 
     #[test]
     fn zero_lengths_are_allowed_negative_ones_refused() {
-        // Spec §5 refuses only negative lengths: 0 and -0.0 are lengths of nothing.
+        // docs/formats.md refuses only negative lengths: 0 and -0.0 are lengths of nothing.
         for zero in ["0", "-0.0", "0e0"] {
             let p = HandProfile::from_json_str(&format!(
                 r#"{{"format":"waldo-hand/1","ring":{{"lengths":[88,43.5,{zero},19.7]}}}}"#
