@@ -7,7 +7,7 @@
 //! procedure's estimate of the object's pose is from the truth when the run ends (mean
 //! over the seeds): the drift that the outline RMS mostly is.
 //!
-//!     cargo run --release -p waldo-explore --example benchmark [--noiseless] [NAME]
+//!     cargo run --release -p waldo-explore --example benchmark [--noiseless] [--dir DIR] [NAME]
 
 use std::path::Path;
 use std::time::Instant;
@@ -16,18 +16,24 @@ use waldo_explore::{explore, score, true_coverage, Mode, RunOptions, ShapeSpec};
 use waldo_robot::RobotModel;
 
 /// Per procedure: runs traversed, runs, ridges found, ridges, false ridges, outline RMS of
-/// each run, runs traversed within 1 mm RMS, runs truly covering 95 % of the outline.
-type Totals = (usize, usize, usize, usize, usize, Vec<f64>, usize, usize);
+/// each run, runs traversed within 1 mm RMS, runs truly covering 95 % of the outline, the
+/// sum of the runs' true coverages.
+type Totals = (usize, usize, usize, usize, usize, Vec<f64>, usize, usize, f64);
 
 fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("benchmark");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `--dir DIR`: the objects of another folder.
+    let dir = match args.iter().position(|a| a == "--dir") {
+        Some(k) => std::path::PathBuf::from(args.get(k + 1).expect("--dir DIR")),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("benchmark"),
+    };
     let mut files: Vec<_> = std::fs::read_dir(&dir).expect("benchmark folder").flatten().map(|e| e.path()).collect();
     files.sort();
     // `--noiseless`: exact sensors and control, one run each; any other argument keeps
     // only the objects whose name contains it.
-    let args: Vec<String> = std::env::args().skip(1).collect();
     let noise = !args.iter().any(|a| a == "--noiseless");
-    for only in args.iter().filter(|a| !a.starts_with("--")) {
+    let dir_arg = args.iter().position(|a| a == "--dir").map(|k| k + 1);
+    for (_, only) in args.iter().enumerate().filter(|(k, a)| !a.starts_with("--") && Some(*k) != dir_arg) {
         files.retain(|f| f.to_string_lossy().contains(only.as_str()));
     }
     let seeds: u64 = if noise { 3 } else { 1 };
@@ -91,12 +97,13 @@ fn main() {
             tt.5.extend(rms);
             tt.6 += close;
             tt.7 += covered;
+            tt.8 += cover;
         }
     }
     for (m, t) in totals.iter().enumerate() {
         let mean = t.5.iter().sum::<f64>() / t.5.len().max(1) as f64;
         println!(
-            "\n{}: traversed {}/{} ({:.0} %; within 1 mm RMS {}; truly covered {}), mean outline RMS {:.2} mm, ridges found {}/{}, false {}",
+            "\n{}: traversed {}/{} ({:.0} %; within 1 mm RMS {}; truly covered {}), mean outline RMS {:.2} mm, mean true coverage {:.0} %, ridges found {}/{}, false {}",
             if m == 0 { "thesis" } else { "waldo" },
             t.0,
             t.1,
@@ -104,6 +111,7 @@ fn main() {
             t.6,
             t.7,
             mean,
+            100.0 * t.8 / t.1 as f64,
             t.2,
             t.3,
             t.4

@@ -62,6 +62,9 @@ pub struct ProcedureParams {
     /// grasp must have to be taken.
     pub margin: f64,
     pub next_margin: f64,
+    /// Stability margin of the next phase's grasp at which an exploring finger has reached
+    /// "a location that will allow it to hold the object in the next phase" (rad).
+    pub placed_margin: f64,
     /// Squeeze of a holding grasp and contact force of an exploring tip (N).
     pub grasp_n: f64,
     pub explore_n: f64,
@@ -82,6 +85,7 @@ impl Default for ProcedureParams {
             mu_assumed: 1.0,
             margin: 0.08,
             next_margin: 0.03,
+            placed_margin: 0.45,
             grasp_n: 2.0,
             explore_n: 0.25,
             tip_stiffness: 1.0,
@@ -242,6 +246,9 @@ const END_RIGHT: f64 = 70.0 * PI / 180.0;
 const END_LEFT: f64 = -110.0 * PI / 180.0;
 /// Room to turn the tip either way that phase 1 keeps for the next phase (rad).
 const PHASE1_ROOM: f64 = 0.12;
+/// How a fresh grasp's force directions weigh against its tips' stand-offs when it finds
+/// the object again (mm of stand-off a radian of normal).
+const NORMAL_MM_PER_RAD: f64 = 3.0;
 
 impl Procedure {
     pub fn new(mode: Mode, robot: RobotModel, origin: Point2<f64>, bound: f64, palm_y: f64) -> Self {
@@ -300,8 +307,15 @@ impl Procedure {
         let n = self.dof[i];
         let prev = self.q[i];
         let mut q = prev;
-        let ok = f.ik_pose(t.centre, t.phi, &prev[..n], &mut q[..n]).is_ok()
+        let mut ok = f.ik_pose(t.centre, t.phi, &prev[..n], &mut q[..n]).is_ok()
             || (free_orientation && f.ik(t.centre, &prev[..n], &mut q[..n]).is_ok());
+        if ok && self.lifted > 0.0 {
+            // Lifted, the tip must also be able to set the object down from there: straight
+            // down by the lift, turning as it must.
+            let mut down = q;
+            let below = t.centre - Vector2::new(0.0, self.lifted);
+            ok = f.ik(below, &q[..n], &mut down[..n]).is_ok();
+        }
         if ok {
             self.q[i] = q;
             self.low_y[i] = t.centre.y;
@@ -458,48 +472,90 @@ impl Procedure {
         self.pass += 1;
     }
 
-    /// Beyond the thesis: after a fresh grasp, find the object again sideways. The object
-    /// let go may have rolled along the palm; the outline measured so far, at the estimated
-    /// height and orientation, must stand off each tip's centre by the tip's radius less its
-    /// compression. The sideways shift that best fits both tips is taken if its residual is
-    /// under 0.5 mm; otherwise the estimate stands. Returns whether the pose was changed.
+    /// Beyond the thesis: after a fresh grasp, find the object again. The object let go
+    /// rolls on the rubber palm (a circle is in neutral balance on it; an ellipse or a
+    /// polygon set down tilted tips back): turning by δθ about its contact with the palm
+    /// moves its origin sideways by −h δθ, h the origin's height above the palm. The
+    /// outline measured so far, so rolled and shifted, must stand off each tip's centre by
+    /// the tip's radius less its compression. The roll and the drop that best fit both tips
+    /// are taken if they leave under 0.5 mm; otherwise a slide along the palm without
+    /// turning, under the same test; otherwise the estimate stands. Returns whether the
+    /// pose was changed.
     pub fn relocate_on_grasp(&mut self, r: &Readings) -> bool {
         let p = self.params;
-        // The outline measured so far, thinned to about a millimetre.
-        let mut model: Vec<Point2<f64>> = Vec::new();
+        // The outline measured so far, thinned to about a millimetre, with its normals.
+        let mut model: Vec<(Point2<f64>, f64)> = Vec::new();
         for t in &self.touches {
-            if model.last().map_or(true, |q| (q - t.point).norm() >= 1.0) {
-                model.push(t.point);
+            if model.last().map_or(true, |q| (q.0 - t.point).norm() >= 1.0) {
+                model.push((t.point, t.normal_angle));
             }
         }
         if model.len() < 40 {
             return false;
         }
         let stand = [0, 1].map(|i| self.radius[i] - r.force[i].norm() / p.tip_stiffness);
-        let residual = |dx: f64| -> f64 {
-            let pose = Isometry2::new(self.pose.translation.vector + Vector2::new(dx, 0.0), self.pose.rotation.angle());
+        // Each tip is pushed out along the surface normal (the squeeze is light on friction).
+        let pushed = [0, 1].map(|i| r.force[i].y.atan2(r.force[i].x));
+        let (o, angle) = (self.pose.translation.vector, self.pose.rotation.angle());
+        let h = (o.y - self.palm_y).max(1.0);
+        // The pose after a sideways move dx and a drop dy, rolled (δθ = −dx / h) or not.
+        let moved = |dx: f64, dy: f64, roll: bool| {
+            let turn = if roll { -dx / h } else { 0.0 };
+            Isometry2::new(o + Vector2::new(dx, dy), angle + turn)
+        };
+        // Per tip: its stand-off from the nearest point of the outline against the expected
+        // one, and that point's normal against the force's direction (3 mm a radian).
+        let residual = |pose: &Isometry2<f64>| -> f64 {
             (0..2)
                 .map(|i| {
-                    let d = model.iter().map(|q| (r.tips[i].centre - pose * q).norm()).fold(f64::INFINITY, f64::min);
-                    (d - stand[i]).powi(2)
+                    let (d, a) = model
+                        .iter()
+                        .map(|q| ((r.tips[i].centre - pose * q.0).norm(), q.1))
+                        .fold((f64::INFINITY, 0.0), |best, x| if x.0 < best.0 { x } else { best });
+                    let turn = wrap(a + pose.rotation.angle() - pushed[i]);
+                    (d - stand[i]).powi(2) + (NORMAL_MM_PER_RAD * turn).powi(2)
                 })
                 .sum()
         };
-        let (mut bx, mut be) = (0.0, residual(0.0));
-        for step in [2.0, 0.5, 0.1, 0.02] {
-            let centre = bx;
-            for k in -12..=12 {
-                let x = centre + k as f64 * step;
-                let e = residual(x);
-                if e < be {
-                    (bx, be) = (x, e);
+        let fit = |roll: bool| -> (f64, f64, f64) {
+            // Sideways first, coarse to fine, then sideways and down together.
+            let (mut bx, mut by, mut be) = (0.0, 0.0, residual(&moved(0.0, 0.0, roll)));
+            for step in [2.0, 0.5, 0.1, 0.02] {
+                let centre = bx;
+                for k in -12..=12 {
+                    let x = centre + k as f64 * step;
+                    let e = residual(&moved(x, 0.0, roll));
+                    if e < be {
+                        (bx, be) = (x, e);
+                    }
                 }
             }
-        }
-        if (be / 2.0).sqrt() >= 0.5 {
+            for step in [0.5, 0.1, 0.02] {
+                let (cx, cy) = (bx, by);
+                for i in -4..=4 {
+                    for j in -4..=4 {
+                        let (x, y) = (cx + i as f64 * step, cy + j as f64 * step);
+                        // The tips, beside the object, hardly see its height: a drop
+                        // costs as if its every 3 mm were 1 mm of misfit.
+                        let e = residual(&moved(x, y, roll)) + (y / 3.0).powi(2);
+                        if e < be {
+                            (bx, by, be) = (x, y, e);
+                        }
+                    }
+                }
+            }
+            (bx, by, (residual(&moved(bx, by, roll)) / 2.0).sqrt())
+        };
+        // Rolled, unless sliding fits clearly better (a circle fits both alike).
+        let (rolled, slid) = (fit(true), fit(false));
+        let (dx, dy, roll) =
+            if rolled.2 <= slid.2 + 0.1 { (rolled.0, rolled.1, true) } else { (slid.0, slid.1, false) };
+        if rolled.2.min(slid.2) >= 0.7 {
             return false;
         }
-        self.pose = Isometry2::new(self.pose.translation.vector + Vector2::new(bx, 0.0), self.pose.rotation.angle());
+        let pose = moved(dx, dy, roll);
+        self.turned += wrap(pose.rotation.angle() - angle);
+        self.pose = pose;
         // The contacts the grasp holds, in the corrected frame.
         for i in 0..2 {
             let n = r.force[i].try_normalize(1e-9).unwrap_or(Vector2::x());
@@ -510,16 +566,23 @@ impl Procedure {
         true
     }
 
-    /// Close both fingers on the object from either side at the height of its origin.
-    pub fn approach(&mut self, plant: &mut impl Plant, now: &mut f64) -> Option<Readings> {
+    /// Where a grasp from either side starts: each tip 6 mm outside the bounding circle
+    /// about the estimated origin, at the origin's height (or just above the palm), turned
+    /// to where it has the most room.
+    pub fn open_pose(&self) -> [TipPose; 2] {
         let o = self.pose.translation.vector;
         let y = o.y.max(self.palm_y + self.radius[0] + 2.0);
-        let mut cmd = [
-            TipPose { centre: Point2::new(o.x - self.bound - self.radius[0] - 6.0, y), phi: -PI / 2.0 },
-            TipPose { centre: Point2::new(o.x + self.bound + self.radius[1] + 6.0, y), phi: -PI / 2.0 },
+        let centre = [
+            Point2::new(o.x - self.bound - self.radius[0] - 6.0, y),
+            Point2::new(o.x + self.bound + self.radius[1] + 6.0, y),
         ];
+        std::array::from_fn(|i| TipPose { centre: centre[i], phi: roomiest(&self.robot.fingers[i], &centre[i]).1 })
+    }
+
+    /// Close both fingers on the object from either side at the height of its origin.
+    pub fn approach(&mut self, plant: &mut impl Plant, now: &mut f64) -> Option<Readings> {
+        let mut cmd = self.open_pose();
         for i in 0..2 {
-            cmd[i].phi = roomiest(&self.robot.fingers[i], &cmd[i].centre).1;
             if !self.reach(i, &cmd[i], true) {
                 return None;
             }
@@ -527,18 +590,31 @@ impl Procedure {
         }
         let mut r = plant.step(cmd);
         let mut touching = [false; 2];
-        for _ in 0..4000 {
+        // The last three force readings of each tip: a touch is their mean over 0.3 N, well
+        // clear of the sensors' noise.
+        let mut recent = [[Vector2::zeros(); 3]; 2];
+        for k in 0..4000 {
             *now += self.params.dt;
             for i in 0..2 {
                 let inward = if i == 0 { 1.0 } else { -1.0 };
                 let f = r.force[i].norm();
-                if f > 0.1 {
+                recent[i][k % 3] = r.force[i];
+                if k >= 2 && (recent[i].iter().sum::<Vector2<f64>>() / 3.0).norm() > 0.3 {
                     touching[i] = true;
                 }
-                let err = if touching[i] { (self.params.grasp_n - f) / self.params.tip_stiffness } else { 0.25 };
+                // A tip that touches first waits for the other (pressing on alone, it would
+                // push the object along the palm), then both squeeze to the grasp force.
+                let err = match (touching[i], touching[1 - i]) {
+                    (false, _) => 0.1,
+                    (true, false) => 0.0,
+                    (true, true) => (self.params.grasp_n - f) / self.params.tip_stiffness,
+                };
                 let centre = cmd[i].centre + Vector2::new(inward * err.clamp(-0.25, 0.25), 0.0);
-                let next = TipPose { centre, phi: roomiest(&self.robot.fingers[i], &centre).1 };
-                if self.reach(i, &next, true) {
+                // A touching tip keeps its orientation: one that turns while it presses rolls
+                // the object with it.
+                let phi = if touching[i] { cmd[i].phi } else { roomiest(&self.robot.fingers[i], &centre).1 };
+                let next = TipPose { centre, phi };
+                if self.reach(i, &next, !touching[i]) {
                     cmd[i] = TipPose { phi: self.phi_of(i), ..next };
                 }
             }
@@ -609,6 +685,14 @@ impl Procedure {
         }
         let lift = raised;
         self.lifted = lift.max(1e-6);
+        // The weight the tips carry, lifted (the object pushes down on them).
+        let load = |r: &Readings| -(r.force[0].y + r.force[1].y);
+        let mut lifted_load = 0.0;
+        for _ in 0..5 {
+            r = plant.step(cmd);
+            *now += p.dt;
+            lifted_load += load(&r) / 5.0;
+        }
         self.tip_y = [cmd[0].centre.y, cmd[1].centre.y];
         let start_pose = self.pose;
         let theta0 = start_pose.rotation.angle();
@@ -685,8 +769,15 @@ impl Procedure {
                     }
                 } else {
                     // The share of rolling travel that keeps the finger in its workspace, the
-                    // planned one first.
-                    for share in [p.roll_share, 0.7, 0.3, 0.9, 0.1, 1.0, 0.0] {
+                    // planned one first; the left contact rides up with the object rather
+                    // (phase 1 is "to bring the left finger into a suitable location for
+                    // holding the object").
+                    let shares = if i == 0 {
+                        [0.0, 0.1, 0.3, p.roll_share, 0.7, 0.9, 1.0]
+                    } else {
+                        [p.roll_share, 0.7, 0.3, 0.9, 0.1, 1.0, 0.0]
+                    };
+                    for share in shares {
                         let si = s[i] - share * dtheta * rho;
                         let (c, phi) = rolled_tip(&surf[i], si, &pose, theta0, phi0[i], offset[i], offset[i]);
                         let c = carried(i, si, &pose, c);
@@ -750,21 +841,31 @@ impl Procedure {
         self.progress = -turned;
         self.pass += 1;
         self.lifted = 0.0;
-        // Set it down: lower until the palm takes the weight and some of the squeeze.
+        // Set it down: lower by the lift, then on (up to 3 mm, the object having sagged in
+        // the grasp) until the palm takes most of the weight the tips carried.
         let steps = (lift / 0.1).ceil() as usize;
-        for _ in 0..steps {
-            let down = Vector2::new(0.0, -lift / steps as f64);
+        let mut recent = [lifted_load; 5];
+        for k in 0..steps + 30 {
+            if k >= steps && (lifted_load < 0.2 || recent.iter().sum::<f64>() / 5.0 < 0.3 * lifted_load) {
+                break;
+            }
+            let down = Vector2::new(0.0, -(lift / steps.max(1) as f64).min(0.1));
             let next = [
                 TipPose { centre: cmd[0].centre + down, ..cmd[0] },
                 TipPose { centre: cmd[1].centre + down, ..cmd[1] },
             ];
-            if !(self.reach(0, &next[0], false) && self.reach(1, &next[1], false)) {
+            // Its orientation kept where it can be (a tip that turns while it presses rolls
+            // the object), else turning as it must.
+            if !(self.reach(0, &next[0], true) && self.reach(1, &next[1], true)) {
                 break;
             }
-            cmd = next;
-            self.pose = Isometry2::new(self.pose.translation.vector + down, self.pose.rotation.angle());
+            cmd = [TipPose { phi: self.phi_of(0), ..next[0] }, TipPose { phi: self.phi_of(1), ..next[1] }];
+            if k < steps {
+                self.pose = Isometry2::new(self.pose.translation.vector + down, self.pose.rotation.angle());
+            }
             r = plant.step(cmd);
             *now += p.dt;
+            recent[k % 5] = load(&r);
         }
         (ending, r)
     }
@@ -896,6 +997,20 @@ impl Procedure {
             let placed = if explore == 1 { (END_RIGHT..=PI).contains(&a) } else { (END_LEFT..=0.0).contains(&a) };
             if placed && travelled > 2.0 {
                 return (Ending::Workspace, r);
+            }
+            // The right finger also stops where it will hold the object with the palm in
+            // phase 3 with room to spare (Sec. 3.3.1): going on towards the top would leave
+            // the left finger, low on the left after phase 3, no grasp with it for phase 1.
+            // (The left finger goes as low as it can: phase 1 carries it up again.) The
+            // contact's normal is smoothed over the last 8 mm of path, or noise would end
+            // the pass early.
+            if explore == 1 && travelled > 2.0 {
+                if let Some(c) = self.contact(explore) {
+                    let here = Contact { point: c.point, normal: smooth };
+                    if stability_margin(&here, &self.palm_contact(), p.mu_assumed) > p.placed_margin {
+                        return (Ending::Workspace, r);
+                    }
+                }
             }
             if !self.reach(explore, &next, self.mode == Mode::Recovering) {
                 return (Ending::Workspace, r);

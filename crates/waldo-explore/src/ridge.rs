@@ -1,17 +1,19 @@
 //! Ridges found from the fingertip's path (Sec. 3.3.4): rolling counter-clockwise over a
 //! convex outline, the surface normal under the tip only ever turns counter-clockwise; a
-//! bump on the surface tilts it back on the bump's near flank. A pass whose normal turns
-//! back by more than [`TURN_BACK_RAD`] (or, on a noisy pass, [`NOISE_FACTOR`] times the
-//! noise of its normal, measured from the pass itself) within [`WINDOW_MM`] has met a
-//! ridge, placed at the touch that stands out farthest from the chord across the
+//! bump on the surface tilts it back on the bump's near flank. A pass whose normal,
+//! smoothed by its running median over [`SMOOTH_MM`] either side, turns back by more than
+//! [`TURN_BACK_RAD`] (or, on a noisy pass, [`NOISE_FACTOR`] times the noise of that
+//! median, measured from the pass itself) within [`WINDOW_MM`] has met a ridge, placed at the touch that stands out farthest from the chord across the
 //! disturbance.
 
 use nalgebra::{Point2, Vector2};
 
 use crate::estimate::Touch;
 
-/// Turning back of the normal that marks a ridge (rad).
-pub const TURN_BACK_RAD: f64 = 0.12;
+/// Turning back of the smoothed normal that marks a ridge (rad).
+pub const TURN_BACK_RAD: f64 = 0.3;
+/// The normal is smoothed by its running median over this much path either side (mm).
+pub const SMOOTH_MM: f64 = 2.0;
 /// Times the normal's noise (its standard deviation, estimated from the pass) that the
 /// turning back must also exceed.
 pub const NOISE_FACTOR: f64 = 6.0;
@@ -47,9 +49,30 @@ fn ridges_in_pass(t: &[Touch]) -> Vec<Point2<f64>> {
         }
         arc.push(s);
     }
-    // The threshold follows the pass's own noise: the spread of the normal's turning from
-    // one touch to the next (its median absolute deviation, robust to the ridge itself),
-    // scaled to the largest excursion a window of such noise would show.
+    // The normal's running median over SMOOTH_MM of path either side: robust to the spikes
+    // of a noisy pass, and short beside a ridge's flank.
+    let mut angles = Vec::with_capacity(n);
+    let mut in_window = 0usize;
+    let (mut lo, mut hi) = (0, 0);
+    let mut buf: Vec<f64> = Vec::new();
+    for k in 0..n {
+        while arc[k] - arc[lo] > SMOOTH_MM {
+            lo += 1;
+        }
+        hi = hi.max(k);
+        while hi + 1 < n && arc[hi + 1] - arc[k] <= SMOOTH_MM {
+            hi += 1;
+        }
+        buf.clear();
+        buf.extend(t[lo..=hi].iter().map(|x| x.normal_angle));
+        buf.sort_by(f64::total_cmp);
+        angles.push(buf[buf.len() / 2]);
+        in_window += buf.len();
+    }
+    // The threshold follows the pass's own noise: the spread of the raw normal's turning
+    // from one touch to the next (its median absolute deviation, robust to the ridge
+    // itself), over the square root of the touches a median takes (at its efficiency,
+    // 1/1.25), scaled to the largest excursion a window of such noise would show.
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1].normal_angle - w[0].normal_angle).collect();
     let threshold = if steps.len() < 8 {
         TURN_BACK_RAD
@@ -59,7 +82,8 @@ fn ridges_in_pass(t: &[Touch]) -> Vec<Point2<f64>> {
         let mut dev: Vec<f64> = steps.iter().map(|d| (d - med).abs()).collect();
         dev.sort_by(f64::total_cmp);
         let sigma = 1.4826 * dev[dev.len() / 2] / std::f64::consts::SQRT_2;
-        TURN_BACK_RAD.max(NOISE_FACTOR * sigma)
+        let per = (in_window as f64 / n as f64).max(1.0);
+        TURN_BACK_RAD.max(NOISE_FACTOR * 1.25 * sigma / per.sqrt())
     };
     // Touches where the normal has turned back from its largest value in the window.
     let mut flagged = Vec::new();
@@ -68,8 +92,8 @@ fn ridges_in_pass(t: &[Touch]) -> Vec<Point2<f64>> {
         while arc[k] - arc[lo] > WINDOW_MM {
             lo += 1;
         }
-        let peak = t[lo..=k].iter().map(|x| x.normal_angle).fold(f64::NEG_INFINITY, f64::max);
-        if peak - t[k].normal_angle > threshold {
+        let peak = angles[lo..=k].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if peak - angles[k] > threshold {
             flagged.push(k);
         }
     }
@@ -119,10 +143,11 @@ mod tests {
                 let s = k as f64 * 0.25;
                 let a = s / 20.0;
                 let d = s - 20.0;
+                // The bump's own normal: tilted back by the angle of its slope.
                 let (bump, tilt) = if ridge && d.abs() < 2.0 {
                     (
                         0.75 * (1.0 + (std::f64::consts::PI * d / 2.0).cos()),
-                        -0.5 * (std::f64::consts::PI * d / 2.0).sin(),
+                        (0.75 * std::f64::consts::FRAC_PI_2 * (std::f64::consts::PI * d / 2.0).sin()).atan(),
                     )
                 } else {
                     (0.0, 0.0)

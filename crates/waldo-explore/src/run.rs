@@ -80,6 +80,7 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
     let outline = spec.outline();
     let bound = outline.bounding_radius();
     let radius = [robot.fingers[0].tip_radius, robot.fingers[1].tip_radius];
+    // Until the procedure says where its fingers stand open.
     let far = |i: usize| TipPose {
         centre: robot.fingers[i].tip(&robot.fingers[i].mid_range()).0,
         phi: robot.fingers[i].tip(&robot.fingers[i].mid_range()).1,
@@ -104,7 +105,10 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
     let mut skips = 0;
     let mut dropped = false;
     let mut errors = Vec::new();
-    sim.step([far(0), far(1)]);
+    // The fingers stand open where the first grasp starts, clear of the object.
+    let open = proc.open_pose();
+    sim.world.tips = open;
+    sim.step(open);
     if let Some(mut r) = proc.approach(&mut sim, &mut now) {
         let mut phase: u8 = 1;
         let mut idle = 0;

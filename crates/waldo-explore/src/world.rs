@@ -29,6 +29,11 @@ pub struct WorldParams {
     pub palm_per_mm: f64,
     /// Tangential stiffness of the palm contact (N/mm).
     pub palm_tangential: f64,
+    /// Rolling resistance of the rubber palm: the torque it holds against the object's
+    /// rolling is at most this arm times the palm's normal force (mm), reached through a
+    /// torsional stiffness (N·mm/rad).
+    pub palm_rolling_mm: f64,
+    pub palm_roll_stiffness: f64,
     /// Palm surface height and extent (mm).
     pub palm_y: f64,
     pub palm_x: [f64; 2],
@@ -41,6 +46,8 @@ impl Default for WorldParams {
             tip_tangential: 1.0,
             palm_per_mm: 2.0,
             palm_tangential: 5.0,
+            palm_rolling_mm: 0.3,
+            palm_roll_stiffness: 50.0,
             palm_y: 0.0,
             palm_x: [-50.0, 50.0],
         }
@@ -63,6 +70,8 @@ pub struct ContactState {
     pub sliding: bool,
     /// Force the object applies to the fingertip (N, world).
     pub on_tip: Vector2<f64>,
+    /// The palm's: the twist of its rolling resistance (rad).
+    pub roll: f64,
 }
 
 /// The simulated object and fingertips.
@@ -213,7 +222,7 @@ impl World {
             }
             let on_object = -n * normal_force + t * (p.tip_tangential * stretch);
             apply(on_object, at, &mut force, &mut torque);
-            contacts[i] = ContactState { stretch, normal_force, sliding, on_tip: -on_object };
+            contacts[i] = ContactState { stretch, normal_force, sliding, on_tip: -on_object, roll: 0.0 };
         }
         // The palm: only when the object may reach it.
         if pose.translation.y - self.bounding < p.palm_y {
@@ -241,7 +250,12 @@ impl World {
                 }
                 let f = Vector2::new(p.palm_tangential * stretch, 0.0);
                 apply(f, cp, &mut force, &mut torque);
-                contacts[2] = ContactState { stretch, normal_force: n_sum, sliding, on_tip: Vector2::zeros() };
+                // Rolling resistance: the rubber holds a torque against the object's turning
+                // up to its arm times the normal force, past which the object rolls on.
+                let roll_limit = p.palm_rolling_mm * n_sum / p.palm_roll_stiffness;
+                let roll = (self.contacts[2].roll - xi[2]).clamp(-roll_limit, roll_limit);
+                torque += p.palm_roll_stiffness * roll;
+                contacts[2] = ContactState { stretch, normal_force: n_sum, sliding, on_tip: Vector2::zeros(), roll };
             }
         }
         let g = Vector2::new(0.0, -self.weight_n);

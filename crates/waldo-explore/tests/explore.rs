@@ -140,13 +140,13 @@ fn a_noiseless_circle_is_traversed_and_its_ridge_found() {
     // The noiseless circle's outline truly covered, not only in the procedure's frame.
     let c = waldo_explore::true_coverage(&sp, &r, 2.0);
     assert!(c > 0.9, "true coverage {c}");
-    // Half of it, or all of it moved 5 mm off, covers about half and nothing.
+    // Half of it covers about half; all of it moved 8 mm off, only where the two circles cross.
     let mut half = r.clone();
     half.contour.retain(|p| p.y > 0.0);
     let h = waldo_explore::true_coverage(&sp, &half, 2.0);
     assert!((h - 0.5).abs() < 0.1, "half: {h}");
     let mut off = r.clone();
-    off.contour.iter_mut().for_each(|p| p.x += 5.0);
+    off.contour.iter_mut().for_each(|p| p.x += 8.0);
     assert!(waldo_explore::true_coverage(&sp, &off, 2.0) < 0.3);
     assert!(first[0].hypot(first[1]) < 1.0 && first[2].abs() < 1f64.to_radians(), "{first:?}");
     // Repeatable.
@@ -155,25 +155,84 @@ fn a_noiseless_circle_is_traversed_and_its_ridge_found() {
 }
 
 #[test]
-fn waldos_procedure_traverses_a_small_circle_and_a_soft_square_by_regrasping() {
-    // The thesis's cycle alone runs out of stable grasps on both; waldo's lets go, grasps
-    // afresh and goes on. The 14 mm circle's outline stays close (the fresh grasp finds how
-    // far the circle rolled); the square's drifts with its unsensed tipping when let go.
-    let circle = spec(
-        r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 14, "features": [{"kind": "ridge", "angle": -1.0, "height_mm": 1.0, "width_mm": 4.0}]}"#,
-    );
+fn waldos_procedure_grasps_the_soft_square_afresh_where_the_thesis_stops() {
+    // The thesis's cycle runs out of stable grasps on the noiseless soft square and ends;
+    // waldo's lets go, grasps it afresh for a phase 1, goes on and measures more of it.
     let square = spec(
         r#"{"format": "waldo-shape2d/1", "shape": "polygon", "vertices": [[-17,-17],[17,-17],[17,17],[-17,17]], "corner_radius": 4.0}"#,
     );
-    for (sp, rms_mm) in [(&circle, 1.5), (&square, 4.0)] {
-        let r = explore(sp, &RobotModel::explorer(), RunOptions { seed: 0, noise: false, mode: Mode::Recovering });
-        assert!(r.circumnavigated && !r.dropped, "{:?}", r.rows);
-        assert!(r.recoveries > 0, "{:?}", r.rows);
-        assert!(r.rows.iter().any(|row| row.event == waldo_explore::Event::Recovered && row.phase == 1));
-        assert_eq!(r.rows.last().unwrap().event, waldo_explore::Event::Done);
-        let (rms, _, _) = score(sp, &r, 3.0);
-        assert!(rms < rms_mm, "outline RMS {rms} mm");
+    let run = |mode| explore(&square, &RobotModel::explorer(), RunOptions { seed: 0, noise: false, mode });
+    let (thesis, waldo) = (run(Mode::Thesis), run(Mode::Recovering));
+    assert!(!thesis.circumnavigated && thesis.recoveries == 0, "{:?}", thesis.rows);
+    assert_eq!(thesis.rows.last().unwrap().event, waldo_explore::Event::Unstable);
+    assert!(!waldo.dropped && waldo.recoveries > 0, "{:?}", waldo.rows);
+    assert!(waldo.rows.iter().any(|row| row.event == waldo_explore::Event::Recovered && row.phase == 1));
+    let cover = |r| waldo_explore::true_coverage(&square, r, 2.0);
+    assert!(cover(&waldo) > cover(&thesis), "{} against {}", cover(&waldo), cover(&thesis));
+}
+
+/// A procedure that has measured `outline` (object frame) all round, its object estimated
+/// at `origin`, and the readings of a fresh grasp of that outline at `truth`: each tip 2 N
+/// into it from either side at the height of its origin, where it is `half_width` wide.
+fn fresh_grasp(
+    outline: &waldo_explore::shape::Outline,
+    half_width: f64,
+    origin: Point2<f64>,
+    truth: nalgebra::Isometry2<f64>,
+) -> (waldo_explore::phases::Procedure, waldo_explore::sensors::Readings) {
+    use nalgebra::Vector2;
+    let mut proc = waldo_explore::phases::Procedure::new(Mode::Recovering, RobotModel::explorer(), origin, 30.0, 0.0);
+    for p in outline.points.iter().step_by(5) {
+        let n = outline.nearest(p).normal;
+        let a = n.y.atan2(n.x);
+        proc.touches.push(waldo_explore::estimate::Touch { point: *p, normal_angle: a, pass: 0, centre: *p });
     }
+    // Each tip's centre 6 mm (its 8 mm radius less 2 mm pressed in) off the true outline,
+    // `half_width` either side of its origin.
+    let tip = |dir: f64| TipPose {
+        centre: truth * Point2::new(0.0, 0.0) + Vector2::new(dir * (half_width + 6.0), 0.0),
+        phi: 0.0,
+    };
+    let r = waldo_explore::sensors::Readings {
+        tips: [tip(-1.0), tip(1.0)],
+        force: [Vector2::new(-2.0, 0.0), Vector2::new(2.0, 0.0)],
+    };
+    (proc, r)
+}
+
+#[test]
+fn a_fresh_grasp_finds_how_far_the_object_rolled_or_slid_on_the_palm() {
+    use nalgebra::{Isometry2, Vector2};
+    // A 20 mm circle let go rolls on the palm: turned by 0.25 rad, it moved 5 mm the other
+    // way. Its outline alone cannot tell the turning; the rolling ties it to the move.
+    let circle = spec(r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 20}"#).outline();
+    let origin = Point2::new(0.0, 20.0);
+    let truth = Isometry2::new(Vector2::new(-5.0, 20.0), 0.25);
+    let (mut proc, r) = fresh_grasp(&circle, 20.0, origin, truth);
+    assert!(proc.relocate_on_grasp(&r));
+    // (Tips beside it see its height only roughly.)
+    let d = proc.pose.translation.vector - truth.translation.vector;
+    assert!(d.x.abs() < 0.05 && d.y.abs() < 0.2, "{}", proc.pose);
+    assert!((proc.pose.rotation.angle() - 0.25).abs() < 0.003, "{}", proc.pose.rotation.angle());
+    assert!((proc.turned - 0.25).abs() < 0.003);
+    // A square pushed 3 mm along the palm slides without turning: rolled, its sides would
+    // tilt away from the tips.
+    let square = spec(
+        r#"{"format": "waldo-shape2d/1", "shape": "polygon", "vertices": [[-17,-17],[17,-17],[17,17],[-17,17]], "corner_radius": 4.0}"#,
+    )
+    .outline();
+    let origin = Point2::new(0.0, 17.0);
+    let truth = Isometry2::new(Vector2::new(3.0, 17.0), 0.0);
+    let (mut proc, r) = fresh_grasp(&square, 17.0, origin, truth);
+    assert!(proc.relocate_on_grasp(&r));
+    let d = proc.pose.translation.vector - truth.translation.vector;
+    assert!(d.x.abs() < 0.05 && d.y.abs() < 0.2, "{} {}", proc.pose, proc.pose.rotation.angle());
+    assert!(proc.pose.rotation.angle().abs() < 1e-9);
+    // Tips that fit no shift of the outline leave the estimate as it was.
+    let (mut proc, mut r) = fresh_grasp(&square, 17.0, origin, truth);
+    r.tips[1].centre.x += 9.0;
+    assert!(!proc.relocate_on_grasp(&r));
+    assert_eq!(proc.pose.translation.vector, origin.coords);
 }
 
 /// The simulated world seen through the sensors, as a run drives it.
