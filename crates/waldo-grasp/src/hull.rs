@@ -63,30 +63,25 @@ pub enum HullOutcome {
     Numerical,
 }
 
-#[derive(Clone)]
-struct Facet {
-    verts: [u32; DIM],
-    /// `neigh[i]`: the facet across the ridge opposite `verts[i]`.
-    neigh: [u32; DIM],
-    normal: Wrench,
-    offset: f64,
-    alive: bool,
-    visible: bool,
-}
-
 /// Buffers of the computations; reuse one for many grasps.
+///
+/// The polytope's facets are kept column by column: facet `f` has the vertices
+/// `verts[f]`, across the ridge opposite `verts[f][i]` the facet `neigh[f][i]`, the plane
+/// `normal[f] · x = offset[f]`; a free slot has the offset +∞.
 #[derive(Default)]
 pub struct HullData {
     points: Vec<Wrench>,
-    facets: Vec<Facet>,
+    verts: Vec<[u32; DIM]>,
+    neigh: Vec<[u32; DIM]>,
+    normal: Vec<Wrench>,
+    offset: Vec<f64>,
+    visible: Vec<bool>,
     free: Vec<u32>,
     stack: Vec<u32>,
-    visible: Vec<u32>,
-    horizon: Vec<(u32, usize, u32)>,
-    fresh: Vec<u32>,
-    /// Ridge lookup of an expansion: (packed face, facet, slot, stamp).
-    table: Vec<(u64, u32, u8, u32)>,
-    stamp: u32,
+    seen: Vec<u32>,
+    /// The facets of an expansion: (new facet, the visible facet it replaces a ridge of,
+    /// the slot of that ridge).
+    fresh: Vec<(u32, u32, usize)>,
     tableau: Vec<f64>,
     basis: Vec<usize>,
 }
@@ -232,7 +227,11 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
     let eps = 1e-12 * scale;
     data.points.clear();
     data.points.extend_from_slice(start);
-    data.facets.clear();
+    data.verts.clear();
+    data.neigh.clear();
+    data.normal.clear();
+    data.offset.clear();
+    data.visible.clear();
     data.free.clear();
     let mut interior = [0.0; DIM];
     for p in start {
@@ -254,35 +253,39 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         let Some((normal, offset)) = plane(&data.points, &verts, &interior) else {
             return Err(HullOutcome::Flat);
         };
-        data.facets.push(Facet { verts, neigh: verts, normal, offset, alive: true, visible: false });
+        data.verts.push(verts);
+        data.neigh.push(verts);
+        data.normal.push(normal);
+        data.offset.push(offset);
+        data.visible.push(false);
     }
     let max_iterations = 10_000;
     for _ in 0..max_iterations {
-        // The nearest facet.
+        // The nearest facet (free slots are at +∞).
         let mut f = NONE;
         let mut d = f64::INFINITY;
-        for (i, fc) in data.facets.iter().enumerate() {
-            if fc.alive && fc.offset < d {
-                d = fc.offset;
+        for (i, &o) in data.offset.iter().enumerate() {
+            if o < d {
+                d = o;
                 f = i as u32;
             }
         }
         if f == NONE {
             return Err(HullOutcome::Numerical);
         }
-        let u = data.facets[f as usize].normal;
+        let u = data.normal[f as usize];
         let (p, h) = s.support(&u);
         if h <= d + eps * (1.0 + h.abs()) {
             // The answer's plane again from its own vertices, free of the rounding that
             // the pencil construction of the new facets accumulates.
-            let verts = data.facets[f as usize].verts;
+            let verts = data.verts[f as usize];
             let d = plane(&data.points, &verts, &interior).map_or(d, |(_, b)| b);
             return Ok(d.max(0.0));
         }
-        if data.points.len() >= u16::MAX as usize || !expand(data, f, p, &interior, eps) {
+        if data.points.len() >= NONE as usize || !expand(data, f, p, eps) {
             return Err(HullOutcome::Numerical);
         }
-        if data.facets.len() > MAX_FACETS {
+        if data.offset.len() > MAX_FACETS {
             return Err(HullOutcome::Numerical);
         }
     }
@@ -291,143 +294,132 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
 
 /// Add point `p` (seen by facet `f`): remove the facets that see it and join it to the
 /// horizon. False when rounding left the polytope inconsistent.
-fn expand(data: &mut HullData, f: u32, p: Wrench, interior: &Wrench, eps: f64) -> bool {
+fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     let q = data.points.len() as u32;
     data.points.push(p);
-    // The facets that see p: a connected patch around f.
-    data.visible.clear();
+    // The facets that see p: a connected patch around f (a free slot, at +∞, sees
+    // nothing).
+    data.seen.clear();
     data.stack.clear();
     data.stack.push(f);
-    data.facets[f as usize].visible = true;
+    data.visible[f as usize] = true;
     while let Some(g) = data.stack.pop() {
-        data.visible.push(g);
+        data.seen.push(g);
         for i in 0..DIM {
-            let n = data.facets[g as usize].neigh[i];
-            let fc = &data.facets[n as usize];
-            if !fc.visible && fc.alive && dot(&fc.normal, &p) - fc.offset > eps {
-                data.facets[n as usize].visible = true;
-                data.stack.push(n);
+            let n = data.neigh[g as usize][i] as usize;
+            if !data.visible[n] && dot(&data.normal[n], &p) - data.offset[n] > eps {
+                data.visible[n] = true;
+                data.stack.push(n as u32);
             }
         }
     }
-    // The horizon: ridges between a facet that sees p and one that does not.
-    data.horizon.clear();
-    for &v in &data.visible {
-        for i in 0..DIM {
-            let n = data.facets[v as usize].neigh[i];
-            if !data.facets[n as usize].visible {
-                data.horizon.push((v, i, n));
-            }
-        }
-    }
-    if data.horizon.len() < DIM {
-        return false;
-    }
-    // A new facet per horizon ridge: the visible facet with p in place of the vertex
-    // across the ridge.
+    // A new facet per horizon ridge (between a facet v that sees p and one g that does
+    // not): v with p in place of the vertex across the ridge. Its plane holds the ridge,
+    // as the planes of v and g do: it is in their pencil, s_v·u_g − s_g·u_v with s the
+    // signed distances of p (s_v > 0, s_g ≤ 0), both weights non-negative, so the normal
+    // points out. The ridge's slot in v then names the new facet, for the linking below.
     data.fresh.clear();
-    for h in 0..data.horizon.len() {
-        let (v, i, outside) = data.horizon[h];
-        let mut verts = data.facets[v as usize].verts;
-        verts[i] = q;
-        // The new facet's plane holds the ridge, as the planes of v and of the outside
-        // facet do: it is in their pencil, s_v·u_g − s_g·u_v with s the signed distances
-        // of p (s_v > 0, s_g ≤ 0), both weights non-negative, so the normal points out.
-        let (fv, fg) = (&data.facets[v as usize], &data.facets[outside as usize]);
-        let sv = dot(&fv.normal, &p) - fv.offset;
-        let sg = dot(&fg.normal, &p) - fg.offset;
-        let mut normal = [0.0; DIM];
-        for k in 0..DIM {
-            normal[k] = sv * fg.normal[k] - sg * fv.normal[k];
-        }
-        let len = dot(&normal, &normal).sqrt();
-        if !(len > 1e-12 * sv) {
-            return false;
-        }
-        for x in &mut normal {
-            *x /= len;
-        }
-        let offset = (sv * fg.offset - sg * fv.offset) / len;
-        let _ = interior;
-        let mut neigh = [NONE; DIM];
-        neigh[i] = outside;
-        let facet = Facet { verts, neigh, normal, offset, alive: true, visible: false };
-        let id = match data.free.pop() {
-            Some(id) => {
-                data.facets[id as usize] = facet;
-                id
-            }
-            None => {
-                data.facets.push(facet);
-                (data.facets.len() - 1) as u32
-            }
-        };
-        let o = &mut data.facets[outside as usize];
-        match o.neigh.iter().position(|&x| x == v) {
-            Some(slot) => o.neigh[slot] = id,
-            None => return false,
-        }
-        data.fresh.push(id);
-    }
-    // The new facets meet one another across the ridges through p: new facet F's ridge
-    // opposite vertex k (other than p) is p and the four vertices S = F \ {p, v_k}; the
-    // one other new facet holding S lies across it. Each S, its four indices packed in a
-    // u64, is looked up in an open-addressed table stamped per expansion.
-    let entries = 5 * data.fresh.len();
-    let size = (4 * entries).next_power_of_two().max(64);
-    if data.table.len() < size {
-        data.table.resize(size, (0, 0, 0, 0));
-    }
-    data.stamp = data.stamp.wrapping_add(1);
-    if data.stamp == 0 {
-        data.table.iter_mut().for_each(|e| e.3 = 0);
-        data.stamp = 1;
-    }
-    let mask = size - 1;
-    let mut linked = 0;
-    for n in 0..data.fresh.len() {
-        let id = data.fresh[n];
-        let verts = data.facets[id as usize].verts;
-        for k in 0..DIM {
-            if verts[k] == q {
+    for n in 0..data.seen.len() {
+        let v = data.seen[n] as usize;
+        let (nv, ov) = (data.normal[v], data.offset[v]);
+        let sv = dot(&nv, &p) - ov;
+        for i in 0..DIM {
+            let g = data.neigh[v][i] as usize;
+            if data.visible[g] {
                 continue;
             }
-            let mut s4 = [0u32; DIM - 2];
-            let mut c = 0;
-            for &v in &verts {
-                if v != q && v != verts[k] {
-                    s4[c] = v;
-                    c += 1;
-                }
+            let (ng, og) = (&data.normal[g], data.offset[g]);
+            let sg = dot(ng, &p) - og;
+            let mut normal = [0.0; DIM];
+            for k in 0..DIM {
+                normal[k] = sv * ng[k] - sg * nv[k];
             }
-            s4.sort_unstable();
-            let key = (s4[0] as u64) << 48 | (s4[1] as u64) << 32 | (s4[2] as u64) << 16 | s4[3] as u64;
-            let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
-            loop {
-                let e = data.table[h];
-                if e.3 != data.stamp {
-                    data.table[h] = (key, id, k as u8, data.stamp);
-                    break;
-                }
-                if e.0 == key {
-                    data.facets[id as usize].neigh[k] = e.1;
-                    data.facets[e.1 as usize].neigh[e.2 as usize] = id;
-                    // Taken: a third facet with this face would be a rounding fault.
-                    data.table[h].0 = u64::MAX;
-                    linked += 1;
-                    break;
-                }
-                h = (h + 1) & mask;
+            let len = dot(&normal, &normal).sqrt();
+            if !(len > 1e-12 * sv) {
+                return false;
             }
+            for x in &mut normal {
+                *x /= len;
+            }
+            let offset = (sv * og - sg * ov) / len;
+            let mut verts = data.verts[v];
+            verts[i] = q;
+            let mut neigh = [NONE; DIM];
+            neigh[i] = g as u32;
+            let id = match data.free.pop() {
+                Some(id) => {
+                    let j = id as usize;
+                    data.verts[j] = verts;
+                    data.neigh[j] = neigh;
+                    data.normal[j] = normal;
+                    data.offset[j] = offset;
+                    data.visible[j] = false;
+                    id
+                }
+                None => {
+                    data.verts.push(verts);
+                    data.neigh.push(neigh);
+                    data.normal.push(normal);
+                    data.offset.push(offset);
+                    data.visible.push(false);
+                    (data.offset.len() - 1) as u32
+                }
+            };
+            match data.neigh[g].iter().position(|&x| x as usize == v) {
+                Some(slot) => data.neigh[g][slot] = id,
+                None => return false,
+            }
+            data.neigh[v][i] = id;
+            data.fresh.push((id, v as u32, i));
         }
     }
-    if 2 * linked != entries {
+    if data.fresh.len() < DIM {
         return false;
     }
-    for &v in &data.visible {
-        data.facets[v as usize].alive = false;
-        data.facets[v as usize].visible = false;
-        data.free.push(v);
+    // The new facets meet one another across the ridges through p. New facet F (from
+    // ridge i of v) across its ridge k holds p and T = v minus its vertices i and k; the
+    // facets around T that see p form a chain from v, which is walked (leaving each
+    // across the ridge that keeps T and drops the vertex shared with the last) to its
+    // end, whose ridge onto the horizon names the new facet across.
+    let limit = data.seen.len() + 1;
+    for n in 0..data.fresh.len() {
+        let (id, v, i) = data.fresh[n];
+        for k in 0..DIM {
+            if k == i {
+                continue;
+            }
+            let mut cur = v as usize;
+            let mut cslot = k;
+            let mut other = data.verts[cur][i];
+            let mut steps = 0;
+            let across = loop {
+                let leave = data.neigh[cur][cslot] as usize;
+                if !data.visible[leave] {
+                    break leave as u32;
+                }
+                steps += 1;
+                if steps > limit {
+                    return false;
+                }
+                let Some(j) = data.neigh[leave].iter().position(|&x| x as usize == cur) else {
+                    return false;
+                };
+                let y = data.verts[leave][j];
+                let Some(s) = data.verts[leave].iter().position(|&x| x == other) else {
+                    return false;
+                };
+                cur = leave;
+                cslot = s;
+                other = y;
+            };
+            data.neigh[id as usize][k] = across;
+        }
+    }
+    for n in 0..data.seen.len() {
+        let v = data.seen[n] as usize;
+        data.offset[v] = f64::INFINITY;
+        data.visible[v] = false;
+        data.free.push(v as u32);
     }
     true
 }
