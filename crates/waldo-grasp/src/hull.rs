@@ -63,18 +63,24 @@ pub enum HullOutcome {
     Numerical,
 }
 
+/// A facet of the polytope: its plane `normal · x = offset` (the normal in `plane[..6]`,
+/// the offset in `plane[6]`, one cache line), its vertices, and across the ridge
+/// opposite `verts[i]` the facet `neigh[i]`.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Facet {
+    plane: [f64; 8],
+    verts: [u32; DIM],
+    neigh: [u32; DIM],
+}
+
 /// Buffers of the computations; reuse one for many grasps.
-///
-/// The polytope's facets are kept column by column: facet `f` has the vertices
-/// `verts[f]`, across the ridge opposite `verts[f][i]` the facet `neigh[f][i]`, the plane
-/// `normal[f] · x = offset[f]`; a free slot has the offset +∞.
 #[derive(Default)]
 pub struct HullData {
     points: Vec<Wrench>,
-    verts: Vec<[u32; DIM]>,
-    neigh: Vec<[u32; DIM]>,
-    normal: Vec<Wrench>,
-    offset: Vec<f64>,
+    facets: Vec<Facet>,
+    /// The offset of each facet, +∞ for a free slot: the nearest facet is found here.
+    dist: Vec<f64>,
     visible: Vec<bool>,
     free: Vec<u32>,
     stack: Vec<u32>,
@@ -227,10 +233,8 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
     let eps = 1e-12 * scale;
     data.points.clear();
     data.points.extend_from_slice(start);
-    data.verts.clear();
-    data.neigh.clear();
-    data.normal.clear();
-    data.offset.clear();
+    data.facets.clear();
+    data.dist.clear();
     data.visible.clear();
     data.free.clear();
     let mut interior = [0.0; DIM];
@@ -253,10 +257,11 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         let Some((normal, offset)) = plane(&data.points, &verts, &interior) else {
             return Err(HullOutcome::Flat);
         };
-        data.verts.push(verts);
-        data.neigh.push(verts);
-        data.normal.push(normal);
-        data.offset.push(offset);
+        let mut pl = [0.0; 8];
+        pl[..DIM].copy_from_slice(&normal);
+        pl[DIM] = offset;
+        data.facets.push(Facet { plane: pl, verts, neigh: verts });
+        data.dist.push(offset);
         data.visible.push(false);
     }
     let max_iterations = 10_000;
@@ -264,7 +269,7 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         // The nearest facet (free slots are at +∞).
         let mut f = NONE;
         let mut d = f64::INFINITY;
-        for (i, &o) in data.offset.iter().enumerate() {
+        for (i, &o) in data.dist.iter().enumerate() {
             if o < d {
                 d = o;
                 f = i as u32;
@@ -273,23 +278,37 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         if f == NONE {
             return Err(HullOutcome::Numerical);
         }
-        let u = data.normal[f as usize];
+        let u = normal_of(&data.facets[f as usize]);
         let (p, h) = s.support(&u);
         if h <= d + eps * (1.0 + h.abs()) {
             // The answer's plane again from its own vertices, free of the rounding that
             // the pencil construction of the new facets accumulates.
-            let verts = data.verts[f as usize];
+            let verts = data.facets[f as usize].verts;
             let d = plane(&data.points, &verts, &interior).map_or(d, |(_, b)| b);
             return Ok(d.max(0.0));
         }
         if data.points.len() >= NONE as usize || !expand(data, f, p, eps) {
             return Err(HullOutcome::Numerical);
         }
-        if data.offset.len() > MAX_FACETS {
+        if data.facets.len() > MAX_FACETS {
             return Err(HullOutcome::Numerical);
         }
     }
     Err(HullOutcome::Numerical)
+}
+
+#[inline]
+fn normal_of(f: &Facet) -> Wrench {
+    let mut u = [0.0; DIM];
+    u.copy_from_slice(&f.plane[..DIM]);
+    u
+}
+
+/// The signed distance of `p` above the plane of `f`.
+#[inline]
+fn above(f: &Facet, p: &Wrench) -> f64 {
+    let a = &f.plane;
+    a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3] * p[3] + a[4] * p[4] + a[5] * p[5] - a[6]
 }
 
 /// Add point `p` (seen by facet `f`): remove the facets that see it and join it to the
@@ -297,19 +316,21 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
 fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     let q = data.points.len() as u32;
     data.points.push(p);
-    // The facets that see p: a connected patch around f (a free slot, at +∞, sees
-    // nothing).
+    let facets = &mut data.facets;
+    let visible = &mut data.visible;
+    // The facets that see p: a connected patch around f (a free slot is never a
+    // neighbour of a facet of the polytope).
     data.seen.clear();
     data.stack.clear();
     data.stack.push(f);
-    data.visible[f as usize] = true;
+    visible[f as usize] = true;
     while let Some(g) = data.stack.pop() {
         data.seen.push(g);
-        for i in 0..DIM {
-            let n = data.neigh[g as usize][i] as usize;
-            if !data.visible[n] && dot(&data.normal[n], &p) - data.offset[n] > eps {
-                data.visible[n] = true;
-                data.stack.push(n as u32);
+        let neigh = facets[g as usize].neigh;
+        for n in neigh {
+            if !visible[n as usize] && above(&facets[n as usize], &p) > eps {
+                visible[n as usize] = true;
+                data.stack.push(n);
             }
         }
     }
@@ -321,55 +342,52 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     data.fresh.clear();
     for n in 0..data.seen.len() {
         let v = data.seen[n] as usize;
-        let (nv, ov) = (data.normal[v], data.offset[v]);
-        let sv = dot(&nv, &p) - ov;
+        let fv = facets[v];
+        let sv = above(&fv, &p);
         for i in 0..DIM {
-            let g = data.neigh[v][i] as usize;
-            if data.visible[g] {
+            let g = fv.neigh[i] as usize;
+            if visible[g] {
                 continue;
             }
-            let (ng, og) = (&data.normal[g], data.offset[g]);
-            let sg = dot(ng, &p) - og;
-            let mut normal = [0.0; DIM];
-            for k in 0..DIM {
-                normal[k] = sv * ng[k] - sg * nv[k];
+            let pg = facets[g].plane;
+            let sg = above(&facets[g], &p);
+            let mut pl = [0.0; 8];
+            for k in 0..=DIM {
+                pl[k] = sv * pg[k] - sg * fv.plane[k];
             }
-            let len = dot(&normal, &normal).sqrt();
+            let len2 = pl[0] * pl[0] + pl[1] * pl[1] + pl[2] * pl[2] + pl[3] * pl[3] + pl[4] * pl[4] + pl[5] * pl[5];
+            let len = len2.sqrt();
             if !(len > 1e-12 * sv) {
                 return false;
             }
-            for x in &mut normal {
-                *x /= len;
+            let inv = 1.0 / len;
+            for x in &mut pl[..=DIM] {
+                *x *= inv;
             }
-            let offset = (sv * og - sg * ov) / len;
-            let mut verts = data.verts[v];
+            let mut verts = fv.verts;
             verts[i] = q;
             let mut neigh = [NONE; DIM];
             neigh[i] = g as u32;
+            let facet = Facet { plane: pl, verts, neigh };
             let id = match data.free.pop() {
                 Some(id) => {
-                    let j = id as usize;
-                    data.verts[j] = verts;
-                    data.neigh[j] = neigh;
-                    data.normal[j] = normal;
-                    data.offset[j] = offset;
-                    data.visible[j] = false;
+                    facets[id as usize] = facet;
+                    data.dist[id as usize] = pl[DIM];
+                    visible[id as usize] = false;
                     id
                 }
                 None => {
-                    data.verts.push(verts);
-                    data.neigh.push(neigh);
-                    data.normal.push(normal);
-                    data.offset.push(offset);
-                    data.visible.push(false);
-                    (data.offset.len() - 1) as u32
+                    facets.push(facet);
+                    data.dist.push(pl[DIM]);
+                    visible.push(false);
+                    (facets.len() - 1) as u32
                 }
             };
-            match data.neigh[g].iter().position(|&x| x as usize == v) {
-                Some(slot) => data.neigh[g][slot] = id,
+            match facets[g].neigh.iter().position(|&x| x as usize == v) {
+                Some(slot) => facets[g].neigh[slot] = id,
                 None => return false,
             }
-            data.neigh[v][i] = id;
+            facets[v].neigh[i] = id;
             data.fresh.push((id, v as u32, i));
         }
     }
@@ -380,45 +398,52 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     // ridge i of v) across its ridge k holds p and T = v minus its vertices i and k; the
     // facets around T that see p form a chain from v, which is walked (leaving each
     // across the ridge that keeps T and drops the vertex shared with the last) to its
-    // end, whose ridge onto the horizon names the new facet across.
+    // end, whose ridge onto the horizon names the new facet across. Both sides are
+    // linked at once.
     let limit = data.seen.len() + 1;
     for n in 0..data.fresh.len() {
         let (id, v, i) = data.fresh[n];
         for k in 0..DIM {
-            if k == i {
+            if facets[id as usize].neigh[k] != NONE {
                 continue;
             }
             let mut cur = v as usize;
             let mut cslot = k;
-            let mut other = data.verts[cur][i];
+            let mut oslot = i;
             let mut steps = 0;
             let across = loop {
-                let leave = data.neigh[cur][cslot] as usize;
-                if !data.visible[leave] {
-                    break leave as u32;
+                let leave = facets[cur].neigh[cslot] as usize;
+                if !visible[leave] {
+                    break leave;
                 }
                 steps += 1;
                 if steps > limit {
                     return false;
                 }
-                let Some(j) = data.neigh[leave].iter().position(|&x| x as usize == cur) else {
-                    return false;
-                };
-                let y = data.verts[leave][j];
-                let Some(s) = data.verts[leave].iter().position(|&x| x == other) else {
+                let other = facets[cur].verts[oslot];
+                let fl = &facets[leave];
+                let (Some(j), Some(s)) =
+                    (fl.neigh.iter().position(|&x| x as usize == cur), fl.verts.iter().position(|&x| x == other))
+                else {
                     return false;
                 };
                 cur = leave;
                 cslot = s;
-                other = y;
+                oslot = j;
             };
-            data.neigh[id as usize][k] = across;
+            // The new facet across is cur with p in place of its vertex at cslot; the
+            // vertex it does not share with F is at oslot.
+            if facets[across].neigh[oslot] != NONE {
+                return false;
+            }
+            facets[id as usize].neigh[k] = across as u32;
+            facets[across].neigh[oslot] = id;
         }
     }
     for n in 0..data.seen.len() {
         let v = data.seen[n] as usize;
-        data.offset[v] = f64::INFINITY;
-        data.visible[v] = false;
+        data.dist[v] = f64::INFINITY;
+        visible[v] = false;
         data.free.push(v as u32);
     }
     true
