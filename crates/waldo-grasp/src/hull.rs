@@ -90,6 +90,7 @@ pub struct HullData {
     fresh: Vec<(u32, u32, usize)>,
     tableau: Vec<f64>,
     basis: Vec<usize>,
+    in_basis: Vec<bool>,
 }
 
 impl HullData {
@@ -109,9 +110,12 @@ pub fn scale_of(points: &[Wrench]) -> f64 {
 }
 
 /// Seven of `points` whose hull holds the origin, as indices, by the phase-1 simplex
-/// method with Bland's rule on `Σ λ_j [w_j; 1] = [0; 1]`, `λ ≥ 0`.
+/// method on `Σ λ_j [w_j; 1] = [0; 1]`, `λ ≥ 0`: the column of the most negative reduced
+/// cost enters (Dantzig), and after `DANTZIG_PIVOTS` pivots the first one (Bland's rule,
+/// which cannot cycle).
 pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; DIM + 1], HullOutcome> {
     const M: usize = DIM + 1;
+    const DANTZIG_PIVOTS: usize = 4 * M;
     let n = points.len();
     if n < M {
         return Err(if n == 0 { HullOutcome::OriginOutside } else { HullOutcome::Flat });
@@ -121,54 +125,32 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
     // digits the infeasibility test needs (a grasp in force closure then looked as if it
     // were not, at isolated contact positions): such a row does not leave.
     let pivot_tol = 1e-9 * scale_of(points).max(1.0);
-    // Columns: the n points, then M artificials, then the right-hand side.
+    // Columns: the n points, then M artificials, then the right-hand side; rows: the M
+    // constraints, then the reduced costs of minimising the artificials' sum.
     let cols = n + M + 1;
     let t = &mut data.tableau;
     t.clear();
-    t.resize(M * cols, 0.0);
+    t.resize((M + 1) * cols, 0.0);
     for (j, w) in points.iter().enumerate() {
+        let mut c = 0.0;
         for r in 0..DIM {
             t[r * cols + j] = w[r];
+            c -= w[r];
         }
         t[DIM * cols + j] = 1.0;
+        t[M * cols + j] = c - 1.0;
     }
     for r in 0..M {
         t[r * cols + n + r] = 1.0;
     }
     t[DIM * cols + cols - 1] = 1.0;
+    t[M * cols + cols - 1] = -1.0;
     let basis = &mut data.basis;
     basis.clear();
     basis.extend(n..n + M);
-    // Reduced cost of column j for minimising the artificials' sum: −Σ_r t[r][j] over
-    // the rows whose basic variable is artificial.
-    let reduced = |t: &[f64], basis: &[usize], j: usize| -> f64 {
-        if j >= n {
-            return 0.0;
-        }
-        let mut c = 0.0;
-        for r in 0..M {
-            if basis[r] >= n {
-                c -= t[r * cols + j];
-            }
-        }
-        c
-    };
-    let pivot = |t: &mut [f64], r: usize, j: usize| {
-        let p = t[r * cols + j];
-        for c in 0..cols {
-            t[r * cols + c] /= p;
-        }
-        for rr in 0..M {
-            if rr != r {
-                let f = t[rr * cols + j];
-                if f != 0.0 {
-                    for c in 0..cols {
-                        t[rr * cols + c] -= f * t[r * cols + c];
-                    }
-                }
-            }
-        }
-    };
+    let in_basis = &mut data.in_basis;
+    in_basis.clear();
+    in_basis.resize(n, false);
     // The first row (by basic variable) of the ratio test for entering column `j`, among
     // the rows whose element is a safe pivot.
     let leaving = |t: &[f64], basis: &[usize], j: usize| -> Option<usize> {
@@ -188,18 +170,31 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
         }
         leave.map(|(r, _)| r)
     };
-    for _ in 0..(50 * (n + M)) {
-        // Bland: the first column that lowers the objective and has a safe pivot enters
-        // (a column whose only positive elements are below the pivot tolerance is passed
-        // over, not taken for the end of phase 1), and the ratio test's row leaves.
-        let Some((j, r)) = (0..n)
-            .filter(|&j| !basis.contains(&j) && reduced(t, basis, j) < -tol)
-            .find_map(|j| leaving(t, basis, j).map(|r| (j, r)))
-        else {
-            break;
-        };
-        pivot(t, r, j);
+    for pivots in 0..(50 * (n + M)) {
+        // A column that lowers the objective and has a safe pivot enters (a column whose
+        // only positive elements are below the pivot tolerance is passed over, not taken
+        // for the end of phase 1), and the ratio test's row leaves.
+        let mut enter: Option<(usize, f64)> = None;
+        for j in 0..n {
+            let c = t[M * cols + j];
+            if in_basis[j] || c >= -tol || enter.is_some_and(|e| c >= e.1) {
+                continue;
+            }
+            if (0..M).any(|r| t[r * cols + j] > pivot_tol) {
+                enter = Some((j, c));
+                if pivots >= DANTZIG_PIVOTS {
+                    break;
+                }
+            }
+        }
+        let Some((j, _)) = enter else { break };
+        let Some(r) = leaving(t, basis, j) else { break };
+        pivot(t, cols, M + 1, r, j);
+        if basis[r] < n {
+            in_basis[basis[r]] = false;
+        }
         basis[r] = j;
+        in_basis[j] = true;
     }
     let infeasibility: f64 = (0..M).filter(|&r| basis[r] >= n).map(|r| t[r * cols + cols - 1]).sum();
     if infeasibility > 1e-9 {
@@ -209,7 +204,7 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
     // redundant row: the points do not span wrench space.
     for r in 0..M {
         if basis[r] >= n {
-            let Some(j) = (0..n).filter(|j| !basis.contains(j)).max_by(|&a, &b| {
+            let Some(j) = (0..n).filter(|&j| !in_basis[j]).max_by(|&a, &b| {
                 t[r * cols + a].abs().partial_cmp(&t[r * cols + b].abs()).unwrap_or(std::cmp::Ordering::Equal)
             }) else {
                 return Err(HullOutcome::Flat);
@@ -217,13 +212,32 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
             if t[r * cols + j].abs() <= 1e-9 {
                 return Err(HullOutcome::Flat);
             }
-            pivot(t, r, j);
+            pivot(t, cols, M + 1, r, j);
             basis[r] = j;
+            in_basis[j] = true;
         }
     }
     let mut out = [0; M];
     out.copy_from_slice(&basis[..M]);
     Ok(out)
+}
+
+/// A pivot of the tableau `t` (`rows` rows of `cols`) on row `r`, column `j`.
+fn pivot(t: &mut [f64], cols: usize, rows: usize, r: usize, j: usize) {
+    let p = t[r * cols + j];
+    let (before, rest) = t.split_at_mut(r * cols);
+    let (row, after) = rest.split_at_mut(cols);
+    for x in row.iter_mut() {
+        *x /= p;
+    }
+    for other in before.chunks_exact_mut(cols).chain(after.chunks_exact_mut(cols)).take(rows - 1) {
+        let f = other[j];
+        if f != 0.0 {
+            for (x, y) in other.iter_mut().zip(row.iter()) {
+                *x -= f * y;
+            }
+        }
+    }
 }
 
 /// The distance from the origin to the boundary of the set `s`, starting from the seven
