@@ -258,7 +258,10 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         }
     }
     // The start's facets: facet k leaves out vertex k; across the ridge opposite vertex v
-    // lies the facet that leaves out v.
+    // lies the facet that leaves out v. Their planes are the rows of the inverse of
+    // [w_k; 1] (the barycentric coordinates: row k vanishes on facet k and is 1 at
+    // vertex k), or, when that is not accurate to the tolerance, each from its vertices.
+    let from_inverse = start_planes(start, scale);
     for k in 0..=DIM {
         let mut verts = [0u32; DIM];
         let mut i = 0;
@@ -268,8 +271,12 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
                 i += 1;
             }
         }
-        let Some((normal, offset)) = plane(&data.points, &verts, &interior) else {
-            return Err(HullOutcome::Flat);
+        let (normal, offset) = match &from_inverse {
+            Some(planes) => planes[k],
+            None => match plane(&data.points, &verts, &interior) {
+                Some(pl) => pl,
+                None => return Err(HullOutcome::Flat),
+            },
         };
         let mut pl = [0.0; 8];
         pl[..DIM].copy_from_slice(&normal);
@@ -311,11 +318,57 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
     Err(HullOutcome::Numerical)
 }
 
+/// The planes of the facets of the simplex `start` (facet k leaves out vertex k), unit
+/// normals pointing out, from the inverse of the 7 × 7 matrix of columns [w_k; 1]; None
+/// when it is singular or a vertex lies off its facets' planes by more than 1e-9 of the
+/// scale (the planes then come from the vertices one facet at a time).
+fn start_planes(start: &[Wrench; DIM + 1], scale: f64) -> Option<[(Wrench, f64); DIM + 1]> {
+    let a = nalgebra::SMatrix::<f64, { DIM + 1 }, { DIM + 1 }>::from_fn(|r, c| if r < DIM { start[c][r] } else { 1.0 });
+    let inv = a.try_inverse()?;
+    let mut out = [([0.0; DIM], 0.0); DIM + 1];
+    for k in 0..=DIM {
+        // Row k: λ_k(x) = r·x + r₆ > 0 inside; the outward normal is −r.
+        let mut n = [0.0; DIM];
+        for i in 0..DIM {
+            n[i] = -inv[(k, i)];
+        }
+        let len = dot(&n, &n).sqrt();
+        if !(len.is_finite() && len > 0.0) {
+            return None;
+        }
+        for x in &mut n {
+            *x /= len;
+        }
+        let offset = inv[(k, DIM)] / len;
+        for (v, w) in start.iter().enumerate() {
+            if v != k && (dot(&n, w) - offset).abs() > 1e-9 * scale {
+                return None;
+            }
+        }
+        out[k] = (n, offset);
+    }
+    Some(out)
+}
+
 #[inline]
 fn normal_of(f: &Facet) -> Wrench {
     let mut u = [0.0; DIM];
     u.copy_from_slice(&f.plane[..DIM]);
     u
+}
+
+/// Where `x` is in `a` (`DIM` when it is not), without a branch per element.
+#[inline]
+fn slot_of(a: &[u32; DIM], x: u32) -> usize {
+    // Σ t·[a_t = x] + DIM·[x absent], the vertices and neighbours being distinct.
+    let mut s = 0;
+    let mut found = 0;
+    for (t, &y) in a.iter().enumerate() {
+        let e = (y == x) as usize;
+        s += e * t;
+        found |= e;
+    }
+    s + (1 - found) * DIM
 }
 
 /// The signed distance of `p` above the plane of `f`.
@@ -338,13 +391,20 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     data.stack.clear();
     data.stack.push(f);
     visible[f as usize] = true;
+    // plane[7] keeps p's signed distance above each facet tested, for the new planes.
+    facets[f as usize].plane[7] = above(&facets[f as usize], &p);
     while let Some(g) = data.stack.pop() {
         data.seen.push(g);
         let neigh = facets[g as usize].neigh;
         for n in neigh {
-            if !visible[n as usize] && above(&facets[n as usize], &p) > eps {
-                visible[n as usize] = true;
-                data.stack.push(n);
+            let fc = &mut facets[n as usize];
+            if !visible[n as usize] {
+                let a = above(fc, &p);
+                fc.plane[7] = a;
+                if a > eps {
+                    visible[n as usize] = true;
+                    data.stack.push(n);
+                }
             }
         }
     }
@@ -357,14 +417,14 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
     for n in 0..data.seen.len() {
         let v = data.seen[n] as usize;
         let fv = facets[v];
-        let sv = above(&fv, &p);
+        let sv = fv.plane[7];
         for i in 0..DIM {
             let g = fv.neigh[i] as usize;
             if visible[g] {
                 continue;
             }
             let pg = facets[g].plane;
-            let sg = above(&facets[g], &p);
+            let sg = pg[7];
             let mut pl = [0.0; 8];
             for k in 0..=DIM {
                 pl[k] = sv * pg[k] - sg * fv.plane[k];
@@ -397,10 +457,11 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
                     (facets.len() - 1) as u32
                 }
             };
-            match facets[g].neigh.iter().position(|&x| x as usize == v) {
-                Some(slot) => facets[g].neigh[slot] = id,
-                None => return false,
+            let slot = slot_of(&facets[g].neigh, v as u32);
+            if slot == DIM {
+                return false;
             }
+            facets[g].neigh[slot] = id;
             facets[v].neigh[i] = id;
             data.fresh.push((id, v as u32, i));
         }
@@ -436,11 +497,10 @@ fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
                 }
                 let other = facets[cur].verts[oslot];
                 let fl = &facets[leave];
-                let (Some(j), Some(s)) =
-                    (fl.neigh.iter().position(|&x| x as usize == cur), fl.verts.iter().position(|&x| x == other))
-                else {
+                let (j, s) = (slot_of(&fl.neigh, cur as u32), slot_of(&fl.verts, other));
+                if j == DIM || s == DIM {
                     return false;
-                };
+                }
                 cur = leave;
                 cslot = s;
                 oslot = j;
