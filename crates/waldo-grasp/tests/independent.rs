@@ -136,6 +136,65 @@ fn a_four_finger_grasp_with_eight_edges_equals_the_brute_force_hull() {
     assert!((q.epsilon_l1 - eps_bf).abs() <= 1e-9, "{} vs {eps_bf}", q.epsilon_l1);
 }
 
+/// Four contacts with eight edges each, as the benchmark's grasps: 32 wrenches, every one
+/// of their 906,192 six-subsets tried by the brute force. Random grasps in force closure
+/// and not, and near-degenerate ones: four fingers in a plane (two antipodal pairs) lifted
+/// off it by 10⁻⁶ mm, a tetrahedral grasp with little friction (μ = 0.05), and a grasp
+/// whose fourth finger nearly repeats the first (10⁻⁷ mm and rad apart).
+#[test]
+fn four_contacts_with_eight_edges_equal_the_brute_force_hull() {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let mut grasps = Vec::new();
+    let (mut closed, mut open) = (0, 0);
+    let mut data = GraspData::new();
+    while closed < 3 || open < 1 {
+        let g = random_grasp(&mut rng, 4, 8);
+        let fc = epsilon_l1(&g, &mut data).unwrap().0;
+        if (fc && closed < 3) || (!fc && open < 1) {
+            if fc {
+                closed += 1;
+            } else {
+                open += 1;
+            }
+            grasps.push(g);
+        }
+    }
+    let d = 1e-6;
+    grasps.push(on_sphere(
+        &[
+            Vector3::new(20.0, 0.0, d),
+            Vector3::new(-20.0, 0.0, -d),
+            Vector3::new(0.0, 20.0, d),
+            Vector3::new(0.0, -20.0, 0.0),
+        ],
+        0.3,
+        8,
+    ));
+    let tetra = [
+        Vector3::new(1.0, 1.0, 1.0),
+        Vector3::new(1.0, -1.0, -1.0),
+        Vector3::new(-1.0, 1.0, -1.0),
+        Vector3::new(-1.0, -1.0, 1.0),
+    ];
+    grasps.push(on_sphere(&tetra.map(|v| v * 12.0), 0.05, 8));
+    let mut near_repeat = random_grasp(&mut rng, 3, 8);
+    let mut c = near_repeat.contacts[0];
+    c.point += Vector3::new(1e-7, 0.0, 0.0);
+    c.normal = (c.normal + Vector3::new(0.0, 1e-7, 0.0)).normalize();
+    near_repeat.contacts.push(c);
+    grasps.push(near_repeat);
+    for (case, g) in grasps.iter().enumerate() {
+        let mut w = Vec::new();
+        contact_wrenches(g, &mut w);
+        assert_eq!(w.len(), 32);
+        let (fc_bf, eps_bf) = brute_force(&w);
+        let (fc, eps) = epsilon_l1(g, &mut data).unwrap();
+        let q = quality(g, &mut data).unwrap();
+        assert_eq!((fc, q.force_closure), (fc_bf, fc_bf), "case {case}: {eps} vs {eps_bf}");
+        assert!((eps - eps_bf).abs() <= 1e-9 && q.epsilon_l1 == eps, "case {case}: {eps} {} vs {eps_bf}", q.epsilon_l1);
+    }
+}
+
 /// Three fingertips on a 25 mm sphere as a robot hand holds it (μ = 1, 8 edges), where
 /// the phase-1 simplex once pivoted on an element of 1e-11 and called the grasp open at
 /// these positions while a nanometre away it was closed: both now equal the brute force.
@@ -233,6 +292,43 @@ fn epsilon_linf_is_bounded_by_every_support() {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Random four-contact grasps, as drawn or made nearly degenerate: the fourth contact
+    /// a nudge of 10⁻ᵏ (mm and rad) from the first, or every contact pressed to within
+    /// 10⁻ᵏ of one plane through the centre. Four edges a cone, for a quick brute force.
+    /// Where the two disagree on force closure the grasp is on its boundary (both ε ≈ 0).
+    #[test]
+    fn near_degenerate_grasps_equal_the_brute_force_hull(seed in 0u64..1_000_000, mode in 0usize..3, k in 3i32..10) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let drawn = random_grasp(&mut rng, 4, 4);
+        let t = 10f64.powi(-k);
+        let mut contacts = drawn.contacts.clone();
+        match mode {
+            0 => {}
+            1 => {
+                let mut c = contacts[0];
+                c.point += Vector3::new(t, -t, t);
+                c.normal = (c.normal + Vector3::new(t, 0.0, -t)).normalize();
+                contacts[3] = c;
+            }
+            _ => {
+                for c in &mut contacts {
+                    c.point.z *= t;
+                }
+            }
+        }
+        let mut g = Grasp::new(contacts, drawn.friction);
+        g.cone_edges = 4;
+        let mut w = Vec::new();
+        contact_wrenches(&g, &mut w);
+        let (fc_bf, eps_bf) = brute_force(&w);
+        let mut data = GraspData::new();
+        let (fc, eps) = epsilon_l1(&g, &mut data).unwrap();
+        if fc != fc_bf {
+            prop_assert!(eps.max(eps_bf) <= 1e-8, "mode {} k {}: {} {} vs {} {}", mode, k, fc, eps, fc_bf, eps_bf);
+        }
+        prop_assert!((eps - eps_bf).abs() <= 1e-9, "mode {} k {}: {} vs {}", mode, k, eps, eps_bf);
+    }
 
     /// Moving the whole grasp (its origin with it) or scaling it (with the torque scale)
     /// leaves the quality as it was; more friction never lowers it; another contact never
