@@ -119,11 +119,20 @@ pub fn wrenches_per_contact(g: &Grasp) -> usize {
 pub fn contact_wrenches(g: &Grasp, out: &mut Vec<Wrench>) {
     out.clear();
     let m = g.cone_edges;
+    // Each angle's sine and cosine once for every contact (the edges are those of
+    // `cone_edge` to the last bit).
+    const TABLE: usize = 32;
+    let angle = |j: usize| (std::f64::consts::TAU * j as f64 / m as f64).sin_cos();
+    let mut table = [(0.0, 0.0); TABLE];
+    for (j, e) in table.iter_mut().enumerate().take(m) {
+        *e = angle(j);
+    }
     for c in &g.contacts {
         let t = tangent_basis(&c.normal);
         let r = c.point - g.origin;
         for j in 0..m {
-            let f = cone_edge(&c.normal, &t, g.friction, j, m);
+            let (sin, cos) = if j < TABLE { table[j] } else { angle(j) };
+            let f = c.normal + g.friction * (cos * t.0 + sin * t.1);
             let tau = r.cross(&f) / g.torque_scale;
             match g.model {
                 ContactModel::PointWithFriction => out.push([f.x, f.y, f.z, tau.x, tau.y, tau.z]),
@@ -208,6 +217,35 @@ mod tests {
         // n = (1, 1, 0)/√2: z is least aligned: t1 = n × z.
         let n = Vector3::new(1.0, 1.0, 0.0).normalize();
         assert!((tangent_basis(&n).0 - n.cross(&Vector3::z()).normalize()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn the_wrenches_are_the_cone_edges_to_the_last_bit() {
+        let contacts = vec![
+            Contact { point: Vector3::new(10.0, 2.0, -3.0), normal: Vector3::new(-1.0, 0.2, 0.1).normalize() },
+            Contact { point: Vector3::new(-9.0, 3.0, 1.0), normal: Vector3::new(0.9, -0.3, 0.2).normalize() },
+        ];
+        for (m, model) in [(8, ContactModel::PointWithFriction), (40, ContactModel::SoftFinger { torsion_mm: 2.0 })] {
+            let mut g = Grasp::new(contacts.clone(), 0.6);
+            g.cone_edges = m;
+            g.model = model;
+            let mut w = Vec::new();
+            contact_wrenches(&g, &mut w);
+            let per = wrenches_per_contact(&g);
+            assert_eq!(w.len(), per * 2);
+            for (i, c) in g.contacts.iter().enumerate() {
+                let t = tangent_basis(&c.normal);
+                for j in 0..m {
+                    let f = cone_edge(&c.normal, &t, 0.6, j, m);
+                    let tau = (c.point - g.origin).cross(&f) / g.torque_scale;
+                    let k = i * per + (per / m) * j;
+                    assert_eq!(w[k][..3], [f.x, f.y, f.z]);
+                    if per == m {
+                        assert_eq!(w[k][3..], [tau.x, tau.y, tau.z]);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -125,9 +125,10 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
     // digits the infeasibility test needs (a grasp in force closure then looked as if it
     // were not, at isolated contact positions): such a row does not leave.
     let pivot_tol = 1e-9 * scale_of(points).max(1.0);
-    // Columns: the n points, then M artificials, then the right-hand side; rows: the M
-    // constraints, then the reduced costs of minimising the artificials' sum.
-    let cols = n + M + 1;
+    // Columns: the n points, then the right-hand side (the artificials' columns, never
+    // to enter again once they leave, are not kept); rows: the M constraints, then the
+    // reduced costs of minimising the artificials' sum.
+    let cols = n + 1;
     let t = &mut data.tableau;
     t.clear();
     t.resize((M + 1) * cols, 0.0);
@@ -139,9 +140,6 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
         }
         t[DIM * cols + j] = 1.0;
         t[M * cols + j] = c - 1.0;
-    }
-    for r in 0..M {
-        t[r * cols + n + r] = 1.0;
     }
     t[DIM * cols + cols - 1] = 1.0;
     t[M * cols + cols - 1] = -1.0;
