@@ -10,11 +10,24 @@
 //!   hand–object manipulability.
 //! - [`hull`]: the distance from the origin of wrench space to the boundary of a convex
 //!   set known by its support function, grown from a simplex around the origin (found by
-//!   a phase-1 linear program) toward the nearest facet only.
+//!   a phase-1 linear program) by expanding its nearest facet until that facet lies on
+//!   the set's boundary.
 //! - [`quality`]: force closure, `epsilon_l1` (the hull of all primitive wrenches) and
 //!   `epsilon_linf` (the Minkowski sum of the contacts' hulls), with the buffers
 //!   ([`GraspData`]) that make a computation allocate nothing.
 //! - [`file`]: the grasp file, `waldo-grasp/1`.
+//!
+//! ## Speed
+//!
+//! `cargo bench -p waldo-grasp` (criterion; four contacts of eight edges, one core of a
+//! 2-core machine shared with other builds, load average about 4): `epsilon_l1` takes
+//! 26 µs a grasp over a batch of 100 random grasps in force closure (38,000 grasps/s),
+//! 17 µs over 100 random grasps closed or not (60,000/s: a grasp that is not ends after
+//! the linear program), and 64 µs on the benchmark's precision grasp, a good one whose
+//! proof needs some 400 facets; `quality` (both qualities) takes 263 µs over the batch
+//! and 1.1 ms on the precision grasp. The project's target, 100,000 grasps/s, is not met:
+//! the cost is the polytope that proves the answer (see [`hull`]), about 170 facets made
+//! a grasp at some 100 ns each.
 //!
 //! ```
 //! use nalgebra::Vector3;
