@@ -63,15 +63,15 @@ pub enum HullOutcome {
     Numerical,
 }
 
-#[derive(Clone)]
+/// A facet of the polytope: its plane `normal · x = offset` (the normal in `plane[..6]`,
+/// the offset in `plane[6]`, one cache line), its vertices, and across the ridge
+/// opposite `verts[i]` the facet `neigh[i]`.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
 struct Facet {
+    plane: [f64; 8],
     verts: [u32; DIM],
-    /// `neigh[i]`: the facet across the ridge opposite `verts[i]`.
     neigh: [u32; DIM],
-    normal: Wrench,
-    offset: f64,
-    alive: bool,
-    visible: bool,
 }
 
 /// Buffers of the computations; reuse one for many grasps.
@@ -79,16 +79,18 @@ struct Facet {
 pub struct HullData {
     points: Vec<Wrench>,
     facets: Vec<Facet>,
+    /// The offset of each facet, +∞ for a free slot: the nearest facet is found here.
+    dist: Vec<f64>,
+    visible: Vec<bool>,
     free: Vec<u32>,
     stack: Vec<u32>,
-    visible: Vec<u32>,
-    horizon: Vec<(u32, usize, u32)>,
-    fresh: Vec<u32>,
-    /// Ridge lookup of an expansion: (packed face, facet, slot, stamp).
-    table: Vec<(u64, u32, u8, u32)>,
-    stamp: u32,
+    seen: Vec<u32>,
+    /// The facets of an expansion: (new facet, the visible facet it replaces a ridge of,
+    /// the slot of that ridge).
+    fresh: Vec<(u32, u32, usize)>,
     tableau: Vec<f64>,
     basis: Vec<usize>,
+    in_basis: Vec<bool>,
 }
 
 impl HullData {
@@ -108,9 +110,12 @@ pub fn scale_of(points: &[Wrench]) -> f64 {
 }
 
 /// Seven of `points` whose hull holds the origin, as indices, by the phase-1 simplex
-/// method with Bland's rule on `Σ λ_j [w_j; 1] = [0; 1]`, `λ ≥ 0`.
+/// method on `Σ λ_j [w_j; 1] = [0; 1]`, `λ ≥ 0`: the column of the most negative reduced
+/// cost enters (Dantzig), and after `DANTZIG_PIVOTS` pivots the first one (Bland's rule,
+/// which cannot cycle).
 pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; DIM + 1], HullOutcome> {
     const M: usize = DIM + 1;
+    const DANTZIG_PIVOTS: usize = 4 * M;
     let n = points.len();
     if n < M {
         return Err(if n == 0 { HullOutcome::OriginOutside } else { HullOutcome::Flat });
@@ -120,54 +125,30 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
     // digits the infeasibility test needs (a grasp in force closure then looked as if it
     // were not, at isolated contact positions): such a row does not leave.
     let pivot_tol = 1e-9 * scale_of(points).max(1.0);
-    // Columns: the n points, then M artificials, then the right-hand side.
-    let cols = n + M + 1;
+    // Columns: the n points, then the right-hand side (the artificials' columns, never
+    // to enter again once they leave, are not kept); rows: the M constraints, then the
+    // reduced costs of minimising the artificials' sum.
+    let cols = n + 1;
     let t = &mut data.tableau;
     t.clear();
-    t.resize(M * cols, 0.0);
+    t.resize((M + 1) * cols, 0.0);
     for (j, w) in points.iter().enumerate() {
+        let mut c = 0.0;
         for r in 0..DIM {
             t[r * cols + j] = w[r];
+            c -= w[r];
         }
         t[DIM * cols + j] = 1.0;
-    }
-    for r in 0..M {
-        t[r * cols + n + r] = 1.0;
+        t[M * cols + j] = c - 1.0;
     }
     t[DIM * cols + cols - 1] = 1.0;
+    t[M * cols + cols - 1] = -1.0;
     let basis = &mut data.basis;
     basis.clear();
     basis.extend(n..n + M);
-    // Reduced cost of column j for minimising the artificials' sum: −Σ_r t[r][j] over
-    // the rows whose basic variable is artificial.
-    let reduced = |t: &[f64], basis: &[usize], j: usize| -> f64 {
-        if j >= n {
-            return 0.0;
-        }
-        let mut c = 0.0;
-        for r in 0..M {
-            if basis[r] >= n {
-                c -= t[r * cols + j];
-            }
-        }
-        c
-    };
-    let pivot = |t: &mut [f64], r: usize, j: usize| {
-        let p = t[r * cols + j];
-        for c in 0..cols {
-            t[r * cols + c] /= p;
-        }
-        for rr in 0..M {
-            if rr != r {
-                let f = t[rr * cols + j];
-                if f != 0.0 {
-                    for c in 0..cols {
-                        t[rr * cols + c] -= f * t[r * cols + c];
-                    }
-                }
-            }
-        }
-    };
+    let in_basis = &mut data.in_basis;
+    in_basis.clear();
+    in_basis.resize(n, false);
     // The first row (by basic variable) of the ratio test for entering column `j`, among
     // the rows whose element is a safe pivot.
     let leaving = |t: &[f64], basis: &[usize], j: usize| -> Option<usize> {
@@ -187,18 +168,31 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
         }
         leave.map(|(r, _)| r)
     };
-    for _ in 0..(50 * (n + M)) {
-        // Bland: the first column that lowers the objective and has a safe pivot enters
-        // (a column whose only positive elements are below the pivot tolerance is passed
-        // over, not taken for the end of phase 1), and the ratio test's row leaves.
-        let Some((j, r)) = (0..n)
-            .filter(|&j| !basis.contains(&j) && reduced(t, basis, j) < -tol)
-            .find_map(|j| leaving(t, basis, j).map(|r| (j, r)))
-        else {
-            break;
-        };
-        pivot(t, r, j);
+    for pivots in 0..(50 * (n + M)) {
+        // A column that lowers the objective and has a safe pivot enters (a column whose
+        // only positive elements are below the pivot tolerance is passed over, not taken
+        // for the end of phase 1), and the ratio test's row leaves.
+        let mut enter: Option<(usize, f64)> = None;
+        for j in 0..n {
+            let c = t[M * cols + j];
+            if in_basis[j] || c >= -tol || enter.is_some_and(|e| c >= e.1) {
+                continue;
+            }
+            if (0..M).any(|r| t[r * cols + j] > pivot_tol) {
+                enter = Some((j, c));
+                if pivots >= DANTZIG_PIVOTS {
+                    break;
+                }
+            }
+        }
+        let Some((j, _)) = enter else { break };
+        let Some(r) = leaving(t, basis, j) else { break };
+        pivot(t, cols, M + 1, r, j);
+        if basis[r] < n {
+            in_basis[basis[r]] = false;
+        }
         basis[r] = j;
+        in_basis[j] = true;
     }
     let infeasibility: f64 = (0..M).filter(|&r| basis[r] >= n).map(|r| t[r * cols + cols - 1]).sum();
     if infeasibility > 1e-9 {
@@ -208,7 +202,7 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
     // redundant row: the points do not span wrench space.
     for r in 0..M {
         if basis[r] >= n {
-            let Some(j) = (0..n).filter(|j| !basis.contains(j)).max_by(|&a, &b| {
+            let Some(j) = (0..n).filter(|&j| !in_basis[j]).max_by(|&a, &b| {
                 t[r * cols + a].abs().partial_cmp(&t[r * cols + b].abs()).unwrap_or(std::cmp::Ordering::Equal)
             }) else {
                 return Err(HullOutcome::Flat);
@@ -216,13 +210,32 @@ pub fn origin_simplex(data: &mut HullData, points: &[Wrench]) -> Result<[usize; 
             if t[r * cols + j].abs() <= 1e-9 {
                 return Err(HullOutcome::Flat);
             }
-            pivot(t, r, j);
+            pivot(t, cols, M + 1, r, j);
             basis[r] = j;
+            in_basis[j] = true;
         }
     }
     let mut out = [0; M];
     out.copy_from_slice(&basis[..M]);
     Ok(out)
+}
+
+/// A pivot of the tableau `t` (`rows` rows of `cols`) on row `r`, column `j`.
+fn pivot(t: &mut [f64], cols: usize, rows: usize, r: usize, j: usize) {
+    let p = t[r * cols + j];
+    let (before, rest) = t.split_at_mut(r * cols);
+    let (row, after) = rest.split_at_mut(cols);
+    for x in row.iter_mut() {
+        *x /= p;
+    }
+    for other in before.chunks_exact_mut(cols).chain(after.chunks_exact_mut(cols)).take(rows - 1) {
+        let f = other[j];
+        if f != 0.0 {
+            for (x, y) in other.iter_mut().zip(row.iter()) {
+                *x -= f * y;
+            }
+        }
+    }
 }
 
 /// The distance from the origin to the boundary of the set `s`, starting from the seven
@@ -233,6 +246,8 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
     data.points.clear();
     data.points.extend_from_slice(start);
     data.facets.clear();
+    data.dist.clear();
+    data.visible.clear();
     data.free.clear();
     let mut interior = [0.0; DIM];
     for p in start {
@@ -241,7 +256,10 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
         }
     }
     // The start's facets: facet k leaves out vertex k; across the ridge opposite vertex v
-    // lies the facet that leaves out v.
+    // lies the facet that leaves out v. Their planes are the rows of the inverse of
+    // [w_k; 1] (the barycentric coordinates: row k vanishes on facet k and is 1 at
+    // vertex k), or, when that is not accurate to the tolerance, each from its vertices.
+    let from_inverse = start_planes(start, scale);
     for k in 0..=DIM {
         let mut verts = [0u32; DIM];
         let mut i = 0;
@@ -251,26 +269,35 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
                 i += 1;
             }
         }
-        let Some((normal, offset)) = plane(&data.points, &verts, &interior) else {
-            return Err(HullOutcome::Flat);
+        let (normal, offset) = match &from_inverse {
+            Some(planes) => planes[k],
+            None => match plane(&data.points, &verts, &interior) {
+                Some(pl) => pl,
+                None => return Err(HullOutcome::Flat),
+            },
         };
-        data.facets.push(Facet { verts, neigh: verts, normal, offset, alive: true, visible: false });
+        let mut pl = [0.0; 8];
+        pl[..DIM].copy_from_slice(&normal);
+        pl[DIM] = offset;
+        data.facets.push(Facet { plane: pl, verts, neigh: verts });
+        data.dist.push(offset);
+        data.visible.push(false);
     }
     let max_iterations = 10_000;
     for _ in 0..max_iterations {
-        // The nearest facet.
+        // The nearest facet (free slots are at +∞).
         let mut f = NONE;
         let mut d = f64::INFINITY;
-        for (i, fc) in data.facets.iter().enumerate() {
-            if fc.alive && fc.offset < d {
-                d = fc.offset;
+        for (i, &o) in data.dist.iter().enumerate() {
+            if o < d {
+                d = o;
                 f = i as u32;
             }
         }
         if f == NONE {
             return Err(HullOutcome::Numerical);
         }
-        let u = data.facets[f as usize].normal;
+        let u = normal_of(&data.facets[f as usize]);
         let (p, h) = s.support(&u);
         if h <= d + eps * (1.0 + h.abs()) {
             // The answer's plane again from its own vertices, free of the rounding that
@@ -279,7 +306,7 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
             let d = plane(&data.points, &verts, &interior).map_or(d, |(_, b)| b);
             return Ok(d.max(0.0));
         }
-        if data.points.len() >= u16::MAX as usize || !expand(data, f, p, &interior, eps) {
+        if data.points.len() >= NONE as usize || !expand(data, f, p, eps) {
             return Err(HullOutcome::Numerical);
         }
         if data.facets.len() > MAX_FACETS {
@@ -289,145 +316,207 @@ pub fn boundary_distance(data: &mut HullData, start: &[Wrench; DIM + 1], s: &dyn
     Err(HullOutcome::Numerical)
 }
 
-/// Add point `p` (seen by facet `f`): remove the facets that see it and join it to the
-/// horizon. False when rounding left the polytope inconsistent.
-fn expand(data: &mut HullData, f: u32, p: Wrench, interior: &Wrench, eps: f64) -> bool {
-    let q = data.points.len() as u32;
-    data.points.push(p);
-    // The facets that see p: a connected patch around f.
-    data.visible.clear();
-    data.stack.clear();
-    data.stack.push(f);
-    data.facets[f as usize].visible = true;
-    while let Some(g) = data.stack.pop() {
-        data.visible.push(g);
+/// The planes of the facets of the simplex `start` (facet k leaves out vertex k), unit
+/// normals pointing out, from the inverse of the 7 × 7 matrix of columns [w_k; 1]; None
+/// when it is singular or a vertex lies off its facets' planes by more than 1e-9 of the
+/// scale (the planes then come from the vertices one facet at a time).
+fn start_planes(start: &[Wrench; DIM + 1], scale: f64) -> Option<[(Wrench, f64); DIM + 1]> {
+    let a = nalgebra::SMatrix::<f64, { DIM + 1 }, { DIM + 1 }>::from_fn(|r, c| if r < DIM { start[c][r] } else { 1.0 });
+    let inv = a.try_inverse()?;
+    let mut out = [([0.0; DIM], 0.0); DIM + 1];
+    for k in 0..=DIM {
+        // Row k: λ_k(x) = r·x + r₆ > 0 inside; the outward normal is −r.
+        let mut n = [0.0; DIM];
         for i in 0..DIM {
-            let n = data.facets[g as usize].neigh[i];
-            let fc = &data.facets[n as usize];
-            if !fc.visible && fc.alive && dot(&fc.normal, &p) - fc.offset > eps {
-                data.facets[n as usize].visible = true;
-                data.stack.push(n);
-            }
+            n[i] = -inv[(k, i)];
         }
-    }
-    // The horizon: ridges between a facet that sees p and one that does not.
-    data.horizon.clear();
-    for &v in &data.visible {
-        for i in 0..DIM {
-            let n = data.facets[v as usize].neigh[i];
-            if !data.facets[n as usize].visible {
-                data.horizon.push((v, i, n));
-            }
+        let len = dot(&n, &n).sqrt();
+        if !(len.is_finite() && len > 0.0) {
+            return None;
         }
-    }
-    if data.horizon.len() < DIM {
-        return false;
-    }
-    // A new facet per horizon ridge: the visible facet with p in place of the vertex
-    // across the ridge.
-    data.fresh.clear();
-    for h in 0..data.horizon.len() {
-        let (v, i, outside) = data.horizon[h];
-        let mut verts = data.facets[v as usize].verts;
-        verts[i] = q;
-        // The new facet's plane holds the ridge, as the planes of v and of the outside
-        // facet do: it is in their pencil, s_v·u_g − s_g·u_v with s the signed distances
-        // of p (s_v > 0, s_g ≤ 0), both weights non-negative, so the normal points out.
-        let (fv, fg) = (&data.facets[v as usize], &data.facets[outside as usize]);
-        let sv = dot(&fv.normal, &p) - fv.offset;
-        let sg = dot(&fg.normal, &p) - fg.offset;
-        let mut normal = [0.0; DIM];
-        for k in 0..DIM {
-            normal[k] = sv * fg.normal[k] - sg * fv.normal[k];
-        }
-        let len = dot(&normal, &normal).sqrt();
-        if !(len > 1e-12 * sv) {
-            return false;
-        }
-        for x in &mut normal {
+        for x in &mut n {
             *x /= len;
         }
-        let offset = (sv * fg.offset - sg * fv.offset) / len;
-        let _ = interior;
-        let mut neigh = [NONE; DIM];
-        neigh[i] = outside;
-        let facet = Facet { verts, neigh, normal, offset, alive: true, visible: false };
-        let id = match data.free.pop() {
-            Some(id) => {
-                data.facets[id as usize] = facet;
-                id
+        let offset = inv[(k, DIM)] / len;
+        for (v, w) in start.iter().enumerate() {
+            if v != k && (dot(&n, w) - offset).abs() > 1e-9 * scale {
+                return None;
             }
-            None => {
-                data.facets.push(facet);
-                (data.facets.len() - 1) as u32
-            }
-        };
-        let o = &mut data.facets[outside as usize];
-        match o.neigh.iter().position(|&x| x == v) {
-            Some(slot) => o.neigh[slot] = id,
-            None => return false,
         }
-        data.fresh.push(id);
+        out[k] = (n, offset);
     }
-    // The new facets meet one another across the ridges through p: new facet F's ridge
-    // opposite vertex k (other than p) is p and the four vertices S = F \ {p, v_k}; the
-    // one other new facet holding S lies across it. Each S, its four indices packed in a
-    // u64, is looked up in an open-addressed table stamped per expansion.
-    let entries = 5 * data.fresh.len();
-    let size = (4 * entries).next_power_of_two().max(64);
-    if data.table.len() < size {
-        data.table.resize(size, (0, 0, 0, 0));
+    Some(out)
+}
+
+#[inline]
+fn normal_of(f: &Facet) -> Wrench {
+    let mut u = [0.0; DIM];
+    u.copy_from_slice(&f.plane[..DIM]);
+    u
+}
+
+/// Where `x` is in `a` (`DIM` when it is not), without a branch per element.
+#[inline]
+fn slot_of(a: &[u32; DIM], x: u32) -> usize {
+    // Σ t·[a_t = x] + DIM·[x absent], the vertices and neighbours being distinct.
+    let mut s = 0;
+    let mut found = 0;
+    for (t, &y) in a.iter().enumerate() {
+        let e = (y == x) as usize;
+        s += e * t;
+        found |= e;
     }
-    data.stamp = data.stamp.wrapping_add(1);
-    if data.stamp == 0 {
-        data.table.iter_mut().for_each(|e| e.3 = 0);
-        data.stamp = 1;
+    s + (1 - found) * DIM
+}
+
+/// The signed distance of `p` above the plane of `f`.
+#[inline]
+fn above(f: &Facet, p: &Wrench) -> f64 {
+    let a = &f.plane;
+    a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3] * p[3] + a[4] * p[4] + a[5] * p[5] - a[6]
+}
+
+/// Add point `p` (seen by facet `f`): remove the facets that see it and join it to the
+/// horizon. False when rounding left the polytope inconsistent.
+fn expand(data: &mut HullData, f: u32, p: Wrench, eps: f64) -> bool {
+    let q = data.points.len() as u32;
+    data.points.push(p);
+    let facets = &mut data.facets;
+    let visible = &mut data.visible;
+    // The facets that see p: a connected patch around f (a free slot is never a
+    // neighbour of a facet of the polytope).
+    data.seen.clear();
+    data.stack.clear();
+    data.stack.push(f);
+    visible[f as usize] = true;
+    // plane[7] keeps p's signed distance above each facet tested, for the new planes.
+    facets[f as usize].plane[7] = above(&facets[f as usize], &p);
+    while let Some(g) = data.stack.pop() {
+        data.seen.push(g);
+        let neigh = facets[g as usize].neigh;
+        for n in neigh {
+            let fc = &mut facets[n as usize];
+            if !visible[n as usize] {
+                let a = above(fc, &p);
+                fc.plane[7] = a;
+                if a > eps {
+                    visible[n as usize] = true;
+                    data.stack.push(n);
+                }
+            }
+        }
     }
-    let mask = size - 1;
-    let mut linked = 0;
-    for n in 0..data.fresh.len() {
-        let id = data.fresh[n];
-        let verts = data.facets[id as usize].verts;
-        for k in 0..DIM {
-            if verts[k] == q {
+    // A new facet per horizon ridge (between a facet v that sees p and one g that does
+    // not): v with p in place of the vertex across the ridge. Its plane holds the ridge,
+    // as the planes of v and g do: it is in their pencil, s_v·u_g − s_g·u_v with s the
+    // signed distances of p (s_v > 0, s_g ≤ 0), both weights non-negative, so the normal
+    // points out. The ridge's slot in v then names the new facet, for the linking below.
+    data.fresh.clear();
+    for n in 0..data.seen.len() {
+        let v = data.seen[n] as usize;
+        let fv = facets[v];
+        let sv = fv.plane[7];
+        for i in 0..DIM {
+            let g = fv.neigh[i] as usize;
+            if visible[g] {
                 continue;
             }
-            let mut s4 = [0u32; DIM - 2];
-            let mut c = 0;
-            for &v in &verts {
-                if v != q && v != verts[k] {
-                    s4[c] = v;
-                    c += 1;
-                }
+            let pg = facets[g].plane;
+            let sg = pg[7];
+            let mut pl = [0.0; 8];
+            for k in 0..=DIM {
+                pl[k] = sv * pg[k] - sg * fv.plane[k];
             }
-            s4.sort_unstable();
-            let key = (s4[0] as u64) << 48 | (s4[1] as u64) << 32 | (s4[2] as u64) << 16 | s4[3] as u64;
-            let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
-            loop {
-                let e = data.table[h];
-                if e.3 != data.stamp {
-                    data.table[h] = (key, id, k as u8, data.stamp);
-                    break;
-                }
-                if e.0 == key {
-                    data.facets[id as usize].neigh[k] = e.1;
-                    data.facets[e.1 as usize].neigh[e.2 as usize] = id;
-                    // Taken: a third facet with this face would be a rounding fault.
-                    data.table[h].0 = u64::MAX;
-                    linked += 1;
-                    break;
-                }
-                h = (h + 1) & mask;
+            let len2 = pl[0] * pl[0] + pl[1] * pl[1] + pl[2] * pl[2] + pl[3] * pl[3] + pl[4] * pl[4] + pl[5] * pl[5];
+            let len = len2.sqrt();
+            if !(len > 1e-12 * sv) {
+                return false;
             }
+            let inv = 1.0 / len;
+            for x in &mut pl[..=DIM] {
+                *x *= inv;
+            }
+            let mut verts = fv.verts;
+            verts[i] = q;
+            let mut neigh = [NONE; DIM];
+            neigh[i] = g as u32;
+            let facet = Facet { plane: pl, verts, neigh };
+            let id = match data.free.pop() {
+                Some(id) => {
+                    facets[id as usize] = facet;
+                    data.dist[id as usize] = pl[DIM];
+                    visible[id as usize] = false;
+                    id
+                }
+                None => {
+                    facets.push(facet);
+                    data.dist.push(pl[DIM]);
+                    visible.push(false);
+                    (facets.len() - 1) as u32
+                }
+            };
+            let slot = slot_of(&facets[g].neigh, v as u32);
+            if slot == DIM {
+                return false;
+            }
+            facets[g].neigh[slot] = id;
+            facets[v].neigh[i] = id;
+            data.fresh.push((id, v as u32, i));
         }
     }
-    if 2 * linked != entries {
+    if data.fresh.len() < DIM {
         return false;
     }
-    for &v in &data.visible {
-        data.facets[v as usize].alive = false;
-        data.facets[v as usize].visible = false;
-        data.free.push(v);
+    // The new facets meet one another across the ridges through p. New facet F (from
+    // ridge i of v) across its ridge k holds p and T = v minus its vertices i and k; the
+    // facets around T that see p form a chain from v, which is walked (leaving each
+    // across the ridge that keeps T and drops the vertex shared with the last) to its
+    // end, whose ridge onto the horizon names the new facet across. Both sides are
+    // linked at once.
+    let limit = data.seen.len() + 1;
+    for n in 0..data.fresh.len() {
+        let (id, v, i) = data.fresh[n];
+        for k in 0..DIM {
+            if facets[id as usize].neigh[k] != NONE {
+                continue;
+            }
+            let mut cur = v as usize;
+            let mut cslot = k;
+            let mut oslot = i;
+            let mut steps = 0;
+            let across = loop {
+                let leave = facets[cur].neigh[cslot] as usize;
+                if !visible[leave] {
+                    break leave;
+                }
+                steps += 1;
+                if steps > limit {
+                    return false;
+                }
+                let other = facets[cur].verts[oslot];
+                let fl = &facets[leave];
+                let (j, s) = (slot_of(&fl.neigh, cur as u32), slot_of(&fl.verts, other));
+                if j == DIM || s == DIM {
+                    return false;
+                }
+                cur = leave;
+                cslot = s;
+                oslot = j;
+            };
+            // The new facet across is cur with p in place of its vertex at cslot; the
+            // vertex it does not share with F is at oslot.
+            if facets[across].neigh[oslot] != NONE {
+                return false;
+            }
+            facets[id as usize].neigh[k] = across as u32;
+            facets[across].neigh[oslot] = id;
+        }
+    }
+    for n in 0..data.seen.len() {
+        let v = data.seen[n] as usize;
+        data.dist[v] = f64::INFINITY;
+        visible[v] = false;
+        data.free.push(v as u32);
     }
     true
 }
