@@ -28,7 +28,7 @@ pub mod stability;
 pub mod world;
 
 pub use phases::{Event, Mode};
-pub use run::{explore, score, true_coverage, Report, RunOptions};
+pub use run::{explore, explore_with, score, true_coverage, PhaseRow, Report, RunOptions, Stage, StepView};
 pub use shape::ShapeSpec;
 
 /// Errors of object files.

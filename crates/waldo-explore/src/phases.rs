@@ -220,6 +220,9 @@ pub struct Procedure {
 pub trait Plant {
     /// Command the fingertips, advance one control period, read the sensors.
     fn step(&mut self, cmd: [TipPose; 2]) -> Readings;
+    /// Shown the procedure after a step that changed its estimate of the object (for a
+    /// live view or a trace; it must not change the run). Nothing by default.
+    fn watch(&mut self, _proc: &Procedure) {}
 }
 
 /// How a phase ended.
@@ -605,6 +608,7 @@ impl Procedure {
             raised += up.y;
             self.pose = Isometry2::new(self.pose.translation.vector + up, self.pose.rotation.angle());
             r = plant.step(cmd);
+            plant.watch(self);
             *now += p.dt;
         }
         let lift = raised;
@@ -725,6 +729,7 @@ impl Procedure {
             turned += dtheta;
             self.pose = pose;
             r = plant.step(cmd);
+            plant.watch(self);
             *now += p.dt;
             // The force sensors tell a contact near the edge of its friction cone: the grasp
             // is starting to give.
@@ -764,6 +769,7 @@ impl Procedure {
             cmd = next;
             self.pose = Isometry2::new(self.pose.translation.vector + down, self.pose.rotation.angle());
             r = plant.step(cmd);
+            plant.watch(self);
             *now += p.dt;
         }
         (ending, r)
@@ -904,6 +910,7 @@ impl Procedure {
             cmd[explore] = next;
             self.progress = travelled;
             r = plant.step(cmd);
+            plant.watch(self);
             *now += p.dt;
             if step % 40 == 0 && self.traversed() && travelled > 5.0 {
                 return (Ending::Done, r);

@@ -2,7 +2,7 @@
 //! cycle of phases with its transitions, and the report; and the scoring of a report
 //! against the simulator's truth (for the benchmark only).
 
-use nalgebra::Point2;
+use nalgebra::{Isometry2, Point2};
 use waldo_robot::RobotModel;
 
 use crate::estimate::coverage;
@@ -10,7 +10,7 @@ use crate::phases::{Ending, Event, Mode, Plant, Procedure};
 use crate::ridge::find_ridges;
 use crate::sensors::{Readings, Sensors};
 use crate::shape::ShapeSpec;
-use crate::world::{TipPose, World, WorldParams};
+use crate::world::{ContactState, TipPose, World, WorldParams};
 
 /// Most phases a run may take, and most simulated seconds.
 pub const MAX_PHASES: usize = 80;
@@ -55,14 +55,68 @@ pub struct Report {
     pub pose_errors: Vec<[f64; 3]>,
 }
 
-struct Sim {
+/// What the run is doing at a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Closing both fingers on the object (the first grasp, and each fresh grasp).
+    Grasp,
+    /// One of the three phases of Figure 3-1.
+    Phase(u8),
+    /// Beyond the thesis: after a slip in the phase, tracing back over the outline.
+    Retrace(u8),
+    /// Beyond the thesis: letting go before a fresh grasp.
+    Release,
+    /// The run is over (the last row of `rows` says how).
+    Ended,
+}
+
+/// One control step of a run as a watcher sees it (`explore_with`): the simulator's
+/// truth, for display only, beside what the procedure sensed and estimated.
+#[derive(Debug, Clone, Copy)]
+pub struct StepView<'a> {
+    /// Simulated time (s).
+    pub t: f64,
+    pub stage: Stage,
+    /// The rows of `phases.csv` so far.
+    pub rows: &'a [PhaseRow],
+    /// The object's true pose (object frame → hand) and true outline (object frame):
+    /// truth.
+    pub object_pose: Isometry2<f64>,
+    pub outline: &'a [Point2<f64>],
+    /// The fingertips where they are (truth: the commands plus the control error).
+    pub tips: [TipPose; 2],
+    pub tip_radius: [f64; 2],
+    /// Fingertips 0 and 1, then the palm, in the simulation (truth).
+    pub contacts: [ContactState; 3],
+    /// What the procedure read at this step.
+    pub readings: Readings,
+    /// The procedure's estimate of the object's pose, and the outline it has measured so
+    /// far in its own object frame.
+    pub estimate: Isometry2<f64>,
+    pub contour: &'a [Point2<f64>],
+}
+
+/// What a watched run keeps for its watcher: the procedure's state as last seen.
+struct Watch<'w> {
+    on_step: &'w mut dyn FnMut(&StepView),
+    stage: Stage,
+    rows: Vec<PhaseRow>,
+    estimate: Isometry2<f64>,
+    contour: Vec<Point2<f64>>,
+    dt: f64,
+    steps: usize,
+    readings: Option<Readings>,
+}
+
+struct Sim<'w> {
     world: World,
     sensors: Sensors,
     holding_slips: usize,
     was_sliding: bool,
+    watch: Option<Watch<'w>>,
 }
 
-impl Plant for Sim {
+impl Plant for Sim<'_> {
     fn step(&mut self, cmd: [TipPose; 2]) -> Readings {
         let actual = self.sensors.actuate(cmd);
         self.world.step(actual);
@@ -71,12 +125,80 @@ impl Plant for Sim {
             self.holding_slips += 1;
         }
         self.was_sliding = sliding;
-        self.sensors.read(&self.world)
+        let r = self.sensors.read(&self.world);
+        if let Some(w) = &mut self.watch {
+            w.steps += 1;
+            w.readings = Some(r);
+            show(w, &self.world);
+        }
+        r
+    }
+
+    fn watch(&mut self, proc: &Procedure) {
+        if let Some(w) = &mut self.watch {
+            see(w, proc);
+        }
+    }
+}
+
+/// The procedure's estimate and what it has measured, as the watcher will show them.
+fn see(w: &mut Watch, proc: &Procedure) {
+    w.estimate = proc.pose;
+    if proc.touches.len() < w.contour.len() {
+        w.contour.clear();
+    }
+    let known = w.contour.len();
+    w.contour.extend(proc.touches[known..].iter().map(|t| t.point));
+}
+
+fn show(w: &mut Watch, world: &World) {
+    let Some(readings) = w.readings else { return };
+    let view = StepView {
+        // The first step is taken at t = 0, before the procedure's clock starts.
+        t: w.steps.saturating_sub(1) as f64 * w.dt,
+        stage: w.stage,
+        rows: &w.rows,
+        object_pose: world.pose,
+        outline: &world.outline.points,
+        tips: world.tips,
+        tip_radius: world.tip_radius,
+        contacts: world.contacts,
+        readings,
+        estimate: w.estimate,
+        contour: &w.contour,
+    };
+    (w.on_step)(&view);
+}
+
+impl Sim<'_> {
+    /// Tell the watcher (if any) what the run does next and where the procedure stands.
+    fn enter(&mut self, stage: Stage, proc: &Procedure, rows: &[PhaseRow]) {
+        if let Some(w) = &mut self.watch {
+            w.stage = stage;
+            w.rows.clear();
+            w.rows.extend_from_slice(rows);
+            see(w, proc);
+        }
     }
 }
 
 /// Explore the object with the robot.
 pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report {
+    run(spec, robot, opts, None)
+}
+
+/// Explore the object with the robot, showing `on_step` every control step (a live view
+/// or a trace). The run is the same as [`explore`]'s: the watcher only reads.
+pub fn explore_with(
+    spec: &ShapeSpec,
+    robot: &RobotModel,
+    opts: RunOptions,
+    on_step: &mut impl FnMut(&StepView),
+) -> Report {
+    run(spec, robot, opts, Some(on_step))
+}
+
+fn run(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions, on_step: Option<&mut dyn FnMut(&StepView)>) -> Report {
     let outline = spec.outline();
     let bound = outline.bounding_radius();
     let radius = [robot.fingers[0].tip_radius, robot.fingers[1].tip_radius];
@@ -93,10 +215,21 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
     let world = World::new(outline, spec.friction, spec.mass_g, params, [far(0), far(1)], radius);
     let palm_y = world.params.palm_y;
     let origin = Point2::from(world.pose.translation.vector);
-    let mut sim = Sim { world, sensors: Sensors::new(opts.seed, opts.noise), holding_slips: 0, was_sliding: false };
     // Told: the initial position and a bounding radius (rounded up, "approximately known").
     let told = (bound * 1.05).ceil();
     let mut proc = Procedure::new(opts.mode, robot.clone(), origin, told, palm_y);
+    let watch = on_step.map(|on_step| Watch {
+        on_step,
+        stage: Stage::Grasp,
+        rows: Vec::new(),
+        estimate: proc.pose,
+        contour: Vec::new(),
+        dt: proc.params.dt,
+        steps: 0,
+        readings: None,
+    });
+    let mut sim =
+        Sim { world, sensors: Sensors::new(opts.seed, opts.noise), holding_slips: 0, was_sliding: false, watch };
     let mut now = 0.0;
     // Phase 1 starts at t = 0; every later row is a transition and the start of the phase
     // it names (the contract's events have none for the first start).
@@ -111,6 +244,7 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
         let mut regrasps = 0;
         for _ in 0..MAX_PHASES {
             note(&mut errors, &rows, &proc, &sim);
+            sim.enter(Stage::Phase(phase), &proc, &rows);
             let (ending, next) = match phase {
                 1 => proc.phase1(&mut sim, r, &mut now),
                 2 => proc.explore(0, 1, &mut sim, r, &mut now),
@@ -132,6 +266,7 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
                 rows.push(PhaseRow { t: now, phase, event: Event::Slip });
                 note(&mut errors, &rows, &proc, &sim);
                 let explorer = if phase == 2 { 1 } else { 0 };
+                sim.enter(Stage::Retrace(phase), &proc, &rows);
                 // Found again by tracing back over the outline: the pass goes on.
                 if let Some(next) = proc.recover(explorer, &mut sim, r, &mut now) {
                     r = next;
@@ -171,7 +306,9 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
                 // Beyond the thesis: no stable grasp where the fingers stand; let go, and
                 // grasp the object afresh from either side for a phase 1.
                 regrasps += 1;
+                sim.enter(Stage::Release, &proc, &rows);
                 proc.release(&mut sim, r, &mut now);
+                sim.enter(Stage::Grasp, &proc, &rows);
                 match proc.approach(&mut sim, &mut now) {
                     Some(next) => {
                         r = next;
@@ -195,6 +332,11 @@ pub fn explore(spec: &ShapeSpec, robot: &RobotModel, opts: RunOptions) -> Report
         rows.push(PhaseRow { t: now, phase: 1, event: Event::Unstable });
     }
     note(&mut errors, &rows, &proc, &sim);
+    sim.enter(Stage::Ended, &proc, &rows);
+    if let Some(w) = &mut sim.watch {
+        // The last step once more, with the procedure's final state.
+        show(w, &sim.world);
+    }
     let contour: Vec<Point2<f64>> = proc.touches.iter().map(|t| t.point).collect();
     let ridges = find_ridges(&proc.touches);
     let circumnavigated = coverage(&contour, 0.05).0;

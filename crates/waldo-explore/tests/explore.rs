@@ -230,3 +230,56 @@ fn letting_go_after_a_turn_leaves_the_object_where_it_was_set() {
     assert!(moved < 1.5 && turned <= set.rotation.angle().abs() + 0.01, "moved {moved} mm, turned {turned} rad");
     assert!(!plant.world.fallen);
 }
+
+/// A watched run (`explore_with`) is the same run, step for step: its report equals the
+/// unwatched one's bit for bit, with the sensors' noise and the regrasps on; and what the
+/// watcher is shown adds up to the report.
+#[test]
+fn watching_a_run_changes_nothing_and_shows_every_step() {
+    let circle = spec(
+        r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 14, "features": [{"kind": "ridge", "angle": -1.0, "height_mm": 1.0, "width_mm": 4.0}]}"#,
+    );
+    let robot = RobotModel::explorer();
+    let opts = RunOptions { seed: 2, noise: true, mode: Mode::Recovering };
+    let plain = explore(&circle, &robot, opts);
+    let (mut views, mut last_t, mut last_len) = (0usize, -1.0, 0usize);
+    let mut stages = Vec::new();
+    // How far the estimate turned during phase 1 steps (the rolling plan, step by step).
+    let mut phase1_turn: Option<(f64, f64)> = None;
+    let mut end = None;
+    let watched = waldo_explore::explore_with(&circle, &robot, opts, &mut |v| {
+        views += 1;
+        assert!(v.t >= last_t, "time goes on: {} after {last_t}", v.t);
+        assert!(v.contour.len() >= last_len, "the measured outline only grows");
+        last_t = v.t;
+        last_len = v.contour.len();
+        assert_eq!(v.outline.len(), circle.outline().points.len());
+        assert!(v.tips.iter().all(|t| t.centre.x.is_finite() && t.centre.y.is_finite()));
+        if stages.last() != Some(&v.stage) {
+            stages.push(v.stage);
+        }
+        if v.stage == waldo_explore::Stage::Phase(1) {
+            let a = v.estimate.rotation.angle();
+            phase1_turn = Some(phase1_turn.map_or((a, a), |(lo, hi)| (lo.min(a), hi.max(a))));
+        }
+        if v.stage == waldo_explore::Stage::Ended {
+            end = Some((v.contour.to_vec(), v.rows.to_vec(), v.estimate));
+        }
+    });
+    assert_eq!(watched, plain, "the watcher changed the run");
+    // One view per control step (10 ms) and one for the end.
+    assert!(views as f64 >= plain.seconds / 0.01, "{views} views of {} s", plain.seconds);
+    assert_eq!(stages.first(), Some(&waldo_explore::Stage::Grasp));
+    assert_eq!(stages.last(), Some(&waldo_explore::Stage::Ended));
+    for phase in 1..=3u8 {
+        let seen = stages.contains(&waldo_explore::Stage::Phase(phase));
+        let ran = phase == 1 || plain.rows.iter().any(|r| r.phase == phase);
+        assert_eq!(seen, ran, "phase {phase}: {stages:?}");
+    }
+    // The estimate turns during phase 1, not only between phases.
+    let (lo, hi) = phase1_turn.unwrap();
+    assert!(hi - lo > 5f64.to_radians(), "phase 1 turned the estimate by {} rad", hi - lo);
+    let (contour, rows, _) = end.expect("a view of the end");
+    assert_eq!(contour, plain.contour);
+    assert_eq!(rows, plain.rows);
+}
