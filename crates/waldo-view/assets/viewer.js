@@ -1,7 +1,8 @@
 // waldo view: draws a waldo-session/1 document with three.js (Sec. 6.2 of the thesis):
 // the commanded hand as lines, the virtual hand as cylispheres, the object (and its
 // true pose as a ghost), contacts and their forces, the robot with its fingertip
-// paths, and a URDF robot hand link by link (its OBJ and STL meshes fetched from the
+// paths (with its palm, and for a planar explorer the outline it has measured, drawn in
+// its own estimate of the object's frame beside the true object), and a URDF robot hand link by link (its OBJ and STL meshes fetched from the
 // server's /mesh/ routes, its boxes, cylinders, spheres and capsules drawn as such); a
 // timeline scrubs and plays the session at any speed. While the session is live (`done`
 // false) the page polls /session.json?since=N for new frames.
@@ -9,7 +10,8 @@
 // For tests and scripts: ?frame=N (or ?t=S) sets the timeline, ?play=1 plays,
 // ?speed=X, ?follow=0. The page reports on <body data-…> and in #state (JSON):
 // status (loading | ready | error), frame, frames, hand segments, virtual capsules,
-// objects, contacts, robot links, the object's position and its position on screen, and
+// objects, contacts, robot links, the object's position and its position on screen, the
+// measured outline's points and the frame's label, and
 // for a URDF robot hand: links posed, mesh objects drawn from files, mesh files still
 // loading and failed, and the position in the view of every link that has no child
 // link (the fingertips).
@@ -76,6 +78,8 @@ const M = {
   pathDone: new THREE.LineBasicMaterial({ color: 0x1b3f8f }),
   handMesh: new THREE.MeshLambertMaterial({ color: 0x6f86a8, side: THREE.DoubleSide }),
   handShape: new THREE.MeshLambertMaterial({ color: 0x4d6a96 }),
+  palm: new THREE.MeshLambertMaterial({ color: 0x8c8c8c }),
+  measured: new THREE.PointsMaterial({ color: 0x1a9850, size: 4, sizeAttenuation: false }),
 };
 const unitSphere = new THREE.SphereGeometry(1, 20, 14);
 const unitCylinder = new THREE.CylinderGeometry(1, 1, 1, 20, 1, true);
@@ -148,7 +152,7 @@ class Arrows {
 const layer = {
   commanded: new THREE.Group(), virtual: new THREE.Group(), object: new THREE.Group(),
   truth: new THREE.Group(), contacts: new THREE.Group(), robot: new THREE.Group(),
-  robotHand: new THREE.Group(),
+  robotHand: new THREE.Group(), measured: new THREE.Group(),
 };
 for (const g of Object.values(layer)) world.add(g);
 
@@ -172,6 +176,18 @@ const robotTips = new Balls(robotFrame, M.robotTip);
 const robotContactDots = new Balls(robotFrame, M.contact);
 const robotContactArrows = new Arrows(robotFrame);
 let robotPaths = []; // per finger: {all: Line, done: Line}
+let palmMesh = null;
+
+// What the robot has measured, in the frame it estimates its object to be in (placed in
+// the robot's frame by each frame's robot_estimate): the outline's points and the axes.
+const measuredRobot = new THREE.Group();
+layer.measured.add(measuredRobot);
+const estimateFrame = new THREE.Group();
+measuredRobot.add(estimateFrame);
+let estimateAxes = null;
+let measuredGens = []; // Points objects, one per run of frames that only add points
+let measuredAt = []; // per frame: [generation, points]
+let measuredFrames = 0;
 
 // The URDF robot hand: its root frame placed by header.robot_hand.placement, one group per
 // link posed in that frame by each frame's robot_hand, each link's visuals inside.
@@ -278,6 +294,15 @@ function objectGeometry(o) {
       const r = Math.min(o.corner_radius || 0, a, b, c);
       return r > 0 ? new THREE.RoundedBoxGeometry(2 * a, 2 * b, 2 * c, 4, r) : new THREE.BoxGeometry(2 * a, 2 * b, 2 * c);
     }
+    case 'outline': {
+      const p = o.points || [];
+      const shape = new THREE.Shape();
+      for (let i = 0; i + 1 < p.length; i += 2) { if (i === 0) shape.moveTo(p[0], p[1]); else shape.lineTo(p[i], p[i + 1]); }
+      const depth = Math.max(0.01, 2 * (o.half_length || 0));
+      const g = new THREE.ExtrudeGeometry(shape, { depth, bevelEnabled: false, curveSegments: 1 });
+      g.translate(0, 0, -depth / 2);
+      return g;
+    }
     default: return null;
   }
 }
@@ -289,6 +314,7 @@ function objectSize(o) {
     case 'ellipsoid': return Math.max(...o.radii);
     case 'cylinder': return Math.max(o.radius, o.half_length);
     case 'box': return Math.max(...o.half_extents);
+    case 'outline': { let m = 1; for (const v of o.points || []) m = Math.max(m, Math.abs(v)); return m; }
     default: return 10;
   }
 }
@@ -344,7 +370,59 @@ function rebuildHeader(h) {
   truthMesh = makeObject(h.object, layer.truth, true);
   const held = h.robot && h.robot.object_radius ? { shape: 'sphere', radius: h.robot.object_radius } : h.object;
   robotObjectMesh = makeObject(held, robotFrame, false);
-  if (h.robot && h.robot.placement) setPose(robotFrame, h.robot.placement);
+  if (h.robot && h.robot.placement) { setPose(robotFrame, h.robot.placement); setPose(measuredRobot, h.robot.placement); }
+  if (palmMesh) { robotFrame.remove(palmMesh); palmMesh = null; }
+  const pm = h.robot && h.robot.palm;
+  if (pm) {
+    // A slab 3 mm thick below the palm's segment (on its right going from its first point).
+    const dx = pm[2] - pm[0], dy = pm[3] - pm[1], len = Math.hypot(dx, dy) || 1;
+    const depth = held && held.shape === 'outline' ? 2 * held.half_length + 10 : 40;
+    palmMesh = new THREE.Mesh(new THREE.BoxGeometry(len, 3, depth), M.palm);
+    palmMesh.position.set((pm[0] + pm[2]) / 2 + 1.5 * dy / len, (pm[1] + pm[3]) / 2 - 1.5 * dx / len, 0);
+    palmMesh.rotation.z = Math.atan2(dy, dx);
+    robotFrame.add(palmMesh);
+  }
+  if (estimateAxes) estimateFrame.remove(estimateAxes);
+  estimateAxes = new THREE.AxesHelper(objectSize(held) * 0.8);
+  estimateFrame.add(estimateAxes);
+}
+
+// The measured outline frame by frame: a frame adds points to the previous frame's, or
+// keeps only the first `measured_keep` of them and adds its own (a new generation).
+function rebuildMeasured() {
+  if (measuredFrames === S.frames.length) return;
+  let gen = measuredGens.length ? measuredGens.length - 1 : -1;
+  let pts = gen >= 0 ? measuredGens[gen].userData.pts : [];
+  const start = measuredAt.length ? measuredFrames : 0;
+  if (start === 0) { for (const g of measuredGens) estimateFrame.remove(g); measuredGens = []; measuredAt = []; gen = -1; pts = []; }
+  const touched = new Set();
+  const newGen = (from) => {
+    const g = new THREE.Points(new THREE.BufferGeometry(), M.measured);
+    g.frustumCulled = false;
+    g.userData.pts = from;
+    g.visible = false;
+    estimateFrame.add(g);
+    measuredGens.push(g);
+    return measuredGens.length - 1;
+  };
+  for (let i = start; i < S.frames.length; i++) {
+    const f = S.frames[i];
+    if (gen < 0 || f.measured_keep != null) {
+      const keep = f.measured_keep != null ? Math.min(pts.length / 3, f.measured_keep) : 0;
+      pts = gen < 0 ? [] : pts.slice(0, keep * 3);
+      gen = newGen(pts);
+    }
+    const m = f.measured || [];
+    for (let j = 0; j + 1 < m.length; j += 2) pts.push(m[j], m[j + 1], 0);
+    if (m.length) touched.add(gen);
+    measuredAt.push([gen, pts.length / 3]);
+  }
+  for (const gi of touched.add(gen)) {
+    if (gi < 0) continue;
+    const g = measuredGens[gi];
+    g.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(g.userData.pts), 3));
+  }
+  measuredFrames = S.frames.length;
 }
 
 function rebuildDerived() {
@@ -381,6 +459,7 @@ function rebuildDerived() {
     robotFrame.add(all, done);
     robotPaths.push({ all, done });
   }
+  rebuildMeasured();
   el('slider').max = String(Math.max(0, S.frames.length - 1));
 }
 
@@ -393,7 +472,7 @@ function frameAt(t) {
   return lo;
 }
 
-const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLinks: 0, robotHandLinks: 0 };
+const counts = { handSegments: 0, virtual: 0, objects: 0, contacts: 0, robotLinks: 0, robotHandLinks: 0, measured: 0 };
 
 function applyFrame(k) {
   if (!S.frames.length) return;
@@ -461,6 +540,17 @@ function applyFrame(k) {
   counts.robotLinks = robotLinks.n;
   for (const p of robotPaths) p.done.geometry.setDrawRange(0, k + 1);
 
+  // The robot's estimate of its object and the outline measured so far.
+  counts.measured = 0;
+  if (f.robot_estimate) setPose(estimateFrame, f.robot_estimate); else estimateFrame.visible = false;
+  const at = measuredAt[k];
+  measuredGens.forEach((g, gi) => {
+    g.visible = !!at && at[0] === gi;
+    if (g.visible) { g.geometry.setDrawRange(0, at[1]); counts.measured = at[1]; }
+  });
+  el('label').textContent = f.label || '';
+  el('label').hidden = !f.label;
+
   // URDF robot hand.
   const rh = f.robot_hand || [];
   counts.robotHandLinks = 0;
@@ -485,13 +575,24 @@ function frameCamera() {
     if (f.object) box.expandByPoint(v.set(f.object[0], f.object[1], f.object[2]));
     for (const l of f.robot || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]).applyMatrix4(robotFrame.matrixWorld));
     for (const p of f.robot_hand || []) box.expandByPoint(v.set(p[0], p[1], p[2]).applyMatrix4(handRoot.matrixWorld));
+    if (f.robot_object) box.expandByPoint(v.set(f.robot_object[0], f.robot_object[1], f.robot_object[2]).applyMatrix4(robotFrame.matrixWorld));
   }
+  const pm = S.header && S.header.robot && S.header.robot.palm;
+  if (pm) for (const j of [0, 2]) box.expandByPoint(v.set(pm[j], pm[j + 1], 0).applyMatrix4(robotFrame.matrixWorld));
+  // A session of a planar robot alone is seen square on to the robot's plane, its y up.
+  const robotOnly = S.header && S.header.robot && S.frames.length && S.frames.every((f) => !(f.commanded || []).length && !(f.virtual || []).length && !f.object && !(f.robot_hand || []).length);
   if (box.isEmpty()) box.set(new THREE.Vector3(-100, -100, -100), new THREE.Vector3(100, 100, 100));
   const c = box.getCenter(new THREE.Vector3());
   const size = box.getSize(new THREE.Vector3()).length();
   // From the palm side, a little from the thumb's side and from the wrist.
-  const dir = new THREE.Vector3(-0.35, 0.85, 0.4).normalize();
-  camera.position.copy(c).addScaledVector(dir, size * 1.08);
+  let dir = new THREE.Vector3(-0.35, 0.85, 0.4).normalize();
+  camera.up.set(1, 0, 0);
+  if (robotOnly) {
+    const q = robotFrame.getWorldQuaternion(new THREE.Quaternion());
+    dir = new THREE.Vector3(0.12, -0.12, 1).normalize().applyQuaternion(q);
+    camera.up.set(0, 1, 0).applyQuaternion(q);
+  }
+  camera.position.copy(c).addScaledVector(dir, size * (robotOnly ? 1.25 : 1.08));
   camera.near = size / 100; camera.far = size * 50;
   camera.updateProjectionMatrix();
   controls.target.copy(c);
@@ -535,6 +636,8 @@ function publish() {
     contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
     robotHandLinks: counts.robotHandLinks, robotHandMeshes: handMeshes, meshesPending: meshLoads.pending,
     meshesFailed: meshLoads.failed, robotHandLeaves: leaves,
+    measuredPoints: counts.measured, label: (f && f.label) || '', palm: !!palmMesh,
+    estimatePosition: f && f.robot_estimate ? f.robot_estimate.slice(0, 3) : null,
     renderMs: Math.round(renderMs * 10) / 10, resolution: scale,
     webgl: webglVersion,
   };
@@ -599,6 +702,11 @@ let last = performance.now(), fpsCount = 0, fpsT0 = last, publishT = 0;
 function loop(now) {
   const dt = Math.min(0.25, (now - last) / 1000);
   last = now;
+  if (S.follow && !S.done && !S.playing && S.frame < S.frames.length - 1) {
+    S.chaseAcc = (S.chaseAcc || 0) + dt * Math.max(1, S.chaseRate || 0);
+    const step = Math.floor(S.chaseAcc);
+    if (step >= 1) { S.chaseAcc -= step; applyFrame(Math.min(S.frames.length - 1, S.frame + step)); }
+  }
   if (S.playing && S.frames.length) {
     S.simT += dt * S.speed;
     const k = frameAt(S.simT);
@@ -637,7 +745,7 @@ function take(doc) {
   if (doc.format !== 'waldo-session/1') throw new Error('not a waldo-session/1 document: ' + doc.format);
   S.header = doc;
   rebuildHeader(doc);
-  if (doc.first === 0) S.frames = doc.frames; else S.frames.push(...doc.frames);
+  if (doc.first === 0) { S.frames = doc.frames; measuredAt = []; measuredFrames = 0; } else S.frames.push(...doc.frames);
   S.done = doc.done !== false;
   rebuildDerived();
   el('followbox').hidden = S.done;
@@ -648,7 +756,10 @@ async function poll() {
     const doc = await fetchSince(S.frames.length);
     take(doc);
     if (S.frames.length && !S.framed) { world.updateMatrixWorld(true); frameCamera(); }
-    if (S.follow && S.frames.length) applyFrame(S.frames.length - 1);
+    // Following a live session: the frames that came are played through until the next
+    // poll (the loop chases the newest), the newest shown at once when the session ends.
+    if (S.follow && S.frames.length && S.done) applyFrame(S.frames.length - 1);
+    S.chaseRate = (S.frames.length - 1 - S.frame) / 0.45; // frames a second, to be there by the next poll
     if (S.frames.length) body.dataset.status = 'ready';
     publish();
   } catch (e) {

@@ -384,6 +384,7 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
         link_radius: 5.0,
         placement: crate::session::default_placement(),
         object_radius: program.object.as_ref().map(|o| o.radius),
+        palm: None,
     });
     session.header.sources.push(format!("robot: {} ({})", file_name(pp), robot.name));
     if let Some((path, run)) = &run {

@@ -42,6 +42,12 @@ pub enum ObjectShape {
         #[serde(default)]
         corner_radius: f64,
     },
+    /// A planar object: a closed outline in the object's x–y plane (flat `[x0, y0, x1,
+    /// y1, …]`, counter-clockwise), extruded ±`half_length` along z.
+    Outline {
+        points: Vec<f64>,
+        half_length: f64,
+    },
 }
 
 impl From<&waldo_scene::Shape> for ObjectShape {
@@ -57,6 +63,8 @@ impl From<&waldo_scene::Shape> for ObjectShape {
 }
 
 impl ObjectShape {
+    /// Sizes, which must be finite and non-negative (an outline's points are checked
+    /// apart).
     fn numbers(&self) -> Vec<f64> {
         match self {
             ObjectShape::Sphere { radius } => vec![*radius],
@@ -67,7 +75,23 @@ impl ObjectShape {
                 v.push(*corner_radius);
                 v
             }
+            ObjectShape::Outline { half_length, .. } => vec![*half_length],
         }
+    }
+
+    /// An outline's points: finite, whole pairs, at least three of them.
+    fn check_points(&self) -> Result<(), String> {
+        if let ObjectShape::Outline { points, .. } = self {
+            if !points.chunks_exact(2).remainder().is_empty()
+                || points.len() < 6
+                || !points.iter().all(|v| v.is_finite())
+            {
+                return Err(
+                    "field `object.points`: an outline is a flat list of at least three finite x, y pairs".into()
+                );
+            }
+        }
+        Ok(())
     }
 }
 
@@ -93,6 +117,10 @@ pub struct RobotInfo {
     /// robot's object takes the header's `object` shape.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub object_radius: Option<f64>,
+    /// A palm in the robot's plane: the segment `[x0, y0, x1, y1]` (robot frame) objects
+    /// rest on, drawn as a slab below it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub palm: Option<[f64; 4]>,
 }
 
 fn default_link_radius() -> f64 {
@@ -328,6 +356,22 @@ pub struct Frame {
     /// the order of the header's `robot_hand.links`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub robot_hand: Vec<[f64; 7]>,
+    /// Where the robot believes its object is (an estimate, robot frame): the frame the
+    /// measured outline is drawn in, beside `robot_object`'s true pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_estimate: Option<[f64; 7]>,
+    /// Points of the outline the robot has measured (flat `[x0, y0, …]`, in the frame of
+    /// `robot_estimate`) added since the previous frame: the outline at frame k is the
+    /// previous frame's, less all but its first `measured_keep` points when that is
+    /// given, then these.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub measured: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measured_keep: Option<usize>,
+    /// A line of text shown with the frame (what the command is doing: a phase, an
+    /// event).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 /// A whole session: header and frames.
@@ -483,6 +527,16 @@ impl Frame {
         if !layer.robot_hand.is_empty() {
             self.robot_hand = layer.robot_hand.clone();
         }
+        if layer.robot_estimate.is_some() {
+            self.robot_estimate = layer.robot_estimate;
+        }
+        if !layer.measured.is_empty() || layer.measured_keep.is_some() {
+            self.measured = layer.measured.clone();
+            self.measured_keep = layer.measured_keep;
+        }
+        if layer.label.is_some() {
+            self.label = layer.label.clone();
+        }
     }
 
     fn check(&self, k: usize, hand_links: Option<usize>) -> Result<(), String> {
@@ -506,7 +560,15 @@ impl Frame {
                 ));
             }
         }
-        for (name, p) in [("object", &self.object), ("truth", &self.truth), ("robot_object", &self.robot_object)] {
+        if !self.measured.chunks_exact(2).remainder().is_empty() || !finite(&self.measured) {
+            return Err(format!("frames[{k}].measured: a flat list of finite x, y pairs"));
+        }
+        for (name, p) in [
+            ("object", &self.object),
+            ("truth", &self.truth),
+            ("robot_object", &self.robot_object),
+            ("robot_estimate", &self.robot_estimate),
+        ] {
             if let Some(p) = p {
                 if !finite(p) || unit_quaternion([p[3], p[4], p[5], p[6]]).is_err() {
                     return Err(format!(
@@ -600,6 +662,7 @@ impl Session {
             if o.numbers().iter().any(|v| !v.is_finite() || *v < 0.0) {
                 return Err("field `object`: sizes must be finite and non-negative".into());
             }
+            o.check_points()?;
         }
         if let Some(r) = &self.header.robot {
             let p = &r.placement;
@@ -607,6 +670,9 @@ impl Session {
                 return Err(
                     "field `robot.placement`: a pose [x, y, z, qw, qx, qy, qz] with a non-zero quaternion".into()
                 );
+            }
+            if !r.palm.map_or(true, |p| p.iter().all(|v| v.is_finite())) {
+                return Err("field `robot.palm`: a segment [x0, y0, x1, y1] of finite numbers".into());
             }
         }
         if let Some(h) = &self.header.robot_hand {
@@ -648,7 +714,7 @@ impl Session {
             }
         }
         for f in &mut self.frames {
-            for p in [&mut f.object, &mut f.truth, &mut f.robot_object].into_iter().flatten() {
+            for p in [&mut f.object, &mut f.truth, &mut f.robot_object, &mut f.robot_estimate].into_iter().flatten() {
                 unit(p);
             }
             for p in &mut f.robot_hand {
@@ -764,6 +830,67 @@ mod tests {
         assert!((q[4] - 0.5f64.sqrt()).abs() < 1e-15 && (q[6] - 0.5f64.sqrt()).abs() < 1e-15, "{q:?}");
         s.frames[1].object = Some([0.0, 0.0, 0.0, 0.0, -0.0, 0.0, 0.0]);
         assert!(s.validate().unwrap_err().contains("frames[1].object"));
+    }
+
+    #[test]
+    fn a_planar_robots_outline_estimate_and_measured_points_are_checked() {
+        let mut s = Session::new("explore");
+        s.header.object = Some(ObjectShape::Outline { points: vec![0.0, 0.0, 10.0, 0.0, 0.0, 10.0], half_length: 5.0 });
+        s.header.robot = Some(RobotInfo {
+            name: "explorer".into(),
+            fingers: vec![],
+            tip_radius: vec![],
+            link_radius: 3.0,
+            placement: default_placement(),
+            object_radius: None,
+            palm: Some([-50.0, 0.0, 50.0, 0.0]),
+        });
+        s.frames.push(Frame {
+            robot_estimate: Some([1.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            measured: vec![1.0, 2.0, 3.0, 4.0],
+            label: Some("phase 1".into()),
+            ..Frame::new(0.0)
+        });
+        s.frames.push(Frame { measured_keep: Some(1), ..Frame::new(0.01) });
+        s.validate().unwrap();
+        let text = serde_json::to_string(&s).unwrap();
+        assert!(
+            text.contains(r#""object":{"shape":"outline","points":[0.0,0.0,10.0,0.0,0.0,10.0],"half_length":5.0}"#),
+            "{text}"
+        );
+        assert!(text.contains(r#""palm":[-50.0,0.0,50.0,0.0]"#) && text.contains(r#""measured_keep":1"#), "{text}");
+        assert_eq!(serde_json::from_str::<Session>(&text).unwrap(), s);
+        let bad = |f: &dyn Fn(&mut Session)| {
+            let mut b = s.clone();
+            f(&mut b);
+            b.validate().unwrap_err()
+        };
+        assert!(bad(&|b| b.frames[1].measured = vec![1.0, 2.0, 3.0]).contains("frames[1].measured"));
+        assert!(bad(&|b| b.frames[0].measured[0] = f64::NAN).contains("frames[0].measured"));
+        assert!(bad(&|b| b.frames[0].robot_estimate = Some([0.0; 7])).contains("frames[0].robot_estimate"));
+        let outline = |points: Vec<f64>, half_length: f64| Some(ObjectShape::Outline { points, half_length });
+        assert!(bad(&|b| b.header.object = outline(vec![0.0, 0.0, 1.0, 0.0], 5.0)).contains("object.points"));
+        assert!(bad(&|b| b.header.object = outline(vec![0.0, 0.0, 1.0, 0.0, 1.0], 5.0)).contains("object.points"));
+        assert!(bad(&|b| b.header.object = outline(vec![0.0, 0.0, 1.0, 0.0, 1.0, f64::INFINITY], 5.0))
+            .contains("object.points"));
+        assert!(bad(&|b| b.header.object = outline(vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0], -1.0)).contains("object"));
+        assert!(
+            bad(&|b| b.header.robot.as_mut().unwrap().palm = Some([0.0, f64::NAN, 1.0, 0.0])).contains("robot.palm")
+        );
+        // A layer's estimate, measured points and label replace the frame's.
+        let mut base = s.clone();
+        let mut layer = Session::new("layer");
+        layer.frames.push(Frame {
+            robot_estimate: Some([5.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+            measured_keep: Some(0),
+            label: Some("phase 2".into()),
+            ..Frame::new(0.0)
+        });
+        base.overlay(&layer);
+        let f = &base.frames[0];
+        assert_eq!((f.robot_estimate.unwrap()[0], f.measured.len(), f.measured_keep), (5.0, 0, Some(0)));
+        assert_eq!(f.label.as_deref(), Some("phase 2"));
+        assert_eq!(base.frames[1].measured_keep, Some(1), "frames the layer has not are kept");
     }
 
     #[test]

@@ -118,4 +118,137 @@ fn bad_input_is_one_line_naming_the_file_and_nothing_is_written() {
         "{}",
         String::from_utf8_lossy(&robot.stderr)
     );
+    // A view's speed that is not a speed is refused before the view starts or anything
+    // is written; --session needs a folder to write into.
+    for speed in ["0", "-1", "nan", "1e9"] {
+        let o = waldo(&["explore", "--object", s(&bad), "--out", s(&out), "--view", "--view-speed", speed]);
+        assert!(!o.status.success(), "{speed}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("--view-speed"), "{err}");
+        assert!(!out.exists());
+    }
+    let o = waldo(&["explore", "--object", s(&bad), "--session"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--out"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A child process killed and reaped however the test ends.
+struct Reaped(std::process::Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn http_get(addr: &str, path: &str) -> Value {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    write!(s, "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).unwrap();
+    assert!(text.starts_with("HTTP/1.1 200"), "{}", text.lines().next().unwrap_or(""));
+    serde_json::from_str(&text[text.find("\r\n\r\n").unwrap() + 4..]).unwrap()
+}
+
+/// `waldo explore --view`: the live view's address on stderr, the run's session served
+/// while it grows and finished when the run is over (the fingers, the true outline, the
+/// outline measured, the phases), the report printed as without the view; the command
+/// then serves on until stopped. `--session` writes the same run into DIR, which
+/// `waldo view DIR` reads.
+#[test]
+fn an_exploration_is_served_live_and_written_for_the_view() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().unwrap();
+    let object = dir.path().join("circle.json");
+    std::fs::write(&object, r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 20}"#).unwrap();
+    let out = dir.path().join("run");
+    let args = ["explore", "--object", s(&object), "--thesis", "--json"];
+    let plain = waldo(&args);
+    assert!(plain.status.success(), "{}", String::from_utf8_lossy(&plain.stderr));
+    let mut child = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(args)
+            .args(["--view", "--view-port", "0", "--view-speed", "20", "--out", s(&out), "--session"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut err = std::io::BufReader::new(child.0.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    let url = line.trim().strip_prefix("live view: ").unwrap_or_else(|| panic!("{line:?}")).to_string();
+    let addr = url.trim_start_matches("http://").trim_end_matches('/').to_string();
+    // Polled while the run goes on, as the page does.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    let (mut live_seen, mut total) = (false, 0);
+    let last = loop {
+        let v = http_get(&addr, &format!("/session.json?since={total}"));
+        assert_eq!(v["first"], total);
+        total = v["total"].as_u64().unwrap() as usize;
+        if v["done"] == true {
+            break v;
+        }
+        live_seen |= total > 0;
+        assert!(std::time::Instant::now() < deadline, "the run did not end");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    line.clear();
+    err.read_line(&mut line).unwrap();
+    assert!(line.contains("the run is over; still serving"), "{line:?}");
+    assert!(live_seen, "the session was served while it grew");
+    let v = http_get(&addr, "/session.json?since=0");
+    assert_eq!(v["object"]["shape"], "outline");
+    assert_eq!(v["robot"]["name"], "explorer");
+    assert!(v["robot"]["palm"].is_array());
+    let frames = v["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), total);
+    assert!(frames.iter().all(|f| f["robot"].as_array().map_or(false, |r| r.len() == 2)));
+    assert!(frames.iter().all(|f| f["robot_object"].is_array() && f["robot_estimate"].is_array()));
+    let report: Value = serde_json::from_slice(&plain.stdout).unwrap();
+    let seconds = report["seconds"].as_f64().unwrap();
+    // 30 frames a second of the wall clock, at 20 simulated seconds a second.
+    assert!((frames.len() as f64 - seconds * 30.0 / 20.0).abs() <= 2.0, "{} frames of {seconds} s", frames.len());
+    let measured = |frames: &[Value]| -> usize {
+        frames.iter().map(|f| f["measured"].as_array().map_or(0, |m| m.len() / 2)).sum()
+    };
+    assert_eq!(measured(frames), report["points"].as_u64().unwrap() as usize, "the whole outline measured, once");
+    let label = frames.last().unwrap()["label"].as_str().unwrap();
+    assert!(label.starts_with("done") || label.starts_with("ended"), "{label}");
+    let _ = last;
+    // Stopped (the test's Ctrl-C): the report is the one without the view, and the
+    // contract's three files and session.json are there.
+    let _ = child.0.kill();
+    let o = child.0.wait_with_output_after_kill();
+    assert_eq!(o, String::from_utf8_lossy(&plain.stdout));
+    for f in ["contour.csv", "features.json", "phases.csv", "session.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let export = dir.path().join("export.json");
+    let o = waldo(&["view", s(&out), "--export", s(&export)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e: Value = serde_json::from_str(&std::fs::read_to_string(&export).unwrap()).unwrap();
+    let written = e["frames"].as_array().unwrap();
+    // 30 frames a simulated second.
+    assert!((written.len() as f64 - seconds * 30.0).abs() <= 3.0, "{} frames of {seconds} s", written.len());
+    assert_eq!(measured(written), measured(frames));
+    assert_eq!(written.last().unwrap()["label"], frames.last().unwrap()["label"]);
+    assert_eq!(e["object"], v["object"]);
+}
+
+trait AfterKill {
+    fn wait_with_output_after_kill(&mut self) -> String;
+}
+
+impl AfterKill for std::process::Child {
+    fn wait_with_output_after_kill(&mut self) -> String {
+        use std::io::Read;
+        let _ = self.wait();
+        let mut s = String::new();
+        self.stdout.take().unwrap().read_to_string(&mut s).unwrap();
+        s
+    }
 }

@@ -323,6 +323,7 @@ fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_
             link_radius: 5.0,
             placement: waldo_view::default_placement(),
             object_radius: None,
+            palm: None,
         }),
         ..waldo_view::Header::default()
     }
