@@ -90,6 +90,15 @@
 //! `robot.placement` puts into the view (default: [`default_placement`], beside the
 //! hand). The server adds `first`, `total` and `done` to what it sends.
 //!
+//! **A planar robot exploring an object** (`waldo explore --view`): the header's object
+//! may be an `outline` (`{"shape": "outline", "points": [x0, y0, …], "half_length": H}`,
+//! a closed outline in the object's x–y plane extruded ±H), and `robot.palm` a segment
+//! `[x0, y0, x1, y1]` drawn as a slab; a frame's `robot_estimate` is where the robot
+//! believes its object is (robot frame), `measured` the outline points it has measured
+//! since the previous frame (flat x, y pairs in the estimated object frame; the outline
+//! at frame k is frame k − 1's, cut to its first `measured_keep` points when that is
+//! given, then these), and `label` a line of text the page shows with the frame.
+//!
 //! **The URDF robot hand** (`robot_hand`, optional). The header lists the hand's links in
 //! a fixed order, each with its `parent` (an index; absent for the root) and its
 //! `visuals`: a `shape` — `mesh` (`url` on the view's server, `format` `obj` or `stl`,

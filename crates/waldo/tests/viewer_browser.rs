@@ -730,3 +730,76 @@ fn a_urdf_view_exports_its_session_and_reads_q_strictly() {
     let o = run(&["--urdf", u]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+fn is_green(p: [u8; 3]) -> bool {
+    let [r, g, b] = p.map(|v| v as i32);
+    g > 100 && g - r > 50 && g - b > 30
+}
+
+/// `waldo explore --out DIR --session` played back by `waldo view DIR`: the hand's two
+/// fingers (three links each) and palm, the true object, the outline measured so far (none
+/// at the start, much of it later) with the procedure's estimated frame, the sensed forces
+/// at the contacts, and the phase on the page; the screenshot has the measured points'
+/// green and the object's orange. `WALDO_WRITE_DOCS=1` also writes docs/view-explore.png.
+#[test]
+fn an_exploration_is_drawn_with_its_fingers_true_object_and_measured_outline() {
+    let Some(bin) = chromium_or_skip() else { return };
+    let made = tempfile::tempdir().unwrap();
+    let object = made.path().join("circle.json");
+    std::fs::write(
+        &object,
+        r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 20,
+            "features": [{"kind": "ridge", "angle": 1.2, "height_mm": 1.5, "width_mm": 4.0}]}"#,
+    )
+    .unwrap();
+    let dir = made.path().join("explore-circle");
+    let o = Command::new(env!("CARGO_BIN_EXE_waldo"))
+        .args(["explore", "--object", object.to_str().unwrap(), "--noise", "--seed", "2"])
+        .args(["--out", dir.to_str().unwrap(), "--session"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut server = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .args(["view", dir.to_str().unwrap(), "--port", "0", "--no-open"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let mut first = String::new();
+    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    let url = first
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
+        .to_string();
+    let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
+    let k = s0["frames"].as_u64().unwrap() as usize * 4 / 9;
+    let sk = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={k}")));
+    eprintln!("frame 0: {s0}\nframe {k}: {sk}");
+    for s in [&s0, &sk] {
+        assert_eq!(s["status"], "ready", "{s}");
+        assert_eq!(s["robotLinks"], 6, "two fingers of three links: {s}");
+        assert_eq!(s["objects"], 1, "the true object: {s}");
+        assert_eq!(s["palm"], true, "{s}");
+        assert!(s["estimatePosition"].is_array(), "the estimated frame: {s}");
+    }
+    assert_eq!(s0["measuredPoints"], 0, "nothing measured at the start: {s0}");
+    assert!(sk["measuredPoints"].as_u64().unwrap() > 100, "{sk}");
+    assert!(sk["contacts"].as_u64().unwrap() >= 1, "a sensed force: {sk}");
+    assert!(s0["label"].as_str().unwrap().starts_with("grasping"), "{s0}");
+    assert!(sk["label"].as_str().unwrap().starts_with("phase "), "{sk}");
+
+    let shots = tempfile::tempdir().unwrap();
+    let shot = shots.path().join("view-explore.png");
+    run_chromium(&bin, &[format!("--screenshot={}", shot.display())], &format!("{url}?frame={k}"));
+    let (_, _, px) = decode_png(&shot);
+    assert!(px.iter().filter(|p| is_green(**p)).count() > 100, "no measured points in the screenshot");
+    assert!(px.iter().filter(|p| is_orange(**p)).count() > 2000, "no object in the screenshot");
+    assert!(px.iter().filter(|p| is_blue(**p)).count() > 2000, "no fingers in the screenshot");
+    if std::env::var("WALDO_WRITE_DOCS").is_ok() {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+        std::fs::copy(&shot, docs.join("view-explore.png")).unwrap();
+    }
+}
