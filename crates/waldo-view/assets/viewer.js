@@ -79,7 +79,8 @@ const M = {
   handMesh: new THREE.MeshLambertMaterial({ color: 0x6f86a8, side: THREE.DoubleSide }),
   handShape: new THREE.MeshLambertMaterial({ color: 0x4d6a96 }),
   palm: new THREE.MeshLambertMaterial({ color: 0x8c8c8c }),
-  measured: new THREE.PointsMaterial({ color: 0x1a9850, size: 4, sizeAttenuation: false }),
+  // Drawn over the (see-through) object, whichever side it is seen from.
+  measured: new THREE.PointsMaterial({ color: 0x1a9850, size: 4, sizeAttenuation: false, depthTest: false, transparent: true }),
 };
 const unitSphere = new THREE.SphereGeometry(1, 20, 14);
 const unitCylinder = new THREE.CylinderGeometry(1, 1, 1, 20, 1, true);
@@ -399,6 +400,7 @@ function rebuildMeasured() {
   const newGen = (from) => {
     const g = new THREE.Points(new THREE.BufferGeometry(), M.measured);
     g.frustumCulled = false;
+    g.renderOrder = 10;
     g.userData.pts = from;
     g.visible = false;
     estimateFrame.add(g);
