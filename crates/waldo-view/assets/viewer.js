@@ -80,6 +80,7 @@ const M = {
   handShape: new THREE.MeshLambertMaterial({ color: 0x4d6a96 }),
   palm: new THREE.MeshLambertMaterial({ color: 0x8c8c8c }),
   // Drawn over the (see-through) object, whichever side it is seen from.
+  feature: new THREE.MeshBasicMaterial({ color: 0xc51b7d }),
   measured: new THREE.PointsMaterial({ color: 0x1a9850, size: 4, sizeAttenuation: false, depthTest: false, transparent: true }),
 };
 const unitSphere = new THREE.SphereGeometry(1, 20, 14);
@@ -186,6 +187,7 @@ layer.measured.add(measuredRobot);
 const estimateFrame = new THREE.Group();
 measuredRobot.add(estimateFrame);
 let estimateAxes = null;
+const featureDots = new Balls(estimateFrame, M.feature);
 let measuredGens = []; // Points objects, one per run of frames that only add points
 let measuredAt = []; // per frame: [generation, points]
 let measuredFrames = 0;
@@ -550,6 +552,10 @@ function applyFrame(k) {
     g.visible = !!at && at[0] === gi;
     if (g.visible) { g.geometry.setDrawRange(0, at[1]); counts.measured = at[1]; }
   });
+  featureDots.begin();
+  const fe = f.features || [];
+  for (let j = 0; j + 1 < fe.length; j += 2) featureDots.add(fe[j], fe[j + 1], 0, 1.8);
+  featureDots.end();
   el('label').textContent = f.label || '';
   el('label').hidden = !f.label;
 
@@ -638,7 +644,7 @@ function publish() {
     contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
     robotHandLinks: counts.robotHandLinks, robotHandMeshes: handMeshes, meshesPending: meshLoads.pending,
     meshesFailed: meshLoads.failed, robotHandLeaves: leaves,
-    measuredPoints: counts.measured, label: (f && f.label) || '', palm: !!palmMesh,
+    measuredPoints: counts.measured, features: featureDots.n, label: (f && f.label) || '', palm: !!palmMesh,
     estimatePosition: f && f.robot_estimate ? f.robot_estimate.slice(0, 3) : null,
     renderMs: Math.round(renderMs * 10) / 10, resolution: scale,
     webgl: webglVersion,

@@ -97,7 +97,9 @@
 //! believes its object is (robot frame), `measured` the outline points it has measured
 //! since the previous frame (flat x, y pairs in the estimated object frame; the outline
 //! at frame k is frame k − 1's, cut to its first `measured_keep` points when that is
-//! given, then these), and `label` a line of text the page shows with the frame.
+//! given, then these), `features` what it found on the object (x, y pairs in the same
+//! frame: the crests of ridges), and `label` a line of text the page shows with the
+//! frame.
 //!
 //! **The URDF robot hand** (`robot_hand`, optional). The header lists the hand's links in
 //! a fixed order, each with its `parent` (an index; absent for the root) and its

@@ -368,6 +368,10 @@ pub struct Frame {
     pub measured: Vec<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measured_keep: Option<usize>,
+    /// Features the robot found on its object (flat `[x0, y0, …]` in the frame of
+    /// `robot_estimate`: the crests of ridges), drawn as dots.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub features: Vec<f64>,
     /// A line of text shown with the frame (what the command is doing: a phase, an
     /// event).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -534,6 +538,9 @@ impl Frame {
             self.measured = layer.measured.clone();
             self.measured_keep = layer.measured_keep;
         }
+        if !layer.features.is_empty() {
+            self.features = layer.features.clone();
+        }
         if layer.label.is_some() {
             self.label = layer.label.clone();
         }
@@ -560,8 +567,10 @@ impl Frame {
                 ));
             }
         }
-        if !self.measured.chunks_exact(2).remainder().is_empty() || !finite(&self.measured) {
-            return Err(format!("frames[{k}].measured: a flat list of finite x, y pairs"));
+        for (name, list) in [("measured", &self.measured), ("features", &self.features)] {
+            if !list.chunks_exact(2).remainder().is_empty() || !finite(list) {
+                return Err(format!("frames[{k}].{name}: a flat list of finite x, y pairs"));
+            }
         }
         for (name, p) in [
             ("object", &self.object),
@@ -867,6 +876,7 @@ mod tests {
         };
         assert!(bad(&|b| b.frames[1].measured = vec![1.0, 2.0, 3.0]).contains("frames[1].measured"));
         assert!(bad(&|b| b.frames[0].measured[0] = f64::NAN).contains("frames[0].measured"));
+        assert!(bad(&|b| b.frames[0].features = vec![1.0]).contains("frames[0].features"));
         assert!(bad(&|b| b.frames[0].robot_estimate = Some([0.0; 7])).contains("frames[0].robot_estimate"));
         let outline = |points: Vec<f64>, half_length: f64| Some(ObjectShape::Outline { points, half_length });
         assert!(bad(&|b| b.header.object = outline(vec![0.0, 0.0, 1.0, 0.0], 5.0)).contains("object.points"));

@@ -210,14 +210,19 @@ fn an_exploration_is_served_live_and_written_for_the_view() {
     assert!(frames.iter().all(|f| f["robot_object"].is_array() && f["robot_estimate"].is_array()));
     let report: Value = serde_json::from_slice(&plain.stdout).unwrap();
     let seconds = report["seconds"].as_f64().unwrap();
-    // 30 frames a second of the wall clock, at 20 simulated seconds a second.
-    assert!((frames.len() as f64 - seconds * 30.0 / 20.0).abs() <= 2.0, "{} frames of {seconds} s", frames.len());
+    // 30 frames a second of the wall clock, at 20 simulated seconds a second, from t = 0;
+    // then the end, and the ridges found.
+    let expected = (seconds * 30.0 / 20.0).floor() + 3.0;
+    assert!((frames.len() as f64 - expected).abs() <= 1.0, "{} frames of {seconds} s", frames.len());
     let measured = |frames: &[Value]| -> usize {
         frames.iter().map(|f| f["measured"].as_array().map_or(0, |m| m.len() / 2)).sum()
     };
     assert_eq!(measured(frames), report["points"].as_u64().unwrap() as usize, "the whole outline measured, once");
     let label = frames.last().unwrap()["label"].as_str().unwrap();
     assert!(label.starts_with("done") || label.starts_with("ended"), "{label}");
+    let ridges = report_ridges(&plain);
+    assert!(label.ends_with(&format!("{ridges} ridge{} found", if ridges == 1 { "" } else { "s" })), "{label}");
+    assert_eq!(frames.last().unwrap()["features"].as_array().map_or(0, |f| f.len() / 2), ridges);
     let _ = last;
     // Stopped (the test's Ctrl-C): the report is the one without the view, and the
     // contract's three files and session.json are there.
@@ -233,10 +238,15 @@ fn an_exploration_is_served_live_and_written_for_the_view() {
     let e: Value = serde_json::from_str(&std::fs::read_to_string(&export).unwrap()).unwrap();
     let written = e["frames"].as_array().unwrap();
     // 30 frames a simulated second.
-    assert!((written.len() as f64 - seconds * 30.0).abs() <= 3.0, "{} frames of {seconds} s", written.len());
+    let expected = (seconds * 30.0).floor() + 3.0;
+    assert!((written.len() as f64 - expected).abs() <= 1.0, "{} frames of {seconds} s", written.len());
     assert_eq!(measured(written), measured(frames));
     assert_eq!(written.last().unwrap()["label"], frames.last().unwrap()["label"]);
     assert_eq!(e["object"], v["object"]);
+}
+
+fn report_ridges(o: &Output) -> usize {
+    serde_json::from_slice::<Value>(&o.stdout).unwrap()["ridges"].as_u64().unwrap() as usize
 }
 
 trait AfterKill {

@@ -790,6 +790,13 @@ fn an_exploration_is_drawn_with_its_fingers_true_object_and_measured_outline() {
     assert!(sk["contacts"].as_u64().unwrap() >= 1, "a sensed force: {sk}");
     assert!(s0["label"].as_str().unwrap().starts_with("grasping"), "{s0}");
     assert!(sk["label"].as_str().unwrap().starts_with("phase "), "{sk}");
+    assert_eq!(sk["features"], 0, "ridges are found at the end: {sk}");
+    let last = s0["frames"].as_u64().unwrap() - 1;
+    let se = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={last}")));
+    let ridges = std::fs::read_to_string(dir.join("features.json")).unwrap().matches("ridge").count();
+    assert!(ridges > 0);
+    assert_eq!(se["features"], ridges, "the ridges found: {se}");
+    assert!(se["measuredPoints"].as_u64().unwrap() > sk["measuredPoints"].as_u64().unwrap(), "{se}");
 
     let shots = tempfile::tempdir().unwrap();
     let shot = shots.path().join("view-explore.png");

@@ -134,6 +134,13 @@ pub fn run(a: ExploreArgs) -> Result<()> {
     } else {
         explore(&spec, &hand, opts)
     };
+    // The ridges are found from the whole outline once the run is over: a last frame.
+    if let Some(l) = live.as_mut() {
+        l.live.extend(l.frames.found(&report));
+    }
+    if let Some((frames, list)) = recorded.as_mut() {
+        list.extend(frames.found(&report));
+    }
     if let (Some(stage), Some(out)) = (stage, &a.out) {
         let dir = stage.path().to_path_buf();
         let write = |name: &str, text: &str| -> Result<()> {
@@ -282,6 +289,7 @@ struct ExploreFrames {
     sent: usize,
     q: [Vec<f64>; 2],
     points: Vec<nalgebra::Point2<f64>>,
+    last: Option<waldo_view::Frame>,
 }
 
 impl ExploreFrames {
@@ -293,7 +301,26 @@ impl ExploreFrames {
             sent: 0,
             q: [robot.fingers[0].mid_range(), robot.fingers[1].mid_range()],
             points: Vec::new(),
+            last: None,
         }
+    }
+
+    /// The last frame again with the ridges the run found (none without a last frame).
+    fn found(&mut self, report: &Report) -> Option<waldo_view::Frame> {
+        let mut f = self.last.take()?;
+        f.measured.clear();
+        f.measured_keep = None;
+        f.features = report
+            .ridges
+            .iter()
+            .filter(|p| p.x.is_finite() && p.y.is_finite())
+            .flat_map(|p| [waldo_view::session::round2(p.x), waldo_view::session::round2(p.y)])
+            .collect();
+        let n = f.features.len() / 2;
+        if let Some(l) = f.label.as_mut() {
+            let _ = write!(l, " · {n} ridge{} found", if n == 1 { "" } else { "s" });
+        }
+        Some(f)
     }
 
     /// The frame of this step, if one is due.
@@ -313,7 +340,11 @@ impl ExploreFrames {
         for (i, finger) in self.robot.fingers.iter().enumerate().take(2) {
             let tip = v.tips[i];
             let prev = self.q[i].clone();
-            if finger.ik_pose(tip.centre, tip.phi, &prev, &mut self.q[i]).is_ok() {
+            // The tip's pose; its position alone when the orientation is just out of the
+            // joints' ranges (a joint at its limit).
+            if finger.ik_pose(tip.centre, tip.phi, &prev, &mut self.q[i]).is_ok()
+                || finger.ik(tip.centre, &prev, &mut self.q[i]).is_ok()
+            {
                 finger.points(&self.q[i], &mut self.points);
                 f.add_robot_chain(self.points.iter().map(|p| Point3::new(p.x, p.y, 0.0)));
             } else {
@@ -347,6 +378,7 @@ impl ExploreFrames {
             .collect();
         self.sent = v.contour.len();
         f.label = Some(explore_label(v));
+        self.last = Some(f.clone());
         f
     }
 }
@@ -419,7 +451,8 @@ mod tests {
 
     fn circle() -> ShapeSpec {
         ShapeSpec::from_json_str(
-            r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 20}"#,
+            r#"{"format": "waldo-shape2d/1", "shape": "circle", "radius": 20,
+                "features": [{"kind": "ridge", "angle": 1.2, "height_mm": 1.5, "width_mm": 4.0}]}"#,
             std::path::Path::new("circle.json"),
         )
         .unwrap()
@@ -456,7 +489,9 @@ mod tests {
         };
         assert_eq!(*half_length, SLAB_MM);
         assert!(points.len() > 400);
-        assert!(points.chunks(2).all(|p| (p[0].hypot(p[1]) - 20.0).abs() < 0.01), "the true circle");
+        let radii: Vec<f64> = points.chunks(2).map(|p| p[0].hypot(p[1])).collect();
+        assert!(radii.iter().all(|r| (19.99..21.51).contains(r)), "the true circle and its ridge");
+        assert!(radii.iter().filter(|r| (*r - 20.0).abs() < 0.01).count() > radii.len() * 9 / 10);
         let info = header.robot.as_ref().unwrap();
         assert_eq!(info.tip_radius, [8.0, 8.0]);
         let palm = robot.palm.unwrap();
@@ -526,6 +561,17 @@ mod tests {
         }
         assert_eq!(report.rows.last().unwrap().event, Event::Done);
         assert!(labels.last().unwrap().starts_with("done"), "{}", labels.last().unwrap());
+        // Then the ridges found, in the estimated frame, on a copy of the last frame.
+        let found = frames.found(&report).unwrap();
+        assert!(!report.ridges.is_empty());
+        assert_eq!(found.features.len(), 2 * report.ridges.len());
+        for (p, q) in found.features.chunks(2).zip(&report.ridges) {
+            assert!((p[0] - q.x).abs() < 0.006 && (p[1] - q.y).abs() < 0.006);
+        }
+        assert!(found.measured.is_empty() && found.robot_estimate == list.last().unwrap().robot_estimate);
+        assert!(found.label.as_deref().unwrap().ends_with("1 ridge found"), "{:?}", found.label);
+        assert!(frames.found(&report).is_none(), "once");
+        list.push(found);
         // A valid waldo-session/1 document, and the live session serves it.
         let session = waldo_view::Session { header: header.clone(), frames: list.clone() };
         session.validate().unwrap();
