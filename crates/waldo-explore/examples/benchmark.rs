@@ -28,6 +28,7 @@ fn main() {
         None => Path::new(env!("CARGO_MANIFEST_DIR")).join("benchmark"),
     };
     let mut files: Vec<_> = std::fs::read_dir(&dir).expect("benchmark folder").flatten().map(|e| e.path()).collect();
+    files.retain(|f| f.extension().map_or(false, |e| e == "json"));
     files.sort();
     // `--noiseless`: exact sensors and control, one run each; any other argument keeps
     // only the objects whose name contains it.
@@ -76,11 +77,16 @@ fn main() {
                     pose_deg += e[2].abs().to_degrees();
                 }
             }
-            let mean = if rms.is_empty() { f64::NAN } else { rms.iter().sum::<f64>() / rms.len() as f64 };
+            // No outline measured at all: no RMS to give.
+            let mean = if rms.is_empty() {
+                "–".to_string()
+            } else {
+                format!("{:.2}", rms.iter().sum::<f64>() / rms.len() as f64)
+            };
             let name = f.file_stem().unwrap().to_string_lossy();
             let proc_name = if m == 0 { "thesis" } else { "waldo" };
             println!(
-                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean:.2} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.0} % ({covered}) | {:.1}, {:.0} | {:.1} | {:.2} |",
+                "| {name} | {proc_name} | {trav}/{seeds} ({close}) | {mean} | {found}/{} / {false_} | {slips} / {rec} ({truth}) | {:.0} % ({covered}) | {:.1}, {:.0} | {:.1} | {:.2} |",
                 spec.ridges.len() * seeds as usize,
                 100.0 * cover / seeds as f64,
                 pose_mm / seeds as f64,
