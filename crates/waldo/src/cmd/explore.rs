@@ -136,7 +136,7 @@ pub fn run(a: ExploreArgs) -> Result<()> {
     };
     // The ridges are found from the whole outline once the run is over: a last frame.
     if let Some(l) = live.as_mut() {
-        l.live.extend(l.frames.found(&report));
+        l.view.live.extend(l.frames.found(&report));
     }
     if let Some((frames, list)) = recorded.as_mut() {
         list.extend(frames.found(&report));
@@ -386,8 +386,7 @@ impl ExploreFrames {
 /// The live view of an exploration (`waldo explore --view`), paced to the wall clock at
 /// `speed` simulated seconds a second, 30 frames a second.
 struct LiveExplore {
-    live: waldo_view::LiveSession,
-    server: Option<waldo_view::server::ViewServer>,
+    view: crate::cmd::view::LiveView,
     frames: ExploreFrames,
     speed: f64,
     start: std::time::Instant,
@@ -400,16 +399,8 @@ impl LiveExplore {
         robot: &RobotModel,
         speed: f64,
     ) -> Result<Self> {
-        let live = waldo_view::LiveSession::new(header);
-        let server = waldo_view::server::serve(
-            live.clone(),
-            &waldo_view::server::ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port },
-        )
-        .context("--view-port")?;
-        errln!("live view: {}", server.url());
         Ok(LiveExplore {
-            live,
-            server: Some(server),
+            view: crate::cmd::view::LiveView::start(args, header)?,
             frames: ExploreFrames::new(robot, speed / VIEW_HZ),
             speed,
             start: std::time::Instant::now(),
@@ -418,7 +409,7 @@ impl LiveExplore {
 
     fn push(&mut self, v: &StepView) {
         let Some(frame) = self.frames.next(v) else { return };
-        self.live.push(frame);
+        self.view.live.push(frame);
         let due = std::time::Duration::from_secs_f64((v.t / self.speed).max(0.0));
         if let Some(wait) = due.checked_sub(self.start.elapsed()) {
             std::thread::sleep(wait.min(std::time::Duration::from_millis(200)));
@@ -426,21 +417,8 @@ impl LiveExplore {
     }
 
     /// The run is over: keep serving until the user stops the program.
-    fn finish_and_wait(mut self) {
-        self.live.finish();
-        if let Some(server) = self.server.take() {
-            errln!("live view: the run is over; still serving {} (Ctrl-C to stop)", server.url());
-            server.wait();
-        }
-    }
-}
-
-impl Drop for LiveExplore {
-    fn drop(&mut self) {
-        // A failed run: the command ends, and the view with it.
-        if let Some(server) = self.server.take() {
-            server.stop();
-        }
+    fn finish_and_wait(self) {
+        self.view.finish_and_wait();
     }
 }
 

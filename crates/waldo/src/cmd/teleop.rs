@@ -218,8 +218,7 @@ fn print_report(v: &Value, report: &Report, a: &RunArgs) -> Result<()> {
 /// fingertip's sensed force at its contact, at 30 frames a second; a run on simulated
 /// time is paced to the wall clock so that it can be watched.
 struct LiveTeleop {
-    live: waldo_view::LiveSession,
-    server: Option<waldo_view::server::ViewServer>,
+    view: crate::cmd::view::LiveView,
     robot: waldo_robot::RobotModel,
     object: ObjectSpec,
     realtime: bool,
@@ -236,16 +235,9 @@ impl LiveTeleop {
     fn start(args: &crate::cmd::view::LiveViewArgs, object: &ObjectSpec, realtime: bool) -> Result<Self> {
         let robot = waldo_robot::RobotModel::dexter();
         let header = teleop_header(&robot, object);
-        let live = waldo_view::LiveSession::new(header);
-        let server = waldo_view::server::serve(
-            live.clone(),
-            &waldo_view::server::ServeOptions { bind: std::net::IpAddr::from([127, 0, 0, 1]), port: args.view_port },
-        )
-        .context("--view-port")?;
-        errln!("live view: {}", server.url());
+        let view = crate::cmd::view::LiveView::start(args, header)?;
         Ok(LiveTeleop {
-            live,
-            server: Some(server),
+            view,
             robot,
             object: *object,
             realtime,
@@ -265,7 +257,7 @@ impl LiveTeleop {
         let next = self.next_t + 1.0 / VIEW_HZ;
         self.next_t = if next < r.t { r.t + 1.0 / VIEW_HZ } else { next };
         let frame = teleop_frame(&self.robot, &self.object, r, &mut self.q, &mut self.points);
-        self.live.push(frame);
+        self.view.live.push(frame);
         if !self.realtime {
             if let Some(wait) = std::time::Duration::from_secs_f64(r.t.max(0.0)).checked_sub(self.start.elapsed()) {
                 std::thread::sleep(wait.min(std::time::Duration::from_millis(200)));
@@ -276,21 +268,8 @@ impl LiveTeleop {
 
 impl LiveTeleop {
     /// The run is over: keep serving until the user stops the program.
-    fn finish_and_wait(mut self) {
-        self.live.finish();
-        if let Some(server) = self.server.take() {
-            errln!("live view: the run is over; still serving {} (Ctrl-C to stop)", server.url());
-            server.wait();
-        }
-    }
-}
-
-impl Drop for LiveTeleop {
-    fn drop(&mut self) {
-        // A failed run: the command ends, and the view with it.
-        if let Some(server) = self.server.take() {
-            server.stop();
-        }
+    fn finish_and_wait(self) {
+        self.view.finish_and_wait();
     }
 }
 

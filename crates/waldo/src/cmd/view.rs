@@ -204,6 +204,46 @@ pub struct LiveViewArgs {
     pub view_port: u16,
 }
 
+/// A command's live view (`--view`): a live session served on loopback, fed frames as
+/// the run goes; when the run is over it keeps serving until the user stops the program,
+/// and a run that fails takes the view down with the command.
+pub struct LiveView {
+    pub live: waldo_view::LiveSession,
+    server: Option<waldo_view::server::ViewServer>,
+}
+
+impl LiveView {
+    /// Serve a live session of `header` on the port of `args` and say where.
+    pub fn start(args: &LiveViewArgs, header: waldo_view::Header) -> Result<Self> {
+        let live = waldo_view::LiveSession::new(header);
+        let server = waldo_view::server::serve(
+            live.clone(),
+            &waldo_view::server::ServeOptions { bind: IpAddr::from([127, 0, 0, 1]), port: args.view_port },
+        )
+        .context("--view-port")?;
+        errln!("live view: {}", server.url());
+        Ok(LiveView { live, server: Some(server) })
+    }
+
+    /// The run is over: keep serving until the user stops the program.
+    pub fn finish_and_wait(mut self) {
+        self.live.finish();
+        if let Some(server) = self.server.take() {
+            errln!("live view: the run is over; still serving {} (Ctrl-C to stop)", server.url());
+            server.wait();
+        }
+    }
+}
+
+impl Drop for LiveView {
+    fn drop(&mut self) {
+        // A failed run: the command ends, and the view with it.
+        if let Some(server) = self.server.take() {
+            server.stop();
+        }
+    }
+}
+
 /// A live view of a tracking run: the commanded hand, the virtual hand's cylispheres,
 /// the object and its contacts, frame by frame as the tracker publishes them, paced at
 /// the recording's own time so that a person can watch it.
