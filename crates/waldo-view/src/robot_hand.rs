@@ -22,7 +22,10 @@
 //! joint), one row per instant, time increasing. Every coordinate (movable joint that is
 //! not a mimic joint) must have its column; a mimic joint's column may be left out, and
 //! when given must agree with its master. Every value is finite and inside its joint's
-//! URDF limits; anything else is one error naming the file, line and column.
+//! URDF limits; anything else is one error naming the file, line and column. A JSON file
+//! in its place is read as the hand's program (`waldo-program/1`, what `waldo plan` and
+//! `waldo demo --robot` write for a URDF hand), checked against the URDF as `waldo
+//! export` checks it, and its samples are played ([`read_joints_or_program`]).
 //!
 //! **Human landmarks** ([`landmark_polylines`]): MediaPipe's 21 points (mm, its wrist
 //! frame: z from the wrist to the middle knuckle, x out of the palm, y toward the thumb)
@@ -394,12 +397,40 @@ pub fn landmark_polylines(points: &[Point3<f64>; 21]) -> Vec<Vec<f64>> {
     out
 }
 
+/// A URDF hand's program (`waldo-program/1`: its movable joints in URDF order and units,
+/// mimic joints included) as a joint trajectory: one row a sample, at its time.
+pub fn program_trajectory(program: &waldo_plan::Program, model: &TreeModel) -> JointTrajectory {
+    let column: HashMap<usize, usize> = model.movable.iter().enumerate().map(|(k, &j)| (j, k)).collect();
+    let unit = |j: usize| if model.joints[j].kind == JointKind::Prismatic { 1000.0 } else { 1.0 };
+    let rows = program
+        .samples
+        .iter()
+        .map(|s| (s.t, model.coords.iter().map(|&j| s.q[column[&j]] * unit(j)).collect()))
+        .collect();
+    JointTrajectory { rows }
+}
+
+/// The joint trajectory of `path` for `model`: a `Q.csv` ([`read_joint_trajectory`]), or
+/// a JSON file, read as the hand's `waldo-program/1` and checked against it (its joints,
+/// their order, limits and mimic images) before its samples are played.
+pub fn read_joints_or_program(path: &Path, model: &TreeModel) -> Result<JointTrajectory, ViewError> {
+    let bytes = std::fs::read(path).map_err(|e| FileError::io(path, e))?;
+    let text = String::from_utf8_lossy(&bytes);
+    if waldo_io::strip_bom(&text).trim_start().starts_with('{') {
+        let program = waldo_plan::Program::read_urdf(path, model)?;
+        Ok(program_trajectory(&program, model))
+    } else {
+        Ok(parse_joint_trajectory(&bytes, path, model)?)
+    }
+}
+
 /// What [`session_from_urdf`] shows.
 #[derive(Debug, Clone)]
 pub struct UrdfOptions<'a> {
     /// The robot hand.
     pub urdf: &'a Path,
-    /// Its joint trajectory ([`read_joint_trajectory`]).
+    /// Its joint trajectory ([`read_joint_trajectory`]) or program
+    /// ([`read_joints_or_program`]).
     pub joints: &'a Path,
     /// A human hand's landmarks beside it, and the file they came from (for the sources).
     pub human: Option<(&'a [Landmarks], &'a Path)>,
@@ -427,7 +458,7 @@ fn file_name(p: &Path) -> String {
 /// landmarks at or before it).
 pub fn session_from_urdf(opts: &UrdfOptions<'_>) -> Result<UrdfSession, ViewError> {
     let model = waldo_robot::read_urdf(opts.urdf)?;
-    let traj = read_joint_trajectory(opts.joints, &model)?;
+    let traj = read_joints_or_program(opts.joints, &model)?;
     let layer = hand_layer(&model, opts.urdf, opts.placement.unwrap_or_else(default_hand_placement));
     let mut notes = layer.notes;
     let mut session = Session::new(&format!("{} — {}", model.name, file_name(opts.joints)));

@@ -379,3 +379,39 @@ fn robot_hand_sessions_are_validated() {
     let back = Session::read(&path).unwrap();
     assert_eq!(back.frames[1].robot_hand[2][3..], [1.0, 0.0, 0.0, 0.0]);
 }
+
+#[test]
+fn a_program_for_the_hand_plays_as_its_joint_trajectory_does() {
+    // The same three configurations as q.csv, as a `waldo-program/1` for the hand: its
+    // movable joints in URDF order and units (metres for the slide).
+    let root = tempfile::tempdir().unwrap();
+    let urdf = tiny_hand(root.path());
+    let program = |q2: f64| {
+        format!(
+            r#"{{"format": "waldo-program/1", "robot": "tiny", "joints": ["knuckle", "pip", "dip", "slide"],
+  "samples": [{{"t": 0, "q": [0, 0, 0, 0]}}, {{"t": 0.1, "q": [0.5, 0.3, 0.2, 0.005]}}, {{"t": 0.2, "q": [1.5, {q2}, 1.6, 0.01]}}]}}"#
+        )
+    };
+    let pp = urdf.with_file_name("program.json");
+    std::fs::write(&pp, program(1.6)).unwrap();
+    let csv = urdf.with_file_name("q.csv");
+    let opts = |joints| UrdfOptions { urdf: &urdf, joints, human: None, placement: None };
+    let from_program = session_from_urdf(&opts(&pp)).unwrap().session;
+    let from_csv = session_from_urdf(&opts(&csv)).unwrap().session;
+    from_program.validate().unwrap();
+    assert_eq!(from_program.frames.len(), 3);
+    for (a, b) in from_program.frames.iter().zip(&from_csv.frames) {
+        assert_eq!(a.t, b.t);
+        assert_eq!(a.robot_hand, b.robot_hand);
+    }
+    // And against forward kinematics of the last sample, the slide in mm.
+    let model = read_urdf(&urdf).unwrap();
+    let mut data = TreeData::new(&model);
+    forward_kinematics(&model, &mut data, &[1.5, 1.6, 1.6, 10.0]);
+    let poses: Vec<[f64; 7]> = data.link_poses.iter().map(pose7).collect();
+    assert_eq!(from_program.frames[2].robot_hand, poses);
+    // A program the hand cannot play is refused, naming the sample and joint.
+    std::fs::write(&pp, program(1.7)).unwrap();
+    let err = session_from_urdf(&opts(&pp)).unwrap_err().to_string();
+    assert!(err.contains("program.json") && err.contains("samples[2].q[1] (pip)"), "{err}");
+}

@@ -25,8 +25,10 @@ pub struct ViewArgs {
     #[arg(long, value_name = "HAND.urdf", requires = "joints")]
     pub urdf: Option<PathBuf>,
     /// The joint trajectory the --urdf hand plays (`waldo retarget`'s CSV: frame, t, then
-    /// its movable joints by name; radians, metres for prismatic joints).
-    #[arg(long, value_name = "Q.csv", requires = "urdf")]
+    /// its movable joints by name; radians, metres for prismatic joints), or the hand's
+    /// program (a `waldo-program/1` JSON file, as `waldo demo --robot` and `waldo plan
+    /// --urdf` write it).
+    #[arg(long, value_name = "Q.csv|PROGRAM.json", requires = "urdf")]
     pub joints: Option<PathBuf>,
     /// MediaPipe landmarks (CSV frame, joint, x, y, z; metres, wrist frame) drawn as the
     /// human hand's bones beside the --urdf hand, at each row's time.
@@ -70,7 +72,7 @@ pub struct ViewArgs {
 
 /// The session of `--urdf`, its mesh files, and notes.
 fn urdf_session(a: &ViewArgs, urdf: &std::path::Path) -> Result<(Session, MeshFiles, Vec<String>)> {
-    let joints = a.joints.as_deref().context("--urdf needs --joints Q.csv")?;
+    let joints = a.joints.as_deref().context("--urdf needs --joints Q.csv or PROGRAM.json")?;
     let human: Option<Vec<Landmarks>> = a
         .human
         .as_deref()
