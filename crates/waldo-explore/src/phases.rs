@@ -480,10 +480,11 @@ impl Procedure {
     /// polygon set down tilted tips back): turning by δθ about its contact with the palm
     /// moves its origin sideways by −h δθ, h the origin's height above the palm. The
     /// outline measured so far, so rolled and shifted, must stand off each tip's centre by
-    /// the tip's radius less its compression. The roll and the drop that best fit both tips
-    /// are taken if they leave under 0.5 mm; otherwise a slide along the palm without
-    /// turning, under the same test; otherwise the estimate stands. Returns whether the
-    /// pose was changed.
+    /// the tip's radius less its compression, its normal there along the tip's force. Both
+    /// a roll and a slide along the palm without turning are fitted (each with a small
+    /// drop); the roll is taken unless the slide fits better by 0.1 mm, if the one taken
+    /// leaves under 0.7 mm; otherwise the estimate stands. Returns whether the pose was
+    /// changed.
     pub fn relocate_on_grasp(&mut self, r: &Readings) -> bool {
         let p = self.params;
         // The outline measured so far, thinned to about a millimetre, with its normals.
@@ -551,9 +552,12 @@ impl Procedure {
         };
         // Rolled, unless sliding fits clearly better (a circle fits both alike).
         let (rolled, slid) = (fit(true), fit(false));
-        let (dx, dy, roll) =
-            if rolled.2 <= slid.2 + 0.1 { (rolled.0, rolled.1, true) } else { (slid.0, slid.1, false) };
-        if rolled.2.min(slid.2) >= 0.7 {
+        let (dx, dy, roll, misfit) = if rolled.2 <= slid.2 + 0.1 {
+            (rolled.0, rolled.1, true, rolled.2)
+        } else {
+            (slid.0, slid.1, false, slid.2)
+        };
+        if !(misfit < 0.7) {
             return false;
         }
         let pose = moved(dx, dy, roll);
@@ -703,7 +707,10 @@ impl Procedure {
         let mut surf = [LocalSurface { point: Point2::origin(), normal_angle: 0.0, curvature: 0.0 }; 2];
         let mut phi0 = [0.0; 2];
         for i in 0..2 {
-            let Some((pt, a)) = self.last[i] else { return (Ending::Unstable, r) };
+            let Some((pt, a)) = self.last[i] else {
+                self.lifted = 0.0;
+                return (Ending::Unstable, r);
+            };
             let k = self.curvature[i].clamp(0.0, crate::estimate::MAX_CURVATURE);
             surf[i] = LocalSurface { point: pt, normal_angle: a, curvature: k };
             phi0[i] = cmd[i].phi;

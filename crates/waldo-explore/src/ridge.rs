@@ -3,8 +3,8 @@
 //! bump on the surface tilts it back on the bump's near flank. A pass whose normal,
 //! smoothed by its running median over [`SMOOTH_MM`] either side, turns back by more than
 //! [`TURN_BACK_RAD`] (or, on a noisy pass, [`NOISE_FACTOR`] times the noise of that
-//! median, measured from the pass itself) within [`WINDOW_MM`] has met a ridge, placed at the touch that stands out farthest from the chord across the
-//! disturbance.
+//! median, measured from the pass itself) within [`WINDOW_MM`] has met a ridge, placed at
+//! the touch that stands out farthest from the chord across the disturbance.
 
 use nalgebra::{Point2, Vector2};
 
@@ -14,7 +14,8 @@ use crate::estimate::Touch;
 pub const TURN_BACK_RAD: f64 = 0.3;
 /// The normal is smoothed by its running median over this much path either side (mm).
 pub const SMOOTH_MM: f64 = 2.0;
-/// Times the normal's noise (its standard deviation, estimated from the pass) that the
+/// Times the smoothed normal's noise (the raw normal's standard deviation, estimated from
+/// the pass, times 1.25 over the square root of the touches a median takes) that the
 /// turning back must also exceed.
 pub const NOISE_FACTOR: f64 = 6.0;
 /// Arc within which the turning back is looked for (mm).

@@ -398,7 +398,9 @@ pub fn landmark_polylines(points: &[Point3<f64>; 21]) -> Vec<Vec<f64>> {
 }
 
 /// A URDF hand's program (`waldo-program/1`: its movable joints in URDF order and units,
-/// mimic joints included) as a joint trajectory: one row a sample, at its time.
+/// mimic joints included) as a joint trajectory: one row a sample, at its time. The
+/// program must have been checked against `model` (`Program::read_urdf` or
+/// `validate_urdf`): its samples are indexed by the model's joints.
 pub fn program_trajectory(program: &waldo_plan::Program, model: &TreeModel) -> JointTrajectory {
     let column: HashMap<usize, usize> = model.movable.iter().enumerate().map(|(k, &j)| (j, k)).collect();
     let unit = |j: usize| if model.joints[j].kind == JointKind::Prismatic { 1000.0 } else { 1.0 };

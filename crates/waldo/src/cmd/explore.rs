@@ -166,7 +166,7 @@ pub fn run(a: ExploreArgs) -> Result<()> {
             "recoveries": report.recoveries,
             "turned_rad": (finite(report.turned_rad) * 1e6).round() / 1e6,
             "seconds": round3(finite(report.seconds)),
-            "points": report.contour.len(),
+            "points": report.contour.iter().filter(|p| p.x.is_finite() && p.y.is_finite()).count(),
             "ridges": report.ridges.len(),
         }))?;
         if let Some(l) = live {
