@@ -246,6 +246,21 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
     if let Some(pp) = &program_path {
         add_robot(dir, pp, &mut session, &mut notes)?;
     }
+    // A multi-fingered hand's program (`waldo demo --robot HAND`) is not drawn in the
+    // folder's view; say how to see it.
+    if let Some(d) = demo.as_deref() {
+        for h in &waldo_plan::hand::SHIPPED_HANDS {
+            let name = format!("demo_{d}_{}_program.json", h.name);
+            if dir.join(&name).is_file() {
+                notes.push(format!(
+                    "{name} (the {} hand's program) is not drawn here: `waldo view --urdf {} --joints {}` plays it",
+                    h.name,
+                    h.urdf_path,
+                    dir.join(&name).display()
+                ));
+            }
+        }
+    }
 
     // Layer files.
     for lp in &layer_paths {

@@ -97,6 +97,16 @@ fn a_demo_folder_becomes_a_session() {
     assert!((tip_x(1) - (tip_x(0) + tip_x(2)) / 2.0).abs() < 0.05, "{} {} {}", tip_x(0), tip_x(1), tip_x(2));
     assert!(tip_x(2) != tip_x(0));
     assert!(f.notes.is_empty(), "{:?}", f.notes);
+    // A multi-fingered hand's program beside it is named, with the command that plays it.
+    std::fs::write(dir.path().join("demo_roll_allegro_program.json"), "{}").unwrap();
+    let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
+    assert_eq!(f.notes.len(), 1, "{:?}", f.notes);
+    assert!(
+        f.notes[0].starts_with("demo_roll_allegro_program.json (the allegro hand's program) is not drawn here")
+            && f.notes[0].contains("--urdf fixtures/robots/allegro_hand/allegro_hand_right.urdf --joints"),
+        "{}",
+        f.notes[0]
+    );
 }
 
 #[test]
