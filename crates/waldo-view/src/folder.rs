@@ -108,9 +108,15 @@ pub fn trajectory_files(dir: &Path, name: &str) -> (Option<PathBuf>, Option<Path
 }
 
 /// The demonstration shown when none is asked for: the first (by name) that has a robot
-/// program, else the first with a tracked trajectory, else the first.
+/// program (Dexter's, or a shipped multi-fingered hand's `demo_NAME_HAND_program.json`),
+/// else the first with a tracked trajectory, else the first.
 pub fn default_demo(dir: &Path, demos: &[String]) -> Option<String> {
-    let has_program = |d: &&String| dir.join(DemoFile::Program.name(d)).is_file();
+    let has_program = |d: &&String| {
+        dir.join(DemoFile::Program.name(d)).is_file()
+            || waldo_plan::hand::SHIPPED_HANDS
+                .iter()
+                .any(|h| dir.join(format!("demo_{d}_{}_program.json", h.name)).is_file())
+    };
     let has_tracked = |d: &&String| trajectory_files(dir, d).0.is_some();
     demos.iter().find(has_program).or_else(|| demos.iter().find(has_tracked)).or(demos.first()).cloned()
 }

@@ -107,6 +107,16 @@ fn a_demo_folder_becomes_a_session() {
         "{}",
         f.notes[0]
     );
+    // Without a robot program, the demonstration with a hand's program is the one shown.
+    let other = tempfile::tempdir().unwrap();
+    for d in ["alpha", "roll"] {
+        std::fs::copy(dir.path().join("demo_roll.csv"), other.path().join(format!("demo_{d}.csv"))).unwrap();
+    }
+    std::fs::copy(dir.path().join("truth_hand.json"), other.path().join("truth_hand.json")).unwrap();
+    let shown = |p: &Path| session_from_folder(p, &FolderOptions::default()).unwrap().demo;
+    assert_eq!(shown(other.path()).as_deref(), Some("alpha"));
+    std::fs::write(other.path().join("demo_roll_leap_program.json"), "{}").unwrap();
+    assert_eq!(shown(other.path()).as_deref(), Some("roll"));
 }
 
 #[test]
