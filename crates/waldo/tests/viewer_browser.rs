@@ -281,6 +281,28 @@ impl Drop for Reaped {
     }
 }
 
+/// `waldo view ARGS --port 0 --no-open` started, and the address it prints first.
+fn serve_view(args: &[&str]) -> (Reaped, String) {
+    let mut server = Reaped(
+        Command::new(env!("CARGO_BIN_EXE_waldo"))
+            .arg("view")
+            .args(args)
+            .args(["--port", "0", "--no-open"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let mut first = String::new();
+    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    let url = first
+        .split_whitespace()
+        .find(|w| w.starts_with("http://127.0.0.1:"))
+        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
+        .to_string();
+    (server, url)
+}
+
 fn chromium() -> Option<PathBuf> {
     if let Ok(p) = std::env::var("CHROMIUM") {
         return Some(PathBuf::from(p));
@@ -469,21 +491,7 @@ fn the_view_draws_hand_object_and_robot_and_scrubbing_moves_the_object() {
         }
     };
 
-    let mut server = Reaped(
-        Command::new(env!("CARGO_BIN_EXE_waldo"))
-            .args(["view", dir.to_str().unwrap(), "--port", "0", "--no-open"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap(),
-    );
-    let mut first = String::new();
-    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
-    let url = first
-        .split_whitespace()
-        .find(|w| w.starts_with("http://127.0.0.1:"))
-        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
-        .to_string();
+    let (server, url) = serve_view(&[dir.to_str().unwrap()]);
 
     // Frame 0 and a later frame (150 of the made-up folder's 240).
     let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
@@ -608,22 +616,14 @@ fn a_urdf_hand_is_drawn_with_its_meshes_and_scrubbing_moves_a_fingertip() {
     let q = dir.path().join("q.csv");
     write_q(&urdf, &q);
     let human = fixtures().join(HUMAN);
-    let mut server = Reaped(
-        Command::new(env!("CARGO_BIN_EXE_waldo"))
-            .args(["view", "--urdf", urdf.to_str().unwrap(), "--joints", q.to_str().unwrap()])
-            .args(["--human", human.to_str().unwrap(), "--port", "0", "--no-open"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap(),
-    );
-    let mut first = String::new();
-    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
-    let url = first
-        .split_whitespace()
-        .find(|w| w.starts_with("http://127.0.0.1:"))
-        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
-        .to_string();
+    let (server, url) = serve_view(&[
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--joints",
+        q.to_str().unwrap(),
+        "--human",
+        human.to_str().unwrap(),
+    ]);
 
     let last = Q_ROWS - 1;
     let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
@@ -759,21 +759,7 @@ fn an_exploration_is_drawn_with_its_fingers_true_object_and_measured_outline() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut server = Reaped(
-        Command::new(env!("CARGO_BIN_EXE_waldo"))
-            .args(["view", dir.to_str().unwrap(), "--port", "0", "--no-open"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap(),
-    );
-    let mut first = String::new();
-    BufReader::new(server.0.stdout.take().unwrap()).read_line(&mut first).unwrap();
-    let url = first
-        .split_whitespace()
-        .find(|w| w.starts_with("http://127.0.0.1:"))
-        .unwrap_or_else(|| panic!("no URL in: {first:?}"))
-        .to_string();
+    let (_server, url) = serve_view(&[dir.to_str().unwrap()]);
     let s0 = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame=0")));
     let k = s0["frames"].as_u64().unwrap() as usize * 4 / 9;
     let sk = page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={k}")));
