@@ -151,8 +151,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_matches_the_spec_text() {
-        let spec = r#"{
+    fn default_matches_the_documented_defaults() {
+        let documented = r#"{
   "format": "waldo-hand/1",
   "thumb": {
     "lengths": [10.0, 40.2, 32.1, 28.1],
@@ -173,7 +173,7 @@ mod tests {
              "offset": {"mpj": 0.0, "pij": 0.0, "dij": 0.0, "abd": 0.1},
              "gain":   {"mpj": 0.8, "pij": 1.0, "dij": 0.8, "abd": 1.0}}
 }"#;
-        assert_eq!(HandProfile::from_json_str(spec).unwrap(), HandProfile::default());
+        assert_eq!(HandProfile::from_json_str(documented).unwrap(), HandProfile::default());
     }
 
     #[test]
