@@ -438,11 +438,6 @@ impl Operator {
 
     /// Perceived own separation (one judgment, with the JND's noise; mm).
     pub fn judge_separation(&mut self) -> f64 {
-        self.perceive_separation()
-    }
-
-    /// Perceived own separation (one judgment).
-    fn perceive_separation(&mut self) -> f64 {
         let sd = self.perception.separation_jnd / 0.954;
         let g = self.gauss();
         self.sep.max(0.0) * (1.0 + sd * g)
@@ -506,12 +501,12 @@ impl Operator {
                     v = -CLOSE_MM_S * 0.5;
                 } else {
                     if self.judgment.contact_mm.is_none() {
-                        self.judgment.contact_mm = Some(self.perceive_separation());
+                        self.judgment.contact_mm = Some(self.judge_separation());
                     }
                     if felt < target_n {
                         v = -CLOSE_MM_S * 0.3;
                     } else if self.judgment.target_mm.is_none() {
-                        self.judgment.target_mm = Some(self.perceive_separation());
+                        self.judgment.target_mm = Some(self.judge_separation());
                     }
                 }
             }

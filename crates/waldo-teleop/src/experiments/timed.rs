@@ -64,7 +64,8 @@ impl SubjectRuns {
         SubjectRuns { subject, first_feedback, trials, best_on_s, best_off_s, ratio }
     }
 
-    fn failures(&self, on: bool) -> usize {
+    /// Failed trials in the condition `on` (feedback on or off).
+    pub fn failures(&self, on: bool) -> usize {
         self.trials.iter().filter(|t| t.feedback == on && t.seconds.is_none()).count()
     }
 

@@ -431,7 +431,6 @@ fn report_json(r: &Report, o: &SessionOptions) -> Value {
 fn print_timed(subjects: &[SubjectRuns], s: &TimedSummary) -> Result<()> {
     let secs = |v: Option<f64>| v.map_or("—".to_string(), |t| format!("{t:.1} s"));
     for r in subjects {
-        let fails = |on: bool| r.trials.iter().filter(|t| t.feedback == on && t.seconds.is_none()).count();
         outln!(
             "  operator {:>2} (first {}): best with feedback {}, without {}, ratio {}; failures {} with, {} without",
             r.subject + 1,
@@ -439,8 +438,8 @@ fn print_timed(subjects: &[SubjectRuns], s: &TimedSummary) -> Result<()> {
             secs(r.best_on_s),
             secs(r.best_off_s),
             r.ratio.map_or("—".to_string(), |v| format!("{v:.2}")),
-            fails(true),
-            fails(false)
+            r.failures(true),
+            r.failures(false)
         )?;
     }
     match (s.mean_ratio, s.ratio_ci95) {
