@@ -41,14 +41,12 @@ pub const GRIP_N: f64 = 2.0;
 pub const LIMIT_S: f64 = 90.0;
 /// A dislodging load held this long knocks the knob out of its supports (s).
 pub const KNOCK_S: f64 = 0.03;
-/// Gravity (m/s²).
-const G: f64 = 9.81;
 /// Records of each end of the roll shown for the mapping.
 const ROLL_RECORDS: usize = 50;
 
 /// The knob's weight (N).
 pub fn knob_weight_n() -> f64 {
-    KNOB_KG * G
+    KNOB_KG * super::G_M_S2
 }
 
 /// Whether a net finger force (base frame, N; the hand above the knob, its +y pointing

@@ -34,6 +34,9 @@ use crate::operator::{Behaviour, Feel, Judgment, Operator, OperatorSource};
 use crate::servo::Setup;
 use crate::session::{set_zero, LINE_Y_MM, SIM_GLOVE_HZ};
 
+/// Gravity (m/s²), for the experiments' objects.
+pub const G_M_S2: f64 = 9.81;
+
 /// The experiments by name.
 pub const NAMES: [&str; 5] = ["size", "force", "stiffness", "stacking", "knob"];
 

@@ -66,7 +66,7 @@ use crate::session::{set_zero, SIM_GLOVE_HZ};
 pub const BLOCK_MM: f64 = 50.0;
 pub const BLOCK_KG: f64 = 0.149;
 /// Gravity (mm/s²).
-pub const G_MM_S2: f64 = 9810.0;
+pub const G_MM_S2: f64 = super::G_M_S2 * 1000.0;
 /// The blocks' friction on the table and on each other.
 pub const TABLE_MU: f64 = 0.4;
 /// A trial that has not finished this long after the arm left the safe area fails (s).
