@@ -129,14 +129,20 @@ pub fn run(a: TeleopArgs) -> Result<()> {
     }
 }
 
+/// `--reconnect S`: how long a lost glove is waited for.
+fn reconnect_window(seconds: f64) -> Result<std::time::Duration> {
+    if !(0.0..=1e5).contains(&seconds) {
+        bail!("--reconnect must be between 0 and 1e5 s, got {seconds}");
+    }
+    Ok(std::time::Duration::from_secs_f64(seconds))
+}
+
 fn teleop(a: RunArgs) -> Result<()> {
     if a.robot != "dexter" {
         bail!("--robot {}: this build teleoperates only `dexter`", a.robot);
     }
     let glove = GloveChoice::parse(&a.glove).map_err(anyhow::Error::msg)?;
-    if !(a.reconnect >= 0.0 && a.reconnect <= 1e5) {
-        bail!("--reconnect must be between 0 and 1e5 s, got {}", a.reconnect);
-    }
+    let reconnect = reconnect_window(a.reconnect)?;
     let hand = match &a.hand {
         Some(p) => Some(waldo_hand::HandProfile::read(p)?),
         None => None,
@@ -150,7 +156,7 @@ fn teleop(a: RunArgs) -> Result<()> {
     }
     let opts = SessionOptions {
         glove,
-        reconnect: std::time::Duration::from_secs_f64(a.reconnect),
+        reconnect,
         hand,
         object: Some(object),
         feedback: a.feedback == OnOff::On,
@@ -491,15 +497,13 @@ fn interactive(e: &ExperimentArgs) -> Result<Value> {
         bail!("--interactive needs the person's glove: --glove serial:PATH[@BAUD] or --glove file:REC.csv");
     };
     let glove = GloveChoice::parse(glove).map_err(anyhow::Error::msg)?;
-    if !(e.reconnect >= 0.0 && e.reconnect <= 1e5) {
-        bail!("--reconnect must be 0 to 100000 s, got {}", e.reconnect);
-    }
+    let reconnect = reconnect_window(e.reconnect)?;
     let hand = match &e.hand {
         Some(p) => waldo_hand::HandProfile::read(p)?,
         None => waldo_hand::HandProfile::default(),
     };
     let mut term = StdTerminal;
-    let mut lab = Lab::new(glove, hand, std::time::Duration::from_secs_f64(e.reconnect), &mut term)?;
+    let mut lab = Lab::new(glove, hand, reconnect, &mut term)?;
     let head = |name: &str| json!({"experiment": name, "operators": 1, "seed": e.seed, "interactive": true});
     let mut v = head(&e.name);
     match e.name.as_str() {
