@@ -336,5 +336,14 @@ mod tests {
         // The index reaching out (+b) drives the right fingertip down, the left up.
         assert!((hi[0].y - 165.0 - stroke).abs() < 1.0 && (hi[1].y - 165.0 + stroke).abs() < 1.0, "{hi:?}");
         assert!((lo[0].y - 165.0 + stroke).abs() < 1.0 && (lo[1].y - 165.0 - stroke).abs() < 1.0, "{lo:?}");
+        // Fresh records (new sensor noise, not those it was calibrated on) map the same.
+        let touch = src.touching_records(50);
+        let [minus, plus] = src.roll_end_records(50);
+        let t = mean(&touch, &mut data);
+        assert!(surface(&t).abs() < 1.5, "touching, fresh: {t:?}");
+        for c in [mean(&minus, &mut data), mean(&plus, &mut data)] {
+            assert!((surface(&c) - 50.0).abs() < 1.5, "rolling, fresh: {c:?}");
+            assert!(((c[0].y + c[1].y) / 2.0 - 165.0).abs() < 1.5, "common motion, fresh: {c:?}");
+        }
     }
 }
