@@ -117,6 +117,14 @@ impl Judge {
 /// turns it: Dexter with the knob's inertia, and the roll mapping of `hand` about its
 /// axis, within Dexter's reach (not yet calibrated to the person's roll).
 pub fn knob_setup(feedback: bool, hand: waldo_hand::HandProfile) -> (Setup, Mapping) {
+    let setup = knob_world(feedback);
+    let mut mapping = Mapping::roll(HandModel::new(hand), setup.tip_radius(), 0.0, KNOB_Y_MM);
+    mapping.fit_reach(&setup.robot.model);
+    (setup, mapping)
+}
+
+/// The knob and Dexter alone, for a trial whose mapping is already calibrated.
+pub fn knob_world(feedback: bool) -> Setup {
     let object = ObjectSpec {
         shape: Shape::Cylinder { radius_mm: KNOB_RADIUS_MM },
         position_mm: Some([0.0, KNOB_Y_MM]),
@@ -124,9 +132,7 @@ pub fn knob_setup(feedback: bool, hand: waldo_hand::HandProfile) -> (Setup, Mapp
     };
     let mut setup = Setup::dexter(Some(object), STIFFNESS_N_PER_M, feedback);
     setup.contact.cylinder_kg_mm2 = KNOB_KG * KNOB_RADIUS_MM * KNOB_RADIUS_MM / 2.0;
-    let mut mapping = Mapping::roll(HandModel::new(hand), setup.tip_radius(), 0.0, KNOB_Y_MM);
-    mapping.fit_reach(&setup.robot.model);
-    (setup, mapping)
+    setup
 }
 
 /// What one trial did, beside its time.

@@ -23,7 +23,7 @@ use waldo_glove::{GloveSource, Pacing, ReplaySource, SourceError, TimedRecord};
 use waldo_hand::{GloveRecord, HandModel, HandProfile};
 
 use super::force::{best_span, ForceRow, SECONDS as FORCE_SECONDS, SPAN_S, TARGET_N};
-use super::knob::{knob_setup, Judge, KNOB_RADIUS_MM, LIMIT_S};
+use super::knob::{knob_setup, knob_world, Judge, KNOB_RADIUS_MM, LIMIT_S};
 use super::size::{pairing_order, rows, SizeRow, GRASPS_PER_BLOCK, OTHERS_MM, REFERENCE_MM};
 use super::stiffness::{StiffnessRow, FOAM_N_PER_M, PAIRS};
 use super::timed::{order, summarise, SubjectRuns, TimedSummary};
@@ -349,7 +349,7 @@ pub fn knob(lab: &mut Lab, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummary)
         ))?;
         let mut judge = Judge::default();
         let dt = setup.dt;
-        let (trial_setup, _) = knob_setup(on, lab.hand);
+        let trial_setup = knob_world(on);
         lab.trial_on(&trial_setup, &mapping, LIMIT_S, &mut |r, stop| {
             if judge.see(r, dt) {
                 stop.store(true, Ordering::Relaxed);
@@ -477,6 +477,10 @@ mod tests {
         let s = &subjects[0];
         assert_eq!(s.trials.len(), 12);
         assert_eq!(s.trials.iter().map(|t| t.feedback).collect::<Vec<_>>(), order(s.first_feedback));
+        // The person is told each trial's condition, and it is the one the trial ran in.
+        let told: Vec<bool> =
+            term.said.iter().filter(|l| l.starts_with("Trial ")).map(|l| l.contains("force feedback on")).collect();
+        assert_eq!(told, s.trials.iter().map(|t| t.feedback).collect::<Vec<_>>(), "{:?}", term.said);
         assert!(s.trials.iter().all(|t| t.failure.as_deref().is_some_and(|f| f.starts_with("stopped at"))), "{s:?}");
         assert_eq!((summary.failures_on, summary.failures_off, summary.mean_ratio), (6, 6, None));
     }
