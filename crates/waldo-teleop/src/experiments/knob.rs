@@ -179,9 +179,9 @@ pub fn run(operators: usize, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummar
     for k in 0..operators {
         let subject = Subject::new(seed, k)?;
         let first_on = coin(&mut chooser(seed.wrapping_mul(7919).wrapping_add(k as u64)));
-        let mut trials = Vec::with_capacity(12);
+        let mut trials = Vec::with_capacity(super::timed::TRIALS);
         for (n, on) in order(first_on).into_iter().enumerate() {
-            let noise = seed.wrapping_mul(104_729).wrapping_add((k * 12 + n) as u64);
+            let noise = seed.wrapping_mul(104_729).wrapping_add((k * super::timed::TRIALS + n) as u64);
             trials.push(trial(&subject, noise, on)?.0);
         }
         subjects.push(SubjectRuns::new(k, first_on, trials));

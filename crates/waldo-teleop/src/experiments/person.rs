@@ -340,12 +340,13 @@ pub fn knob(lab: &mut Lab, seed: u64) -> Result<(Vec<SubjectRuns>, TimedSummary)
         TeleopError::Options("the two ends of the roll do not differ under the calibrated hand: roll further".into())
     })?;
     let first_on = coin(&mut chooser(seed));
-    let mut trials = Vec::with_capacity(12);
+    let mut trials = Vec::with_capacity(super::timed::TRIALS);
     for (n, on) in order(first_on).into_iter().enumerate() {
         let state = if on { "on" } else { "off" };
         lab.term.ask(&format!(
-            "Trial {} of 12, force feedback {state}: turn the knob a full turn clockwise; press Enter to start",
-            n + 1
+            "Trial {} of {}, force feedback {state}: turn the knob a full turn clockwise; press Enter to start",
+            n + 1,
+            super::timed::TRIALS
         ))?;
         let mut judge = Judge::default();
         let dt = setup.dt;

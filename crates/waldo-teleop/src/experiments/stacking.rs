@@ -75,8 +75,7 @@ pub const TIME_LIMIT_S: f64 = 120.0;
 const START_LIMIT_S: f64 = 30.0;
 /// The safe area: the arm within this distance of its start on every axis (mm).
 pub const SAFE_MM: f64 = 20.0;
-/// Trials per operator (Sec. 5.2.4).
-pub const TRIALS: usize = 12;
+pub use super::timed::TRIALS;
 /// The operator's grip: the felt tension aimed at (N) and the opening between blocks
 /// (mm of surface distance).
 pub const TARGET_FELT_N: f64 = 2.0;

@@ -10,14 +10,17 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 /// The pattern of Sec. 5.2.4: `true` where the subject's first mode (A) is used.
-pub const PATTERN: [bool; 12] = [true, true, true, true, false, false, false, false, true, true, false, false];
+pub const PATTERN: [bool; TRIALS] = [true, true, true, true, false, false, false, false, true, true, false, false];
 
 /// Bootstrap resamples of the subjects.
 pub const RESAMPLES: usize = 10_000;
 
+/// Trials per operator (Sec. 5.2.4): the pattern's length.
+pub const TRIALS: usize = 12;
+
 /// Whether feedback is on in each of the twelve trials of a subject who starts with
 /// feedback `first_on`.
-pub fn order(first_on: bool) -> [bool; 12] {
+pub fn order(first_on: bool) -> [bool; TRIALS] {
     PATTERN.map(|a| a == first_on)
 }
 
