@@ -6,12 +6,15 @@
 //! ranges: a coordinate at a limit that the step would push beyond is held there and the
 //! others solve without it (an active set), and every iterate is clamped into the ranges,
 //! so the solver never leaves them. λ adapts (Levenberg–Marquardt): halved after a step
-//! that reduces the error, quadrupled and the step retried after one that does not.
+//! that reduces the error, quadrupled and the step retried after one that does not,
+//! until λ is so large (10⁹ mm) that the step vanishes: then no step reduces the error.
 //!
 //! The answer is the configuration nearest the target that the iteration reaches from
 //! its start; for a target out of reach it is a local minimum of the distance at the
 //! limits or at full stretch, and [`IkOutcome::error_mm`] says how far it is.
-//! [`solve_restarts`] adds deterministic restarts for a start far from the answer.
+//! [`solve_restarts`] adds deterministic restarts for a start far from the answer: the
+//! distance has several local minima under the limits (a side joint turned either way
+//! under a strongly flexed base), and one start does not find them all.
 
 use nalgebra::{Matrix3, Matrix6xX, Point3, Vector3};
 use waldo_robot::{forward_kinematics, point_jacobian, TreeData};
@@ -107,7 +110,7 @@ pub fn solve(
             }
         }
         let mut improved = false;
-        for _ in 0..12 {
+        while lambda < 1e9 {
             let Some(y) = (jjt + Matrix3::identity() * lambda * lambda).cholesky().map(|ch| ch.solve(&e)) else {
                 lambda *= 4.0;
                 continue;
@@ -141,9 +144,26 @@ pub fn solve(
     IkOutcome { error_mm: err, iterations: it, converged: err <= opts.tolerance_mm }
 }
 
+/// The evenly spread starts [`solve_restarts`] tries last.
+const HALTON_STARTS: usize = 24;
+const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+
+/// The `n`-th element of the van der Corput sequence in base `b`, in (0, 1).
+fn halton(mut n: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while n > 0 {
+        f /= b as f64;
+        r += f * (n % b) as f64;
+        n /= b;
+    }
+    r
+}
+
 /// [`solve`] from `q`, and when that does not converge, from the middle of the ranges
-/// and from the quarter points (all coordinates at 1/4, then at 3/4 of their ranges);
-/// the best answer is kept.
+/// and from the quarter points (all coordinates at 1/4, then at 3/4 of their ranges,
+/// then at 1/10 and 9/10), then from the best answer with each coordinate in turn
+/// reflected about the middle of its range, then from up to 24 points of a Halton
+/// sequence through the ranges; the best answer is kept.
 pub fn solve_restarts(
     hand: &RobotHand,
     ws: &mut IkData,
@@ -173,6 +193,40 @@ pub fn solve_restarts(
             break;
         }
     }
+    // Local minima of the distance come in mirror pairs (a side joint turned one way
+    // or the other under a strongly flexed base) and at different limits: from the
+    // best answer with each coordinate in turn reflected about the middle of its
+    // range, then from points spread evenly through the ranges (a Halton sequence).
+    let coords = &hand.fingers[k].coords;
+    let bounded = |c: usize| hand.limits[c][0].is_finite() && hand.limits[c][1].is_finite();
+    if !best.0.converged {
+        let from = best.1.clone();
+        for &c in coords.iter().filter(|&&c| bounded(c)) {
+            let [lo, hi] = hand.limits[c];
+            let mut s = from.clone();
+            s[c] = lo + hi - from[c];
+            let o = solve(hand, ws, k, target, &mut s, opts);
+            if o.error_mm < best.0.error_mm {
+                best = (o, s);
+            }
+            if o.converged {
+                break;
+            }
+        }
+    }
+    let mut n = 1;
+    while !best.0.converged && n <= HALTON_STARTS {
+        let mut s = q.to_vec();
+        for (i, &c) in coords.iter().enumerate().filter(|(_, &c)| bounded(c)) {
+            let [lo, hi] = hand.limits[c];
+            s[c] = lo + halton(n, PRIMES[i % PRIMES.len()]) * (hi - lo);
+        }
+        let o = solve(hand, ws, k, target, &mut s, opts);
+        if o.error_mm < best.0.error_mm {
+            best = (o, s);
+        }
+        n += 1;
+    }
     q.copy_from_slice(&best.1);
     forward_kinematics(&hand.model, &mut ws.data, q);
     best.0
@@ -189,7 +243,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(ProptestConfig::with_cases(256))]
         /// FK(IK(x)) = x for x = FK(q) of random in-limit joints, from the neutral start,
         /// on every finger of Allegro and LEAP, and the answer never leaves the limits.
         #[test]
