@@ -1,14 +1,15 @@
 //! The multi-fingered planner end to end on synthetic demonstrations: a 25 mm sphere
 //! held by the thumb against the index and middle fingers, turned and moved, planned
-//! for Allegro, run on the tracker's object model, checked against the URDF's limits,
-//! and exported to MCAP and read back.
+//! for Allegro (and Shadow), run on the tracker's object model, checked against the
+//! URDF's limits, with finger gaits, and exported to MCAP and read back.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use waldo_grasp::{quality, Contact, Grasp, GraspData};
 use waldo_plan::hand::{
-    execute_hand, plan_hand, report, HandDemonstration, HandExecuteOptions, HandPlan, HandPlanOptions, RobotHand,
-    ShippedHand,
+    execute_hand, plan_hand, report, GaitCause, HandDemonstration, HandExecuteOptions, HandPlan, HandPlanOptions,
+    RobotHand, ShippedHand,
 };
+use waldo_plan::program::EventKind;
 use waldo_plan::Program;
 use waldo_scene::{Shape, Sphere, Surface};
 
@@ -39,6 +40,7 @@ fn demonstration(n: usize, turn: f64, axis: Vector3<f64>, shift: Vector3<f64>) -
             None,
             None,
         ],
+        touching: Vec::new(),
     }
 }
 
@@ -122,7 +124,7 @@ fn allegro_carries_a_small_turn_of_a_sphere_within_its_limits() {
     assert!(plan.motion.follows.iter().all(|f| *f));
     // Every sample's fingertips are at their commanded points (the IK's tolerance).
     let mut ws = waldo_plan::hand::IkData::new(&hand);
-    let miss = waldo_plan::hand::motion::max_reach_error(&hand, &mut ws, &plan.motion, &plan.placed, 2.0);
+    let miss = waldo_plan::hand::motion::max_reach_error(&hand, &mut ws, &plan.motion, 2.0);
     assert!(miss <= 1e-6, "{miss}");
     let exec = run(&plan, &hand, &demo);
     let r = report(&hand, &plan, &exec);
@@ -133,7 +135,8 @@ fn allegro_carries_a_small_turn_of_a_sphere_within_its_limits() {
     // The contacts rolled: the fingertips turned against the object, so the contact
     // points moved on it (a fixed-contact plan would not match the tracker's rolling).
     let (first, last) = (&plan.motion.contacts[0], plan.motion.contacts.last().unwrap());
-    let rolled = first.iter().zip(last).map(|(a, b)| (a.contact - b.contact).norm()).fold(0.0, f64::max);
+    let rolled =
+        first.iter().zip(last).map(|(a, b)| (a.contact.contact - b.contact.contact).norm()).fold(0.0, f64::max);
     assert!(rolled > 0.1, "{rolled}");
     // The object really moves: the demonstration is not followed by standing still.
     let moved = (plan.motion.wanted[59].translation.vector - plan.motion.wanted[0].translation.vector).norm();
@@ -243,4 +246,94 @@ fn the_program_exports_to_mcap_and_reads_back() {
         assert!((t - s.t).abs() < 1e-9);
         assert_eq!(q, &s.q);
     }
+}
+
+/// Whether every sample's ε of the run is above `floor`: force closure kept throughout.
+fn min_run_epsilon(exec: &waldo_plan::hand::HandExecution) -> f64 {
+    exec.epsilon.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// A demonstration whose middle finger leaves the sphere at sample 100 and comes back at
+/// 200 while the object turns (the tracker's contacts): Allegro's middle gaits over the
+/// same samples. Two point contacts (thumb and index) cannot hold in force closure, so
+/// the ring joins the grasp from the start; the middle's share fades out, it lifts
+/// beyond the object model's release distance, swings and lands on a new contact; the
+/// run holds the object in force closure at every sample and follows the demonstration.
+#[test]
+fn allegro_mirrors_a_demonstrated_regrasp_in_force_closure() {
+    let hand = allegro();
+    let mut demo = demonstration(300, 0.3, Vector3::new(0.0, 1.0, 0.3), Vector3::new(2.0, 0.0, 1.0));
+    demo.touching = (0..300).map(|s| [true, true, !(100..200).contains(&s), false, false]).collect();
+    let plan = plan_hand(&demo, &hand, &HandPlanOptions::default()).unwrap();
+    assert_within_limits(&hand, &plan.program);
+    plan.program.validate_urdf(&hand.model, "test").unwrap();
+    let name = |k: usize| hand.fingers[k].name.clone();
+    assert_eq!(plan.choice.added_for_gaits.map(name).as_deref(), Some("link_11.0_tip"));
+    let gaits = &plan.motion.gaits;
+    assert_eq!(gaits.len(), 1, "{gaits:?} {:?}", plan.motion.skipped);
+    let g = &gaits[0];
+    assert_eq!((name(g.finger).as_str(), g.cause, g.lift, g.land), ("link_7.0_tip", GaitCause::Demonstrated, 100, 200));
+    let moved = (g.to - g.from.unwrap()).norm();
+    assert!(moved > 5.0 && g.holding_epsilon > 0.05 && g.landed_epsilon > 0.05, "{g:?} moved {moved}");
+    // The events: four grasps at the start, the middle released where its share starts
+    // to fade out (0.2 s before it leaves) and grasping again where its share is whole
+    // on the new contact (0.2 s after the landing).
+    let ev: Vec<(f64, EventKind, &str)> =
+        plan.program.events.iter().map(|e| (e.t, e.kind, e.finger.as_str())).collect();
+    assert_eq!(ev.len(), 6, "{ev:?}");
+    assert!(ev[..4].iter().all(|e| e.0 == 0.0 && e.1 == EventKind::Grasp));
+    assert_eq!((g.leave, g.pressed), (120, 219));
+    assert_eq!(ev[4], (demo.t[100], EventKind::Release, "link_7.0_tip"));
+    assert_eq!(ev[5], (demo.t[219], EventKind::Grasp, "link_7.0_tip"));
+    // The middle's share fades: whole before the lift, nothing the sample before it
+    // leaves, growing from the landing.
+    let share = |s: usize| plan.motion.contacts[s].iter().find(|h| h.finger == g.finger).map(|h| h.press);
+    assert_eq!(
+        (share(99), share(119), share(120), share(200), share(219)),
+        (Some(1.0), Some(0.0), None, Some(0.05), Some(1.0))
+    );
+    // The swing: at its middle the fingertip centre is beyond 2r from the surface (where
+    // the object model releases a finger); it touches the sample before the landing.
+    let mut ws = waldo_plan::hand::IkData::new(&hand);
+    let distance = |s: usize, ws: &mut waldo_plan::hand::IkData| {
+        waldo_robot::forward_kinematics(&hand.model, &mut ws.data, &plan.motion.q[s]);
+        let local = plan.motion.planned[s].inverse() * hand.tip(&ws.data, g.finger);
+        demo.shape.sdf(&local)
+    };
+    let r = hand.tip_radius;
+    assert!(distance((g.leave + 199) / 2, &mut ws) > 2.0 * r, "{}", distance((g.leave + 199) / 2, &mut ws));
+    assert!((distance(199, &mut ws) - r).abs() < 0.05, "{}", distance(199, &mut ws));
+    // Every finger in contact reaches its commanded point, fading shares included.
+    let miss = waldo_plan::hand::motion::max_reach_error(&hand, &mut ws, &plan.motion, 2.0);
+    assert!(miss <= 1e-6, "{miss}");
+    assert_eq!(plan.motion.deviation.samples_deviating, 0, "{:?}", plan.motion.deviation);
+    let exec = run(&plan, &hand, &demo);
+    assert!(exec.dropped_at.is_none() && exec.lost.is_empty(), "{exec:?}");
+    assert!(min_run_epsilon(&exec) > 0.05, "{}", min_run_epsilon(&exec));
+    let e = report(&hand, &plan, &exec).run.against_demonstration;
+    assert!(e.rms_mm < 0.05 && e.rms_rad < 0.005, "{e:?}");
+}
+
+/// A translation that takes Shadow's thumb to a joint limit: the planner gaits before
+/// it (the little finger joining first, so that the others hold in force closure while
+/// the thumb is off), and the whole demonstration is followed, where the same grasp
+/// without gaits deviates.
+#[test]
+fn shadow_gaits_before_a_joint_limit() {
+    let hand = ShippedHand::find("shadow").unwrap().hand().unwrap();
+    let demo = demonstration(300, 0.0, Vector3::x(), Vector3::new(15.0, 0.0, 0.0));
+    let opts = HandPlanOptions::default();
+    let plan = plan_hand(&demo, &hand, &opts).unwrap();
+    assert_within_limits(&hand, &plan.program);
+    let causes: Vec<GaitCause> = plan.motion.gaits.iter().map(|g| g.cause).collect();
+    assert!(causes.contains(&GaitCause::Limit), "{:?} {:?}", plan.motion.gaits, plan.motion.skipped);
+    assert_eq!(plan.motion.deviation.samples_deviating, 0, "{:?}", plan.motion.deviation);
+    let mut ws = waldo_plan::hand::IkData::new(&hand);
+    let without = waldo_plan::hand::motion::plan_motion(&hand, &mut ws, &demo, &plan.placed, &opts, &[]);
+    assert!(without.deviation.samples_deviating > 0, "{:?}", without.deviation);
+    let exec = run(&plan, &hand, &demo);
+    assert!(exec.dropped_at.is_none() && exec.lost.is_empty(), "{exec:?}");
+    assert!(min_run_epsilon(&exec) > 0.05, "{}", min_run_epsilon(&exec));
+    let e = report(&hand, &plan, &exec).run.against_demonstration;
+    assert!(e.rms_mm < 0.05 && e.rms_rad < 0.005, "{e:?}");
 }

@@ -94,3 +94,41 @@ fn the_demo_programs_allegro_and_leap_and_the_programs_export() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("--robot") && err.trim().lines().count() == 1, "{err}");
 }
+
+/// The simulated wearer's regrasp (the middle lifts off the sphere and lands on a new
+/// contact while thumb and index hold): LEAP gaits its middle over the same span, with
+/// its ring added to the grasp so that force closure holds at every sample, and the
+/// program holds the middle's release and its grasp again.
+#[test]
+fn the_demo_regrasp_makes_leap_gait_in_force_closure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let args = ["demo", "--out", out.to_str().unwrap(), "--robot", "leap", "--demonstration", "regrasp", "--json"];
+    let r = json_of(&waldo(&args), "demo --demonstration regrasp");
+    let h = &r["hand"];
+    assert_hand(h, "leap regrasp");
+    let plan = &h["plan"];
+    assert_eq!(plan["added_for_gaits"], "ring_tip_head", "{plan}");
+    let gaits = plan["gaits"].as_array().unwrap();
+    assert_eq!(gaits.len(), 1, "{plan}");
+    let g = &gaits[0];
+    assert_eq!((g["finger"].as_str(), g["cause"].as_str()), (Some("middle_tip_head"), Some("demonstrated")), "{g}");
+    let (lift, land) = (g["lift_t"].as_f64().unwrap(), g["land_t"].as_f64().unwrap());
+    // The person's middle is off the sphere from 4 to 6 s of the script.
+    assert!((3.9..5.0).contains(&lift) && (5.5..6.5).contains(&land), "{g}");
+    assert!(g["moved_mm"].as_f64().unwrap() > 5.0 && g["holding_epsilon"].as_f64().unwrap() > 0.1, "{g}");
+    assert!(h["run"]["lost"].as_array().unwrap().is_empty(), "{h}");
+    assert!(h["run"]["min_epsilon"].as_f64().unwrap() > 0.1, "{h}");
+    let text = std::fs::read_to_string(out.join("demo_regrasp_leap_program.json")).unwrap();
+    let p: Value = serde_json::from_str(&text).unwrap();
+    let middle: Vec<(&str, f64)> = p["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["finger"] == "middle_tip_head")
+        .map(|e| (e["kind"].as_str().unwrap(), e["t"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(middle.iter().map(|e| e.0).collect::<Vec<_>>(), ["grasp", "release", "grasp"], "{middle:?}");
+    assert!((middle[1].1 - lift).abs() < 0.02 && middle[2].1 > land, "{middle:?}");
+    export(&out.join("demo_regrasp_leap_program.json"), dir.path(), &[]);
+}

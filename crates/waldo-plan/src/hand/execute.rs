@@ -12,10 +12,16 @@
 //! a step (the tracker's default two leave the plan by 0.01–0.02 mm and 0.002 rad RMS on
 //! the sphere demonstration); the tracker's other options are its defaults.
 //!
+//! The fingers that take part are those the program's grasp events name; those grasped
+//! at its start start in contact, the others (joining later by a gait) come into
+//! contact when the object model's contact rule (Step B) finds them touching, and a
+//! released finger leaves when its fingertip is lifted beyond it.
+//!
 //! Reported: the object's poses; a drop (the first sample where fewer than two grasping
 //! fingers push, or the tracker refuses the step); the samples in which a finger slid
-//! and which fingers lost contact; per sample the Ferrari–Canny ε of the contacts the
-//! tracker holds (points and normals on the object, object frame), and its minimum.
+//! and which fingers lost contact while the program holds them (its last event a
+//! grasp); per sample the Ferrari–Canny ε of the contacts the tracker holds (points and
+//! normals on the object, object frame), and its minimum.
 
 use std::sync::{Arc, Mutex};
 
@@ -97,7 +103,7 @@ pub fn coords_of(hand: &RobotHand, index: &[usize], values: &[f64], q: &mut [f64
 }
 
 /// Run `program` on `hand`, the object `shape` starting at `start` (robot base frame),
-/// the grasping fingers those of the program's grasp events at its start.
+/// the fingers those of the program's grasp events (module docs).
 pub fn execute_hand(
     program: &Program,
     hand: &RobotHand,
@@ -109,19 +115,34 @@ pub fn execute_hand(
         return Err(HandExecuteError::Joints(hand.name().into()));
     }
     let t0 = program.samples.first().map_or(0.0, |s| s.t);
+    // The fingers that ever grasp take part; those grasping at the start start in
+    // contact; per finger its grasp and release events in time order.
     let mut grasping = [false; MAX_FINGERS];
-    for e in program.events.iter().filter(|e| e.kind == crate::program::EventKind::Grasp && e.t <= t0 + 1e-9) {
+    let mut at_start = [false; MAX_FINGERS];
+    let mut events: Vec<(f64, usize, bool)> = Vec::new();
+    for e in &program.events {
         let k = hand
             .fingers
             .iter()
             .position(|f| f.name == e.finger)
             .ok_or_else(|| HandExecuteError::Fingers(e.finger.clone()))?;
-        grasping[k] = true;
+        let grasp = e.kind == crate::program::EventKind::Grasp;
+        if grasp {
+            grasping[k] = true;
+            if e.t <= t0 + 1e-9 {
+                at_start[k] = true;
+            }
+        }
+        events.push((e.t, k, grasp));
     }
-    let count = grasping.iter().filter(|g| **g).count();
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let count = at_start.iter().filter(|g| **g).count();
     if count < 2 {
         return Err(HandExecuteError::TooFewFingers(count));
     }
+    // Whether the program holds finger k on the object at time t: its last event by then
+    // is a grasp.
+    let held = |k: usize, t: f64| events.iter().rfind(|e| e.1 == k && e.0 <= t + 1e-9).map_or(false, |e| e.2);
     // The program's value of each movable joint: index by joint.
     let mut index = vec![usize::MAX; hand.model.joints.len()];
     for (i, &j) in hand.model.movable.iter().enumerate() {
@@ -134,7 +155,7 @@ pub fn execute_hand(
         fingertip_radius: hand.tip_radius,
         friction: opts.friction,
         stiffness: opts.stiffness,
-        contacts: Some(grasping),
+        contacts: Some(at_start),
     };
     let options =
         TrackOptions { fingers: grasping, compensate_offsets: false, roll_passes: 6, ..TrackOptions::default() };
@@ -174,7 +195,8 @@ pub fn execute_hand(
         let rec = state.record();
         let pushing = (0..MAX_FINGERS).filter(|k| grasping[*k] && rec.pushing[*k]).count();
         for k in 0..MAX_FINGERS {
-            if grasping[k] && !rec.pushing[k] && !run.lost.iter().any(|(n, _)| *n == hand.fingers[k].name) {
+            let lost = grasping[k] && held(k, s.t) && !rec.pushing[k];
+            if lost && !run.lost.iter().any(|(n, _)| *n == hand.fingers[k].name) {
                 run.lost.push((hand.fingers[k].name.clone(), s.t));
             }
         }

@@ -5,7 +5,13 @@
 //!    fingers that touch the object at the first frame, in order (index first). With
 //!    more human fingers than robot fingers, consecutive human fingers form one virtual
 //!    finger, whose contact is the surface point nearest their contacts' mean; with
-//!    fewer, the robot's last fingers stay out of the grasp.
+//!    fewer, the robot's last fingers stay out of the grasp. When the demonstration
+//!    regrasps with a finger (its digits leave the object and come back, [`super::gait`])
+//!    and the others alone would hold without force closure (two point contacts cannot
+//!    resist a torque about their line), the first robot finger left out joins the
+//!    grasp from the start, its contact continuing the row of fingers (the last
+//!    finger's contact moved on by the step from the one before it); when no such grasp
+//!    is within reach, the grasp is made without it.
 //! 2. **The commanded points**: a fingertip sphere touching the object at surface point
 //!    p (outward normal n) has its centre at p + r·n; it is commanded to that centre
 //!    plus a spring displacement d_k, and presses with k·d_k (the tracker's spring,
@@ -39,7 +45,8 @@ use waldo_robot::forward_kinematics;
 use waldo_scene::{tangent_basis, Shape, Surface};
 
 use super::fit::{fit, FitGrasp, Regulariser};
-use super::ik::{solve, solve_restarts, IkData, IkOptions};
+use super::gait::carry_from;
+use super::ik::{solve_restarts, IkData, IkOptions};
 use super::model::RobotHand;
 use super::{HandDemonstration, HandPlanError, HandPlanOptions};
 
@@ -134,6 +141,21 @@ pub struct Balance {
 /// it. Closed form: d = d⁰ − W⁻¹Gᵀ(GW⁻¹Gᵀ)⁺Gd⁰, with G the 6 × 3m map to the net
 /// wrench (torques scaled by the largest lever).
 pub fn balance(tips: &[Point3<f64>], outward: &[Vector3<f64>], nominal: f64) -> Balance {
+    balance_pressing(tips, outward, nominal, None)
+}
+
+/// [`balance`] with finger k pressing by a share `press[k]` ∈ [0, 1]: its nominal push
+/// is press·s along −n and its displacement's freedom (W⁻¹) is scaled by press, so that
+/// at 0 it carries nothing (d_k = 0, the fingertip touching without force) and the
+/// others balance alone, and at 1 it is [`balance`]. The springs' net wrench is zero at
+/// every share: a finger lifts off or lands by its share going to 0 or from it, the
+/// others taking its load over continuously.
+pub fn balance_pressing(
+    tips: &[Point3<f64>],
+    outward: &[Vector3<f64>],
+    nominal: f64,
+    press: Option<&[f64]>,
+) -> Balance {
     let m = tips.len();
     let scale = tips.iter().map(|p| p.coords.norm()).fold(1.0, f64::max);
     let mut g = DMatrix::<f64>::zeros(6, 3 * m);
@@ -143,10 +165,11 @@ pub fn balance(tips: &[Point3<f64>], outward: &[Vector3<f64>], nominal: f64) -> 
         let n = outward[k];
         let lever = (tips[k].coords / scale).cross_matrix();
         let nn = n * n.transpose();
-        let wk = nn + (Matrix3::identity() - nn) / TANGENTIAL_COST;
+        let share = press.map_or(1.0, |p| p[k].clamp(0.0, 1.0));
+        let wk = (nn + (Matrix3::identity() - nn) / TANGENTIAL_COST) * share;
         for a in 0..3 {
             g[(a, 3 * k + a)] = 1.0;
-            d0[3 * k + a] = -nominal * n[a];
+            d0[3 * k + a] = -nominal * share * n[a];
             for b in 0..3 {
                 g[(3 + a, 3 * k + b)] = lever[(a, b)];
                 winv[(3 * k + a, 3 * k + b)] = wk[(a, b)];
@@ -263,40 +286,55 @@ pub fn place(
         }
     }
     let transfer = x * demo.poses[0].inverse();
-    let carried = carry(hand, ws, demo, &transfer, &g, &q, opts.follow_tolerance_mm);
+    // The samples the grasp carries (contacts fixed on the object) before a finger's IK
+    // cannot reach within the follow tolerance.
+    let wanted = |i: usize| transfer * demo.poses[i];
+    let carried = carry_from(hand, ws, &wanted, 0..demo.poses.len(), &g, &q, opts.follow_tolerance_mm);
     Some(Placed { grasp: grasp.clone(), balance, start: x, q, transfer, epsilon, carried })
 }
 
-/// The samples the grasp carries (contacts fixed on the object) before a finger's IK
-/// cannot reach within [`HandPlanOptions::follow_tolerance_mm`].
-fn carry(
+/// When a robot finger joins the grasp from the start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spare {
+    /// When the demonstration regrasps with a finger whose partners alone would hold the
+    /// object without force closure (two point contacts cannot resist a torque about
+    /// their line).
+    ForRegrasps,
+    /// Whenever there is one (so that a finger can gait before a joint limit).
+    Always,
+}
+
+/// A robot finger to add to the grasp from the start (`when`): the first robot finger
+/// the virtual fingers leave out, if any, and only to a grasp of three or more.
+fn spare_finger(
     hand: &RobotHand,
-    ws: &mut IkData,
     demo: &HandDemonstration,
-    transfer: &Isometry3<f64>,
-    g: &FitGrasp,
-    q0: &[f64],
-    tolerance_mm: f64,
-) -> usize {
-    let n = demo.poses.len();
-    let mut q = q0.to_vec();
-    let ik = IkOptions { tolerance_mm, ..IkOptions::default() };
-    let mut i = 0;
-    let mut last_ok = 0;
-    while i < n {
-        let x = transfer * demo.poses[i];
-        for (&k, c) in g.fingers.iter().zip(g.commanded) {
-            if !solve(hand, ws, k, &(x * c), &mut q, &ik).converged {
-                return last_ok;
-            }
-        }
-        last_ok = i + 1;
-        if i + 1 == n {
-            break;
-        }
-        i = (i + CARRY_STRIDE).min(n - 1);
+    vf: &[VirtualFinger],
+    g: &HandGrasp,
+    opts: &HandPlanOptions,
+    gdata: &mut GraspData,
+    when: Spare,
+) -> Option<usize> {
+    let spare = (0..hand.fingers.len()).find(|k| !g.fingers.contains(k))?;
+    if g.fingers.len() < 3 {
+        return None;
     }
-    n
+    if when == Spare::Always {
+        return Some(spare);
+    }
+    let windows = super::gait::demonstrated_windows(demo, &g.fingers, vf);
+    let weak = windows.iter().any(|w| {
+        let (p, n): (Vec<_>, Vec<_>) = g
+            .fingers
+            .iter()
+            .zip(g.points.iter().zip(&g.normals))
+            .filter(|(k, _)| **k != w.finger)
+            .map(|(_, (p, n))| (*p, *n))
+            .unzip();
+        let (ok, eps) = super::gait::holds(&p, &n, hand.tip_radius, opts, demo.friction, gdata);
+        !ok || eps <= 0.0
+    });
+    weak.then_some(spare)
 }
 
 fn better(a: &Placed, b: &Placed) -> bool {
@@ -330,6 +368,9 @@ pub struct Choice {
     pub feasible: usize,
     /// ε and samples carried of the virtual fingers' own grasp (when feasible).
     pub initial: Option<(f64, usize)>,
+    /// A robot finger no human digit maps to, added to the grasp so that the others
+    /// hold the object in force closure while one gaits ([`Spare`]).
+    pub added_for_gaits: Option<usize>,
 }
 
 /// Steps 1–4: the chosen grasp, placed.
@@ -338,6 +379,7 @@ pub fn choose(
     ws: &mut IkData,
     demo: &HandDemonstration,
     opts: &HandPlanOptions,
+    spare: Spare,
 ) -> Result<(Placed, Choice), HandPlanError> {
     let in_contact: Vec<usize> = (0..5).filter(|d| demo.human_contacts[*d].is_some()).collect();
     if !in_contact.contains(&0) || in_contact.len() < 2 {
@@ -345,15 +387,52 @@ pub fn choose(
     }
     let vf = virtual_fingers(hand.fingers.len(), &in_contact);
     let shape = &demo.shape;
-    let g0 = initial_grasp(shape, demo, &vf);
     let mut gdata = GraspData::new();
+    let g0 = initial_grasp(shape, demo, &vf);
+    let mut tried = (0, 0);
+    // With a spare finger added first (`spare`), and without it when that grasp is out
+    // of reach.
+    if let Some(j) = spare_finger(hand, demo, &vf, &g0, opts, &mut gdata, spare) {
+        // The row of fingers continued: from the last finger's contact by the step from
+        // the one before it to it.
+        let mut g = g0.clone();
+        let m = g.points.len();
+        let step = g.points[m - 1] - g.points[m - 2];
+        let sp = shape.closest(&(g.points[m - 1] + step));
+        g.fingers.push(j);
+        g.points.push(sp.point);
+        g.normals.push(sp.normal);
+        let (best, candidates, feasible, initial) = search(hand, ws, demo, g, opts, &mut gdata);
+        if let Some(chosen) = best {
+            let choice = Choice { virtual_fingers: vf, candidates, feasible, initial, added_for_gaits: Some(j) };
+            return Ok((chosen, choice));
+        }
+        tried = (candidates, feasible);
+    }
+    let (best, candidates, feasible, initial) = search(hand, ws, demo, g0, opts, &mut gdata);
+    let (candidates, feasible) = (candidates + tried.0, feasible + tried.1);
+    let chosen = best.ok_or(HandPlanError::NoReach { candidates })?;
+    Ok((chosen, Choice { virtual_fingers: vf, candidates, feasible, initial, added_for_gaits: None }))
+}
+
+/// Step 4 from `g0`: the best grasp found, the candidates placed and the feasible ones,
+/// and `g0`'s own ε and carry when it is feasible.
+fn search(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    demo: &HandDemonstration,
+    g0: HandGrasp,
+    opts: &HandPlanOptions,
+    gdata: &mut GraspData,
+) -> (Option<Placed>, usize, usize, Option<(f64, usize)>) {
+    let shape = &demo.shape;
     let mut candidates = 1;
     let mut feasible = 0;
-    let mut best = place(hand, ws, demo, &g0, opts, &mut gdata);
+    let mut best = place(hand, ws, demo, &g0, opts, gdata);
     let initial = best.as_ref().map(|p| (p.epsilon, p.carried));
     feasible += best.is_some() as usize;
     let step = SHIFT_RAD * shape.bounding_radius();
-    let mut current = g0.clone();
+    let mut current = g0;
     for _ in 0..SEARCH_ROUNDS {
         let mut round_best: Option<Placed> = None;
         for i in 0..current.fingers.len() {
@@ -364,7 +443,7 @@ pub fn choose(
                 g.points[i] = sp.point;
                 g.normals[i] = sp.normal;
                 candidates += 1;
-                if let Some(p) = place(hand, ws, demo, &g, opts, &mut gdata) {
+                if let Some(p) = place(hand, ws, demo, &g, opts, gdata) {
                     feasible += 1;
                     if round_best.as_ref().map_or(true, |b| better(&p, b)) {
                         round_best = Some(p);
@@ -384,8 +463,7 @@ pub fn choose(
             _ => break,
         }
     }
-    let chosen = best.ok_or(HandPlanError::NoReach { candidates })?;
-    Ok((chosen, Choice { virtual_fingers: vf, candidates, feasible, initial }))
+    (best, candidates, feasible, initial)
 }
 
 #[cfg(test)]
@@ -453,6 +531,42 @@ mod tests {
         let t: Vector3<f64> = tips.iter().zip(&b.offsets).map(|(p, d)| p.coords.cross(d)).sum();
         assert!(f.norm() < 1e-9 && t.norm() < 1e-9, "{b:?}");
         assert!(b.friction_ratio > 0.05 && b.depths.iter().all(|d| *d > 0.5), "{b:?}");
+    }
+
+    #[test]
+    fn a_finger_whose_share_fades_carries_nothing_at_zero_and_the_springs_stay_balanced() {
+        // Thumb opposite three fingers on a 25 mm sphere, fingertips of 10 mm.
+        let dirs = [
+            Vector3::new(-1.0, 0.1, 0.0),
+            Vector3::new(0.8, 0.5, 0.3),
+            Vector3::new(0.8, -0.5, 0.3),
+            Vector3::new(0.7, 0.0, -0.7),
+        ]
+        .map(|d| d.normalize());
+        let tips: Vec<Point3<f64>> = dirs.iter().map(|d| Point3::from(d * 35.0)).collect();
+        let wrench = |offsets: &[Vector3<f64>]| {
+            let f: Vector3<f64> = offsets.iter().sum();
+            let t: Vector3<f64> = tips.iter().zip(offsets).map(|(p, d)| p.coords.cross(d)).sum();
+            f.norm() + t.norm()
+        };
+        let full = balance(&tips, &dirs, 2.0);
+        assert_eq!(balance_pressing(&tips, &dirs, 2.0, Some(&[1.0; 4])), full);
+        // At share 0 the last finger carries nothing and the others are their own balance.
+        let off = balance_pressing(&tips, &dirs, 2.0, Some(&[1.0, 1.0, 1.0, 0.0]));
+        assert!(off.offsets[3].norm() < 1e-12, "{:?}", off.offsets[3]);
+        let three = balance(&tips[..3], &dirs[..3], 2.0);
+        for k in 0..3 {
+            assert!((off.offsets[k] - three.offsets[k]).norm() < 1e-9);
+        }
+        // Balanced at every share, the finger's push shrinking as its share does.
+        let mut last = full.depths[3] + 1e-12;
+        for i in 0..=10 {
+            let w = 1.0 - i as f64 / 10.0;
+            let b = balance_pressing(&tips, &dirs, 2.0, Some(&[1.0, 1.0, 1.0, w]));
+            assert!(wrench(&b.offsets) < 1e-9, "share {w}: {}", wrench(&b.offsets));
+            assert!(b.depths[3] <= last, "share {w}: {} > {last}", b.depths[3]);
+            last = b.depths[3];
+        }
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! | IK | fingertip target ⇒ one finger's joints, inside the limits | [`ik`] |
 //! | 1. grasp | human contacts at the first frame ⇒ robot contacts, squeezes, placement (Sec. 7.2.2) | [`grasp`], [`fit`] |
 //! | 2. motion | tracked object poses ⇒ joints per sample, rolling contacts, deviations (Sec. 7.2.1) | [`motion`] |
+//! | gaits | a demonstrated regrasp or a joint limit ⇒ a finger lifts and lands on a new contact (Sec. 7.2.1) | [`gait`] |
 //! | program | joints ⇒ `waldo-program/1`, URDF joint names and units | here |
 //! | 3. execute | program ⇒ object motion on the tracker's model, ε per sample, drops, slides | [`execute`] |
 //! | report | plan, run ⇒ the figures `waldo plan` and `waldo demo` print | [`report`] |
@@ -17,12 +18,12 @@
 //! simulator's truth. Units mm and rad inside; a program holds radians (metres for a
 //! prismatic joint) as the URDF does.
 //!
-//! Not done here: finger gaiting and regrasps (a finger that reaches its limit makes
-//! the object deviate, and the deviation is reported), collisions of the links other
-//! than the fingertips with the object, and dynamics (the run is quasi-static).
+//! Not done here: collisions of the links other than the fingertips with the object
+//! (a swinging finger included), and dynamics (the run is quasi-static).
 
 pub mod execute;
 pub mod fit;
+pub mod gait;
 pub mod grasp;
 pub mod ik;
 pub mod model;
@@ -33,6 +34,7 @@ use nalgebra::{Isometry3, Point3};
 use waldo_scene::{Scene, Shape, Surface, Trajectory};
 
 pub use execute::{execute_hand, HandExecuteError, HandExecuteOptions, HandExecution};
+pub use gait::{Gait, GaitCause, GaitWindow, SkippedGait};
 pub use grasp::{Choice, HandGrasp, Placed, VirtualFinger};
 pub use ik::{IkData, IkOptions, IkOutcome};
 pub use model::{HandError, HandFinger, RobotHand, ShippedHand, SHIPPED_HANDS};
@@ -56,6 +58,10 @@ pub struct HandDemonstration {
     /// Per human digit (thumb first): its contact on the object at the first frame
     /// (object frame), when it touches then.
     pub human_contacts: [Option<Point3<f64>>; 5],
+    /// Per frame, which human digits touch the object (the tracker's contacts): where
+    /// the digits of a robot finger all leave and come back, the robot finger gaits
+    /// ([`gait::demonstrated_windows`]). Empty: no regrasp is demonstrated.
+    pub touching: Vec<[bool; 5]>,
 }
 
 impl HandDemonstration {
@@ -89,6 +95,7 @@ impl HandDemonstration {
             friction: scene.friction,
             stiffness: scene.stiffness,
             human_contacts,
+            touching: traj.rows.iter().map(|r| r.contacts).collect(),
         })
     }
 }
@@ -153,6 +160,75 @@ impl HandPlan {
     }
 }
 
+/// Stage 2 with the demonstration's regrasps, then with a gait before each joint limit
+/// that stops a finger (planned again from the start with the window added), kept when
+/// its landing carries the motion past the limit and the motion planned with it leaves
+/// the demonstration on fewer samples.
+fn plan_with_gaits(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    demo: &HandDemonstration,
+    placed: &Placed,
+    choice: &Choice,
+    opts: &HandPlanOptions,
+) -> HandMotion {
+    let mut windows = gait::demonstrated_windows(demo, &placed.grasp.fingers, &choice.virtual_fingers);
+    let mut motion = motion::plan_motion(hand, ws, demo, placed, opts, &windows);
+    let rate = gait::samples_per_s(&demo.t);
+    let (gait_len, lead) = ((gait::LIMIT_GAIT_S * rate).round() as usize, (gait::LIMIT_LEAD_S * rate).round() as usize);
+    let mut searched_from = 0;
+    let mut skipped = Vec::new();
+    for _ in 0..gait::MAX_LIMIT_GAITS {
+        let Some((blocked_at, finger)) = motion.first_block(searched_from) else { break };
+        // Past this block of the finger, whatever comes of it.
+        searched_from = (blocked_at..motion.blocked.len())
+            .find(|&s| motion.blocked[s] & (1 << finger) == 0)
+            .unwrap_or(motion.blocked.len());
+        let Some(lift) = blocked_at.checked_sub(gait_len + lead).filter(|l| *l >= 1) else { continue };
+        let land = lift + gait_len;
+        let busy = windows.iter().any(|w| w.finger == finger && w.lift <= land && lift <= w.land)
+            || motion.gaits.iter().any(|g| g.land + lead > lift);
+        if busy {
+            continue;
+        }
+        let w = GaitWindow { finger, lift, land, cause: GaitCause::Limit };
+        let mut trial_windows = windows.clone();
+        trial_windows.push(w);
+        let trial = motion::plan_motion(hand, ws, demo, placed, opts, &trial_windows);
+        let done = trial.gaits.iter().find(|g| g.lift == lift && g.finger == finger).cloned();
+        // Kept when the motion planned with it leaves the demonstration on fewer samples.
+        let fewer = trial.deviation.samples_deviating < motion.deviation.samples_deviating;
+        match done {
+            Some(g) if g.carries_to > blocked_at + 1 && fewer => {
+                windows = trial_windows;
+                motion = trial;
+                searched_from = searched_from.max(land);
+                continue;
+            }
+            Some(g) if g.carries_to > blocked_at + 1 => skipped.push(SkippedGait {
+                window: w,
+                reason: "the motion with it would leave the demonstration on more samples".into(),
+            }),
+            Some(_) => {
+                skipped.push(SkippedGait { window: w, reason: "no landing carries the motion past the limit".into() })
+            }
+            None => {
+                let reason = trial
+                    .skipped
+                    .iter()
+                    .find(|k| k.window == w)
+                    .map_or("it was not carried out".to_string(), |k| k.reason.clone());
+                skipped.push(SkippedGait { window: w, reason });
+            }
+        }
+        // Not tried again for the finger within a gait's length.
+        searched_from = searched_from.max(blocked_at + gait_len);
+    }
+    motion.skipped.extend(skipped);
+    motion.skipped.sort_by_key(|k| k.window.lift);
+    motion
+}
+
 /// Stages 1 and 2 and the program.
 pub fn plan_hand(
     demo: &HandDemonstration,
@@ -171,8 +247,21 @@ pub fn plan_hand(
         }
     }
     let mut ws = IkData::new(hand);
-    let (placed, choice) = grasp::choose(hand, &mut ws, demo, opts)?;
-    let motion = motion::plan_motion(hand, &mut ws, demo, &placed, opts);
+    let (mut placed, mut choice) = grasp::choose(hand, &mut ws, demo, opts, grasp::Spare::ForRegrasps)?;
+    let mut motion = plan_with_gaits(hand, &mut ws, demo, &placed, &choice, opts);
+    // A grasp a joint limit stops: with a spare finger from the start, a finger can gait
+    // before the limit with the others in force closure; kept when its motion deviates
+    // from the demonstration on fewer samples.
+    if placed.carried < demo.poses.len() && choice.added_for_gaits.is_none() {
+        if let Ok((p2, c2)) = grasp::choose(hand, &mut ws, demo, opts, grasp::Spare::Always) {
+            if c2.added_for_gaits.is_some() {
+                let m2 = plan_with_gaits(hand, &mut ws, demo, &p2, &c2, opts);
+                if m2.deviation.samples_deviating < motion.deviation.samples_deviating {
+                    (placed, choice, motion) = (p2, c2, m2);
+                }
+            }
+        }
+    }
     let t0 = demo.t[0];
     let mut values = Vec::new();
     let samples = motion
@@ -184,12 +273,22 @@ pub fn plan_hand(
             Sample { t: t - t0, q: values.clone() }
         })
         .collect();
-    let events = placed
+    let mut events: Vec<Event> = placed
         .grasp
         .fingers
         .iter()
         .map(|&k| Event { t: 0.0, kind: EventKind::Grasp, finger: hand.fingers[k].name.clone() })
         .collect();
+    for g in &motion.gaits {
+        let name = &hand.fingers[g.finger].name;
+        // Released where it starts to let go (its share fading out), grasping where it
+        // presses with its whole share on the new contact.
+        if g.from.is_some() {
+            events.push(Event { t: demo.t[g.lift] - t0, kind: EventKind::Release, finger: name.clone() });
+        }
+        events.push(Event { t: demo.t[g.pressed] - t0, kind: EventKind::Grasp, finger: name.clone() });
+    }
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let program = Program {
         format: PROGRAM_FORMAT.into(),
         robot: hand.name().into(),

@@ -6,6 +6,7 @@ use serde::Serialize;
 use waldo_scene::compare;
 
 use super::execute::HandExecution;
+use super::gait::GaitCause;
 use super::model::RobotHand;
 use super::HandPlan;
 
@@ -58,6 +59,30 @@ pub struct DeviationReport {
     pub samples: usize,
 }
 
+/// A gait the plan makes (`waldo_plan::hand::gait`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GaitReport {
+    pub finger: String,
+    pub cause: GaitCause,
+    /// When it lifts (or starts to join) and presses on its new contact (s).
+    pub lift_t: f64,
+    pub land_t: f64,
+    /// How far its contact moved on the object (mm; `null` for a join from free space).
+    pub moved_mm: Option<f64>,
+    /// ε of the fingers that hold during the swing, and of the grasp after it.
+    pub holding_epsilon: f64,
+    pub landed_epsilon: f64,
+}
+
+/// A gait asked for and not made, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SkippedGaitReport {
+    pub finger: String,
+    pub cause: GaitCause,
+    pub lift_t: f64,
+    pub reason: String,
+}
+
 /// The plan.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanReport {
@@ -66,6 +91,9 @@ pub struct PlanReport {
     /// The grasping fingers (fingertip links), thumb first, and what each stands for.
     pub fingers: Vec<String>,
     pub virtual_fingers: Vec<VirtualFingerReport>,
+    /// A finger no human digit maps to, added so that the others hold in force closure
+    /// while one gaits.
+    pub added_for_gaits: Option<String>,
     /// The chosen grasp's Ferrari–Canny ε at the start, and the virtual fingers' own
     /// grasp's (before the search moved any contact; `null` when it was not feasible).
     pub epsilon: f64,
@@ -91,6 +119,8 @@ pub struct PlanReport {
     pub max_tip_miss_mm: f64,
     /// Samples whose rolling fixed point had not converged to 1e-7 mm.
     pub unconverged_rolls: usize,
+    pub gaits: Vec<GaitReport>,
+    pub skipped_gaits: Vec<SkippedGaitReport>,
 }
 
 /// The simulated run.
@@ -100,7 +130,7 @@ pub struct RunReport {
     pub dropped_at: Option<f64>,
     pub slides: usize,
     pub first_slide_t: Option<f64>,
-    /// Fingers that stopped pushing, with the time.
+    /// Fingers that stopped pushing while the program held them, with the time.
     pub lost: Vec<(String, f64)>,
     pub min_epsilon: f64,
     pub max_force_n: f64,
@@ -125,6 +155,7 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
     let d = &m.deviation;
     let p = &plan.placed;
     let t = p.start.translation.vector;
+    let time = |i: usize| plan.program.samples.get(i).map_or(0.0, |s| s.t);
     let plan_r = PlanReport {
         robot: hand.name().into(),
         samples: plan.program.samples.len(),
@@ -138,6 +169,7 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
                 human: v.human.iter().map(|h| DIGITS[*h].into()).collect(),
             })
             .collect(),
+        added_for_gaits: plan.choice.added_for_gaits.map(name),
         epsilon: p.epsilon,
         epsilon_initial: plan.choice.initial.map(|(e, _)| e),
         candidates: plan.choice.candidates,
@@ -159,6 +191,29 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
             .collect(),
         max_tip_miss_mm: d.max_tip_miss_mm,
         unconverged_rolls: d.unconverged_rolls,
+        gaits: m
+            .gaits
+            .iter()
+            .map(|g| GaitReport {
+                finger: name(g.finger),
+                cause: g.cause,
+                lift_t: time(g.lift),
+                land_t: time(g.land),
+                moved_mm: g.from.map(|f| (g.to - f).norm()),
+                holding_epsilon: g.holding_epsilon,
+                landed_epsilon: g.landed_epsilon,
+            })
+            .collect(),
+        skipped_gaits: m
+            .skipped
+            .iter()
+            .map(|k| SkippedGaitReport {
+                finger: name(k.window.finger),
+                cause: k.window.cause,
+                lift_t: time(k.window.lift),
+                reason: k.reason.clone(),
+            })
+            .collect(),
     };
     let follows = |i: usize| m.follows.get(i).copied().unwrap_or(false);
     let run_r = RunReport {

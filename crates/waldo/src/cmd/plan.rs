@@ -7,8 +7,8 @@ use clap::Args;
 use serde_json::json;
 use waldo_hand::GloveRecording;
 use waldo_plan::hand::{
-    execute_hand, plan_hand, report as hand_report, HandDemonstration, HandExecuteOptions, HandPlan, HandPlanOptions,
-    HandReport, RobotHand, ShippedHand,
+    execute_hand, plan_hand, report as hand_report, GaitCause, HandDemonstration, HandExecuteOptions, HandPlan,
+    HandPlanOptions, HandReport, RobotHand, ShippedHand,
 };
 use waldo_plan::{plan, run_program, Plan, PlanOptions, Priority, Program};
 use waldo_robot::RobotModel;
@@ -183,7 +183,13 @@ pub fn plan_and_run_hand(demo: &HandDemonstration, hand: &RobotHand, squeeze: f6
 pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
     let (p, run) = (&r.plan, &r.run);
     let vf: Vec<String> = p.virtual_fingers.iter().map(|v| format!("{} ← {}", v.finger, v.human.join("+"))).collect();
-    outln!("{indent}grasp by virtual fingers (Sec. 7.2.2): {}", vf.join(", "))?;
+    match &p.added_for_gaits {
+        Some(f) => outln!(
+            "{indent}grasp by virtual fingers (Sec. 7.2.2): {}, and {f} added so that the others hold while one gaits",
+            vf.join(", ")
+        )?,
+        None => outln!("{indent}grasp by virtual fingers (Sec. 7.2.2): {}", vf.join(", "))?,
+    }
     outln!(
         "{indent}   Ferrari–Canny ε {:.4} (at the human contacts: {}); {} of {} candidates feasible; it carries {} of {} samples before a joint limit",
         p.epsilon,
@@ -208,6 +214,25 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
         for d in &p.deviations {
             outln!("{indent}   {} cannot follow from t = {:.2} s ({} samples)", d.finger, d.from_t, d.samples)?;
         }
+    }
+    for g in &p.gaits {
+        let what = match g.cause {
+            GaitCause::Demonstrated => "as the demonstration regrasps",
+            GaitCause::Limit => "before a joint limit",
+            GaitCause::Join => "joining so that the others hold while one lifts",
+        };
+        let moved = g.moved_mm.map_or("from free space".to_string(), |m| format!("its contact moved {m:.1} mm"));
+        outln!(
+            "{indent}gait (Sec. 7.2.1): {} {what}: {:.2} → {:.2} s, {moved}; ε {:.4} while it swings, {:.4} after",
+            g.finger,
+            g.lift_t,
+            g.land_t,
+            g.holding_epsilon,
+            g.landed_epsilon
+        )?;
+    }
+    for k in &p.skipped_gaits {
+        outln!("{indent}no gait of {} at t = {:.2} s: {}", k.finger, k.lift_t, k.reason)?;
     }
     match run.dropped_at {
         Some(t) => outln!("{indent}run: the object was DROPPED at t = {t:.2} s")?,
