@@ -337,3 +337,46 @@ fn shadow_gaits_before_a_joint_limit() {
     let e = report(&hand, &plan, &exec).run.against_demonstration;
     assert!(e.rms_mm < 0.05 && e.rms_rad < 0.005, "{e:?}");
 }
+
+/// The dynamic check on the rapier physics engine: the small turn and the regrasp of
+/// the tests above, their programs run with a 50 g sphere and sprung fingertips at 1 ms
+/// physics steps. Measured: 0.28 and 0.29 mm, 0.0018 and 0.0038 rad RMS from the plan
+/// (rapier's allowed penetration at this object size is 0.25 mm), no drop, 0 and 4
+/// samples with a slip (in the regrasp's fades). A program that opens the hand halfway
+/// drops the object, and the run says when.
+#[cfg(feature = "rapier")]
+#[test]
+fn allegro_programs_hold_the_object_on_the_rapier_engine() {
+    use waldo_plan::hand::dynamic::{execute_hand_rapier, HandDynamicOptions, HandDynamicRun};
+    let hand = allegro();
+    let small = demonstration(300, 0.25, Vector3::new(0.3, 1.0, 0.2), Vector3::new(3.0, -2.0, 2.0));
+    let mut regrasp = demonstration(300, 0.3, Vector3::new(0.0, 1.0, 0.3), Vector3::new(2.0, 0.0, 1.0));
+    regrasp.touching = (0..300).map(|s| [true, true, !(100..200).contains(&s), false, false]).collect();
+    let dynamic = |plan: &HandPlan, program: &Program, demo: &HandDemonstration| -> HandDynamicRun {
+        let mut at = [None; 5];
+        for h in &plan.motion.contacts[0] {
+            at[h.finger] = Some(plan.motion.planned[0] * h.contact.tip);
+        }
+        let o = HandDynamicOptions::new(1.0, 0.5);
+        execute_hand_rapier(program, &hand, &demo.shape, plan.motion.planned[0], &at, &o).unwrap()
+    };
+    for (what, demo) in [("small turn", &small), ("regrasp", &regrasp)] {
+        let plan = plan_hand(demo, &hand, &HandPlanOptions::default()).unwrap();
+        let r = dynamic(&plan, &plan.program, demo);
+        let e = waldo_plan::hand::MotionErrors::between(&r.poses, &plan.motion.planned, &|_| true);
+        assert!(r.dropped_at.is_none() && r.lost.is_empty() && !r.quarantined, "{what}: {r:?}");
+        assert!(r.touching.iter().all(|t| *t >= 3), "{what}");
+        assert!(e.samples == 300 && e.rms_mm < 0.5 && e.rms_rad < 0.01, "{what}: {e:?}");
+        assert!(r.slips < 15 && r.max_force_n < 3.0, "{what}: {r:?}");
+        // The hand opened from the middle of the program on: the object is let go.
+        let mut open = plan.program.clone();
+        let mut neutral = Vec::new();
+        hand.joint_values(&hand.neutral, &mut neutral);
+        for s in open.samples.iter_mut().skip(150) {
+            s.q.clone_from(&neutral);
+        }
+        let r = dynamic(&plan, &open, demo);
+        let t = r.dropped_at.unwrap_or_else(|| panic!("{what}: not dropped: {:?}", r.touching));
+        assert!((1.5..1.8).contains(&t), "{what}: dropped at {t}");
+    }
+}

@@ -28,9 +28,10 @@
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{
-    CoefficientCombineRule, IntegrationParameters, MassProperties, RigidBodyBuilder, RigidBodyHandle,
+    CoefficientCombineRule, GenericJointBuilder, IntegrationParameters, JointAxesMask, JointAxis, MassProperties,
+    MotorModel, RigidBodyBuilder, RigidBodyHandle,
 };
-use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle};
+use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::pipeline::PhysicsWorld;
 use waldo_hand::GloveRow;
@@ -58,6 +59,24 @@ pub struct RapierParams {
     pub gravity: Vector3<f64>,
     /// Rapier's `length_unit` (mm); `None`: the object's diameter.
     pub length_unit_mm: Option<f64>,
+    /// Compliant fingertips: `None`, each fingertip ball is kinematic and goes exactly
+    /// where it is commanded (a rigid finger); `Some`, each is a dynamic ball held to its
+    /// commanded point by a spring ([`SprungTips`]), as a robot's fingertip pad or its
+    /// impedance control holds it; a ball commanded into the object starts touching its
+    /// surface.
+    pub sprung: Option<SprungTips>,
+}
+
+/// A fingertip ball on a spring: a dynamic ball of `mass_kg` whose centre a joint's
+/// linear motors (force-based, stiffness `stiffness_n_per_mm`, critically damped) pull
+/// to a kinematic anchor at the commanded point; its orientation locked to the anchor's,
+/// which the caller sets (a rigid fingertip's link), so that it rolls with its finger
+/// and slides on the object rather than spinning freely. The balls touch the object
+/// only, not one another.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SprungTips {
+    pub stiffness_n_per_mm: f64,
+    pub mass_kg: f64,
 }
 
 impl Default for RapierParams {
@@ -71,6 +90,7 @@ impl Default for RapierParams {
             friction: None,
             gravity: Vector3::zeros(),
             length_unit_mm: None,
+            sprung: None,
         }
     }
 }
@@ -90,7 +110,10 @@ pub struct RapierGrasp {
     object: RigidBodyHandle,
     object_collider: ColliderHandle,
     tips: [Option<(RigidBodyHandle, ColliderHandle)>; 5],
+    /// The kinematic anchors of sprung tips.
+    anchors: [Option<RigidBodyHandle>; 5],
     last: [Point3<f64>; 5],
+    last_rot: [UnitQuaternion<f64>; 5],
     substeps: usize,
     quarantined: bool,
     shape: Shape,
@@ -157,6 +180,19 @@ impl RapierGrasp {
         commanded: &[Point3<f64>; 5],
         fingers: &[bool; 5],
     ) -> Result<Self, RapierError> {
+        Self::new_at(scene, params, pose, commanded, None, fingers)
+    }
+
+    /// [`new`](Self::new) with sprung balls starting at `balls` (base frame) rather than
+    /// where [`RapierParams::sprung`] puts them: where a plan has its fingertips touch.
+    pub fn new_at(
+        scene: &Scene,
+        params: &RapierParams,
+        pose: Isometry3<f64>,
+        commanded: &[Point3<f64>; 5],
+        balls: Option<&[Point3<f64>; 5]>,
+        fingers: &[bool; 5],
+    ) -> Result<Self, RapierError> {
         if !(params.mass_kg > 0.0 && params.mass_kg.is_finite()) {
             return Err(RapierError::Mass(params.mass_kg));
         }
@@ -181,20 +217,62 @@ impl RapierGrasp {
             .restitution(0.0);
         let (object, object_collider) = world.insert(body, collider);
         let mut tips = [None; 5];
+        let mut anchors = [None; 5];
+        // The balls touch the object only.
+        let groups = InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
         for f in 0..5 {
             if !fingers[f] {
                 continue;
             }
-            let body = RigidBodyBuilder::kinematic_position_based().translation(vec_in(&commanded[f].coords));
-            let ball = ColliderBuilder::ball(scene.fingertip_radius).friction(mu).restitution(0.0);
-            tips[f] = Some(world.insert(body, ball));
+            let ball =
+                ColliderBuilder::ball(scene.fingertip_radius).friction(mu).restitution(0.0).collision_groups(groups);
+            let at = vec_in(&commanded[f].coords);
+            match params.sprung {
+                None => {
+                    let body = RigidBodyBuilder::kinematic_position_based().translation(at);
+                    tips[f] = Some(world.insert(body, ball));
+                }
+                Some(sp) => {
+                    let anchor = world.insert_body(RigidBodyBuilder::kinematic_position_based().translation(at));
+                    let m = sp.mass_kg.max(1e-6);
+                    // A ball commanded into the object starts on its surface, its spring
+                    // loaded.
+                    let on = scene.object.closest_posed(&pose, &commanded[f]);
+                    let start = match balls {
+                        Some(b) => b[f],
+                        None if on.distance < scene.fingertip_radius => on.point + on.normal * scene.fingertip_radius,
+                        None => commanded[f],
+                    };
+                    let body = RigidBodyBuilder::dynamic()
+                        .translation(vec_in(&start.coords))
+                        .additional_mass_properties(MassProperties::new(
+                            Vector::ZERO,
+                            m,
+                            Vector::splat(0.4 * m * scene.fingertip_radius.powi(2)),
+                        ))
+                        .can_sleep(false);
+                    let handles = world.insert(body, ball.density(0.0));
+                    // N/mm → kg/s² in mm, kg, s; critical damping 2√(k m).
+                    let k = sp.stiffness_n_per_mm * 1000.0;
+                    let c = 2.0 * (k * m).sqrt();
+                    let mut joint = GenericJointBuilder::new(JointAxesMask::ANG_AXES);
+                    for axis in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ] {
+                        joint = joint.motor_model(axis, MotorModel::ForceBased).motor_position(axis, 0.0, k, c);
+                    }
+                    world.insert_impulse_joint(anchor, handles.0, joint.build());
+                    tips[f] = Some(handles);
+                    anchors[f] = Some(anchor);
+                }
+            }
         }
         Ok(RapierGrasp {
             world,
             object,
             object_collider,
             tips,
+            anchors,
             last: *commanded,
+            last_rot: [UnitQuaternion::identity(); 5],
             substeps: params.substeps.max(1),
             quarantined: false,
             shape: scene.object,
@@ -205,20 +283,83 @@ impl RapierGrasp {
     /// One glove record's worth of time `dt` (s): the fingertips move linearly from the
     /// last command to `commanded` over the substeps.
     pub fn step(&mut self, commanded: &[Point3<f64>; 5], dt: f64) {
+        let rot = self.last_rot;
+        self.step_oriented(commanded, &rot, dt);
+    }
+
+    /// [`step`](Self::step) with the fingertips' orientations too (base frame; they
+    /// matter for sprung tips, whose balls turn with their anchors), each turned from the
+    /// last over the substeps.
+    pub fn step_oriented(&mut self, commanded: &[Point3<f64>; 5], rotations: &[UnitQuaternion<f64>; 5], dt: f64) {
         let n = self.substeps;
         self.world.integration_parameters.dt = dt / n as f64;
         for j in 1..=n {
             let s = j as f64 / n as f64;
             for f in 0..5 {
-                if let Some((h, _)) = self.tips[f] {
-                    let p = self.last[f] + (commanded[f] - self.last[f]) * s;
-                    self.world.bodies[h].set_next_kinematic_translation(vec_in(&p.coords));
+                let p = self.last[f] + (commanded[f] - self.last[f]) * s;
+                let r = self.last_rot[f].slerp(&rotations[f], s);
+                let driven = self.anchors[f].or(self.tips[f].map(|t| t.0));
+                if let Some(h) = driven {
+                    let mut pose = pose_in(&Isometry3::from_parts(Translation3::from(p.coords), r));
+                    if self.anchors[f].is_none() {
+                        // A kinematic ball keeps its own orientation (a sphere's does not matter).
+                        pose.rotation = *self.world.bodies[h].rotation();
+                    }
+                    self.world.bodies[h].set_next_kinematic_position(pose);
                 }
             }
             self.world.step();
             self.quarantined |= !self.world.quarantine().is_empty();
         }
         self.last = *commanded;
+        self.last_rot = *rotations;
+    }
+
+    /// Turn the fingertips to `rotations` (base frame) at once, before the first
+    /// [`step_oriented`](Self::step_oriented): sprung balls start turned with their
+    /// anchors rather than turning from the identity in the first step.
+    pub fn orient(&mut self, rotations: &[UnitQuaternion<f64>; 5]) {
+        for f in 0..5 {
+            let q = rotations[f].quaternion();
+            let r = Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize();
+            for h in [self.anchors[f], self.anchors[f].and(self.tips[f].map(|t| t.0))].into_iter().flatten() {
+                let b = &mut self.world.bodies[h];
+                let mut p = *b.position();
+                p.rotation = r;
+                b.set_position(p, true);
+            }
+        }
+        self.last_rot = *rotations;
+    }
+
+    /// Per finger, the ball's centre (base frame), where it is rather than where it is
+    /// commanded.
+    pub fn tip_centres(&self) -> [Option<Point3<f64>>; 5] {
+        self.tips.map(|t| t.map(|(h, _)| Point3::from(vec_out(self.world.bodies[h].translation()))))
+    }
+
+    /// Per finger touching the object ([`contacts`](Self::contacts)), the speed (mm/s)
+    /// at which the ball's surface slides over the object's at their contact point: the
+    /// tangential part of the difference of the two bodies' velocities there.
+    pub fn slip_speeds(&self) -> [Option<f64>; 5] {
+        let pose = self.pose();
+        let object = &self.world.bodies[self.object];
+        let touching = self.contacts();
+        let mut out = [None; 5];
+        for f in 0..5 {
+            let Some((h, _)) = self.tips[f] else { continue };
+            if !touching[f] {
+                continue;
+            }
+            let ball = &self.world.bodies[h];
+            let centre = Point3::from(vec_out(ball.translation()));
+            let sp = self.shape.closest_posed(&pose, &centre);
+            let c = sp.point;
+            let v = vec_out(ball.velocity_at_point(vec_in(&c.coords)))
+                - vec_out(object.velocity_at_point(vec_in(&c.coords)));
+            out[f] = Some((v - sp.normal * v.dot(&sp.normal)).norm());
+        }
+        out
     }
 
     /// The object's pose (object frame → base frame).
@@ -326,6 +467,6 @@ pub fn follow(model: &TrackModel, rows: &[GloveRow], params: &RapierParams) -> R
 /// the grasp.
 pub fn within_reach(scene: &Scene, pose: &Isometry3<f64>, commanded: &[Point3<f64>; 5], fingers: &[bool; 5]) -> usize {
     (0..5)
-        .filter(|f| fingers[*f] && scene.object.sdf_posed(&pose, &commanded[*f]) <= 2.0 * scene.fingertip_radius)
+        .filter(|f| fingers[*f] && scene.object.sdf_posed(pose, &commanded[*f]) <= 2.0 * scene.fingertip_radius)
         .count()
 }

@@ -88,7 +88,23 @@ fn the_demo_programs_allegro_and_leap_and_the_programs_export() {
     let h = json_of(&waldo(&args), "plan --robot leap");
     assert_eq!(h["plan"]["robot"], "leap_right");
     assert_hand(&h, "leap");
+    // The tracked demonstration is smoothed before planning, and says by how much.
+    let sm = &h["plan"]["smoothing"];
+    assert!(sm["window_s"].as_f64() == Some(0.1) && sm["rms_mm"].as_f64().unwrap() > 0.0, "{sm}");
     export(&leap, dir.path(), &[]);
+    // The dynamic check needs the rapier engine built in; without it, a one-line error
+    // before anything is written.
+    if !cfg!(feature = "rapier") {
+        let other = dir.path().join("rapier_program.json");
+        let mut with = args.to_vec();
+        let at = with.iter().position(|a| *a == leap.to_str().unwrap()).unwrap();
+        with[at] = other.to_str().unwrap();
+        with.push("--rapier");
+        let o = waldo(&with);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains("--rapier") && err.contains("--features rapier"), "{err}");
+        assert!(err.trim().lines().count() == 1 && !other.exists(), "{err}");
+    }
     // A robot that is neither Dexter nor a shipped hand is a one-line error.
     let o = waldo(&["demo", "--out", out_s, "--robot", "nohand"]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -7,10 +7,11 @@
 //! | hand | URDF, fingertip links, fingertip radius ⇒ [`RobotHand`] | [`model`] |
 //! | IK | fingertip target ⇒ one finger's joints, inside the limits | [`ik`] |
 //! | 1. grasp | human contacts at the first frame ⇒ robot contacts, squeezes, placement (Sec. 7.2.2) | [`grasp`], [`fit`] |
-//! | 2. motion | tracked object poses ⇒ joints per sample, rolling contacts, deviations (Sec. 7.2.1) | [`motion`] |
+//! | 2. motion | tracked object poses (smoothed, [`smooth_poses`]) ⇒ joints per sample, rolling contacts, deviations (Sec. 7.2.1) | [`motion`] |
 //! | gaits | a demonstrated regrasp or a joint limit ⇒ a finger lifts and lands on a new contact (Sec. 7.2.1) | [`gait`] |
 //! | program | joints ⇒ `waldo-program/1`, URDF joint names and units | here |
 //! | 3. execute | program ⇒ object motion on the tracker's model, ε per sample, drops, slides | [`execute`] |
+//! | 3. dynamically | program ⇒ object motion on the rapier physics engine, drops, slips (feature `rapier`) | `dynamic` |
 //! | report | plan, run ⇒ the figures `waldo plan` and `waldo demo` print | [`report`] |
 //!
 //! The demonstration is the tracker's output (the tracked poses and contacts, and the
@@ -19,8 +20,11 @@
 //! prismatic joint) as the URDF does.
 //!
 //! Not done here: collisions of the links other than the fingertips with the object
-//! (a swinging finger included), and dynamics (the run is quasi-static).
+//! (a swinging finger included); the plan itself is quasi-static (the `rapier` feature
+//! checks its program dynamically).
 
+#[cfg(feature = "rapier")]
+pub mod dynamic;
 pub mod execute;
 pub mod fit;
 pub mod gait;
@@ -113,6 +117,9 @@ pub struct HandPlanOptions {
     /// (per mm of arc at the object's bounding radius).
     pub priority_mm: f64,
     pub priority_rot: f64,
+    /// The demonstration is smoothed over this window (s, centred) before it is planned
+    /// ([`smooth_poses`]); 0: followed as tracked.
+    pub smooth_s: f64,
 }
 
 impl Default for HandPlanOptions {
@@ -123,6 +130,7 @@ impl Default for HandPlanOptions {
             follow_tolerance_mm: 1e-3,
             priority_mm: 1.0,
             priority_rot: 1.0,
+            smooth_s: 0.1,
         }
     }
 }
@@ -151,6 +159,45 @@ pub struct HandPlan {
     pub placed: Placed,
     pub choice: Choice,
     pub motion: HandMotion,
+    /// How far the smoothed demonstration the plan follows is from the tracked one.
+    pub smoothing: Smoothing,
+}
+
+/// The demonstration's smoothing ([`HandPlanOptions::smooth_s`]) and how far it moved
+/// the poses: RMS over the frames.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Smoothing {
+    pub window_s: f64,
+    pub rms_mm: f64,
+    pub rms_rad: f64,
+}
+
+/// The poses smoothed by a centred moving average over `window_s` (the window shrinks
+/// symmetrically at the ends, which stay where they are): the positions' mean, and the
+/// rotations' normalised mean quaternion (each taken in the centre's hemisphere).
+/// A window shorter than two steps leaves them as they are.
+pub fn smooth_poses(t: &[f64], poses: &[Isometry3<f64>], window_s: f64) -> Vec<Isometry3<f64>> {
+    let n = poses.len();
+    let rate = gait::samples_per_s(t);
+    let half = if window_s.is_finite() && window_s > 0.0 { (0.5 * window_s * rate).round() as usize } else { 0 };
+    (0..n)
+        .map(|i| {
+            let h = half.min(i).min(n - 1 - i);
+            if h == 0 {
+                return poses[i];
+            }
+            let centre = poses[i].rotation.coords;
+            let (mut p, mut q) = (nalgebra::Vector3::zeros(), nalgebra::Vector4::zeros());
+            for x in &poses[i - h..=i + h] {
+                p += x.translation.vector;
+                let c = x.rotation.coords;
+                q += if c.dot(&centre) < 0.0 { -c } else { c };
+            }
+            let m = (2 * h + 1) as f64;
+            let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::from(q / m));
+            Isometry3::from_parts(nalgebra::Translation3::from(p / m), rot)
+        })
+        .collect()
 }
 
 impl HandPlan {
@@ -246,6 +293,19 @@ pub fn plan_hand(
             return Err(HandPlanError::NotFinite(i));
         }
     }
+    // The program follows the demonstration smoothed (zero phase), not the glove's
+    // frame-to-frame noise the tracker passes on.
+    let smoothed = HandDemonstration { poses: smooth_poses(&demo.t, &demo.poses, opts.smooth_s), ..demo.clone() };
+    let smoothing = {
+        let n = demo.poses.len() as f64;
+        let (mut mm, mut rad) = (0.0, 0.0);
+        for (a, b) in demo.poses.iter().zip(&smoothed.poses) {
+            mm += (a.translation.vector - b.translation.vector).norm_squared();
+            rad += a.rotation.angle_to(&b.rotation).powi(2);
+        }
+        Smoothing { window_s: opts.smooth_s, rms_mm: (mm / n).sqrt(), rms_rad: (rad / n).sqrt() }
+    };
+    let demo = &smoothed;
     let mut ws = IkData::new(hand);
     let (mut placed, mut choice) = grasp::choose(hand, &mut ws, demo, opts, grasp::Spare::ForRegrasps)?;
     let mut motion = plan_with_gaits(hand, &mut ws, demo, &placed, &choice, opts);
@@ -298,5 +358,52 @@ pub fn plan_hand(
         squeeze_mm: opts.squeeze_mm,
         object: None,
     };
-    Ok(HandPlan { program, placed, choice, motion })
+    Ok(HandPlan { program, placed, choice, motion, smoothing })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    #[test]
+    fn smoothing_keeps_a_steady_motion_and_the_ends_and_removes_jitter() {
+        let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+        let axis = Vector3::new(0.2, 1.0, 0.1).normalize();
+        let steady: Vec<Isometry3<f64>> = t
+            .iter()
+            .map(|&s| {
+                Isometry3::from_parts(Translation3::new(10.0 * s, -3.0 * s, 1.0), UnitQuaternion::new(axis * 0.4 * s))
+            })
+            .collect();
+        // A constant-rate motion is its own moving average (the rotation's to the
+        // chord's second order); the ends stay.
+        let sm = smooth_poses(&t, &steady, 0.1);
+        for (a, b) in steady.iter().zip(&sm) {
+            assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
+            assert!(a.rotation.angle_to(&b.rotation) < 1e-6);
+        }
+        assert_eq!((sm[0], sm[99]), (steady[0], steady[99]));
+        // Frame-to-frame jitter of ±0.2 mm and ±0.003 rad, with the quaternions' signs
+        // flipped on every third frame (the same rotations): reduced about √11 times.
+        let jittery: Vec<Isometry3<f64>> = steady
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+                let r = p.rotation * UnitQuaternion::new(Vector3::x() * 0.003 * s);
+                let r = if i % 3 == 0 { UnitQuaternion::new_unchecked(-r.into_inner()) } else { r };
+                Isometry3::from_parts(Translation3::from(p.translation.vector + Vector3::y() * 0.2 * s), r)
+            })
+            .collect();
+        let sm = smooth_poses(&t, &jittery, 0.1);
+        let (mut mm, mut rad) = (0.0f64, 0.0f64);
+        for (a, b) in steady.iter().zip(&sm).skip(5).take(90) {
+            mm = mm.max((a.translation.vector - b.translation.vector).norm());
+            rad = rad.max(a.rotation.angle_to(&b.rotation));
+        }
+        assert!(mm < 0.2 / 5.0 && rad < 0.003 / 5.0, "{mm} {rad}");
+        // No window, no change.
+        assert_eq!(smooth_poses(&t, &jittery, 0.0), jittery);
+    }
 }

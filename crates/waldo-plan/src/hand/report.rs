@@ -121,6 +121,9 @@ pub struct PlanReport {
     pub unconverged_rolls: usize,
     pub gaits: Vec<GaitReport>,
     pub skipped_gaits: Vec<SkippedGaitReport>,
+    /// The smoothing of the tracked demonstration the plan follows: its window (s) and
+    /// how far it moved the poses (RMS).
+    pub smoothing: super::Smoothing,
 }
 
 /// The simulated run.
@@ -141,11 +144,36 @@ pub struct RunReport {
     pub against_plan: MotionErrors,
 }
 
+/// The program's run on the rapier physics engine (`waldo plan --rapier`, feature
+/// `rapier`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DynamicReport {
+    /// The object's mass (kg) and the physics step (ms).
+    pub object_mass_kg: f64,
+    pub physics_step_ms: f64,
+    pub samples_run: usize,
+    pub dropped_at: Option<f64>,
+    /// Samples where a touching fingertip slid faster than the slip speed, the first
+    /// one's time, the fastest slide (mm/s).
+    pub slips: usize,
+    pub first_slip_t: Option<f64>,
+    pub max_slip_mm_s: f64,
+    pub lost: Vec<(String, f64)>,
+    pub max_force_n: f64,
+    /// The object's motion against the plan's, and against the demonstration where the
+    /// plan follows it.
+    pub against_plan: MotionErrors,
+    pub against_demonstration_where_followed: MotionErrors,
+}
+
 /// Both.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HandReport {
     pub plan: PlanReport,
     pub run: RunReport,
+    /// The rapier run, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamic: Option<DynamicReport>,
 }
 
 /// The report of a plan and its run.
@@ -204,6 +232,7 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
                 landed_epsilon: g.landed_epsilon,
             })
             .collect(),
+        smoothing: plan.smoothing,
         skipped_gaits: m
             .skipped
             .iter()
@@ -228,5 +257,5 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
         against_demonstration_where_followed: MotionErrors::between(&run.poses, &m.wanted, &follows),
         against_plan: MotionErrors::between(&run.poses, &m.planned, &|_| true),
     };
-    HandReport { plan: plan_r, run: run_r }
+    HandReport { plan: plan_r, run: run_r, dynamic: None }
 }

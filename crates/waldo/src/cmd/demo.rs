@@ -430,7 +430,7 @@ pub fn run_demo(
             // folder's views of the planar program are not confused by it.
             st.begin("planning for the hand and running it (Ch. 7)");
             let demo = hand_demonstration_files(&tracked_path, &scene_path, &demo_csv, Some(&demo_hand_path))?;
-            let (plan, r) = plan_and_run_hand(&demo, hand, PlanOptions::default().squeeze_mm)?;
+            let (plan, r) = plan_and_run_hand(&demo, hand, PlanOptions::default().squeeze_mm, false)?;
             let name = ShippedHand::find(hand.name()).map_or(hand.name(), |h| h.name);
             plan.program.write_urdf(&folder.file(&format!("demo_{demonstration}_{name}_program.json")), &hand.model)?;
             st.end("plan");

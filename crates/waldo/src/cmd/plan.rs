@@ -72,6 +72,11 @@ pub struct PlanArgs {
     /// Grip squeeze: commanded penetration per fingertip (mm).
     #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub squeeze: f64,
+    /// A robot hand's program also run on the rapier physics engine (a 50 g object,
+    /// sprung fingertips, 1 ms steps): drops, slips and the object's motion against the
+    /// plan. Needs waldo built with `--features rapier`.
+    #[arg(long)]
+    pub rapier: bool,
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
@@ -160,11 +165,19 @@ pub fn hand_demonstration_files(
     HandDemonstration::from_trajectory(&traj, &scene, &data.tips()).with_context(|| trajectory.display().to_string())
 }
 
-/// Plan for a multi-fingered hand, run the program on the tracker's object model, and
-/// report both.
-pub fn plan_and_run_hand(demo: &HandDemonstration, hand: &RobotHand, squeeze: f64) -> Result<(HandPlan, HandReport)> {
+/// Plan for a multi-fingered hand, run the program on the tracker's object model (and,
+/// with `rapier`, on the rapier physics engine), and report both.
+pub fn plan_and_run_hand(
+    demo: &HandDemonstration,
+    hand: &RobotHand,
+    squeeze: f64,
+    rapier: bool,
+) -> Result<(HandPlan, HandReport)> {
     if !(squeeze.is_finite() && squeeze > 0.0 && squeeze < hand.tip_radius) {
         bail!("--squeeze: {squeeze} mm is not between 0 and the fingertip radius {} mm", hand.tip_radius);
+    }
+    if rapier && !cfg!(feature = "rapier") {
+        bail!("--rapier: this waldo was built without the rapier engine; build it with `cargo build --release --features rapier`");
     }
     let opts = HandPlanOptions { squeeze_mm: squeeze, ..HandPlanOptions::default() };
     let plan = plan_hand(demo, hand, &opts)?;
@@ -175,7 +188,16 @@ pub fn plan_and_run_hand(demo: &HandDemonstration, hand: &RobotHand, squeeze: f6
         plan.motion.planned[0],
         &HandExecuteOptions { friction: demo.friction, stiffness: demo.stiffness },
     )?;
-    let r = hand_report(hand, &plan, &run);
+    #[allow(unused_mut)]
+    let mut r = hand_report(hand, &plan, &run);
+    #[cfg(feature = "rapier")]
+    if rapier {
+        use waldo_plan::hand::dynamic::{dynamic_report, execute_hand_rapier, touching_at_start, HandDynamicOptions};
+        let o = HandDynamicOptions::new(demo.friction, demo.stiffness);
+        let at = touching_at_start(&plan);
+        let d = execute_hand_rapier(&plan.program, hand, &demo.shape, plan.motion.planned[0], &at, &o)?;
+        r.dynamic = Some(dynamic_report(&plan, &d, &o));
+    }
     Ok((plan, r))
 }
 
@@ -199,6 +221,14 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
         p.carried_samples,
         p.samples
     )?;
+    if p.smoothing.window_s > 0.0 {
+        outln!(
+            "{indent}the tracked demonstration smoothed over {} s before planning: it moved {:.3} mm, {:.4} rad RMS",
+            p.smoothing.window_s,
+            p.smoothing.rms_mm,
+            p.smoothing.rms_rad
+        )?;
+    }
     if p.deviating_samples == 0 {
         outln!("{indent}motion: every finger follows the demonstration ({} samples, rolling fingertips)", p.samples)?;
     } else {
@@ -256,13 +286,39 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
     for (finger, t) in &run.lost {
         outln!("{indent}   {finger} lost contact at t = {t:.2} s")?;
     }
+    if let Some(d) = &r.dynamic {
+        match d.dropped_at {
+            Some(t) => outln!(
+                "{indent}rapier ({} kg object, {} ms steps): DROPPED at t = {t:.2} s",
+                d.object_mass_kg,
+                d.physics_step_ms
+            )?,
+            None => outln!(
+                "{indent}rapier ({} kg object, {} ms steps): held through all {} samples",
+                d.object_mass_kg,
+                d.physics_step_ms,
+                d.samples_run
+            )?,
+        }
+        outln!(
+            "{indent}   object vs the plan: {:.3} mm, {:.4} rad RMS; {} samples with a slip (fastest {:.1} mm/s); fingertip forces up to {:.2} N",
+            d.against_plan.rms_mm,
+            d.against_plan.rms_rad,
+            d.slips,
+            d.max_slip_mm_s,
+            d.max_force_n
+        )?;
+        for (finger, t) in &d.lost {
+            outln!("{indent}   {finger} lost contact at t = {t:.2} s")?;
+        }
+    }
     Ok(())
 }
 
 pub fn run_plan(a: PlanArgs) -> Result<()> {
     if let Some(hand) = load_hand(&a.robot, &a.urdf)? {
         let demo = hand_demonstration_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref())?;
-        let (plan, r) = plan_and_run_hand(&demo, &hand, a.squeeze)?;
+        let (plan, r) = plan_and_run_hand(&demo, &hand, a.squeeze, a.rapier)?;
         plan.program.write_urdf(&a.out, &hand.model)?;
         if a.json {
             return print_json(&json!(r));
