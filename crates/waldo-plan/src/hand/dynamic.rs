@@ -24,9 +24,9 @@ use waldo_robot::{forward_kinematics, TreeData};
 use waldo_scene::{Scene, Shape};
 use waldo_track::dynamic_rapier::{RapierError, RapierGrasp, RapierParams, SprungTips};
 
-use super::execute::{coords_of, HandExecuteError};
+use super::execute::{coords_of, HandExecuteError, ProgramFingers};
 use super::model::{RobotHand, MAX_FINGERS};
-use crate::program::{EventKind, Program};
+use crate::program::Program;
 
 /// A touching fingertip sliding faster than this over the object slips (mm/s).
 pub const SLIP_MM_S: f64 = 2.0;
@@ -106,20 +106,9 @@ pub fn execute_hand_rapier(
     if program.joints != hand.joint_names() {
         return Err(HandExecuteError::Joints(hand.name().into()).into());
     }
-    let mut events: Vec<(f64, usize, bool)> = Vec::new();
-    let mut taking_part = [false; MAX_FINGERS];
-    for e in &program.events {
-        let k = hand
-            .fingers
-            .iter()
-            .position(|f| f.name == e.finger)
-            .ok_or_else(|| HandExecuteError::Fingers(e.finger.clone()))?;
-        let grasp = e.kind == EventKind::Grasp;
-        taking_part[k] |= grasp;
-        events.push((e.t, k, grasp));
-    }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let held = |k: usize, t: f64| events.iter().rfind(|e| e.1 == k && e.0 <= t + 1e-9).map_or(false, |e| e.2);
+    let program_fingers = ProgramFingers::of(program, hand)?;
+    let taking_part = program_fingers.taking_part;
+    let held = |k: usize, t: f64| program_fingers.held(k, t);
     let mut index = vec![usize::MAX; hand.model.joints.len()];
     for (i, &j) in hand.model.movable.iter().enumerate() {
         index[j] = i;

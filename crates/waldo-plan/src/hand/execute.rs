@@ -102,6 +102,44 @@ pub fn coords_of(hand: &RobotHand, index: &[usize], values: &[f64], q: &mut [f64
     }
 }
 
+/// Which fingers a program grasps with, and when (its events).
+pub(crate) struct ProgramFingers {
+    /// Every finger a grasp event names, and those grasping at the first sample.
+    pub taking_part: [bool; MAX_FINGERS],
+    pub at_start: [bool; MAX_FINGERS],
+    /// (t, finger, grasp or release), in time order.
+    events: Vec<(f64, usize, bool)>,
+}
+
+impl ProgramFingers {
+    pub fn of(program: &Program, hand: &RobotHand) -> Result<Self, HandExecuteError> {
+        let t0 = program.samples.first().map_or(0.0, |s| s.t);
+        let mut out =
+            ProgramFingers { taking_part: [false; MAX_FINGERS], at_start: [false; MAX_FINGERS], events: Vec::new() };
+        for e in &program.events {
+            let k = hand
+                .fingers
+                .iter()
+                .position(|f| f.name == e.finger)
+                .ok_or_else(|| HandExecuteError::Fingers(e.finger.clone()))?;
+            let grasp = e.kind == crate::program::EventKind::Grasp;
+            if grasp {
+                out.taking_part[k] = true;
+                out.at_start[k] |= e.t <= t0 + 1e-9;
+            }
+            out.events.push((e.t, k, grasp));
+        }
+        out.events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(out)
+    }
+
+    /// Whether the program holds finger k on the object at time t: its last event by
+    /// then is a grasp.
+    pub fn held(&self, k: usize, t: f64) -> bool {
+        self.events.iter().rfind(|e| e.1 == k && e.0 <= t + 1e-9).is_some_and(|e| e.2)
+    }
+}
+
 /// Run `program` on `hand`, the object `shape` starting at `start` (robot base frame),
 /// the fingers those of the program's grasp events (module docs).
 pub fn execute_hand(
@@ -114,35 +152,13 @@ pub fn execute_hand(
     if program.joints != hand.joint_names() {
         return Err(HandExecuteError::Joints(hand.name().into()));
     }
-    let t0 = program.samples.first().map_or(0.0, |s| s.t);
-    // The fingers that ever grasp take part; those grasping at the start start in
-    // contact; per finger its grasp and release events in time order.
-    let mut grasping = [false; MAX_FINGERS];
-    let mut at_start = [false; MAX_FINGERS];
-    let mut events: Vec<(f64, usize, bool)> = Vec::new();
-    for e in &program.events {
-        let k = hand
-            .fingers
-            .iter()
-            .position(|f| f.name == e.finger)
-            .ok_or_else(|| HandExecuteError::Fingers(e.finger.clone()))?;
-        let grasp = e.kind == crate::program::EventKind::Grasp;
-        if grasp {
-            grasping[k] = true;
-            if e.t <= t0 + 1e-9 {
-                at_start[k] = true;
-            }
-        }
-        events.push((e.t, k, grasp));
-    }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let fingers = ProgramFingers::of(program, hand)?;
+    let (grasping, at_start) = (fingers.taking_part, fingers.at_start);
     let count = at_start.iter().filter(|g| **g).count();
     if count < 2 {
         return Err(HandExecuteError::TooFewFingers(count));
     }
-    // Whether the program holds finger k on the object at time t: its last event by then
-    // is a grasp.
-    let held = |k: usize, t: f64| events.iter().rfind(|e| e.1 == k && e.0 <= t + 1e-9).map_or(false, |e| e.2);
+    let held = |k: usize, t: f64| fingers.held(k, t);
     // The program's value of each movable joint: index by joint.
     let mut index = vec![usize::MAX; hand.model.joints.len()];
     for (i, &j) in hand.model.movable.iter().enumerate() {
