@@ -17,7 +17,7 @@
 //! within r + 0.1 mm of the surface). A drop is the first sample with fewer than two.
 //! A slip is a sample where a touching fingertip's surface slides over the object's
 //! faster than [`SLIP_MM_S`]. A lost contact is a finger the program holds (its last
-//! event a grasp, with its whole share) that does not touch.
+//! event a grasp) that does not touch.
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use waldo_robot::{forward_kinematics, TreeData};

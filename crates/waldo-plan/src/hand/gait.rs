@@ -28,7 +28,8 @@
 //! 2. **The new contact** ([`choose_landing`]): candidates on the surface around the
 //!    finger's contact ([`LANDING_SHIFTS`] × the bounding radius in eight tangent
 //!    directions; the contact itself is not one), each kept when the grasp it makes holds ([`holds`]), the finger
-//!    reaches along its swing and at its landing, and scored as the grasp's choice
+//!    reaches along its swing, and every finger of the grasp it makes reaches at the
+//!    landing, and scored as the grasp's choice
 //!    scores (how far it carries the demonstrated motion with fixed contacts, then ε).
 //! 3. **The fades**: from the lift sample the finger's share of the squeeze fades to 0
 //!    over [`FADE_S`] ([`super::grasp::balance_pressing`]: the springs stay balanced at
@@ -39,7 +40,9 @@
 //!    distance of 2r), move over the object at that clearance (turning about its
 //!    origin, pushed out where the surface comes nearer), come down along the new
 //!    normal to touch; the next sample presses with the re-balanced springs. Each phase
-//!    is a smoothstep in time, a quarter, a half and a quarter of the window.
+//!    is a smoothstep in time, a quarter, a half and a quarter of the swing (from the
+//!    sample it leaves to the one before its landing). A window must span at least
+//!    [`MIN_WINDOW_SAMPLES`].
 
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use waldo_grasp::GraspData;
@@ -115,6 +118,9 @@ pub const FADE_S: f64 = 0.2;
 pub const JOIN_S: f64 = 0.5;
 /// The demonstrated windows shorter than this are the tracker's flicker, not a regrasp.
 pub const MIN_DEMONSTRATED_S: f64 = 0.1;
+/// The fewest samples a gait's window may span (from its lift to its landing), so that
+/// its fades and its swing (lift, passage, descent) each have samples of their own.
+pub const MIN_WINDOW_SAMPLES: usize = 12;
 /// Candidate landings: shifts along the surface, fractions of the bounding radius.
 pub const LANDING_SHIFTS: [f64; 3] = [0.2, 0.4, 0.6];
 /// The most limit-driven gaits one plan makes.
@@ -395,6 +401,10 @@ pub fn choose_landing(
         let commanded: Vec<Point3<f64>> = tips.iter().zip(&b.offsets).map(|(t, d)| t + d).collect();
         let g = FitGrasp { fingers: &fingers, commanded: &commanded };
         let carries_to = carry_from(hand, ws, qy.wanted, qy.land.min(qy.n - 1)..qy.n, &g, &q, opts.follow_tolerance_mm);
+        // Every finger of the landed grasp reaches its commanded point at the landing.
+        if carries_to <= qy.land {
+            continue;
+        }
         let cand = Landing { point: c.point, normal: c.normal, carries_to, epsilon: eps, epsilon_without: eps_without };
         let key = |l: &Landing| {
             if qy.without.is_some() {

@@ -175,7 +175,7 @@ pub struct Smoothing {
 /// The poses smoothed by a centred moving average over `window_s` (the window shrinks
 /// symmetrically at the ends, which stay where they are): the positions' mean, and the
 /// rotations' normalised mean quaternion (each taken in the centre's hemisphere).
-/// A window shorter than two steps leaves them as they are.
+/// A window shorter than one step leaves them as they are.
 pub fn smooth_poses(t: &[f64], poses: &[Isometry3<f64>], window_s: f64) -> Vec<Isometry3<f64>> {
     let n = poses.len();
     let rate = gait::samples_per_s(t);
@@ -233,8 +233,9 @@ fn plan_with_gaits(
             .unwrap_or(motion.blocked.len());
         let Some(lift) = blocked_at.checked_sub(gait_len + lead).filter(|l| *l >= 1) else { continue };
         let land = lift + gait_len;
+        // Not over another gait of the finger, nor within `lead` of any other gait.
         let busy = windows.iter().any(|w| w.finger == finger && w.lift <= land && lift <= w.land)
-            || motion.gaits.iter().any(|g| g.land + lead > lift);
+            || motion.gaits.iter().any(|g| g.lift <= land + lead && lift <= g.land + lead);
         if busy {
             continue;
         }
@@ -284,6 +285,9 @@ pub fn plan_hand(
 ) -> Result<HandPlan, HandPlanError> {
     if demo.t.is_empty() || demo.poses.len() != demo.t.len() {
         return Err(HandPlanError::Empty);
+    }
+    if let Some(k) = (1..demo.t.len()).find(|&k| !(demo.t[k] > demo.t[k - 1])) {
+        return Err(HandPlanError::Time { row: k + 1, t: demo.t[k] });
     }
     for (i, (t, p)) in demo.t.iter().zip(&demo.poses).enumerate() {
         let ok = t.is_finite()
@@ -342,7 +346,8 @@ pub fn plan_hand(
     for g in &motion.gaits {
         let name = &hand.fingers[g.finger].name;
         // Released where it starts to let go (its share fading out), grasping where it
-        // presses with its whole share on the new contact.
+        // presses with its whole share on the new contact (or at the last sample, where
+        // a landing near the end leaves its fade unfinished).
         if g.from.is_some() {
             events.push(Event { t: demo.t[g.lift] - t0, kind: EventKind::Release, finger: name.clone() });
         }

@@ -31,7 +31,7 @@ use waldo_grasp::GraspData;
 use super::fit::{fit, FitGrasp, Regulariser};
 use super::gait::{
     choose_landing, holds, samples_per_s, swing_point, swing_span, Gait, GaitCause, GaitWindow, Landing, LandingQuery,
-    SkippedGait, FADE_S, JOIN_S,
+    SkippedGait, FADE_S, JOIN_S, MIN_WINDOW_SAMPLES,
 };
 use super::grasp::{balance_pressing, Placed};
 use super::ik::{solve, IkData, IkOptions};
@@ -146,6 +146,11 @@ struct Slot {
 }
 
 impl Slot {
+    /// Whether it is letting go (its share fading out before it lifts).
+    fn fading_out(&self) -> bool {
+        matches!(self.fade, Some((_, _, true)))
+    }
+
     /// Its share of the squeeze at sample `s`.
     fn press(&self, s: usize) -> f64 {
         match self.fade {
@@ -225,8 +230,17 @@ pub fn plan_motion(
     };
     let rate = samples_per_s(&demo.t);
     let join_len = (JOIN_S * rate).round() as usize;
-    let mut pending: Vec<GaitWindow> =
-        windows.iter().copied().filter(|w| w.lift >= 1 && w.land > w.lift && w.land < n).collect();
+    let mut pending: Vec<GaitWindow> = Vec::new();
+    for w in windows {
+        if w.lift >= 1 && w.land < n && w.land >= w.lift + MIN_WINDOW_SAMPLES {
+            pending.push(*w);
+        } else {
+            out.skipped.push(SkippedGait {
+                window: *w,
+                reason: format!("the window is shorter than {MIN_WINDOW_SAMPLES} samples or outside the demonstration"),
+            });
+        }
+    }
     pending.sort_by_key(|w| w.lift);
     let join_at = |w: &GaitWindow| w.lift.saturating_sub(join_len).max(1);
     // The fades: FADE_S, and no more than a quarter of the window.
@@ -294,26 +308,27 @@ pub fn plan_motion(
         // Joins: a free finger comes in where the grasp without a finger about to lift
         // would not hold on its own.
         for w in pending.iter().filter(|w| join_at(w) == s && w.lift >= s + 4) {
-            let holding: Vec<&Slot> = active.iter().filter(|a| a.finger != w.finger).collect();
+            let holding: Vec<&Slot> = active.iter().filter(|a| a.finger != w.finger && !a.fading_out()).collect();
             let pts: Vec<Point3<f64>> = holding.iter().map(|a| a.c.contact).collect();
             let nrm: Vec<Vector3<f64>> = holding.iter().map(|a| a.c.normal).collect();
             let (ok, eps) = holds(&pts, &nrm, r, opts, demo.friction, &mut gdata);
             if ok && eps > 0.0 {
                 continue;
             }
-            let all_pts: Vec<Point3<f64>> = active.iter().map(|a| a.c.contact).collect();
-            let all_nrm: Vec<Vector3<f64>> = active.iter().map(|a| a.c.normal).collect();
+            let staying: Vec<&Slot> = active.iter().filter(|a| !a.fading_out()).collect();
+            let all_pts: Vec<Point3<f64>> = staying.iter().map(|a| a.c.contact).collect();
+            let all_nrm: Vec<Vector3<f64>> = staying.iter().map(|a| a.c.normal).collect();
             // During the join every finger in contact holds.
             let holding_epsilon = holds(&all_pts, &all_nrm, r, opts, demo.friction, &mut gdata).1;
-            let all_fingers: Vec<usize> = active.iter().map(|a| a.finger).collect();
+            let all_fingers: Vec<usize> = staying.iter().map(|a| a.finger).collect();
             let x_inv = last_x.inverse();
-            let Some(lifting) = active.iter().find(|a| a.finger == w.finger).map(|a| a.c) else {
+            let Some(lifting) = active.iter().find(|a| a.finger == w.finger && a.fade.is_none()).map(|a| a.c) else {
                 continue;
             };
             let join = |j: usize| GaitWindow { finger: j, lift: s, land: w.lift, cause: GaitCause::Join };
             let mut best: Option<(usize, Landing, Point3<f64>)> = None;
             for j in 0..hand.fingers.len() {
-                if all_fingers.contains(&j) || swinging(j, &swings) {
+                if active.iter().any(|a| a.finger == j) || swinging(j, &swings) {
                     continue;
                 }
                 forward_kinematics(&hand.model, &mut ws.data, &q);
@@ -340,7 +355,7 @@ pub fn plan_motion(
                 // Only a join that makes the lift possible: the lifting finger must find
                 // a landing with the joined finger holding (as things are now).
                 let (mut hf, mut hp, mut hn) = (Vec::new(), Vec::new(), Vec::new());
-                for a in active.iter().filter(|a| a.finger != w.finger) {
+                for a in active.iter().filter(|a| a.finger != w.finger && !a.fading_out()) {
                     hf.push(a.finger);
                     hp.push(a.c.contact);
                     hn.push(a.c.normal);
@@ -395,7 +410,7 @@ pub fn plan_motion(
                 skip("the finger is not holding the object then", &mut out);
                 continue;
             };
-            let holding: Vec<&Slot> = active.iter().filter(|a| a.finger != w.finger).collect();
+            let holding: Vec<&Slot> = active.iter().filter(|a| a.finger != w.finger && !a.fading_out()).collect();
             let pts: Vec<Point3<f64>> = holding.iter().map(|a| a.c.contact).collect();
             let nrm: Vec<Vector3<f64>> = holding.iter().map(|a| a.c.normal).collect();
             let fingers: Vec<usize> = holding.iter().map(|a| a.finger).collect();

@@ -64,7 +64,9 @@ pub struct DeviationReport {
 pub struct GaitReport {
     pub finger: String,
     pub cause: GaitCause,
-    /// When it lifts (or starts to join) and presses on its new contact (s).
+    /// When its share starts to fade out (or it starts to join) and when it lands on
+    /// its new contact (s; its share then fades in, and the program's grasp event is
+    /// where that ends).
     pub lift_t: f64,
     pub land_t: f64,
     /// How far its contact moved on the object (mm; `null` for a join from free space).
