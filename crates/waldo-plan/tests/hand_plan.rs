@@ -384,7 +384,7 @@ fn allegro_programs_hold_the_object_on_the_rapier_engine() {
 /// Two of the person's fingers off the sphere at overlapping times: while the index
 /// lets go, it is not counted as holding for the middle's gait. Thumb and ring alone
 /// are two point contacts, never in force closure, so the middle's gait reports ε 0
-/// while it swings (or is not made); the run's minimum ε says the same.
+/// while it swings; the run's minimum ε says the same.
 #[test]
 fn a_finger_letting_go_does_not_hold_for_another_gait() {
     let hand = allegro();
@@ -395,11 +395,12 @@ fn a_finger_letting_go_does_not_hold_for_another_gait() {
     let gaits = &plan.motion.gaits;
     let first = gaits.iter().find(|g| g.lift == 100).expect("the index gaits");
     assert!(first.holding_epsilon > 0.0, "{first:?}");
-    if let Some(second) = gaits.iter().find(|g| g.lift == 110) {
-        assert_eq!(second.holding_epsilon, 0.0, "{second:?}");
-        let exec = run(&plan, &hand, &demo);
-        assert_eq!(min_run_epsilon(&exec), 0.0);
-    }
+    // The middle's gait is made (the person did it: thumb and ring's springs balance),
+    // and says it is not held in force closure.
+    let second = gaits.iter().find(|g| g.lift == 110).expect("the middle gaits");
+    assert_eq!(second.holding_epsilon, 0.0, "{second:?}");
+    let exec = run(&plan, &hand, &demo);
+    assert_eq!(min_run_epsilon(&exec), 0.0);
     // A window too short for its fades and its swing is reported, not made.
     let mut short = demonstration(300, 0.1, Vector3::y(), Vector3::zeros());
     short.touching = (0..300).map(|s| [true, true, !(100..110).contains(&s), false, false]).collect();

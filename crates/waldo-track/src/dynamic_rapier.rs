@@ -114,6 +114,8 @@ pub struct RapierGrasp {
     anchors: [Option<RigidBodyHandle>; 5],
     last: [Point3<f64>; 5],
     last_rot: [UnitQuaternion<f64>; 5],
+    /// Whether the fingertips have been turned to a first orientation ([`Self::orient`]).
+    oriented: bool,
     substeps: usize,
     quarantined: bool,
     shape: Shape,
@@ -273,6 +275,7 @@ impl RapierGrasp {
             anchors,
             last: *commanded,
             last_rot: [UnitQuaternion::identity(); 5],
+            oriented: false,
             substeps: params.substeps.max(1),
             quarantined: false,
             shape: scene.object,
@@ -289,8 +292,12 @@ impl RapierGrasp {
 
     /// [`step`](Self::step) with the fingertips' orientations too (base frame; they
     /// matter for sprung tips, whose balls turn with their anchors), each turned from the
-    /// last over the substeps.
+    /// last over the substeps. The first call, unless [`orient`](Self::orient) came
+    /// before, takes `rotations` as where the fingertips start.
     pub fn step_oriented(&mut self, commanded: &[Point3<f64>; 5], rotations: &[UnitQuaternion<f64>; 5], dt: f64) {
+        if !self.oriented {
+            self.orient(rotations);
+        }
         let n = self.substeps;
         self.world.integration_parameters.dt = dt / n as f64;
         for j in 1..=n {
@@ -315,9 +322,8 @@ impl RapierGrasp {
         self.last_rot = *rotations;
     }
 
-    /// Turn the fingertips to `rotations` (base frame) at once, before the first
-    /// [`step_oriented`](Self::step_oriented): sprung balls start turned with their
-    /// anchors rather than turning from the identity in the first step.
+    /// Turn the fingertips to `rotations` (base frame) at once: sprung balls then start
+    /// turned with their anchors rather than turning from the identity in a step.
     pub fn orient(&mut self, rotations: &[UnitQuaternion<f64>; 5]) {
         for f in 0..5 {
             let q = rotations[f].quaternion();
@@ -330,21 +336,16 @@ impl RapierGrasp {
             }
         }
         self.last_rot = *rotations;
+        self.oriented = true;
     }
 
-    /// Per finger, the ball's centre (base frame), where it is rather than where it is
-    /// commanded.
-    pub fn tip_centres(&self) -> [Option<Point3<f64>>; 5] {
-        self.tips.map(|t| t.map(|(h, _)| Point3::from(vec_out(self.world.bodies[h].translation()))))
-    }
-
-    /// Per finger touching the object ([`contacts`](Self::contacts)), the speed (mm/s)
-    /// at which the ball's surface slides over the object's at their contact point: the
-    /// tangential part of the difference of the two bodies' velocities there.
-    pub fn slip_speeds(&self) -> [Option<f64>; 5] {
+    /// Per finger touching the object (`touching`, as [`contacts`](Self::contacts) gives
+    /// it), the speed (mm/s) at which the ball's surface slides over the object's at their
+    /// contact point: the tangential part of the difference of the two bodies'
+    /// velocities there.
+    pub fn slip_speeds(&self, touching: &[bool; 5]) -> [Option<f64>; 5] {
         let pose = self.pose();
         let object = &self.world.bodies[self.object];
-        let touching = self.contacts();
         let mut out = [None; 5];
         for f in 0..5 {
             let Some((h, _)) = self.tips[f] else { continue };

@@ -24,7 +24,7 @@ use waldo_robot::{forward_kinematics, TreeData};
 use waldo_scene::{Scene, Shape};
 use waldo_track::dynamic_rapier::{RapierError, RapierGrasp, RapierParams, SprungTips};
 
-use super::execute::{coords_of, HandExecuteError, ProgramFingers};
+use super::execute::{coords_of, movable_index, HandExecuteError, ProgramFingers};
 use super::model::{RobotHand, MAX_FINGERS};
 use crate::program::Program;
 
@@ -109,10 +109,7 @@ pub fn execute_hand_rapier(
     let program_fingers = ProgramFingers::of(program, hand)?;
     let taking_part = program_fingers.taking_part;
     let held = |k: usize, t: f64| program_fingers.held(k, t);
-    let mut index = vec![usize::MAX; hand.model.joints.len()];
-    for (i, &j) in hand.model.movable.iter().enumerate() {
-        index[j] = i;
-    }
+    let index = movable_index(hand);
     let scene = Scene {
         object: *shape,
         pose: start,
@@ -189,7 +186,7 @@ pub fn execute_hand_rapier(
                 run.lost.push((f.name.clone(), s.t));
             }
         }
-        let fastest = g.slip_speeds().iter().flatten().copied().fold(0.0, f64::max);
+        let fastest = g.slip_speeds(&touching).iter().flatten().copied().fold(0.0, f64::max);
         run.max_slip_mm_s = run.max_slip_mm_s.max(fastest);
         if fastest > SLIP_MM_S {
             run.slips += 1;

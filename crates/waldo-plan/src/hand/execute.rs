@@ -93,6 +93,16 @@ pub enum HandExecuteError {
     TooFewFingers(usize),
 }
 
+/// Per joint of the hand's model, the index of its value in a program sample (the
+/// movable joints in URDF order; `usize::MAX` for a fixed joint), for [`coords_of`].
+pub fn movable_index(hand: &RobotHand) -> Vec<usize> {
+    let mut index = vec![usize::MAX; hand.model.joints.len()];
+    for (i, &j) in hand.model.movable.iter().enumerate() {
+        index[j] = i;
+    }
+    index
+}
+
 /// The configuration (coordinates) of a program sample: each coordinate's joint value,
 /// from the file's unit.
 pub fn coords_of(hand: &RobotHand, index: &[usize], values: &[f64], q: &mut [f64]) {
@@ -159,11 +169,7 @@ pub fn execute_hand(
         return Err(HandExecuteError::TooFewFingers(count));
     }
     let held = |k: usize, t: f64| fingers.held(k, t);
-    // The program's value of each movable joint: index by joint.
-    let mut index = vec![usize::MAX; hand.model.joints.len()];
-    for (i, &j) in hand.model.movable.iter().enumerate() {
-        index[j] = i;
-    }
+    let index = movable_index(hand);
     let frames = Arc::new(JointTipFrames::new());
     let scene = Scene {
         object: *shape,
