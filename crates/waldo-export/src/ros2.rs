@@ -8,6 +8,8 @@ use crate::cdr::{CdrWriter, Stamp};
 pub const JOINT_TRAJECTORY: &str = "trajectory_msgs/msg/JointTrajectory";
 /// `sensor_msgs/msg/JointState`.
 pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
+/// `std_msgs/msg/String`.
+pub const STRING: &str = "std_msgs/msg/String";
 
 const HEADER: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
 const TIME: &str = "int32 sec\nuint32 nanosec\n";
@@ -41,6 +43,18 @@ pub fn joint_state_schema() -> String {
     dependency(&mut s, "std_msgs/Header", HEADER);
     dependency(&mut s, "builtin_interfaces/Time", TIME);
     s
+}
+
+/// The `ros2msg` schema of `std_msgs/msg/String`.
+pub fn string_schema() -> String {
+    String::from("string data\n")
+}
+
+/// A `std_msgs/msg/String`.
+pub fn string(data: &str) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    w.string(data);
+    w.into_bytes()
 }
 
 /// A `JointTrajectory` of every sample: positions and `time_from_start`, the other

@@ -2,7 +2,7 @@
 //! CDR reader written here against the message definitions (not the exporter's writer).
 
 use proptest::prelude::*;
-use waldo_export::{program_mcap, write_program_mcap, JointProgram};
+use waldo_export::{program_mcap, write_program_mcap, JointProgram, ProgramEvent};
 
 /// A little-endian CDR reader over one message.
 struct Cdr<'a> {
@@ -60,9 +60,14 @@ fn names() -> Vec<String> {
     ["left_proximal", "left_distal", "right_proximal", "right_distal"].map(String::from).to_vec()
 }
 
-fn check(joints: &[String], samples: &[(f64, Vec<f64>)]) {
-    let p =
-        JointProgram { robot: "dexter", joints, samples: samples.iter().map(|(t, q)| (*t, q.as_slice())).collect() };
+/// `events`: (time, kind, finger).
+fn check(joints: &[String], samples: &[(f64, Vec<f64>)], events: &[(f64, &str, &str)]) {
+    let p = JointProgram {
+        robot: "dexter",
+        joints,
+        samples: samples.iter().map(|(t, q)| (*t, q.as_slice())).collect(),
+        events: events.iter().map(|&(t, kind, finger)| ProgramEvent { t, kind, finger }).collect(),
+    };
     let bytes = program_mcap(&p).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
     let topics: Vec<(String, String, String, String)> = summary
@@ -85,10 +90,15 @@ fn check(joints: &[String], samples: &[(f64, Vec<f64>)]) {
         "sensor_msgs/msg/JointState".into(),
         "ros2msg".into()
     )));
+    assert!(topics.contains(&("/grasp_events".into(), "cdr".into(), "std_msgs/msg/String".into(), "ros2msg".into())));
     let mut states = Vec::new();
+    let mut read_events = Vec::new();
     let mut trajectories = 0;
+    let mut last_log_time = 0;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
+        assert!(m.log_time >= last_log_time, "messages in the order of their log times");
+        last_log_time = m.log_time;
         let schema = m.channel.schema.as_ref().unwrap();
         let text = std::str::from_utf8(&schema.data).unwrap();
         let mut r = Cdr::new(&m.data);
@@ -128,10 +138,26 @@ fn check(joints: &[String], samples: &[(f64, Vec<f64>)]) {
                 r.done();
                 states.push((stamp, q));
             }
+            "/grasp_events" => {
+                assert_eq!(text, "string data\n");
+                let data = r.string();
+                r.done();
+                read_events.push((m.log_time, data, states.len()));
+            }
             other => panic!("unexpected topic {other}"),
         }
     }
     assert_eq!(trajectories, 1);
+    // Every event at its time, in time order (the program's order among equal times),
+    // each after the joint states up to its time and before the later ones.
+    let mut want: Vec<(f64, String)> = events.iter().map(|&(t, k, f)| (t, format!("{k} {f}"))).collect();
+    want.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(read_events.len(), want.len());
+    for ((ns, data, states_before), (t, text)) in read_events.iter().zip(&want) {
+        assert_eq!(*ns, (t * 1e9).round() as u64);
+        assert_eq!(data, text);
+        assert_eq!(*states_before, samples.iter().filter(|s| (s.0 * 1e9).round() as u64 <= *ns).count());
+    }
     assert_eq!(states.len(), samples.len());
     for ((t, q), (want_t, want_q)) in states.iter().zip(samples) {
         assert!((t - want_t).abs() < 1e-9);
@@ -144,7 +170,10 @@ fn a_program_reads_back_equal() {
     let samples: Vec<(f64, Vec<f64>)> = (0..250)
         .map(|k| (k as f64 / 100.0, vec![-0.3 + 1e-3 * k as f64, -0.6, 0.3, 0.6 + (k as f64).sin() * 0.1]))
         .collect();
-    check(&names(), &samples);
+    check(&names(), &samples, &[]);
+    let events =
+        [(0.5, "grasp", "left"), (0.5, "grasp", "right"), (2.49, "release", "left"), (1.255, "release", "right")];
+    check(&names(), &samples, &events);
 }
 
 #[test]
@@ -153,18 +182,31 @@ fn the_file_is_written_whole_or_not_at_all() {
     let path = dir.path().join("p.mcap");
     let joints = names();
     let good = [0.0, 0.1, 0.2, 0.3];
-    let p = JointProgram { robot: "dexter", joints: &joints, samples: vec![(0.0, &good[..]), (0.01, &good[..])] };
+    let grasp = ProgramEvent { t: 0.01, kind: "grasp", finger: "left" };
+    let p = JointProgram {
+        robot: "dexter",
+        joints: &joints,
+        samples: vec![(0.0, &good[..]), (0.01, &good[..])],
+        events: vec![grasp],
+    };
     let s = write_program_mcap(&path, &p).unwrap();
-    assert_eq!(s.joint_states, 2);
+    assert_eq!((s.joint_states, s.events), (2, 1));
     assert_eq!(std::fs::read(&path).unwrap().len(), s.bytes);
     let bad = [0.0, f64::NAN, 0.2, 0.3];
     let other = dir.path().join("q.mcap");
-    let p = JointProgram { robot: "dexter", joints: &joints, samples: vec![(0.0, &bad[..])] };
-    let e = write_program_mcap(&other, &p).unwrap_err().to_string();
+    let program = |samples, events| JointProgram { robot: "dexter", joints: &joints, samples, events };
+    let e = write_program_mcap(&other, &program(vec![(0.0, &bad[..])], vec![])).unwrap_err().to_string();
     assert_eq!(e, "samples[0].q[1]: not a finite number");
     assert!(!other.exists());
-    let p = JointProgram { robot: "dexter", joints: &joints, samples: vec![(-1.0, &good[..])] };
-    assert!(write_program_mcap(&other, &p).unwrap_err().to_string().starts_with("samples[0].t: -1 s"));
+    let e = write_program_mcap(&other, &program(vec![(-1.0, &good[..])], vec![])).unwrap_err().to_string();
+    assert!(e.starts_with("samples[0].t: -1 s"), "{e}");
+    let late = ProgramEvent { t: f64::NAN, ..grasp };
+    let e = write_program_mcap(&other, &program(vec![(0.0, &good[..])], vec![grasp, late])).unwrap_err().to_string();
+    assert!(e.starts_with("events[1].t: NaN s"), "{e}");
+    let spaced = ProgramEvent { finger: "left tip", ..grasp };
+    let e = write_program_mcap(&other, &program(vec![(0.0, &good[..])], vec![spaced])).unwrap_err().to_string();
+    assert_eq!(e, "events[0].finger: \"left tip\" is not one word");
+    assert!(!other.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left");
 }
 
@@ -175,6 +217,7 @@ proptest! {
     fn any_program_reads_back_equal(
         width in 1usize..20,
         steps in prop::collection::vec((1u32..1_000_000, prop::collection::vec(-10.0f64..10.0, 20)), 1..40),
+        event_times in prop::collection::vec(0.0f64..1.0, 0..6),
     ) {
         let joints: Vec<String> = (0..width).map(|i| format!("joint_{i}")).collect();
         let mut t = 0.0;
@@ -186,6 +229,16 @@ proptest! {
                 s
             })
             .collect();
-        check(&joints, &samples);
+        // Events anywhere in the program's span, on its sample times among them.
+        let end = samples.last().unwrap().0;
+        let events: Vec<(f64, &str, &str)> = event_times
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let t = if i % 2 == 0 { samples[(f * samples.len() as f64) as usize % samples.len()].0 } else { f * end };
+                (t, if i % 3 == 0 { "release" } else { "grasp" }, if i % 2 == 0 { "link_3.0_tip" } else { "thumb" })
+            })
+            .collect();
+        check(&joints, &samples, &events);
     }
 }

@@ -30,6 +30,16 @@ pub enum EventKind {
     Release,
 }
 
+impl EventKind {
+    /// The kind as the program file spells it: `grasp` or `release`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::Grasp => "grasp",
+            EventKind::Release => "release",
+        }
+    }
+}
+
 /// A grasp or release of one robot finger.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
@@ -92,6 +102,20 @@ pub enum ProgramError {
 }
 
 impl Program {
+    /// The program as a ROS 2 recording exports it: its joints, samples and events.
+    pub fn joint_program(&self) -> waldo_export::JointProgram<'_> {
+        waldo_export::JointProgram {
+            robot: &self.robot,
+            joints: &self.joints,
+            samples: self.samples.iter().map(|s| (s.t, s.q.as_slice())).collect(),
+            events: self
+                .events
+                .iter()
+                .map(|e| waldo_export::ProgramEvent { t: e.t, kind: e.kind.as_str(), finger: &e.finger })
+                .collect(),
+        }
+    }
+
     /// Validate against the robot model (see the module docs).
     pub fn validate(&self, robot: &RobotModel, file: &str) -> Result<(), ProgramError> {
         let bad = |msg: String| Err(ProgramError::Invalid { file: file.into(), msg });

@@ -184,7 +184,8 @@ fn a_motion_beyond_reach_deviates_by_name_inside_the_limits() {
 
 /// The program exported to MCAP and read back by the `mcap` crate's reader: one
 /// `/joint_states` message per sample whose positions (decoded here from the CDR by the
-/// `sensor_msgs/msg/JointState` definition) equal the program's.
+/// `sensor_msgs/msg/JointState` definition) equal the program's, and its grasp events
+/// on `/grasp_events` (`std_msgs/msg/String`).
 #[test]
 fn the_program_exports_to_mcap_and_reads_back() {
     let hand = allegro();
@@ -195,15 +196,19 @@ fn the_program_exports_to_mcap_and_reads_back() {
     plan.program.write_urdf(&path, &hand.model).unwrap();
     let prog = Program::read_urdf(&path, &hand.model).unwrap();
     assert_eq!(prog, plan.program);
-    let p = waldo_export::JointProgram {
-        robot: &prog.robot,
-        joints: &prog.joints,
-        samples: prog.samples.iter().map(|s| (s.t, s.q.as_slice())).collect(),
-    };
-    let bytes = waldo_export::program_mcap(&p).unwrap();
+    let bytes = waldo_export::program_mcap(&prog.joint_program()).unwrap();
     let mut states = Vec::new();
+    let mut events = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
+        if m.channel.topic == "/grasp_events" {
+            // CDR: the header, then `string data`: its length with the NUL, its bytes.
+            assert_eq!(m.channel.schema.as_ref().unwrap().name, "std_msgs/msg/String");
+            let n = u32::from_le_bytes(m.data[4..8].try_into().unwrap()) as usize;
+            assert_eq!((m.data.len(), m.data[8 + n - 1]), (8 + n, 0));
+            events.push((m.log_time, String::from_utf8(m.data[8..8 + n - 1].to_vec()).unwrap()));
+            continue;
+        }
         if m.channel.topic != "/joint_states" {
             continue;
         }
@@ -246,6 +251,12 @@ fn the_program_exports_to_mcap_and_reads_back() {
         assert!((t - s.t).abs() < 1e-9);
         assert_eq!(q, &s.q);
     }
+    // The grasping fingers' grasps at the start.
+    assert!(prog.events.len() >= 2, "{:?}", prog.events);
+    let want: Vec<(u64, String)> =
+        prog.events.iter().map(|e| ((e.t * 1e9).round() as u64, format!("{} {}", e.kind.as_str(), e.finger))).collect();
+    assert_eq!(events, want);
+    assert!(events.iter().all(|(_, d)| d.starts_with("grasp link_")), "{events:?}");
 }
 
 /// Whether every sample's ε of the run is above `floor`: force closure kept throughout.

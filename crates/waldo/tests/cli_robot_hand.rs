@@ -146,5 +146,24 @@ fn the_demo_regrasp_makes_leap_gait_in_force_closure() {
         .collect();
     assert_eq!(middle.iter().map(|e| e.0).collect::<Vec<_>>(), ["grasp", "release", "grasp"], "{middle:?}");
     assert!((middle[1].1 - lift).abs() < 0.02 && middle[2].1 > land, "{middle:?}");
-    export(&out.join("demo_regrasp_leap_program.json"), dir.path(), &[]);
+    // The MCAP holds the middle's events on /grasp_events at their times, after the
+    // joint state of the same time.
+    let e = export(&out.join("demo_regrasp_leap_program.json"), dir.path(), &[]);
+    assert_eq!(e["events"].as_u64().unwrap() as usize, p["events"].as_array().unwrap().len(), "{e}");
+    let bytes = std::fs::read(dir.path().join("p.mcap")).unwrap();
+    let mut on_channel = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/grasp_events" {
+            // std_msgs/msg/String in CDR: the encapsulation, the length with the NUL, the text.
+            let n = u32::from_le_bytes(m.data[4..8].try_into().unwrap()) as usize;
+            let text = std::str::from_utf8(&m.data[8..8 + n - 1]).unwrap().to_string();
+            if text.ends_with(" middle_tip_head") {
+                on_channel.push((text, m.log_time));
+            }
+        }
+    }
+    let want: Vec<(String, u64)> =
+        middle.iter().map(|(k, t)| (format!("{k} middle_tip_head"), (t * 1e9).round() as u64)).collect();
+    assert_eq!(on_channel, want);
 }

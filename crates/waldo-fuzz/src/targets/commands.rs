@@ -290,12 +290,7 @@ fn grasp(scratch: &mut Scratch, inputs: &Inputs) -> Outcome {
 fn export(scratch: &mut Scratch, inputs: &Inputs) -> Outcome {
     let path = scratch.file("program.json", inputs.get("program.json"));
     let program = refused!(Program::read(&path, &RobotModel::dexter()));
-    let p = waldo_export::JointProgram {
-        robot: &program.robot,
-        joints: &program.joints,
-        samples: program.samples.iter().map(|s| (s.t, s.q.as_slice())).collect(),
-    };
-    refused!(waldo_export::program_mcap(&p));
+    refused!(waldo_export::program_mcap(&program.joint_program()));
     Outcome::Ok
 }
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use serde_json::json;
-use waldo_export::{write_program_mcap, JointProgram};
+use waldo_export::write_program_mcap;
 use waldo_plan::hand::ShippedHand;
 use waldo_plan::Program;
 
@@ -16,7 +16,8 @@ use crate::output::print_json;
 pub struct ExportArgs {
     /// The robot program (`waldo-program/1`).
     pub program: PathBuf,
-    /// Write an MCAP file (ROS 2 profile: /joint_trajectory and /joint_states, CDR).
+    /// Write an MCAP file (ROS 2 profile: /joint_trajectory, /joint_states and
+    /// /grasp_events, CDR).
     #[arg(long, value_name = "OUT.mcap")]
     pub mcap: PathBuf,
     /// The robot the program is checked against: a shipped robot's name (`dexter`,
@@ -72,12 +73,7 @@ fn read_checked(a: &ExportArgs) -> Result<Program> {
 
 pub fn run(a: ExportArgs) -> Result<()> {
     let prog = read_checked(&a)?;
-    let p = JointProgram {
-        robot: &prog.robot,
-        joints: &prog.joints,
-        samples: prog.samples.iter().map(|s| (s.t, s.q.as_slice())).collect(),
-    };
-    let s = write_program_mcap(&a.mcap, &p).map_err(|e| match e {
+    let s = write_program_mcap(&a.mcap, &prog.joint_program()).map_err(|e| match e {
         waldo_export::ExportError::File(f) => anyhow!(f),
         other => anyhow!("{}: {other}", a.program.display()),
     })?;
@@ -87,17 +83,19 @@ pub fn run(a: ExportArgs) -> Result<()> {
             "robot": prog.robot,
             "joints": prog.joints,
             "joint_states": s.joint_states,
+            "events": s.events,
             "duration_s": prog.samples.last().map(|l| l.t).unwrap_or(0.0),
             "bytes": s.bytes,
         }));
     }
     outln!(
-        "{}: {} samples of {} joints ({}), {:.2} s, as /joint_trajectory and /joint_states ({} bytes)",
+        "{}: {} samples of {} joints ({}), {:.2} s, and {} grasp and release events, as /joint_trajectory, /joint_states and /grasp_events ({} bytes)",
         a.mcap.display(),
         s.joint_states,
         prog.joints.len(),
         prog.robot,
         prog.samples.last().map(|l| l.t).unwrap_or(0.0),
+        s.events,
         s.bytes
     )?;
     Ok(())
