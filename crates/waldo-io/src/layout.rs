@@ -113,9 +113,22 @@ impl DemoFile {
 /// `_program.json` (or `.json`) replaced by `_execution.json` (`demo_NAME_program.json` →
 /// `demo_NAME_execution.json`, `program.json` → `program_execution.json`).
 pub fn execution_beside(program: &Path) -> PathBuf {
+    beside(program, DemoFile::Execution)
+}
+
+/// `program`'s companion `which`: its `_program.json` (or `.json`) replaced by the
+/// companion's suffix.
+fn beside(program: &Path, which: DemoFile) -> PathBuf {
     let name = program.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let stem = name.strip_suffix(DemoFile::Program.suffix()).or_else(|| name.strip_suffix(".json")).unwrap_or(&name);
-    program.with_file_name(format!("{stem}{}", DemoFile::Execution.suffix()))
+    program.with_file_name(format!("{stem}{}", which.suffix()))
+}
+
+/// Where the view layer of the run of the program at `program` is written: beside it,
+/// its `_program.json` (or `.json`) replaced by `_session.json`
+/// (`demo_NAME_HAND_program.json` → `demo_NAME_HAND_session.json`).
+pub fn session_beside(program: &Path) -> PathBuf {
+    beside(program, DemoFile::Session)
 }
 
 /// Suffixes a tracked trajectory is looked for under, in order (the first is the one
@@ -223,5 +236,7 @@ mod tests {
         assert_eq!(execution_beside(Path::new("/d/demo_s_program.json")), Path::new("/d/demo_s_execution.json"));
         assert_eq!(execution_beside(Path::new("program.json")), Path::new("program_execution.json"));
         assert_eq!(execution_beside(Path::new("/d/p")), Path::new("/d/p_execution.json"));
+        assert_eq!(session_beside(Path::new("/d/demo_s_leap_program.json")), Path::new("/d/demo_s_leap_session.json"));
+        assert_eq!(session_beside(Path::new("p.json")), Path::new("p_session.json"));
     }
 }

@@ -14,7 +14,7 @@
 // measured outline's points and the frame's label, and
 // for a URDF robot hand: links posed, mesh objects drawn from files, mesh files still
 // loading and failed, and the position in the view of every link that has no child
-// link (the fingertips).
+// link (the fingertips); and where the object the robot holds is in the view.
 import * as THREE from '/three.module.js';
 
 const params = new URLSearchParams(location.search);
@@ -175,8 +175,12 @@ const robotFrame = new THREE.Group();
 layer.robot.add(robotFrame);
 const robotLinks = new Cylispheres(robotFrame, M.robot);
 const robotTips = new Balls(robotFrame, M.robotTip);
-const robotContactDots = new Balls(robotFrame, M.contact);
-const robotContactArrows = new Arrows(robotFrame);
+// What the robot holds and its contacts: in the planar robot's frame, or for a URDF hand
+// alone in the hand's root frame (header.robot_hand.placement).
+const heldFrame = new THREE.Group();
+layer.robot.add(heldFrame);
+const robotContactDots = new Balls(heldFrame, M.contact);
+const robotContactArrows = new Arrows(heldFrame);
 let robotPaths = []; // per finger: {all: Line, done: Line}
 let palmMesh = null;
 
@@ -372,8 +376,10 @@ function rebuildHeader(h) {
   objectMesh = makeObject(h.object, layer.object, false);
   truthMesh = makeObject(h.object, layer.truth, true);
   const held = h.robot && h.robot.object_radius ? { shape: 'sphere', radius: h.robot.object_radius } : h.object;
-  robotObjectMesh = makeObject(held, robotFrame, false);
+  robotObjectMesh = makeObject(held, heldFrame, false);
   if (h.robot && h.robot.placement) { setPose(robotFrame, h.robot.placement); setPose(measuredRobot, h.robot.placement); }
+  const heldPose = (h.robot && h.robot.placement) || (!h.robot && h.robot_hand && h.robot_hand.placement) || [0, 0, 0, 1, 0, 0, 0];
+  setPose(heldFrame, heldPose);
   if (palmMesh) { robotFrame.remove(palmMesh); palmMesh = null; }
   const pm = h.robot && h.robot.palm;
   if (pm) {
@@ -583,7 +589,7 @@ function frameCamera() {
     if (f.object) box.expandByPoint(v.set(f.object[0], f.object[1], f.object[2]));
     for (const l of f.robot || []) for (let j = 0; j + 2 < l.length; j += 3) box.expandByPoint(v.set(l[j], l[j + 1], l[j + 2]).applyMatrix4(robotFrame.matrixWorld));
     for (const p of f.robot_hand || []) box.expandByPoint(v.set(p[0], p[1], p[2]).applyMatrix4(handRoot.matrixWorld));
-    if (f.robot_object) box.expandByPoint(v.set(f.robot_object[0], f.robot_object[1], f.robot_object[2]).applyMatrix4(robotFrame.matrixWorld));
+    if (f.robot_object) box.expandByPoint(v.set(f.robot_object[0], f.robot_object[1], f.robot_object[2]).applyMatrix4(heldFrame.matrixWorld));
   }
   const pm = S.header && S.header.robot && S.header.robot.palm;
   if (pm) for (const j of [0, 2]) box.expandByPoint(v.set(pm[j], pm[j + 1], 0).applyMatrix4(robotFrame.matrixWorld));
@@ -638,12 +644,18 @@ function publish() {
     const p = world.worldToLocal(g.getWorldPosition(new THREE.Vector3()));
     leaves[g.name] = [p.x, p.y, p.z].map((x) => Math.round(x * 100) / 100);
   }
+  // Where the object the robot holds is in the view (its frame placed in the view).
+  let robotObjectPos = null;
+  if (robotObjectMesh && robotObjectMesh.visible && f && f.robot_object) {
+    const p = world.worldToLocal(robotObjectMesh.getWorldPosition(new THREE.Vector3()));
+    robotObjectPos = [p.x, p.y, p.z].map((x) => Math.round(x * 100) / 100);
+  }
   const st = {
     status: body.dataset.status, frame: S.frame, frames: S.frames.length, done: S.done,
     handSegments: counts.handSegments, virtualCapsules: counts.virtual, objects: counts.objects,
     contacts: counts.contacts, robotLinks: counts.robotLinks, objectPosition: objectPos, objectScreen, fps,
     robotHandLinks: counts.robotHandLinks, robotHandMeshes: handMeshes, meshesPending: meshLoads.pending,
-    meshesFailed: meshLoads.failed, robotHandLeaves: leaves,
+    meshesFailed: meshLoads.failed, robotHandLeaves: leaves, robotObjectPosition: robotObjectPos,
     measuredPoints: counts.measured, features: featureDots.n, label: (f && f.label) || '', palm: !!palmMesh,
     estimatePosition: f && f.robot_estimate ? f.robot_estimate.slice(0, 3) : null,
     renderMs: Math.round(renderMs * 10) / 10, resolution: scale,

@@ -11,8 +11,8 @@
 //! | object shape | `demo_NAME_scene.json` |
 //! | object pose, contacts | `demo_NAME_tracked.csv`, `demo_NAME_track.csv`, `demo_NAME_traj.csv`, `demo_NAME_trajectory.csv`; else `demo_NAME_truth.csv` |
 //! | true object (ghost) | `demo_NAME_truth.csv`, when a tracked trajectory exists too |
-//! | robot | `demo_NAME_program.json`, `program.json` (`waldo-program/1`), robot model by name or `robot.json` |
-//! | robot's object | the program's recorded run beside it: `demo_NAME_execution.json`, `program_execution.json` (`waldo-execution/1`, from `waldo demo` or `waldo execute`) |
+//! | robot | `demo_NAME_program.json`, else a shipped hand's `demo_NAME_HAND_program.json` (`waldo demo --robot HAND`), else `program.json` (`waldo-program/1`); a planar robot by name or `robot.json`, a shipped hand by its URDF's name |
+//! | robot's object | the program's recorded run beside it: `demo_NAME_execution.json`, `program_execution.json` (`waldo-execution/1`, from `waldo demo` or `waldo execute`); for a hand, the layer `demo_NAME_HAND_session.json` (from `waldo demo --robot HAND`) |
 //! | anything else | layer files `demo_NAME_session.json`, then `session.json` (`waldo-session/1`) |
 //!
 //! The calibrated profile comes first because the commanded hand is what the system
@@ -26,7 +26,13 @@
 //! units of k · mm; a layer file's contacts replace these.
 //!
 //! Row k of a trajectory or of a layer's frames is frame k (the state after glove record
-//! k); a robot program is sampled at each frame's time since the first frame.
+//! k); a robot program is sampled at each frame's time since the first frame, linearly
+//! between its samples.
+//!
+//! A shipped hand's program is drawn as the URDF hand (its meshes from the hand's URDF
+//! folder, [`ShippedHand::urdf_file`]; capsules when this machine has no copy) at
+//! [`default_hand_placement`], beside the human hand; the layer of its run gives the
+//! object in the hand's root frame.
 
 use std::path::{Path, PathBuf};
 
@@ -37,8 +43,11 @@ use waldo_plan::{ExecutionRecord, Program};
 use waldo_robot::RobotModel;
 use waldo_scene::{Scene, Surface, Trajectory};
 
+use waldo_plan::hand::ShippedHand;
+
 use crate::error::ViewError;
-use crate::session::{Frame, RobotInfo, Session, SESSION_FORMAT};
+use crate::robot_hand::{hand_layer, link_poses, program_trajectory, MeshFiles};
+use crate::session::{default_hand_placement, Frame, RobotInfo, Session, SESSION_FORMAT};
 
 /// Files to use instead of the ones looked for (see the module docs).
 #[derive(Debug, Clone, Default)]
@@ -64,6 +73,8 @@ pub struct FolderSession {
     pub demos: Vec<String>,
     /// Things worth telling the reader (a trajectory shorter than the recording, …).
     pub notes: Vec<String>,
+    /// The mesh files of a robot hand drawn: the server's allow-list.
+    pub meshes: MeshFiles,
 }
 
 /// Stems `NAME` of the folder's `demo_NAME.csv` that are demonstrations, not one of
@@ -121,11 +132,32 @@ pub fn default_demo(dir: &Path, demos: &[String]) -> Option<String> {
     demos.iter().find(has_program).or_else(|| demos.iter().find(has_tracked)).or(demos.first()).cloned()
 }
 
-/// The robot program of a demonstration: `demo_NAME_program.json`, else `program.json`.
+/// The shipped hands' programs of demonstration `name` (`demo_NAME_HAND_program.json`,
+/// from `waldo demo --robot HAND`) the folder holds, in the order of
+/// [`waldo_plan::hand::SHIPPED_HANDS`].
+pub fn hand_program_files(dir: &Path, name: &str) -> Vec<PathBuf> {
+    waldo_plan::hand::SHIPPED_HANDS
+        .iter()
+        .map(|h| dir.join(format!("demo_{name}_{}_program.json", h.name)))
+        .filter(|p| p.is_file())
+        .collect()
+}
+
+/// The planar robot's program of a demonstration: `demo_NAME_program.json`, else
+/// `program.json`.
 pub fn program_file(dir: &Path, name: Option<&str>) -> Option<PathBuf> {
     let mut names: Vec<String> = name.map(|n| vec![DemoFile::Program.name(n)]).unwrap_or_default();
     names.push(layout::PROGRAM.into());
     first_existing(dir, &names)
+}
+
+/// The robot program the view of a demonstration shows: `demo_NAME_program.json`, else
+/// the first shipped hand's `demo_NAME_HAND_program.json`, else `program.json`.
+pub fn shown_program_file(dir: &Path, name: Option<&str>) -> Option<PathBuf> {
+    let named = name.and_then(|n| {
+        first_existing(dir, &[DemoFile::Program.name(n)]).or_else(|| hand_program_files(dir, n).into_iter().next())
+    });
+    named.or_else(|| program_file(dir, None))
 }
 
 /// Assemble the session of a folder (see the module docs for what is read).
@@ -154,7 +186,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
     let (found_tracked, found_truth) = demo.as_deref().map(|d| trajectory_files(dir, d)).unwrap_or((None, None));
     let tracked_path = opts.trajectory.clone().or(found_tracked);
     let truth_path = opts.truth.clone().or(found_truth);
-    let program_path = opts.program.clone().or_else(|| program_file(dir, demo.as_deref()));
+    let program_path = opts.program.clone().or_else(|| shown_program_file(dir, demo.as_deref()));
     let layer_paths: Vec<PathBuf> = match &opts.layer {
         Some(p) => vec![p.clone()],
         None => {
@@ -248,22 +280,20 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
         }
     }
 
-    // The robot.
+    // The robot: a planar one, or a shipped hand.
+    let mut meshes = MeshFiles::default();
     if let Some(pp) = &program_path {
-        add_robot(dir, pp, &mut session, &mut notes)?;
+        match ShippedHand::find(&robot_named(pp)?) {
+            Some(hand) => add_robot_hand(pp, hand, &mut session, &mut notes, &mut meshes)?,
+            None => add_robot(dir, pp, &mut session, &mut notes)?,
+        }
     }
-    // A multi-fingered hand's program (`waldo demo --robot HAND`) is not drawn in the
-    // folder's view; say how to see it.
+    // The demonstration's other hand programs: say how to see them.
     if let Some(d) = demo.as_deref() {
-        for h in &waldo_plan::hand::SHIPPED_HANDS {
-            let name = format!("demo_{d}_{}_program.json", h.name);
-            if dir.join(&name).is_file() {
-                notes.push(format!(
-                    "{name} (the {} hand's program) is not drawn here: `waldo view --urdf {} --joints {}` plays it",
-                    h.name,
-                    h.urdf_path,
-                    dir.join(&name).display()
-                ));
+        for other in hand_program_files(dir, d) {
+            if program_path.as_deref() != Some(other.as_path()) {
+                let name = file_name(&other);
+                notes.push(format!("{name} is not shown: `--program {name}` shows it"));
             }
         }
     }
@@ -275,7 +305,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
         session.header.sources.push(format!("layers: {}", file_name(lp)));
     }
     debug_assert_eq!(session.header.format, SESSION_FORMAT);
-    Ok(FolderSession { session, demo, demos, notes })
+    Ok(FolderSession { session, demo, demos, notes, meshes })
 }
 
 fn list_or_none(v: &[String]) -> String {
@@ -314,32 +344,42 @@ fn add_derived_contacts(
     any
 }
 
-/// Joint angles of a program at time `t` (linear between samples, clamped at the ends).
-fn program_q(p: &Program, t: f64, out: &mut Vec<f64>) {
-    let s = &p.samples;
+/// The values of timed rows at time `t` (linear between rows, clamped at the ends), into
+/// `out`; `rows` is not empty and its times increase.
+fn values_at(rows: &[(f64, &[f64])], t: f64, out: &mut Vec<f64>) {
     out.clear();
-    let i = s.partition_point(|x| x.t <= t);
+    let i = rows.partition_point(|x| x.0 <= t);
     if i == 0 {
-        out.extend_from_slice(&s[0].q);
-    } else if i >= s.len() {
-        out.extend_from_slice(&s[s.len() - 1].q);
+        out.extend_from_slice(rows[0].1);
+    } else if i >= rows.len() {
+        out.extend_from_slice(rows[rows.len() - 1].1);
     } else {
-        let (a, b) = (&s[i - 1], &s[i]);
-        let u = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
-        out.extend(a.q.iter().zip(&b.q).map(|(x, y)| x + (y - x) * u));
+        let (a, b) = (&rows[i - 1], &rows[i]);
+        let u = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+        out.extend(a.1.iter().zip(b.1).map(|(x, y)| x + (y - x) * u));
     }
+}
+
+/// Whether the program at `pp` is a shipped hand's (by the `robot` it names; a file that
+/// cannot be read is not, and its reader says why).
+pub fn names_shipped_hand(pp: &Path) -> bool {
+    robot_named(pp).is_ok_and(|r| ShippedHand::find(&r).is_some())
+}
+
+/// The `robot` a program file names, read loosely (the full check follows).
+fn robot_named(pp: &Path) -> Result<String, ViewError> {
+    let text = waldo_io::read_text(pp)?;
+    let text = waldo_io::strip_bom(&text);
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(pp, text, &e))?;
+    value.get("robot").and_then(|r| r.as_str()).map(str::to_string).ok_or_else(|| {
+        waldo_io::FileError::field(pp, "robot", "missing (a waldo-program/1 file names its robot)").into()
+    })
 }
 
 /// The robot program a folder names and the robot model it is for (a shipped model by
 /// name, else the folder's `robot.json`).
 pub fn read_program(dir: &Path, pp: &Path) -> Result<(RobotModel, Program), ViewError> {
-    let text = waldo_io::read_text(pp)?;
-    let text = waldo_io::strip_bom(&text);
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| waldo_io::FileError::json(pp, text, &e))?;
-    let name =
-        value.get("robot").and_then(|r| r.as_str()).map(str::to_string).ok_or_else(|| {
-            waldo_io::FileError::field(pp, "robot", "missing (a waldo-program/1 file names its robot)")
-        })?;
+    let name = robot_named(pp)?;
     let robot = match RobotModel::builtin(&name) {
         Some(r) => r,
         None => {
@@ -426,9 +466,10 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
     }
     let mut q = Vec::new();
     let mut pts: Vec<Point2<f64>> = Vec::new();
+    let rows: Vec<(f64, &[f64])> = program.samples.iter().map(|s| (s.t, s.q.as_slice())).collect();
     for frame in &mut session.frames {
         let t = frame.t - t0;
-        program_q(&program, t, &mut q);
+        values_at(&rows, t, &mut q);
         let mut k = 0;
         frame.robot.clear();
         for f in &robot.fingers {
@@ -440,6 +481,66 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
             // The object turns by θ about the robot plane's normal.
             frame.robot_object = Some(crate::session::pose7(&p.isometry()));
         }
+    }
+    Ok(())
+}
+
+/// A shipped hand's program drawn as the URDF hand, checked against the hand's URDF as
+/// `waldo export` checks it, and the layer of its run laid over it when there is one.
+fn add_robot_hand(
+    pp: &Path,
+    hand: &ShippedHand,
+    session: &mut Session,
+    notes: &mut Vec<String>,
+    meshes: &mut MeshFiles,
+) -> Result<(), ViewError> {
+    let model = hand
+        .hand()
+        .map_err(|e| ViewError::Folder { path: pp.to_path_buf(), msg: format!("the {} hand: {e}", hand.name) })?
+        .model;
+    let program = Program::read_urdf(pp, &model)?;
+    let urdf = hand.urdf_file();
+    let layer = hand_layer(&model, urdf.as_deref().unwrap_or(Path::new(hand.urdf_path)), default_hand_placement());
+    match &urdf {
+        Some(_) => notes.extend(layer.notes),
+        None => notes.push(format!(
+            "the {} hand's URDF folder ({}) is not on this machine: its links are drawn as capsules",
+            hand.name, hand.urdf_path
+        )),
+    }
+    session.header.robot_hand = Some(layer.info);
+    *meshes = layer.meshes;
+    session.header.sources.push(format!("robot hand: {} ({}) playing {}", hand.urdf_path, model.name, file_name(pp)));
+    if session.frames.is_empty() {
+        session.frames = program.samples.iter().map(|s| Frame::new(s.t)).collect();
+    }
+    let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
+    let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
+    if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
+        notes.push(format!(
+            "the hand's program ends at {t_end:.2} s, before the demonstration; the hand holds its last pose"
+        ));
+    }
+    let traj = program_trajectory(&program, &model);
+    let rows: Vec<(f64, &[f64])> = traj.rows.iter().map(|(t, q)| (*t, q.as_slice())).collect();
+    let mut data = waldo_robot::TreeData::new(&model);
+    let mut q = Vec::new();
+    for frame in &mut session.frames {
+        values_at(&rows, frame.t - t0, &mut q);
+        waldo_robot::forward_kinematics(&model, &mut data, &q);
+        frame.robot_hand = link_poses(&data);
+    }
+    let run = layout::session_beside(pp);
+    if run.is_file() {
+        let layer = Session::read(&run)?;
+        session.overlay(&layer);
+        session.header.sources.push(format!("the hand's object: its simulated run ({})", file_name(&run)));
+    } else {
+        notes.push(format!(
+            "no record of the hand's run ({}): `waldo demo --robot {}` writes one",
+            file_name(&run),
+            hand.name
+        ));
     }
     Ok(())
 }

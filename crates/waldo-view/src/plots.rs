@@ -6,7 +6,7 @@
 //! | `plot_calibration.svg` | `calibration.csv` under the folder's profile | closure per pose; parameter deviations in ρ: calibrated − defaults (how far the fit moved) and calibrated − truth (its error), for the paired digits |
 //! | `plot_separation.svg` | `separation_report.json` (the rod test as `waldo demo` or `waldo simulate` ran it) | Figure 4-2, one series per hand the report holds (calibrated, true hand) |
 //! | `plot_trajectory_NAME.svg` | `demo_NAME_{tracked…}.csv`, `demo_NAME_truth.csv` | Figure 6-7 |
-//! | `plot_robot_NAME.svg` | `demo_NAME_program.json` or `program.json`, and the run recorded beside it (`demo_NAME_execution.json`) | the programmed fingertip paths; the object's x, y, rotation in the robot's plane: demonstrated, planned, and the program's simulated run (when recorded) |
+//! | `plot_robot_NAME.svg` | a planar robot's `demo_NAME_program.json` or `program.json`, and the run recorded beside it (`demo_NAME_execution.json`) | the programmed fingertip paths; the object's x, y, rotation in the robot's plane: demonstrated, planned, and the program's simulated run (when recorded) |
 //!
 //! The plots draw what the files hold: the rod test and the robot's run are read from
 //! the reports the commands wrote, never run again here; only forward kinematics of the
@@ -137,7 +137,9 @@ pub fn write_folder_plots(dir: &Path, opts: &FolderOptions, out: &Path) -> Resul
             trajectory_plot(&format!("object trajectory, demo {name}"), &tracked, &truth_s).write(&path)?;
             written.push(path);
         }
-        if let Some(pp) = opts.program.clone().or_else(|| program_file(dir, Some(name))) {
+        // A planar robot's program (a hand's is drawn by the 3D view only).
+        let planar = |pp: &PathBuf| !crate::folder::names_shipped_hand(pp);
+        if let Some(pp) = opts.program.clone().or_else(|| program_file(dir, Some(name))).filter(planar) {
             let (robot, program) = read_program(dir, &pp)?;
             let run = read_execution(&pp, &robot, &program, &mut Vec::new())?.map(|(_, r)| r);
             let path = out.join(Plot::Robot(name).name());

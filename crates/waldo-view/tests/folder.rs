@@ -97,15 +97,13 @@ fn a_demo_folder_becomes_a_session() {
     assert!((tip_x(1) - (tip_x(0) + tip_x(2)) / 2.0).abs() < 0.05, "{} {} {}", tip_x(0), tip_x(1), tip_x(2));
     assert!(tip_x(2) != tip_x(0));
     assert!(f.notes.is_empty(), "{:?}", f.notes);
-    // A multi-fingered hand's program beside it is named, with the command that plays it.
-    std::fs::write(dir.path().join("demo_roll_allegro_program.json"), "{}").unwrap();
+    // A multi-fingered hand's program beside the planar one is named, with the option
+    // that shows it.
+    allegro_program(dir.path(), "roll");
     let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
-    assert_eq!(f.notes.len(), 1, "{:?}", f.notes);
-    assert!(
-        f.notes[0].starts_with("demo_roll_allegro_program.json (the allegro hand's program) is not drawn here")
-            && f.notes[0].contains("--urdf fixtures/robots/allegro_hand/allegro_hand_right.urdf --joints"),
-        "{}",
-        f.notes[0]
+    assert_eq!(
+        f.notes,
+        ["demo_roll_allegro_program.json is not shown: `--program demo_roll_allegro_program.json` shows it"]
     );
     // Without a robot program, the demonstration with a hand's program is the one shown.
     let other = tempfile::tempdir().unwrap();
@@ -115,8 +113,82 @@ fn a_demo_folder_becomes_a_session() {
     std::fs::copy(dir.path().join("truth_hand.json"), other.path().join("truth_hand.json")).unwrap();
     let shown = |p: &Path| session_from_folder(p, &FolderOptions::default()).unwrap().demo;
     assert_eq!(shown(other.path()).as_deref(), Some("alpha"));
-    std::fs::write(other.path().join("demo_roll_leap_program.json"), "{}").unwrap();
+    allegro_program(other.path(), "roll");
     assert_eq!(shown(other.path()).as_deref(), Some("roll"));
+}
+
+/// An Allegro program of demonstration `name`, `demo_NAME_allegro_program.json`: two
+/// samples 0.02 s apart, the index's base turning by 0.05 rad.
+fn allegro_program(dir: &Path, name: &str) -> (std::path::PathBuf, waldo_plan::Program) {
+    let hand = waldo_plan::hand::ShippedHand::find("allegro").unwrap().hand().unwrap();
+    let mut values = Vec::new();
+    hand.joint_values(&hand.mid_range(), &mut values);
+    let mut bent = values.clone();
+    bent[1] += 0.05;
+    let program = waldo_plan::Program {
+        format: waldo_plan::PROGRAM_FORMAT.into(),
+        robot: "allegro_right".into(),
+        joints: hand.joint_names(),
+        samples: vec![waldo_plan::Sample { t: 0.0, q: values }, waldo_plan::Sample { t: 0.02, q: bent }],
+        events: vec![],
+        squeeze_mm: 2.0,
+        object: None,
+    };
+    let pp = dir.join(format!("demo_{name}_allegro_program.json"));
+    program.write_urdf(&pp, &hand.model).unwrap();
+    (pp, program)
+}
+
+/// A shipped hand's program (`waldo demo --robot allegro`): the URDF hand beside the
+/// human one, every link posed at every frame from the program (linearly between its
+/// samples), its meshes on the server's list, and the layer of its run laid over it.
+#[test]
+fn a_hands_program_is_drawn_as_the_urdf_hand_with_its_run() {
+    let dir = tempfile::tempdir().unwrap();
+    folder(dir.path());
+    std::fs::remove_file(dir.path().join("demo_roll_program.json")).unwrap();
+    let (pp, program) = allegro_program(dir.path(), "roll");
+    let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
+    assert_eq!(
+        f.notes,
+        ["no record of the hand's run (demo_roll_allegro_session.json): `waldo demo --robot allegro` writes one"]
+    );
+    let s = &f.session;
+    let rh = s.header.robot_hand.as_ref().expect("the robot hand");
+    assert_eq!((rh.name.as_str(), rh.links.len()), ("allegro_right", 23));
+    assert_eq!(f.meshes.len(), 10, "the Allegro's mesh files");
+    assert!(s.header.robot.is_none());
+    assert_eq!(s.frames.len(), 3);
+    let tip = rh.links.iter().position(|l| l.name == "link_3.0_tip").unwrap();
+    let at = |k: usize| s.frames[k].robot_hand[tip];
+    for fr in &s.frames {
+        assert_eq!(fr.robot_hand.len(), 23);
+    }
+    // Frame 1 (t = 0.01) between the samples: the index tip moved, and halfway (to the
+    // rounding, over a small turn).
+    assert!((0..3).map(|i| (at(2)[i] - at(0)[i]).abs()).sum::<f64>() > 3.0);
+    for i in 0..3 {
+        assert!((at(1)[i] - (at(0)[i] + at(2)[i]) / 2.0).abs() < 0.05, "{:?} {:?} {:?}", at(0), at(1), at(2));
+    }
+    // The run's layer: the object in the hand's frame and a label.
+    std::fs::write(
+        dir.path().join("demo_roll_allegro_session.json"),
+        r#"{"format": "waldo-session/1", "frames": [{"t": 0, "robot_object": [80,20,30, 1,0,0,0]},
+            {"t": 0.01, "robot_object": [81,20,30, 1,0,0,0], "label": "link_7.0_tip gaits"}]}"#,
+    )
+    .unwrap();
+    let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
+    assert!(f.notes.is_empty(), "{:?}", f.notes);
+    let s = &f.session;
+    assert_eq!(s.frames[1].robot_object, Some([81.0, 20.0, 30.0, 1.0, 0.0, 0.0, 0.0]));
+    assert_eq!(s.frames[1].label.as_deref(), Some("link_7.0_tip gaits"));
+    assert!(s.frames[2].robot_object.is_none());
+    // A program outside the hand's limits is refused, naming the file.
+    let mut wild = program.clone();
+    wild.samples[1].q[1] = 9.0;
+    std::fs::write(&pp, serde_json::to_string(&wild).unwrap()).unwrap();
+    let e = session_from_folder(dir.path(), &FolderOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("demo_roll_allegro_program.json") && e.contains("samples[1]"), "{e}");
 }
 
 #[test]

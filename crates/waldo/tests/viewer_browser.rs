@@ -667,6 +667,75 @@ fn a_urdf_hand_is_drawn_with_its_meshes_and_scrubbing_moves_a_fingertip() {
     drop(server);
 }
 
+/// `waldo demo --robot allegro --demonstration regrasp` played back by `waldo view DIR`:
+/// the human hand and its object, and beside them the Allegro hand (its meshes) playing
+/// its program, holding the object where its run moved it, with the gait's label while
+/// its middle finger swings. `WALDO_WRITE_DOCS=1` also writes docs/view-hand-program.png.
+#[test]
+fn a_demo_folder_draws_the_hands_program_holding_its_object() {
+    let Some(bin) = chromium_or_skip() else { return };
+    let Some(_) = allegro_or_skip() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let o = Command::new(env!("CARGO_BIN_EXE_waldo"))
+        .args(["demo", "--out", out.to_str().unwrap(), "--robot", "allegro", "--demonstration", "regrasp"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let layer = out.join("demo_regrasp_allegro_session.json");
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&layer).unwrap()).unwrap();
+    let frames = s["frames"].as_array().unwrap();
+    // The middle's gait: the first and last frames that say so.
+    let gait: Vec<usize> = (0..frames.len()).filter(|&k| frames[k]["label"].is_string()).collect();
+    assert!(!gait.is_empty(), "no gait in the run's layer");
+    let swing = gait[gait.len() / 2];
+
+    let (server, url) = serve_view(&[out.to_str().unwrap()]);
+    let states: Vec<serde_json::Value> = [0, swing]
+        .iter()
+        .map(|k| page_state(&run_chromium(&bin, &["--dump-dom".into()], &format!("{url}?frame={k}"))))
+        .collect();
+    for (s, k) in states.iter().zip([0, swing]) {
+        eprintln!("frame {k}: {s}");
+        assert_eq!(s["status"], "ready", "the page is not ready: {s}");
+        assert_eq!(s["frames"].as_u64(), Some(frames.len() as u64), "{s}");
+        assert_eq!(s["robotHandLinks"], 23, "every link of the Allegro hand is posed: {s}");
+        assert_eq!((s["meshesPending"].as_u64(), s["meshesFailed"].as_u64()), (Some(0), Some(0)), "{s}");
+        assert!(s["robotHandMeshes"].as_u64().unwrap() >= 21, "the meshes were not drawn: {s}");
+        assert!(s["handSegments"].as_u64().unwrap() > 10, "the human hand: {s}");
+        // The tracked object, its true pose and the robot's object.
+        assert_eq!(s["objects"], 3, "{s}");
+        let v =
+            |x: &serde_json::Value| -> Vec<f64> { x.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect() };
+        let held = v(&s["robotObjectPosition"]);
+        let human = v(&s["objectPosition"]);
+        // The robot's object is in the robot's hand, among its fingertips (the sphere's
+        // radius plus the fingertip's from the thumb's and the index's tips), beside
+        // the human hand's.
+        for tip in ["link_15.0_tip", "link_3.0_tip"] {
+            let p = v(&s["robotHandLeaves"][tip]);
+            let d: f64 = p.iter().zip(&held).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            assert!(d < 60.0, "{tip} is {d} mm from the robot's object: {s}");
+        }
+        let apart: f64 = human.iter().zip(&held).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        assert!(apart > 100.0, "the robot's object is {apart} mm from the human's: {s}");
+    }
+    let label = states[1]["label"].as_str().unwrap();
+    assert!(label.starts_with("link_7.0_tip gaits: lets go at"), "{label}");
+    assert_eq!(states[0]["label"], "");
+    // The screenshot: the hand's colour and both objects' orange.
+    let shots = tempfile::tempdir().unwrap();
+    let shot = shots.path().join("view-hand-program.png");
+    run_chromium(&bin, &[format!("--screenshot={}", shot.display())], &format!("{url}?frame={swing}"));
+    let (_, _, px) = decode_png(&shot);
+    assert!(px.iter().filter(|p| is_orange(**p)).count() > 4000, "no objects in the screenshot");
+    if std::env::var("WALDO_WRITE_DOCS").is_ok() {
+        let docs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs");
+        std::fs::copy(&shot, docs.join("view-hand-program.png")).unwrap();
+    }
+    drop(server);
+}
+
 #[test]
 fn a_urdf_view_exports_its_session_and_reads_q_strictly() {
     let Some(urdf) = allegro_or_skip() else { return };

@@ -72,6 +72,22 @@ impl ShippedHand {
         let tips: Vec<String> = self.tips.iter().map(|s| s.to_string()).collect();
         RobotHand::new(model, &tips, self.tip_radius_mm)
     }
+
+    /// The hand's URDF file on this machine, beside its meshes: [`Self::urdf_path`]
+    /// under the working folder, else under a folder holding the running program (a
+    /// build inside the repository: `target/release/waldo`), else in the repository
+    /// this waldo was built from. `None` when none has it (an installed waldo away from
+    /// its sources): the hand itself is embedded, only its meshes are missing.
+    pub fn urdf_file(&self) -> Option<std::path::PathBuf> {
+        let rel = std::path::Path::new(self.urdf_path);
+        let exe = std::env::current_exe().ok();
+        let mut roots: Vec<std::path::PathBuf> = vec![std::path::PathBuf::from(".")];
+        if let Some(exe) = &exe {
+            roots.extend(exe.ancestors().skip(1).map(|d| d.to_path_buf()));
+        }
+        roots.push(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."));
+        roots.into_iter().map(|r| r.join(rel)).find(|p| p.is_file())
+    }
 }
 
 /// Why a hand could not be built.

@@ -28,7 +28,9 @@ use waldo_scene::compare;
 use waldo_scene::{Scene, Trajectory};
 use waldo_track::{TrackModel, TrackOptions};
 
-use crate::cmd::plan::{hand_demonstration_files, load_hand, plan_and_run_hand, plan_files, print_hand_report};
+use crate::cmd::plan::{
+    hand_demonstration_files, hand_run_layer, load_hand, plan_and_run_hand, plan_files, print_hand_report,
+};
 use crate::output::print_json;
 use waldo_plan::hand::ShippedHand;
 
@@ -430,9 +432,12 @@ pub fn run_demo(
             // folder's views of the planar program are not confused by it.
             st.begin("planning for the hand and running it (Ch. 7)");
             let demo = hand_demonstration_files(&tracked_path, &scene_path, &demo_csv, Some(&demo_hand_path))?;
-            let (plan, r) = plan_and_run_hand(&demo, hand, PlanOptions::default().squeeze_mm, false)?;
+            let (plan, run, r) = plan_and_run_hand(&demo, hand, PlanOptions::default().squeeze_mm, false)?;
             let name = ShippedHand::find(hand.name()).map_or(hand.name(), |h| h.name);
-            plan.program.write_urdf(&folder.file(&format!("demo_{demonstration}_{name}_program.json")), &hand.model)?;
+            let program_path = folder.file(&format!("demo_{demonstration}_{name}_program.json"));
+            plan.program.write_urdf(&program_path, &hand.model)?;
+            // The run, for the view: `demo_NAME_HAND_session.json`.
+            hand_run_layer(hand, &plan, &run).write(&waldo_io::layout::session_beside(&program_path))?;
             st.end("plan");
             RobotOutcome {
                 robot: hand.name().into(),

@@ -7,8 +7,8 @@ use clap::Args;
 use serde_json::json;
 use waldo_hand::GloveRecording;
 use waldo_plan::hand::{
-    execute_hand, plan_hand, report as hand_report, GaitCause, HandDemonstration, HandExecuteOptions, HandPlan,
-    HandPlanOptions, HandReport, RobotHand, ShippedHand,
+    execute_hand, plan_hand, report as hand_report, GaitCause, HandDemonstration, HandExecuteOptions, HandExecution,
+    HandPlan, HandPlanOptions, HandReport, RobotHand, ShippedHand,
 };
 use waldo_plan::{plan, run_program, Plan, PlanOptions, Priority, Program};
 use waldo_robot::RobotModel;
@@ -172,7 +172,7 @@ pub fn plan_and_run_hand(
     hand: &RobotHand,
     squeeze: f64,
     rapier: bool,
-) -> Result<(HandPlan, HandReport)> {
+) -> Result<(HandPlan, HandExecution, HandReport)> {
     if !(squeeze.is_finite() && squeeze > 0.0 && squeeze < hand.tip_radius) {
         bail!("--squeeze: {squeeze} mm is not between 0 and the fingertip radius {} mm", hand.tip_radius);
     }
@@ -198,7 +198,42 @@ pub fn plan_and_run_hand(
         let d = execute_hand_rapier(&plan.program, hand, &demo.shape, plan.motion.planned[0], &at, &o)?;
         r.dynamic = Some(dynamic_report(&plan, &d, &o));
     }
-    Ok((plan, r))
+    Ok((plan, run, r))
+}
+
+/// The view layer of a hand's run (`waldo view DIR` lays it over the hand playing its
+/// program): per sample, the object where the run moved it (the hand's root frame, mm),
+/// and while a finger gaits a label saying which and when.
+pub fn hand_run_layer(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> waldo_view::Session {
+    let mut layer = waldo_view::Session::new(&format!("the {} hand's run", hand.name()));
+    let times: Vec<f64> = plan.program.samples.iter().map(|s| s.t).collect();
+    let at = |k: usize| times.get(k).copied().unwrap_or(f64::NAN);
+    for (k, &t) in times.iter().enumerate() {
+        let mut f = waldo_view::Frame::new(t);
+        f.robot_object = run.poses.get(k).map(waldo_view::pose7);
+        let swinging: Vec<String> = plan
+            .motion
+            .gaits
+            .iter()
+            .filter(|g| (g.lift..=g.pressed).contains(&k))
+            .map(|g| {
+                format!(
+                    "{} gaits: lets go at {:.2} s, lands at {:.2} s",
+                    hand.fingers[g.finger].name,
+                    at(g.lift),
+                    at(g.land)
+                )
+            })
+            .collect();
+        if !swinging.is_empty() {
+            f.label = Some(swinging.join("; "));
+        }
+        layer.frames.push(f);
+    }
+    if let Some(t) = run.dropped_at {
+        layer.header.sources.push(format!("the hand drops the object at t = {t:.2} s"));
+    }
+    layer
 }
 
 /// The text report of a multi-fingered plan and its run, each line after `indent`.
@@ -318,7 +353,7 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
 pub fn run_plan(a: PlanArgs) -> Result<()> {
     if let Some(hand) = load_hand(&a.robot, &a.urdf)? {
         let demo = hand_demonstration_files(&a.trajectory, &a.scene, &a.demo, a.hand.as_deref())?;
-        let (plan, r) = plan_and_run_hand(&demo, &hand, a.squeeze, a.rapier)?;
+        let (plan, _, r) = plan_and_run_hand(&demo, &hand, a.squeeze, a.rapier)?;
         plan.program.write_urdf(&a.out, &hand.model)?;
         if a.json {
             return print_json(&json!(r));

@@ -141,7 +141,7 @@ pub fn run(a: ViewArgs) -> Result<()> {
         Some(d) => format!("demo {d}"),
         None => "session".into(),
     };
-    show(&a, folder.session, MeshFiles::default(), &what)
+    show(&a, folder.session, folder.meshes, &what)
 }
 
 /// Export the session (`--export`), or serve it until stopped.
