@@ -315,8 +315,11 @@ fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_
 }
 
 /// One servo row as a view frame (robot frame): each finger's chain from its measured
-/// fingertip (inverse kinematics), the commanded fingertips, the object's pose, and each
-/// touching fingertip's sensed force at its contact.
+/// fingertip (inverse kinematics), the commanded fingertips, the object's pose, each
+/// touching fingertip's sensed force at its contact, and the CyberGrasp's delivered cable
+/// tension on the person's thumb and middle finger, drawn at the commanded fingertips
+/// they move, pulling them open (away from the object); the label gives the rendered
+/// (commanded) and delivered tensions.
 fn teleop_frame(
     robot: &waldo_robot::RobotModel,
     object: &ObjectSpec,
@@ -358,6 +361,27 @@ fn teleop_frame(
             force: Some([r.force[i].x, r.force[i].y, 0.0]),
         });
     }
+    // The cables: thumb on the left fingertip's command, middle on the right's.
+    for (i, name) in ["thumb cable", "middle cable"].into_iter().enumerate() {
+        if !(r.delivered[i] > 0.0) {
+            continue;
+        }
+        let away = (r.cmd[i] - r.object_centre).try_normalize(1e-9).unwrap_or_else(nalgebra::Vector2::zeros);
+        let away = match object.shape {
+            waldo_teleop::Shape::Block { .. } => nalgebra::Vector2::new(away.x.signum(), 0.0),
+            waldo_teleop::Shape::Cylinder { .. } => away,
+        };
+        let pull = away * r.delivered[i];
+        f.robot_contacts.push(waldo_view::Contact {
+            finger: name.into(),
+            point: [r.cmd[i].x, r.cmd[i].y, 0.0],
+            force: Some([pull.x, pull.y, 0.0]),
+        });
+    }
+    f.label = Some(format!(
+        "cable tension, rendered / delivered: thumb {:.2} / {:.2} N, middle {:.2} / {:.2} N",
+        r.render[0], r.delivered[0], r.render[1], r.delivered[1]
+    ));
     f
 }
 
@@ -659,8 +683,9 @@ mod tests {
 
     /// A row of Dexter squeezing the 75 mm block with its right fingertip only: the
     /// frame's chains end at the measured fingertips, the commands are single points,
-    /// the object sits at its centre turned by its angle, and the touching fingertip's
-    /// sensed force is drawn at its contact on the block's face.
+    /// the object sits at its centre turned by its angle, the touching fingertip's
+    /// sensed force is drawn at its contact on the block's face, and the middle's cable
+    /// tension at the right command.
     #[test]
     fn a_servo_row_becomes_a_view_frame() {
         let robot = waldo_robot::RobotModel::dexter();
@@ -695,10 +720,19 @@ mod tests {
         let o = f.robot_object.unwrap();
         assert_eq!((o[0], o[1]), (2.0, 150.0));
         assert!((2.0 * o[6].atan2(o[3]) - 0.2).abs() < 1e-12);
-        assert_eq!(f.robot_contacts.len(), 1);
+        assert_eq!(f.robot_contacts.len(), 2);
         let c = &f.robot_contacts[0];
         assert_eq!(c.finger, "right");
         assert!((c.point[0] - 37.4).abs() < 1e-9 && (c.point[1] - 150.5).abs() < 1e-9, "{c:?}");
         assert_eq!(c.force, Some([-1.2, 0.1, 0.0]));
+        // The middle's cable, delivering 0.9 N, pulls the right command open (+x, away
+        // from the block); the thumb's, slack, is not drawn.
+        let cable = &f.robot_contacts[1];
+        assert_eq!(cable.finger, "middle cable");
+        assert_eq!((cable.point, cable.force), ([45.0, 150.0, 0.0], Some([0.9, 0.0, 0.0])));
+        assert_eq!(
+            f.label.as_deref(),
+            Some("cable tension, rendered / delivered: thumb 0.00 / 0.00 N, middle 1.20 / 0.90 N")
+        );
     }
 }
