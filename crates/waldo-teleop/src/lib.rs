@@ -1,16 +1,19 @@
 //! # waldo-teleop
 //!
 //! Telemanipulation with force feedback (thesis Ch. 5): the person's glove drives the
-//! two-fingered robot Dexter, whose fingertip forces come back to the person's thumb and
+//! two-fingered robot Dexter (or the Ch. 3 robot's three-joint fingers), whose fingertip
+//! forces come back to the person's thumb and
 //! middle finger through the CyberGrasp's cables; and the experiments of Sec. 5.1.2 that
 //! measure what that feedback is worth, on simulated operators.
 //!
 //! One stage per module, each a set of free functions over an immutable model and a
 //! mutable state, as in Pinocchio and MuJoCo:
 //!
-//! - [`robot`]: Dexter's dynamics (Sec. 5.2.2.1) over `waldo-robot`'s planar kinematics;
+//! - [`robot`]: the robots' dynamics (Dexter, Sec. 5.2.2.1, and the Ch. 3 robot) over
+//!   `waldo-robot`'s planar kinematics;
 //! - [`impedance`]: the impedance law, 525 N/m, critically damped in the fingertip's
-//!   operational-space inertia, its kinematics refreshed at 200 Hz;
+//!   operational-space inertia, its kinematics refreshed at 200 Hz, a third joint held
+//!   in the tip's null space;
 //! - [`object`]: rigid and soft blocks and the knob cylinder, contact with friction;
 //! - [`sensors`]: encoders and the two-axis fingertip force sensors;
 //! - [`cybergrasp`]: the cable: unipolar, ≤ 12 N, 20 Hz resonance, 40 Hz cut-off,

@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crossbeam_queue::ArrayQueue;
-use nalgebra::Vector2;
+use nalgebra::SVector;
 use waldo_glove::{GloveSource, SourceError};
 use waldo_hand::HandData;
 
@@ -138,7 +138,7 @@ impl Tally {
         self.was_holding = r.hold;
     }
 
-    fn report(&self, setup: &Setup, log_dropped: u64) -> Report {
+    fn report<const N: usize>(&self, setup: &Setup<N>, log_dropped: u64) -> Report {
         Report {
             ticks: self.ticks,
             servo_hz: 1.0 / setup.dt,
@@ -192,8 +192,8 @@ fn next_command(
 
 /// Run the loops from `start` (the robot at rest there) for `opts.seconds`, feeding
 /// `feel` (what the person feels) and `sink` (each row).
-pub fn run(
-    setup: &Setup,
+pub fn run<const N: usize>(
+    setup: &Setup<N>,
     mapping: &Mapping,
     source: &mut (dyn GloveSource + Send),
     feel: Option<&Feel>,
@@ -295,21 +295,21 @@ struct GloveMsg {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_realtime(
-    setup: &Setup,
+fn run_realtime<const N: usize>(
+    setup: &Setup<N>,
     mapping: &Mapping,
     source: &mut (dyn GloveSource + Send),
     feel: Option<&Feel>,
     opts: &RunOptions,
     sink: &mut (dyn FnMut(&LogRow) + Send),
-    mut data: ServoData,
+    mut data: ServoData<N>,
     start: Command,
     t0: f64,
     mut tally: Tally,
 ) -> Result<Report, TeleopError> {
     let glove_q: ArrayQueue<GloveMsg> = ArrayQueue::new(64);
-    let q_out: ArrayQueue<[Vector2<f64>; 2]> = ArrayQueue::new(4);
-    let kin_in: ArrayQueue<Kinematics> = ArrayQueue::new(4);
+    let q_out: ArrayQueue<[SVector<f64, N>; 2]> = ArrayQueue::new(4);
+    let kin_in: ArrayQueue<Kinematics<N>> = ArrayQueue::new(4);
     let log_q: ArrayQueue<LogRow> = ArrayQueue::new(16_384);
     let stop = AtomicBool::new(false);
     let servo_done = AtomicBool::new(false);

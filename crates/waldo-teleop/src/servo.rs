@@ -13,12 +13,12 @@
 //! renders nothing; when it ends, the command returns to the person's over
 //! [`RELEASE_TICKS`], so the fingertips do not jump to where the hand has gone meanwhile.
 
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Point2, SVector, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::cybergrasp::{CableModel, CableState};
-use crate::impedance::{kinematics, torque, Gains, Kinematics};
+use crate::impedance::{kinematics, torque, Gains, Kinematics, Posture};
 use crate::log::LogRow;
 use crate::mapping::Command;
 use crate::object::{contact_step, ContactModel, ObjectSpec, ObjectState};
@@ -28,10 +28,10 @@ use crate::sensors::{read_encoder, read_force, ForceSensorModel};
 /// Ticks over which the command returns from a safe hold to the person's (0.2 s).
 pub const RELEASE_TICKS: u32 = 200;
 
-/// Everything the servo reads and never changes.
+/// Everything the servo reads and never changes; `N` joints per finger.
 #[derive(Debug, Clone)]
-pub struct Setup {
-    pub robot: Robot,
+pub struct Setup<const N: usize = 2> {
+    pub robot: Robot<N>,
     pub gains: Gains,
     pub object: Option<ObjectSpec>,
     pub contact: ContactModel,
@@ -45,12 +45,19 @@ pub struct Setup {
     pub velocity_hz: f64,
 }
 
-impl Setup {
+impl Setup<2> {
     /// Dexter at 1 kHz with the thesis's stiffness and cable.
     pub fn dexter(object: Option<ObjectSpec>, stiffness_n_per_m: f64, feedback: bool) -> Self {
+        Setup::new(Robot::dexter(), object, stiffness_n_per_m, feedback)
+    }
+}
+
+impl<const N: usize> Setup<N> {
+    /// `robot` at 1 kHz with the thesis's stiffness and cable.
+    pub fn new(robot: Robot<N>, object: Option<ObjectSpec>, stiffness_n_per_m: f64, feedback: bool) -> Self {
         let dt = 1e-3;
         Setup {
-            robot: Robot::dexter(),
+            robot,
             gains: Gains::new(stiffness_n_per_m),
             object,
             contact: ContactModel::default(),
@@ -71,18 +78,23 @@ impl Setup {
 
 /// The servo's state, reused tick after tick.
 #[derive(Debug, Clone)]
-pub struct ServoData {
+pub struct ServoData<const N: usize = 2> {
     /// The simulator's truth: the robot and the object.
-    pub truth: RobotState,
+    pub truth: RobotState<N>,
     pub object: ObjectState,
     /// The last contact force on each fingertip (truth, N).
     pub contact: [Vector2<f64>; 2],
-    /// The controller's view: encoder joints, fingertips, filtered tip velocities.
-    pub q: [Vector2<f64>; 2],
+    /// The controller's view: encoder joints, fingertips, filtered tip and joint
+    /// velocities.
+    pub q: [SVector<f64, N>; 2],
     pub x: [Point2<f64>; 2],
     pub xd: [Vector2<f64>; 2],
+    pub qd: [SVector<f64, N>; 2],
+    /// The posture a finger of more joints than its tip needs is held toward: where it
+    /// started.
+    pub rest: [SVector<f64, N>; 2],
     /// The 200 Hz kinematics in use.
-    pub kin: Kinematics,
+    pub kin: Kinematics<N>,
     /// The safe hold's command, while holding.
     pub hold: Option<Command>,
     /// After a hold: the held command and the ticks since the hold ended.
@@ -93,17 +105,20 @@ pub struct ServoData {
     pub tick: u64,
 }
 
-impl ServoData {
+impl<const N: usize> ServoData<N> {
     /// The robot at rest with its fingertips at `cmd` (by inverse kinematics), the
     /// object at `object_centre`.
-    pub fn new(setup: &Setup, cmd: &Command, object_centre: Point2<f64>, seed: u64) -> Result<Self, String> {
-        let mut truth = RobotState { q: [Vector2::zeros(); 2], qd: [Vector2::zeros(); 2] };
+    pub fn new(setup: &Setup<N>, cmd: &Command, object_centre: Point2<f64>, seed: u64) -> Result<Self, String> {
+        if !setup.robot.is_consistent() {
+            return Err(format!("the robot `{}` has not two fingers of {N} joints", setup.robot.model.name));
+        }
+        let mut truth = RobotState { q: [SVector::zeros(); 2], qd: [SVector::zeros(); 2] };
         for i in 0..2 {
             let f = setup.robot.finger(i);
             let prev = f.mid_range();
-            let mut q = [0.0; 2];
+            let mut q = [0.0; N];
             f.ik(cmd[i], &prev, &mut q).map_err(|e| format!("the {} fingertip's start: {e}", f.name))?;
-            truth.q[i] = Vector2::new(q[0], q[1]);
+            truth.q[i] = SVector::from(q);
         }
         let x = [tip(&setup.robot, 0, &truth.q[0]), tip(&setup.robot, 1, &truth.q[1])];
         let kin = kinematics(&setup.robot, &setup.gains, &truth.q);
@@ -114,6 +129,8 @@ impl ServoData {
             q: truth.q,
             x,
             xd: [Vector2::zeros(); 2],
+            qd: [SVector::zeros(); 2],
+            rest: truth.q,
             kin,
             hold: None,
             release: None,
@@ -157,29 +174,32 @@ impl ServoData {
     }
 }
 
-/// Stage: (true joints) ⇒ (encoder joints, fingertips, filtered tip velocities).
-pub fn measure(setup: &Setup, d: &mut ServoData) {
+/// Stage: (true joints) ⇒ (encoder joints, fingertips, filtered tip and joint
+/// velocities).
+pub fn measure<const N: usize>(setup: &Setup<N>, d: &mut ServoData<N>) {
     let a = (-2.0 * std::f64::consts::PI * setup.velocity_hz * setup.dt).exp();
     for i in 0..2 {
         let tq = d.truth.q[i];
-        let q =
-            Vector2::new(read_encoder(setup.robot.encoder_step, tq[0]), read_encoder(setup.robot.encoder_step, tq[1]));
+        let q = tq.map(|v| read_encoder(setup.robot.encoder_step, v));
         let x = tip(&setup.robot, i, &q);
         let raw = (x - d.x[i]) / setup.dt;
         d.xd[i] = d.xd[i] * a + raw * (1.0 - a);
+        if N > 2 {
+            d.qd[i] = d.qd[i] * a + (q - d.q[i]) * ((1.0 - a) / setup.dt);
+        }
         d.q[i] = q;
         d.x[i] = x;
     }
 }
 
 /// The 200 Hz kinematics from the encoder joints.
-pub fn refresh_kinematics(setup: &Setup, d: &mut ServoData) {
+pub fn refresh_kinematics<const N: usize>(setup: &Setup<N>, d: &mut ServoData<N>) {
     d.kin = kinematics(&setup.robot, &setup.gains, &d.q);
 }
 
 /// Stage: (torques, object) ⇒ (true joints, object, contact forces), over one tick in
 /// substeps.
-pub fn simulate(setup: &Setup, d: &mut ServoData, tau: &[Vector2<f64>; 2]) {
+pub fn simulate<const N: usize>(setup: &Setup<N>, d: &mut ServoData<N>, tau: &[SVector<f64, N>; 2]) {
     let h = setup.dt / setup.substeps as f64;
     let r = setup.tip_radius();
     for _ in 0..setup.substeps {
@@ -201,12 +221,19 @@ pub fn simulate(setup: &Setup, d: &mut ServoData, tau: &[Vector2<f64>; 2]) {
 
 /// One servo tick at time `t` toward the command `cmd`; `glove_t` is the time of the
 /// glove record it came from. Allocates nothing.
-pub fn servo_tick(setup: &Setup, d: &mut ServoData, cmd: &Command, t: f64, glove_t: f64) -> LogRow {
+pub fn servo_tick<const N: usize>(
+    setup: &Setup<N>,
+    d: &mut ServoData<N>,
+    cmd: &Command,
+    t: f64,
+    glove_t: f64,
+) -> LogRow {
     measure(setup, d);
     let cmd = d.command(cmd);
-    let mut tau = [Vector2::zeros(); 2];
+    let mut tau = [SVector::zeros(); 2];
     for i in 0..2 {
-        tau[i] = torque(&setup.robot, &setup.gains, &d.kin[i], &cmd[i], &d.x[i], &d.xd[i]);
+        let posture = Posture { rest: &d.rest[i], q: &d.q[i], qd: &d.qd[i] };
+        tau[i] = torque(&setup.robot, &setup.gains, &d.kin[i], &cmd[i], &d.x[i], &d.xd[i], posture);
     }
     simulate(setup, d, &tau);
     let mut render = [0.0; 2];

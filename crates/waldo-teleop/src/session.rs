@@ -16,9 +16,11 @@ use crate::loops::{run, Report, RunOptions};
 use crate::mapping::{Mapping, MappingKind};
 use crate::object::{ObjectSpec, Shape};
 use crate::operator::{Behaviour, Feel, Operator, OperatorSource};
+use crate::robot::Robot;
 use crate::servo::Setup;
 
-/// The working line's height above Dexter's base (mm): the fingertips close along it.
+/// The working line's height above Dexter's base (mm): the fingertips close along it
+/// (Dexter's [`Robot::pinch_line_y`]).
 pub const LINE_Y_MM: f64 = 150.0;
 /// The simulated glove's rate (records/s; the thesis's 100 Hz position channel).
 pub const SIM_GLOVE_HZ: f64 = 100.0;
@@ -109,9 +111,10 @@ impl Default for SessionOptions {
     }
 }
 
-/// A set-up run: what the servo reads, the mapping, the source.
-pub struct Session {
-    pub setup: Setup,
+/// A set-up run: what the servo reads, the mapping, the source; the robot's fingers
+/// have `N` joints (Dexter 2, the Ch. 3 robot 3).
+pub struct Session<const N: usize = 2> {
+    pub setup: Setup<N>,
     pub mapping: Mapping,
     source: Box<dyn GloveSource + Send>,
     /// The simulated person, when the glove is `sim` (the source owns it while running).
@@ -119,18 +122,25 @@ pub struct Session {
     pub run: RunOptions,
 }
 
-impl Session {
-    /// Check the options and build the run.
+impl Session<2> {
+    /// Check the options and build the run on Dexter.
     pub fn new(o: &SessionOptions) -> Result<Self, TeleopError> {
+        Session::with_robot(Robot::dexter(), o)
+    }
+}
+
+impl<const N: usize> Session<N> {
+    /// Check the options and build the run on `robot`.
+    pub fn with_robot(robot: Robot<N>, o: &SessionOptions) -> Result<Self, TeleopError> {
         if !(o.stiffness_n_per_m > 0.0 && o.stiffness_n_per_m <= 5000.0) {
             return Err(TeleopError::Options(format!(
                 "--impedance must be in (0, 5000] N/m, got {}",
                 o.stiffness_n_per_m
             )));
         }
-        let setup = Setup::dexter(o.object, o.stiffness_n_per_m, o.feedback);
+        let setup = Setup::new(robot, o.object, o.stiffness_n_per_m, o.feedback);
         let centre_x = o.object.and_then(|ob| ob.position_mm).map_or(0.0, |p| p[0]);
-        let line_y = o.object.and_then(|ob| ob.position_mm).map_or(LINE_Y_MM, |p| p[1]);
+        let line_y = o.object.and_then(|ob| ob.position_mm).map_or(setup.robot.pinch_line_y, |p| p[1]);
         let operator = match &o.glove {
             GloveChoice::Sim { seed } => Some(
                 Operator::new(*seed, o.behaviour, o.feedback)

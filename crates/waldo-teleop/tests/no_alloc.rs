@@ -71,4 +71,18 @@ fn a_servo_tick_allocates_nothing() {
         }
         assert_eq!(allocs() - before, 0);
     }
+    // The Ch. 3 robot's three joints a finger, with its null-space posture.
+    let setup = Setup::new(waldo_teleop::robot::Robot::explorer(), Some(ObjectSpec::rigid_block(60.0)), 525.0, true);
+    let open = [Point2::new(-45.0, 40.0), Point2::new(45.0, 40.0)];
+    let squeeze = [Point2::new(-35.0, 40.0), Point2::new(35.0, 40.0)];
+    let mut d = ServoData::new(&setup, &open, Point2::new(0.0, 40.0), 1).unwrap();
+    let before = allocs();
+    for k in 0..2000u64 {
+        if k % 5 == 0 {
+            refresh_kinematics(&setup, &mut d);
+        }
+        let cmd = if k < 300 { &open } else { &squeeze };
+        std::hint::black_box(servo_tick(&setup, &mut d, cmd, k as f64 * 1e-3, 0.0));
+    }
+    assert_eq!(allocs() - before, 0, "the three-joint servo allocated");
 }

@@ -5,9 +5,10 @@
 use nalgebra::Point2;
 use proptest::prelude::*;
 use waldo_teleop::cybergrasp::{CableModel, CableState, MAX_TENSION_N};
+use waldo_teleop::impedance::{torque, Posture};
 use waldo_teleop::log::LogRow;
 use waldo_teleop::mapping::Command;
-use waldo_teleop::robot::{kinetic_energy, tip};
+use waldo_teleop::robot::{kinetic_energy, tip, Robot};
 use waldo_teleop::servo::{refresh_kinematics, servo_tick, ServoData, Setup};
 use waldo_teleop::ObjectSpec;
 
@@ -29,6 +30,59 @@ fn hold(setup: &Setup, target: &Command, ticks: u64) -> Vec<LogRow> {
             servo_tick(setup, &mut d, target, k as f64 * 1e-3, 0.0)
         })
         .collect()
+}
+
+/// The Ch. 3 robot's pinch line, and a command `surface_gap` apart for its 8 mm tips.
+const EY: f64 = 40.0;
+fn explorer_cmd(surface_gap: f64) -> Command {
+    let r = 8.0;
+    [Point2::new(-surface_gap / 2.0 - r, EY), Point2::new(surface_gap / 2.0 + r, EY)]
+}
+
+/// [`hold`] on the Ch. 3 robot (three joints a finger), from 80 mm open.
+fn hold_explorer(setup: &Setup<3>, target: &Command, ticks: u64) -> (Vec<LogRow>, ServoData<3>) {
+    let mut d = ServoData::new(setup, &explorer_cmd(80.0), Point2::new(0.0, EY), 3).unwrap();
+    let rows = (0..ticks)
+        .map(|k| {
+            if k % 5 == 0 {
+                refresh_kinematics(setup, &mut d);
+            }
+            servo_tick(setup, &mut d, target, k as f64 * 1e-3, 0.0)
+        })
+        .collect();
+    (rows, d)
+}
+
+#[test]
+fn on_the_three_joint_robot_the_sensed_force_is_the_impedance_law() {
+    for k in [300.0, 525.0, 1000.0] {
+        let setup = Setup::new(Robot::explorer(), Some(ObjectSpec::rigid_block(60.0)), k, true);
+        let (rows, _) = hold_explorer(&setup, &explorer_cmd(45.0), 1500);
+        for i in 0..2 {
+            let f = mean_last(&rows, 300, |r| r.force[i].x);
+            let dx = mean_last(&rows, 300, |r| r.cmd[i].x - r.pos[i].x);
+            let ratio = f / dx * 1e3;
+            assert!((ratio - k).abs() < 0.03 * k, "K = {k}: finger {i}: {f} N over {dx} mm = {ratio} N/m");
+        }
+    }
+}
+
+/// The third joint's posture acts in the null space of the tip: the free tips settle on
+/// their commands (to the encoders' rounding) although the fingers had to leave their
+/// start posture to get there, and the motion the tips do not see comes to rest.
+#[test]
+fn the_three_joint_posture_does_not_push_the_tip() {
+    let mut setup = Setup::new(Robot::explorer(), None, 525.0, true);
+    setup.robot.encoder_step = 1e-12;
+    let target = [Point2::new(-30.0, 60.0), Point2::new(25.0, 25.0)];
+    let (rows, d) = hold_explorer(&setup, &target, 3000);
+    for i in 0..2 {
+        let err = (tip(&setup.robot, i, &d.truth.q[i]) - target[i]).norm();
+        assert!(err < 0.01, "finger {i}: the tip rests {err} mm from its command");
+        assert!((d.truth.q[i] - d.rest[i]).norm() > 0.05, "finger {i} did not have to move");
+        assert!(d.truth.qd[i].norm() < 1e-3, "finger {i} still moves: {}", d.truth.qd[i]);
+    }
+    assert!(rows.iter().all(|r| r.force.iter().all(|f| f.norm() < 0.5)), "nothing touched");
 }
 
 /// Mean of the last `n` rows of `f`.
@@ -142,7 +196,16 @@ proptest! {
         let d = ServoData::new(&setup, &cmd(60.0), Point2::new(0.0, Y), 1).unwrap();
         let k = &d.kin[0];
         let c = Point2::new(d.x[0].x + dx, d.x[0].y + dy);
-        let tau = waldo_teleop::impedance::torque(&setup.robot, &setup.gains, k, &c, &d.x[0], &nalgebra::Vector2::zeros());
+        let posture = Posture { rest: &d.rest[0], q: &d.q[0], qd: &d.qd[0] };
+        let tau = torque(&setup.robot, &setup.gains, k, &c, &d.x[0], &nalgebra::Vector2::zeros(), posture);
+        prop_assert!(tau.iter().all(|t| t.is_finite() && t.abs() <= setup.robot.dynamics.torque_max_nmm));
+        // The Ch. 3 robot, its posture far from where the finger is.
+        let setup = Setup::new(Robot::explorer(), None, 525.0, true);
+        let d = ServoData::new(&setup, &explorer_cmd(60.0), Point2::new(0.0, EY), 1).unwrap();
+        let rest = d.rest[1] + nalgebra::Vector3::new(dx, -dy, dx + dy) * 1e-2;
+        let posture = Posture { rest: &rest, q: &d.q[1], qd: &d.qd[1] };
+        let c = Point2::new(d.x[1].x + dx, d.x[1].y + dy);
+        let tau = torque(&setup.robot, &setup.gains, &d.kin[1], &c, &d.x[1], &nalgebra::Vector2::zeros(), posture);
         prop_assert!(tau.iter().all(|t| t.is_finite() && t.abs() <= setup.robot.dynamics.torque_max_nmm));
     }
 }

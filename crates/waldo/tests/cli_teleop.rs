@@ -91,6 +91,60 @@ fn a_soft_block_squeezed_by_the_simulated_wearer() {
     assert!((k - series).abs() < 0.05 * series, "{k} N/m against {series}");
 }
 
+/// The Ch. 3 robot (three joints a finger, 8 mm tips) as the teleoperated robot: the
+/// simulated wearer squeezes a 60 mm foam block 40 mm above its palm; in contact the
+/// sensed force is the impedance law, and the squeeze three springs in series.
+#[test]
+fn the_three_joint_robot_squeezes_a_soft_block() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("foam.json");
+    std::fs::write(
+        &obj,
+        r#"{"format": "waldo-teleop-object/1", "shape": "block", "width_mm": 60, "stiffness_n_per_m": 150, "position_mm": [0, 40]}"#,
+    )
+    .unwrap();
+    let log = dir.path().join("log.csv");
+    let o =
+        waldo(&["teleop", "--robot", "explorer", "--object", s(&obj), "--seconds", "6", "--log", s(&log), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((v["robot"].as_str(), v["ticks"].as_u64()), (Some("explorer"), Some(6000)), "{v}");
+    let (header, rows) = read_log(&log);
+    assert!(rows.iter().all(|r| r.iter().all(|x| x.is_finite())));
+    let max_force = v["max_force_n"].as_f64().unwrap();
+    assert!(max_force > 1.0 && max_force < 12.0, "{max_force}");
+    for side in ["left", "right"] {
+        let (f, c, p) = (
+            col(&header, &format!("force_{side}_x")),
+            col(&header, &format!("cmd_{side}_x")),
+            col(&header, &format!("pos_{side}_x")),
+        );
+        let (mut num, mut den) = (0.0, 0.0);
+        for r in rows.iter().filter(|r| r[f].abs() > 0.5) {
+            num += r[f] * (r[c] - r[p]);
+            den += (r[c] - r[p]).powi(2);
+        }
+        let k = num / den * 1e3;
+        assert!((k - 525.0).abs() < 0.03 * 525.0, "{side}: {k} N/m");
+    }
+    let (fr, cl, cr) = (col(&header, "force_right_x"), col(&header, "cmd_left_x"), col(&header, "cmd_right_x"));
+    let (mut num, mut den) = (0.0, 0.0);
+    for r in &rows {
+        let squeeze = 60.0 - (r[cr] - r[cl] - 16.0);
+        if -r[fr] > 0.5 && squeeze > 0.0 {
+            num += -r[fr] * squeeze;
+            den += squeeze * squeeze;
+        }
+    }
+    let k = num / den * 1e3;
+    let series = 1.0 / (2.0 / 525.0 + 1.0 / 150.0);
+    assert!((k - series).abs() < 0.05 * series, "{k} N/m against {series}");
+    // A robot waldo does not teleoperate: one line naming the choices.
+    let o = waldo(&["teleop", "--robot", "allegro", "--seconds", "1"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("`dexter` or `explorer`") && e.trim().lines().count() == 1, "{e}");
+}
+
 #[test]
 fn feedback_off_renders_nothing() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,6 +1,6 @@
-//! `waldo teleop`: the glove drives Dexter under impedance control, its fingertip forces
-//! come back through the CyberGrasp's cables (thesis Ch. 5); `waldo teleop experiment`
-//! runs the thesis's experiments on simulated operators.
+//! `waldo teleop`: the glove drives Dexter (or the Ch. 3 robot) under impedance control,
+//! its fingertip forces come back through the CyberGrasp's cables (thesis Ch. 5); `waldo
+//! teleop experiment` runs the thesis's experiments on simulated operators.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -49,7 +49,8 @@ pub enum MappingArg {
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// The robot (only Dexter, Sec. 5.2.2.1).
+    /// The robot: `dexter` (Sec. 5.2.2.1, two joints a finger) or `explorer` (the Ch. 3
+    /// exploration hand, three joints a finger).
     #[arg(long, default_value = "dexter")]
     pub robot: String,
     /// The glove: sim[:SEED] (the simulated wearer), file:REC.csv or serial:PATH[@BAUD].
@@ -138,8 +139,8 @@ fn reconnect_window(seconds: f64) -> Result<std::time::Duration> {
 }
 
 fn teleop(a: RunArgs) -> Result<()> {
-    if a.robot != "dexter" {
-        bail!("--robot {}: this build teleoperates only `dexter`", a.robot);
+    if !matches!(a.robot.as_str(), "dexter" | "explorer") {
+        bail!("--robot {}: expected `dexter` or `explorer` (the Ch. 3 robot)", a.robot);
     }
     let glove = GloveChoice::parse(&a.glove).map_err(anyhow::Error::msg)?;
     let reconnect = reconnect_window(a.reconnect)?;
@@ -168,12 +169,34 @@ fn teleop(a: RunArgs) -> Result<()> {
         run: RunOptions { seconds: a.seconds, realtime: a.realtime, ..RunOptions::default() },
         ..SessionOptions::default()
     };
-    let mut session = Session::new(&opts)?;
+    let (report, live) = match a.robot.as_str() {
+        "explorer" => run_session(Session::with_robot(waldo_teleop::robot::Robot::explorer(), &opts)?, &a, &object)?,
+        _ => run_session(Session::new(&opts)?, &a, &object)?,
+    };
+    let v = report_json(&report, &opts, &a.robot);
+    print_report(&v, &report, &a)?;
+    if let Some(v) = live {
+        v.finish_and_wait();
+    }
+    Ok(())
+}
+
+/// Run a session, the log streamed and the view (when asked for) fed; the view is
+/// returned to keep serving.
+fn run_session<const N: usize>(
+    mut session: Session<N>,
+    a: &RunArgs,
+    object: &ObjectSpec,
+) -> Result<(Report, Option<LiveTeleop>)> {
     let mut log = match &a.log {
         Some(p) => Some(LogFile::create(p)?),
         None => None,
     };
-    let mut live = if a.view.view { Some(LiveTeleop::start(&a.view, &object, a.realtime)?) } else { None };
+    let mut live = if a.view.view {
+        Some(LiveTeleop::start(&a.view, session.setup.robot.model.clone(), object, a.realtime)?)
+    } else {
+        None
+    };
     let report = session.run(&mut |r| {
         if let Some(l) = log.as_mut() {
             l.row(r)
@@ -185,12 +208,7 @@ fn teleop(a: RunArgs) -> Result<()> {
     if let Some(l) = log {
         l.finish()?;
     }
-    let v = report_json(&report, &opts);
-    print_report(&v, &report, &a)?;
-    if let Some(v) = live {
-        v.finish_and_wait();
-    }
-    Ok(())
+    Ok((report, live))
 }
 
 fn print_report(v: &Value, report: &Report, a: &RunArgs) -> Result<()> {
@@ -219,7 +237,7 @@ fn print_report(v: &Value, report: &Report, a: &RunArgs) -> Result<()> {
     }
 }
 
-/// The live view of a teleoperation run (`waldo teleop --view`): Dexter's fingers as the
+/// The live view of a teleoperation run (`waldo teleop --view`): the robot's fingers as the
 /// encoders put them, the commanded fingertips (small balls), the object, and each
 /// fingertip's sensed force at its contact, at 30 frames a second; a run on simulated
 /// time is paced to the wall clock so that it can be watched.
@@ -238,8 +256,12 @@ struct LiveTeleop {
 const VIEW_HZ: f64 = 30.0;
 
 impl LiveTeleop {
-    fn start(args: &crate::cmd::view::LiveViewArgs, object: &ObjectSpec, realtime: bool) -> Result<Self> {
-        let robot = waldo_robot::RobotModel::dexter();
+    fn start(
+        args: &crate::cmd::view::LiveViewArgs,
+        robot: waldo_robot::RobotModel,
+        object: &ObjectSpec,
+        realtime: bool,
+    ) -> Result<Self> {
         let header = teleop_header(&robot, object);
         let view = crate::cmd::view::LiveView::start(args, header)?;
         Ok(LiveTeleop {
@@ -279,7 +301,7 @@ impl LiveTeleop {
     }
 }
 
-/// The view's header for Dexter and `object`: the robot's two fingers and the two
+/// The view's header for the robot and `object`: the robot's two fingers and the two
 /// commanded fingertips as chains, the object's shape in the robot's plane (a block
 /// 50 mm deep, the knob 400 mm long across the plane).
 fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_view::Header {
@@ -298,7 +320,7 @@ fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_
         }
     };
     waldo_view::Header {
-        title: "waldo teleop: Dexter".into(),
+        title: format!("waldo teleop: {}", robot.name),
         object: Some(shape),
         force_unit: Some("N".into()),
         robot: Some(waldo_view::RobotInfo {
@@ -434,8 +456,9 @@ impl Drop for LogFile {
     }
 }
 
-fn report_json(r: &Report, o: &SessionOptions) -> Value {
+fn report_json(r: &Report, o: &SessionOptions, robot: &str) -> Value {
     json!({
+        "robot": robot,
         "ticks": r.ticks,
         "servo_hz": r.servo_hz,
         "deadline_misses": r.deadline_misses,
