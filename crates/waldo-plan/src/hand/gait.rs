@@ -28,7 +28,8 @@
 //! 2. **The new contact** ([`choose_landing`]): candidates on the surface around the
 //!    finger's contact ([`LANDING_SHIFTS`] × the bounding radius in eight tangent
 //!    directions; the contact itself is not one), each kept when the grasp it makes holds ([`holds`]), the finger
-//!    reaches along its swing, and every finger of the grasp it makes reaches at the
+//!    reaches along its swing, its fingertip passes and lands clear of the holding
+//!    fingertips ([`clear_of`]), and every finger of the grasp it makes reaches at the
 //!    landing, and scored as the grasp's choice
 //!    scores (how far it carries the demonstrated motion with fixed contacts, then ε).
 //! 3. **The fades**: from the lift sample the finger's share of the squeeze fades to 0
@@ -49,7 +50,7 @@ use waldo_grasp::GraspData;
 use waldo_scene::{tangent_basis, Shape, Surface};
 
 use super::fit::FitGrasp;
-use super::grasp::{balance, epsilon_of, VirtualFinger, MAX_FRICTION_SHARE, MIN_DEPTH_FRACTION};
+use super::grasp::{balance, epsilon_of, VirtualFinger, MAX_FRICTION_SHARE, MIN_DEPTH_FRACTION, TIP_GAP_MM};
 use super::ik::{solve, IkData, IkOptions};
 use super::model::RobotHand;
 use super::{HandDemonstration, HandPlanOptions};
@@ -136,6 +137,34 @@ pub const TOUCH_MM: f64 = 0.01;
 /// surface, where the object model releases it.
 pub fn clearance(r: f64) -> f64 {
     r + 3.0
+}
+
+/// Samples of a swing checked against the holding fingertips.
+const SWING_CHECKS: usize = 32;
+
+/// Whether the swing from `start` to touch `to` keeps the swinging fingertip clear of the
+/// holding fingertip centres `others` (object frame): every centre at least
+/// 2r + [`TIP_GAP_MM`] from it along the swing and at the landing, or, for one already
+/// nearer at the start, never nearer than there.
+#[allow(clippy::too_many_arguments)]
+pub fn clear_of(
+    shape: &Shape,
+    r: f64,
+    start: &Point3<f64>,
+    start_normal: Option<&Vector3<f64>>,
+    to: &Point3<f64>,
+    to_normal: &Vector3<f64>,
+    others: &[Point3<f64>],
+) -> bool {
+    let apart = 2.0 * r + TIP_GAP_MM;
+    let at = |tau: f64| swing_point(shape, r, start, start_normal, to, to_normal, tau);
+    let first = at(0.0);
+    let landed = to + to_normal * r;
+    others.iter().all(|o| {
+        let floor = apart.min((first - o).norm() - 1e-9);
+        (landed - o).norm() >= apart
+            && (1..=SWING_CHECKS).all(|k| (at(k as f64 / SWING_CHECKS as f64) - o).norm() >= floor)
+    })
 }
 
 /// The samples per second of a demonstration, from its median step.
@@ -364,7 +393,11 @@ pub fn choose_landing(
     nrm.push(first.normal);
     fingers.push(qy.finger);
     let last = pts.len() - 1;
+    let others: Vec<Point3<f64>> = qy.points.iter().zip(qy.normals).map(|(p, n)| p + n * r).collect();
     for c in candidates {
+        if !clear_of(shape, r, &qy.start, qy.start_normal.as_ref(), &c.point, &c.normal, &others) {
+            continue;
+        }
         pts[last] = c.point;
         nrm[last] = c.normal;
         let (ok, eps) = holds(&pts, &nrm, r, opts, demo_friction, gdata);
@@ -424,6 +457,28 @@ pub fn choose_landing(
 mod tests {
     use super::*;
     use waldo_scene::Shape;
+
+    /// A swing over the top of a 30 mm sphere from one side to the other passes through
+    /// a fingertip held on top, and not one held beneath; a landing beside a holding
+    /// fingertip is refused, one clear of it accepted.
+    #[test]
+    fn a_swing_must_pass_and_land_clear_of_the_holding_fingertips() {
+        let shape = Shape::Sphere(waldo_scene::Sphere { radius: 30.0 });
+        let r = 10.0;
+        let on = |v: Vector3<f64>| (Point3::from(v.normalize() * 30.0), v.normalize());
+        let (from, n_from) = on(Vector3::new(1.0, 0.0, 0.2));
+        let (to, n_to) = on(Vector3::new(-1.0, 0.0, 0.2));
+        let start = from + n_from * r;
+        let tip = |v: Vector3<f64>| on(v).0 + on(v).1 * r;
+        let top = tip(Vector3::new(0.0, 0.0, 1.0));
+        let beneath = tip(Vector3::new(0.0, 0.0, -1.0));
+        assert!(!clear_of(&shape, r, &start, Some(&n_from), &to, &n_to, &[top]));
+        assert!(clear_of(&shape, r, &start, Some(&n_from), &to, &n_to, &[beneath]));
+        // Landing 15 mm (tip centres) from a holding fingertip: the spheres overlap.
+        let beside = tip(Vector3::new(-1.0, 0.4, 0.2));
+        assert!((beside - (to + n_to * r)).norm() < 2.0 * r);
+        assert!(!clear_of(&shape, r, &start, Some(&n_from), &to, &n_to, &[beneath, beside]));
+    }
 
     #[test]
     fn the_swing_leaves_along_the_normal_clears_the_surface_and_lands_touching() {

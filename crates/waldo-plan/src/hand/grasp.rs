@@ -36,8 +36,11 @@
 //!    be carried further into the demonstrated motion before a joint limit stops a
 //!    finger (contacts held fixed on the object, every [`CARRY_STRIDE`]th sample, exact
 //!    IK), then when its Ferrari–Canny ε (L1, `waldo_grasp`, the scene's friction) is
-//!    larger. A grasp that is not in force closure, or that a finger cannot reach at the
-//!    first frame, is not a candidate.
+//!    larger. A grasp that is not in force closure, whose fingertip spheres would
+//!    overlap (two centres closer than 2r + [`TIP_GAP_MM`]), or that a finger cannot
+//!    reach at the first frame, is not a candidate. Robot fingertips are fatter than a
+//!    person's: when the virtual fingers' own grasp is not a candidate, the search
+//!    starts from its contacts spread apart along the surface ([`spread`]).
 
 use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use waldo_grasp::{epsilon_l1, Contact, Grasp, GraspData};
@@ -49,6 +52,17 @@ use super::gait::carry_from;
 use super::ik::{solve_restarts, IkData, IkOptions};
 use super::model::RobotHand;
 use super::{HandDemonstration, HandPlanError, HandPlanOptions};
+
+/// How far apart two fingertip spheres stay beyond touching (mm): grasps, landings and
+/// swings keep every two fingertip centres of the grasp 2r + this apart.
+pub const TIP_GAP_MM: f64 = 1.0;
+
+/// Whether fingertip centres `tips` of radius `r` are all at least 2r + [`TIP_GAP_MM`]
+/// apart.
+pub fn tips_apart(tips: &[Point3<f64>], r: f64) -> bool {
+    let apart = 2.0 * r + TIP_GAP_MM;
+    tips.iter().enumerate().all(|(a, ta)| tips[a + 1..].iter().all(|tb| (ta - tb).norm() >= apart))
+}
 
 /// A contact shift of the local search, as a fraction of the bounding radius (≈ 11°).
 pub const SHIFT_RAD: f64 = 0.2;
@@ -259,6 +273,9 @@ pub fn place(
     }
     let r = hand.tip_radius;
     let tips = grasp.tips(r);
+    if !tips_apart(&tips, r) {
+        return None;
+    }
     let balance = balance(&tips, &grasp.normals, opts.squeeze_mm);
     let holds = balance.depths.iter().all(|d| *d >= MIN_DEPTH_FRACTION * opts.squeeze_mm)
         && balance.friction_ratio <= MAX_FRICTION_SHARE * demo.friction;
@@ -415,6 +432,39 @@ pub fn choose(
     Ok((chosen, Choice { virtual_fingers: vf, candidates, feasible, initial, added_for_gaits: None }))
 }
 
+/// `g`'s contacts moved apart along the surface, two at a time, until every two of its
+/// fingertip spheres are 2r + [`TIP_GAP_MM`] apart and half a millimetre more (at most
+/// 50 passes).
+pub fn spread(shape: &Shape, g: &HandGrasp, r: f64) -> HandGrasp {
+    let apart = 2.0 * r + TIP_GAP_MM + 0.5;
+    let mut g = g.clone();
+    for _ in 0..50 {
+        let tips = g.tips(r);
+        let mut moved = false;
+        for a in 0..tips.len() {
+            for b in a + 1..tips.len() {
+                let d = tips[b] - tips[a];
+                let len = d.norm();
+                if len >= apart {
+                    continue;
+                }
+                let dir = if len > 1e-9 { d / len } else { tangent_basis(&g.normals[a]).0 };
+                let push = dir * ((apart - len) / 2.0 + 0.01);
+                for (k, sign) in [(a, -1.0), (b, 1.0)] {
+                    let sp = shape.closest(&(g.points[k] + push * sign));
+                    g.points[k] = sp.point;
+                    g.normals[k] = sp.normal;
+                }
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    g
+}
+
 /// Step 4 from `g0`: the best grasp found, the candidates placed and the feasible ones,
 /// and `g0`'s own ε and carry when it is feasible.
 fn search(
@@ -431,6 +481,17 @@ fn search(
     let mut best = place(hand, ws, demo, &g0, opts, gdata);
     let initial = best.as_ref().map(|p| (p.epsilon, p.carried));
     feasible += best.is_some() as usize;
+    // Fingertips fatter than the person's: the contacts spread apart first, so that the
+    // search starts from a grasp whose fingertips do not overlap.
+    let g0 = if best.is_none() {
+        let g = spread(shape, &g0, hand.tip_radius);
+        candidates += 1;
+        best = place(hand, ws, demo, &g, opts, gdata);
+        feasible += best.is_some() as usize;
+        g
+    } else {
+        g0
+    };
     let step = SHIFT_RAD * shape.bounding_radius();
     let mut current = g0;
     for _ in 0..SEARCH_ROUNDS {
@@ -469,6 +530,29 @@ fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two contacts 5 mm apart on a 25 mm sphere, for 10 mm fingertips: the spheres
+    /// overlap, and spreading moves both until they are 2r + the gap apart, the third
+    /// contact far from them left where it is.
+    #[test]
+    fn overlapping_fingertips_are_spread_apart_along_the_surface() {
+        let shape = Shape::Sphere(waldo_scene::Sphere { radius: 25.0 });
+        let on = |v: Vector3<f64>| shape.closest(&Point3::from(v.normalize() * 25.0));
+        let cs = [on(Vector3::new(1.0, 0.1, 0.0)), on(Vector3::new(1.0, -0.1, 0.0)), on(Vector3::new(-1.0, 0.0, 0.0))];
+        let g = HandGrasp {
+            fingers: vec![0, 1, 2],
+            points: cs.iter().map(|c| c.point).collect(),
+            normals: cs.iter().map(|c| c.normal).collect(),
+        };
+        let r = 10.0;
+        assert!(!tips_apart(&g.tips(r), r));
+        let s = spread(&shape, &g, r);
+        assert!(tips_apart(&s.tips(r), r), "{:?}", s.tips(r));
+        for (p, n) in s.points.iter().zip(&s.normals) {
+            assert!((p.coords.norm() - 25.0).abs() < 1e-9 && (n - p.coords / 25.0).norm() < 1e-9);
+        }
+        assert!((s.points[2] - g.points[2]).norm() < 1e-9);
+    }
 
     #[test]
     fn virtual_fingers_pair_thumb_with_thumb_and_group_the_rest() {

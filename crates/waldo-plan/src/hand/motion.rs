@@ -442,7 +442,7 @@ pub fn plan_motion(
                 include_around: false,
             };
             let Some(landing) = choose_landing(hand, ws, shape, demo.friction, opts, &qy, &mut gdata) else {
-                skip("no landing near the contact holds and is reached", &mut out);
+                skip("no landing near the contact holds, is reached and is clear of the other fingertips", &mut out);
                 continue;
             };
             active[ai].fade = Some((s, fade_len(w), true));

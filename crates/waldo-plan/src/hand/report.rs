@@ -123,9 +123,45 @@ pub struct PlanReport {
     pub unconverged_rolls: usize,
     pub gaits: Vec<GaitReport>,
     pub skipped_gaits: Vec<SkippedGaitReport>,
+    /// The two fingertips that come closest over the planned motion (any two of the
+    /// hand's, in the grasp or not).
+    pub closest_tips: ClosestTips,
     /// The smoothing of the tracked demonstration the plan follows: its window (s) and
     /// how far it moved the poses (RMS).
     pub smoothing: super::Smoothing,
+}
+
+/// Two fingertips at their closest: their gap beyond touching (centre distance − 2r, mm;
+/// negative where the spheres overlap) and when.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosestTips {
+    pub fingers: [String; 2],
+    pub gap_mm: f64,
+    pub t: f64,
+}
+
+/// [`ClosestTips`] over the planned motion's configurations.
+pub fn closest_tips(hand: &RobotHand, plan: &HandPlan) -> ClosestTips {
+    let mut data = waldo_robot::TreeData::new(&hand.model);
+    let n = hand.fingers.len();
+    let mut best = (f64::INFINITY, 0, 1, 0);
+    for (s, q) in plan.motion.q.iter().enumerate() {
+        waldo_robot::forward_kinematics(&hand.model, &mut data, q);
+        for a in 0..n {
+            for b in a + 1..n {
+                let gap = (hand.tip(&data, a) - hand.tip(&data, b)).norm() - 2.0 * hand.tip_radius;
+                if gap < best.0 {
+                    best = (gap, a, b, s);
+                }
+            }
+        }
+    }
+    let t = plan.program.samples.get(best.3).map_or(0.0, |s| s.t);
+    ClosestTips {
+        fingers: [hand.fingers[best.1].name.clone(), hand.fingers[best.2.min(n - 1)].name.clone()],
+        gap_mm: if best.0.is_finite() { best.0 } else { 0.0 },
+        t,
+    }
 }
 
 /// The simulated run.
@@ -234,6 +270,7 @@ pub fn report(hand: &RobotHand, plan: &HandPlan, run: &HandExecution) -> HandRep
                 landed_epsilon: g.landed_epsilon,
             })
             .collect(),
+        closest_tips: closest_tips(hand, plan),
         smoothing: plan.smoothing,
         skipped_gaits: m
             .skipped
