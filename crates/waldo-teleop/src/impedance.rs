@@ -10,8 +10,10 @@
 //! the robot's kinematics, refreshed at 200 Hz (Sec. 5.2.3: "hand kinematics (mass
 //! matrix, Jacobian) are updated at 200 Hz") as a [`Kinematics`] snapshot.
 //!
-//! With a fixed command, the law is passive: the energy ½q̇ᵀMq̇ + ½K|x_cmd − x|² can
-//! only fall (the damping and the joint friction dissipate it).
+//! With a fixed command, the law is passive for a finger of two joints: the energy
+//! ½q̇ᵀMq̇ + ½K|x_cmd − x|² can only fall (the damping and the joint friction dissipate
+//! it). The posture of a third joint, below, is a projected joint spring and is not
+//! passive in general while the tip moves.
 //!
 //! A finger of three joints (the Ch. 3 robot) has one joint more than its fingertip's
 //! position needs. The motion the fingertip does not see is held by a joint-space spring

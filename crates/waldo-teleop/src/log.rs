@@ -29,7 +29,13 @@ pub struct LogRow {
     pub object_centre: Point2<f64>,
     /// Whether each fingertip touches the object (as the person sees it).
     pub touching: [bool; 2],
+    /// The encoders' joint angles of each finger (rad), its first [`MAX_LOGGED_JOINTS`]
+    /// joints, the rest 0 (not in the CSV: for the view).
+    pub joints: [[f64; MAX_LOGGED_JOINTS]; 2],
 }
+
+/// The joints per finger a row keeps.
+pub const MAX_LOGGED_JOINTS: usize = 3;
 
 impl LogRow {
     /// Every number of the row, in column order.

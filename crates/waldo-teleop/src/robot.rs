@@ -146,9 +146,9 @@ fn mass_matrix_of_links<const N: usize>(robot: &Robot<N>, i: usize, q: &SVector<
     // Σ_k m J_kᵀ J_k + I_k j_kᵀ j_k over the links, J_k the Jacobian of link k's centre
     // (joint j ≤ k swings it about joint j), j_k = [1 … 1 0 …] of its angle.
     let mut out = SMatrix::<f64, N, N>::identity() * d.rotor_kg_mm2;
-    let (joints, _) = chain(f, q);
+    let (joints, theta) = chain(f, q);
     for k in 0..N {
-        let centre = joints[k] + direction(&joints, k) * (f.links[k] / 2.0);
+        let centre = joints[k] + Vector2::new(theta[k].cos(), theta[k].sin()) * (f.links[k] / 2.0);
         let inertia = m * f.links[k] * f.links[k] / 12.0;
         let col = |j: usize| {
             let r = centre - joints[j];
@@ -175,11 +175,6 @@ fn chain<const N: usize>(f: &RobotFinger, q: &SVector<f64, N>) -> ([Point2<f64>;
         p[k + 1] = p[k] + Vector2::new(a.cos(), a.sin()) * f.links[k];
     }
     (p, theta)
-}
-
-/// The unit direction of link `k` from its joints' positions.
-fn direction(joints: &[Point2<f64>; MAX_JOINTS + 1], k: usize) -> Vector2<f64> {
-    (joints[k + 1] - joints[k]).normalize()
 }
 
 /// The Coriolis and centrifugal terms c(q, q̇) (kg·mm²/s²); the plane is horizontal, so

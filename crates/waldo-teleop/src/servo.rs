@@ -258,5 +258,12 @@ pub fn servo_tick<const N: usize>(
         object_force: -(d.contact[0] + d.contact[1]),
         object_centre: d.object.centre,
         touching: d.object.touching,
+        joints: d.q.map(|q| {
+            let mut j = [0.0; crate::log::MAX_LOGGED_JOINTS];
+            for (k, v) in q.iter().take(j.len()).enumerate() {
+                j[k] = *v;
+            }
+            j
+        }),
     }
 }

@@ -21,15 +21,28 @@ fn cmd(surface_gap: f64) -> Command {
 
 /// Run the servo toward `target` from an open start for `ticks`; the rows.
 fn hold(setup: &Setup, target: &Command, ticks: u64) -> Vec<LogRow> {
-    let mut d = ServoData::new(setup, &cmd(100.0), Point2::new(0.0, Y), 3).unwrap();
-    (0..ticks)
+    hold_from(setup, &cmd(100.0), Y, target, ticks).0
+}
+
+/// Run the servo toward `target` from rest at `start` (the object on the line at
+/// height `y`) for `ticks`; the rows and the servo's state.
+fn hold_from<const N: usize>(
+    setup: &Setup<N>,
+    start: &Command,
+    y: f64,
+    target: &Command,
+    ticks: u64,
+) -> (Vec<LogRow>, ServoData<N>) {
+    let mut d = ServoData::new(setup, start, Point2::new(0.0, y), 3).unwrap();
+    let rows = (0..ticks)
         .map(|k| {
             if k % 5 == 0 {
                 refresh_kinematics(setup, &mut d);
             }
             servo_tick(setup, &mut d, target, k as f64 * 1e-3, 0.0)
         })
-        .collect()
+        .collect();
+    (rows, d)
 }
 
 /// The Ch. 3 robot's pinch line, and a command `surface_gap` apart for its 8 mm tips.
@@ -41,16 +54,7 @@ fn explorer_cmd(surface_gap: f64) -> Command {
 
 /// [`hold`] on the Ch. 3 robot (three joints a finger), from 80 mm open.
 fn hold_explorer(setup: &Setup<3>, target: &Command, ticks: u64) -> (Vec<LogRow>, ServoData<3>) {
-    let mut d = ServoData::new(setup, &explorer_cmd(80.0), Point2::new(0.0, EY), 3).unwrap();
-    let rows = (0..ticks)
-        .map(|k| {
-            if k % 5 == 0 {
-                refresh_kinematics(setup, &mut d);
-            }
-            servo_tick(setup, &mut d, target, k as f64 * 1e-3, 0.0)
-        })
-        .collect();
-    (rows, d)
+    hold_from(setup, &explorer_cmd(80.0), EY, target, ticks)
 }
 
 #[test]

@@ -292,8 +292,7 @@ pub fn session_from_folder(dir: &Path, opts: &FolderOptions) -> Result<FolderSes
     if let Some(d) = demo.as_deref() {
         for other in hand_program_files(dir, d) {
             if program_path.as_deref() != Some(other.as_path()) {
-                let name = file_name(&other);
-                notes.push(format!("{name} is not shown: `--program {name}` shows it"));
+                notes.push(format!("{} is not shown: `--program {}` shows it", file_name(&other), other.display()));
             }
         }
     }
@@ -430,6 +429,21 @@ pub fn read_execution(
     Ok(Some((path, run)))
 }
 
+/// The session's frames for a robot program: the program's samples when the folder gave
+/// none; a note when the program ends before them. Returns the first frame's time, from
+/// which the program is played.
+fn frames_for(session: &mut Session, program: &Program, what: &str, who: &str, notes: &mut Vec<String>) -> f64 {
+    if session.frames.is_empty() {
+        session.frames = program.samples.iter().map(|s| Frame::new(s.t)).collect();
+    }
+    let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
+    let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
+    if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
+        notes.push(format!("{what} ends at {t_end:.2} s, before the demonstration; {who} holds its last pose"));
+    }
+    t0
+}
+
 /// Index of the last program sample at or before time `t` (0 before the first).
 fn sample_at(p: &Program, t: f64) -> usize {
     p.samples.partition_point(|x| x.t <= t).saturating_sub(1)
@@ -454,16 +468,7 @@ fn add_robot(dir: &Path, pp: &Path, session: &mut Session, notes: &mut Vec<Strin
             notes.push(format!("in the simulated run the robot drops the object at t = {t:.2} s"));
         }
     }
-    if session.frames.is_empty() {
-        session.frames = program.samples.iter().map(|s| Frame::new(s.t)).collect();
-    }
-    let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
-    let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
-    if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
-        notes.push(format!(
-            "the robot program ends at {t_end:.2} s, before the demonstration; the robot holds its last pose"
-        ));
-    }
+    let t0 = frames_for(session, &program, "the robot program", "the robot", notes);
     let mut q = Vec::new();
     let mut pts: Vec<Point2<f64>> = Vec::new();
     let rows: Vec<(f64, &[f64])> = program.samples.iter().map(|s| (s.t, s.q.as_slice())).collect();
@@ -511,16 +516,7 @@ fn add_robot_hand(
     session.header.robot_hand = Some(layer.info);
     *meshes = layer.meshes;
     session.header.sources.push(format!("robot hand: {} ({}) playing {}", hand.urdf_path, model.name, file_name(pp)));
-    if session.frames.is_empty() {
-        session.frames = program.samples.iter().map(|s| Frame::new(s.t)).collect();
-    }
-    let t0 = session.frames.first().map(|f| f.t).unwrap_or(0.0);
-    let t_end = program.samples.last().map(|s| s.t).unwrap_or(0.0);
-    if session.frames.last().map(|f| f.t - t0).unwrap_or(0.0) > t_end + 1e-9 {
-        notes.push(format!(
-            "the hand's program ends at {t_end:.2} s, before the demonstration; the hand holds its last pose"
-        ));
-    }
+    let t0 = frames_for(session, &program, "the hand's program", "the hand", notes);
     let traj = program_trajectory(&program, &model);
     let rows: Vec<(f64, &[f64])> = traj.rows.iter().map(|(t, q)| (*t, q.as_slice())).collect();
     let mut data = waldo_robot::TreeData::new(&model);

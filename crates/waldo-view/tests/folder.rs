@@ -99,11 +99,11 @@ fn a_demo_folder_becomes_a_session() {
     assert!(f.notes.is_empty(), "{:?}", f.notes);
     // A multi-fingered hand's program beside the planar one is named, with the option
     // that shows it.
-    allegro_program(dir.path(), "roll");
+    let (pp, _) = allegro_program(dir.path(), "roll");
     let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
     assert_eq!(
         f.notes,
-        ["demo_roll_allegro_program.json is not shown: `--program demo_roll_allegro_program.json` shows it"]
+        [format!("demo_roll_allegro_program.json is not shown: `--program {}` shows it", pp.display())]
     );
     // Without a robot program, the demonstration with a hand's program is the one shown.
     let other = tempfile::tempdir().unwrap();

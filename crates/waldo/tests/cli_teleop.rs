@@ -30,6 +30,37 @@ fn col(header: &[String], name: &str) -> usize {
     header.iter().position(|h| h == name).unwrap()
 }
 
+/// The least-squares slope (N/m) of a fingertip's sensed force against its command's
+/// offset from it, over the rows in contact.
+fn impedance_slope(header: &[String], rows: &[Vec<f64>], side: &str) -> f64 {
+    let (f, c, p) = (
+        col(header, &format!("force_{side}_x")),
+        col(header, &format!("cmd_{side}_x")),
+        col(header, &format!("pos_{side}_x")),
+    );
+    let (mut num, mut den) = (0.0, 0.0);
+    for r in rows.iter().filter(|r| r[f].abs() > 0.5) {
+        num += r[f] * (r[c] - r[p]);
+        den += (r[c] - r[p]).powi(2);
+    }
+    num / den * 1e3
+}
+
+/// The least-squares slope (N/m) of the right fingertip's force against the squeeze of a
+/// block `width` wide between fingertips of radius `tip`.
+fn squeeze_slope(header: &[String], rows: &[Vec<f64>], width: f64, tip: f64) -> f64 {
+    let (fr, cl, cr) = (col(header, "force_right_x"), col(header, "cmd_left_x"), col(header, "cmd_right_x"));
+    let (mut num, mut den) = (0.0, 0.0);
+    for r in rows {
+        let squeeze = width - (r[cr] - r[cl] - 2.0 * tip);
+        if -r[fr] > 0.5 && squeeze > 0.0 {
+            num += -r[fr] * squeeze;
+            den += squeeze * squeeze;
+        }
+    }
+    num / den * 1e3
+}
+
 #[test]
 fn a_soft_block_squeezed_by_the_simulated_wearer() {
     let dir = tempfile::tempdir().unwrap();
@@ -62,31 +93,12 @@ fn a_soft_block_squeezed_by_the_simulated_wearer() {
     // In contact, force/(cmd − pos) is the stiffness (a least-squares slope over the
     // rows in contact, each fingertip).
     for side in ["left", "right"] {
-        let (f, c, p) = (
-            col(&header, &format!("force_{side}_x")),
-            col(&header, &format!("cmd_{side}_x")),
-            col(&header, &format!("pos_{side}_x")),
-        );
-        let (mut num, mut den) = (0.0, 0.0);
-        for r in rows.iter().filter(|r| r[f].abs() > 0.5) {
-            num += r[f] * (r[c] - r[p]);
-            den += (r[c] - r[p]).powi(2);
-        }
-        let k = num / den * 1e3;
+        let k = impedance_slope(&header, &rows, side);
         assert!((k - 525.0).abs() < 0.03 * 525.0, "{side}: {k} N/m");
     }
     // The squeeze against the commanded surface distance is three springs in series:
     // 1/(1/525 + 1/150 + 1/525) N/m, not the rigid block's two.
-    let (fr, cl, cr) = (col(&header, "force_right_x"), col(&header, "cmd_left_x"), col(&header, "cmd_right_x"));
-    let (mut num, mut den) = (0.0, 0.0);
-    for r in &rows {
-        let squeeze = 75.0 - (r[cr] - r[cl] - 20.0);
-        if -r[fr] > 0.5 && squeeze > 0.0 {
-            num += -r[fr] * squeeze;
-            den += squeeze * squeeze;
-        }
-    }
-    let k = num / den * 1e3;
+    let k = squeeze_slope(&header, &rows, 75.0, 10.0);
     let series = 1.0 / (2.0 / 525.0 + 1.0 / 150.0);
     assert!((k - series).abs() < 0.05 * series, "{k} N/m against {series}");
 }
@@ -114,29 +126,10 @@ fn the_three_joint_robot_squeezes_a_soft_block() {
     let max_force = v["max_force_n"].as_f64().unwrap();
     assert!(max_force > 1.0 && max_force < 12.0, "{max_force}");
     for side in ["left", "right"] {
-        let (f, c, p) = (
-            col(&header, &format!("force_{side}_x")),
-            col(&header, &format!("cmd_{side}_x")),
-            col(&header, &format!("pos_{side}_x")),
-        );
-        let (mut num, mut den) = (0.0, 0.0);
-        for r in rows.iter().filter(|r| r[f].abs() > 0.5) {
-            num += r[f] * (r[c] - r[p]);
-            den += (r[c] - r[p]).powi(2);
-        }
-        let k = num / den * 1e3;
+        let k = impedance_slope(&header, &rows, side);
         assert!((k - 525.0).abs() < 0.03 * 525.0, "{side}: {k} N/m");
     }
-    let (fr, cl, cr) = (col(&header, "force_right_x"), col(&header, "cmd_left_x"), col(&header, "cmd_right_x"));
-    let (mut num, mut den) = (0.0, 0.0);
-    for r in &rows {
-        let squeeze = 60.0 - (r[cr] - r[cl] - 16.0);
-        if -r[fr] > 0.5 && squeeze > 0.0 {
-            num += -r[fr] * squeeze;
-            den += squeeze * squeeze;
-        }
-    }
-    let k = num / den * 1e3;
+    let k = squeeze_slope(&header, &rows, 60.0, 8.0);
     let series = 1.0 / (2.0 / 525.0 + 1.0 / 150.0);
     assert!((k - series).abs() < 0.05 * series, "{k} N/m against {series}");
     // A robot waldo does not teleoperate: one line naming the choices.

@@ -39,8 +39,8 @@
 //!    larger. A grasp that is not in force closure, whose fingertip spheres would
 //!    overlap (two centres closer than 2r + [`TIP_GAP_MM`]), or that a finger cannot
 //!    reach at the first frame, is not a candidate. Robot fingertips are fatter than a
-//!    person's: when the virtual fingers' own grasp is not a candidate, the search
-//!    starts from its contacts spread apart along the surface ([`spread`]).
+//!    person's: when the virtual fingers' own grasp overlaps, the search starts from its
+//!    contacts spread apart along the surface ([`spread`]).
 
 use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use waldo_grasp::{epsilon_l1, Contact, Grasp, GraspData};
@@ -483,7 +483,7 @@ fn search(
     feasible += best.is_some() as usize;
     // Fingertips fatter than the person's: the contacts spread apart first, so that the
     // search starts from a grasp whose fingertips do not overlap.
-    let g0 = if best.is_none() {
+    let g0 = if best.is_none() && !tips_apart(&g0.tips(hand.tip_radius), hand.tip_radius) {
         let g = spread(shape, &g0, hand.tip_radius);
         candidates += 1;
         best = place(hand, ws, demo, &g, opts, gdata);

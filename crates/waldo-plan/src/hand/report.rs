@@ -124,8 +124,8 @@ pub struct PlanReport {
     pub gaits: Vec<GaitReport>,
     pub skipped_gaits: Vec<SkippedGaitReport>,
     /// The two fingertips that come closest over the planned motion (any two of the
-    /// hand's, in the grasp or not).
-    pub closest_tips: ClosestTips,
+    /// hand's, in the grasp or not); `None` for a hand of one finger.
+    pub closest_tips: Option<ClosestTips>,
     /// The smoothing of the tracked demonstration the plan follows: its window (s) and
     /// how far it moved the poses (RMS).
     pub smoothing: super::Smoothing,
@@ -140,8 +140,9 @@ pub struct ClosestTips {
     pub t: f64,
 }
 
-/// [`ClosestTips`] over the planned motion's configurations.
-pub fn closest_tips(hand: &RobotHand, plan: &HandPlan) -> ClosestTips {
+/// [`ClosestTips`] over the planned motion's configurations (`None` with fewer than two
+/// fingers or no motion).
+pub fn closest_tips(hand: &RobotHand, plan: &HandPlan) -> Option<ClosestTips> {
     let mut data = waldo_robot::TreeData::new(&hand.model);
     let n = hand.fingers.len();
     let mut best = (f64::INFINITY, 0, 1, 0);
@@ -156,12 +157,15 @@ pub fn closest_tips(hand: &RobotHand, plan: &HandPlan) -> ClosestTips {
             }
         }
     }
-    let t = plan.program.samples.get(best.3).map_or(0.0, |s| s.t);
-    ClosestTips {
-        fingers: [hand.fingers[best.1].name.clone(), hand.fingers[best.2.min(n - 1)].name.clone()],
-        gap_mm: if best.0.is_finite() { best.0 } else { 0.0 },
-        t,
+    if !best.0.is_finite() {
+        return None;
     }
+    let t = plan.program.samples.get(best.3).map_or(0.0, |s| s.t);
+    Some(ClosestTips {
+        fingers: [hand.fingers[best.1].name.clone(), hand.fingers[best.2].name.clone()],
+        gap_mm: best.0,
+        t,
+    })
 }
 
 /// The simulated run.

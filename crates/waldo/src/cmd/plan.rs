@@ -280,19 +280,20 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
             outln!("{indent}   {} cannot follow from t = {:.2} s ({} samples)", d.finger, d.from_t, d.samples)?;
         }
     }
-    let c = &p.closest_tips;
-    outln!(
-        "{indent}closest fingertips over the motion: {} and {}, {:.1} mm beyond touching at t = {:.2} s{}",
-        c.fingers[0],
-        c.fingers[1],
-        c.gap_mm,
-        c.t,
-        if c.gap_mm < 0.0 {
-            " (the spheres overlap: collisions between fingertips are not planned around there)"
+    if let Some(c) = &p.closest_tips {
+        let overlap = if c.gap_mm < 0.0 {
+            " (the spheres overlap: fingertips are kept apart where the grasp is chosen and a finger lands, not for fingers left out of the grasp)"
         } else {
             ""
-        }
-    )?;
+        };
+        outln!(
+            "{indent}closest fingertips over the motion: {} and {}, {:.1} mm beyond touching at t = {:.2} s{overlap}",
+            c.fingers[0],
+            c.fingers[1],
+            c.gap_mm,
+            c.t
+        )?;
+    }
     for g in &p.gaits {
         let what = match g.cause {
             GaitCause::Demonstrated => "as the demonstration regrasps",

@@ -336,8 +336,8 @@ fn teleop_header(robot: &waldo_robot::RobotModel, object: &ObjectSpec) -> waldo_
     }
 }
 
-/// One servo row as a view frame (robot frame): each finger's chain from its measured
-/// fingertip (inverse kinematics), the commanded fingertips, the object's pose, each
+/// One servo row as a view frame (robot frame): each finger's chain at its encoders'
+/// joints, the commanded fingertips, the object's pose, each
 /// touching fingertip's sensed force at its contact, and the CyberGrasp's delivered cable
 /// tension on the person's thumb and middle finger, drawn at the commanded fingertips
 /// they move, pulling them open (away from the object); the label gives the rendered
@@ -352,9 +352,11 @@ fn teleop_frame(
     use nalgebra::Point3;
     let mut f = waldo_view::Frame::new(r.t);
     for (i, finger) in robot.fingers.iter().enumerate() {
-        let prev = finger.mid_range();
-        q.resize(finger.dof(), 0.0);
-        if finger.ik(r.pos[i], &prev, q).is_ok() {
+        // The encoders' joints (a finger of more joints than the row keeps: its tip).
+        let n = finger.dof();
+        if n <= r.joints[i].len() {
+            q.clear();
+            q.extend_from_slice(&r.joints[i][..n]);
             finger.points(q, points);
             f.add_robot_chain(points.iter().map(|p| Point3::new(p.x, p.y, 0.0)));
         } else {
@@ -370,12 +372,7 @@ fn teleop_frame(
         if !r.touching[i] {
             continue;
         }
-        let toward = (r.object_centre - r.pos[i]).try_normalize(1e-9).unwrap_or_else(nalgebra::Vector2::zeros);
-        let toward = match object.shape {
-            // A block's faces are square to x.
-            waldo_teleop::Shape::Block { .. } => nalgebra::Vector2::new(toward.x.signum(), 0.0),
-            waldo_teleop::Shape::Cylinder { .. } => toward,
-        };
+        let toward = -away_from(object, r, &r.pos[i]);
         let p = r.pos[i] + toward * finger.tip_radius;
         f.robot_contacts.push(waldo_view::Contact {
             finger: finger.name.clone(),
@@ -388,12 +385,7 @@ fn teleop_frame(
         if !(r.delivered[i] > 0.0) {
             continue;
         }
-        let away = (r.cmd[i] - r.object_centre).try_normalize(1e-9).unwrap_or_else(nalgebra::Vector2::zeros);
-        let away = match object.shape {
-            waldo_teleop::Shape::Block { .. } => nalgebra::Vector2::new(away.x.signum(), 0.0),
-            waldo_teleop::Shape::Cylinder { .. } => away,
-        };
-        let pull = away * r.delivered[i];
+        let pull = away_from(object, r, &r.cmd[i]) * r.delivered[i];
         f.robot_contacts.push(waldo_view::Contact {
             finger: name.into(),
             point: [r.cmd[i].x, r.cmd[i].y, 0.0],
@@ -405,6 +397,16 @@ fn teleop_frame(
         r.render[0], r.delivered[0], r.render[1], r.delivered[1]
     ));
     f
+}
+
+/// The direction from the object toward `p` that its surface faces there: along x for a
+/// block (its faces are square to x), radial for the cylinder.
+fn away_from(object: &ObjectSpec, r: &waldo_teleop::log::LogRow, p: &nalgebra::Point2<f64>) -> nalgebra::Vector2<f64> {
+    let away = (p - r.object_centre).try_normalize(1e-9).unwrap_or_else(nalgebra::Vector2::zeros);
+    match object.shape {
+        waldo_teleop::Shape::Block { .. } => nalgebra::Vector2::new(away.x.signum(), 0.0),
+        waldo_teleop::Shape::Cylinder { .. } => away,
+    }
 }
 
 /// The servo log, streamed to a temporary file beside the target and renamed over it
@@ -730,7 +732,15 @@ mod tests {
             object_force: Vector2::new(-1.2, 0.1),
             object_centre: Point2::new(2.0, 150.0),
             touching: [false, true],
+            joints: [[0.0; 3]; 2],
         };
+        // The encoders' joints of the measured fingertips.
+        let mut row = row;
+        for i in 0..2 {
+            let mut q = [0.0; 2];
+            robot.fingers[i].ik(row.pos[i], &robot.fingers[i].mid_range(), &mut q).unwrap();
+            row.joints[i][..2].copy_from_slice(&q);
+        }
         let (mut q, mut pts) = (Vec::new(), Vec::new());
         let f = teleop_frame(&robot, &object, &row, &mut q, &mut pts);
         assert_eq!(f.robot.len(), 4);
