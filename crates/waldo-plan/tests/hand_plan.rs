@@ -344,6 +344,11 @@ fn shadow_gaits_before_a_joint_limit() {
     let plan = plan_hand(&small, &hand, &HandPlanOptions::default()).unwrap();
     assert!(plan.motion.gaits.iter().all(|g| g.cause != GaitCause::Limit), "{:?}", plan.motion.gaits);
     assert!(!plan.motion.skipped.is_empty() && plan.motion.deviation.samples_deviating > 0);
+    // The resting ring and little fingers: at the middle of their ranges the ring's tip
+    // runs 5.4 mm into the middle's as the object moves; they rest clear of every
+    // fingertip instead, whichever two come nearest.
+    let closest = waldo_plan::hand::report::closest_tips(&hand, &plan).unwrap();
+    assert!(closest.gap_mm > 0.0, "{closest:?}");
     let demo = demonstration_of(30.0, 300, 0.0, Vector3::x(), Vector3::new(15.0, 0.0, 0.0));
     let opts = HandPlanOptions::default();
     let plan = plan_hand(&demo, &hand, &opts).unwrap();

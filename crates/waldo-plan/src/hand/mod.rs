@@ -326,6 +326,11 @@ pub fn plan_hand(
             }
         }
     }
+    // The fingers that neither grasp nor gait rest clear of the others and the object.
+    let resting: Vec<usize> = (0..hand.fingers.len())
+        .filter(|k| !placed.grasp.fingers.contains(k) && !motion.gaits.iter().any(|g| g.finger == *k))
+        .collect();
+    motion::rest_clear(hand, &mut ws, &demo.shape, &mut motion, &resting);
     let t0 = demo.t[0];
     let mut values = Vec::new();
     let samples = motion

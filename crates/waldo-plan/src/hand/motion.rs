@@ -621,3 +621,87 @@ pub fn max_reach_error(hand: &RobotHand, ws: &mut IkData, motion: &HandMotion, s
     }
     worst
 }
+
+/// A resting finger's posture must clear the others by this much more than its current
+/// one to replace it (mm).
+const REST_BETTER_MM: f64 = 1.0;
+
+/// The fingers that neither grasp nor gait (`resting`) moved to where they keep clearest
+/// of the other fingertips and of the object over the planned motion: each is tried with
+/// its coordinates at the middle of their ranges (where placement leaves it), at their
+/// lower and upper limits and at the quarter points, and scored by the nearest it comes
+/// to another fingertip (beyond touching, 2r) or to the object (beyond 2r, where the
+/// object model would take it into contact); the middle is kept unless another posture
+/// scores [`REST_BETTER_MM`] more. A resting finger's joints stay fixed over the motion,
+/// so the grasp, the object's motion and the events are unchanged. Returns the nearest
+/// each resting finger then comes (mm).
+pub fn rest_clear(
+    hand: &RobotHand,
+    ws: &mut IkData,
+    shape: &dyn Surface,
+    motion: &mut HandMotion,
+    resting: &[usize],
+) -> Vec<f64> {
+    let r = hand.tip_radius;
+    let n = motion.q.len();
+    if n == 0 || resting.is_empty() {
+        return Vec::new();
+    }
+    // The other fingertips at every sample (the resting ones move only with their own
+    // coordinates, which no other finger's tip depends on).
+    let others: Vec<usize> = (0..hand.fingers.len()).filter(|k| !resting.contains(k)).collect();
+    let mut tips: Vec<Vec<Point3<f64>>> = Vec::with_capacity(n);
+    for q in &motion.q {
+        forward_kinematics(&hand.model, &mut ws.data, q);
+        tips.push(others.iter().map(|&k| hand.tip(&ws.data, k)).collect());
+    }
+    let mut out = Vec::with_capacity(resting.len());
+    for &k in resting {
+        let coords = hand.fingers[k].coords.clone();
+        let score = |values: &[f64], ws: &mut IkData| {
+            let mut q = motion.q[0].clone();
+            for (c, v) in coords.iter().zip(values) {
+                q[*c] = *v;
+            }
+            forward_kinematics(&hand.model, &mut ws.data, &q);
+            let tip = hand.tip(&ws.data, k);
+            let mut nearest = f64::INFINITY;
+            for s in 0..n {
+                for o in &tips[s] {
+                    nearest = nearest.min((tip - o).norm() - 2.0 * r);
+                }
+                nearest = nearest.min(shape.sdf(&(motion.planned[s].inverse() * tip)) - 2.0 * r);
+            }
+            nearest
+        };
+        let at = |u: f64| -> Vec<f64> {
+            coords
+                .iter()
+                .map(|&c| {
+                    let [lo, hi] = hand.limits[c];
+                    if lo.is_finite() && hi.is_finite() {
+                        lo + (hi - lo) * u
+                    } else {
+                        motion.q[0][c]
+                    }
+                })
+                .collect()
+        };
+        let current: Vec<f64> = coords.iter().map(|&c| motion.q[0][c]).collect();
+        let mut best = (score(&current, ws), current);
+        for u in [0.0, 0.25, 0.75, 1.0] {
+            let values = at(u);
+            let s = score(&values, ws);
+            if s > best.0 + REST_BETTER_MM {
+                best = (s, values);
+            }
+        }
+        for q in &mut motion.q {
+            for (c, v) in coords.iter().zip(&best.1) {
+                q[*c] = *v;
+            }
+        }
+        out.push(best.0);
+    }
+    out
+}

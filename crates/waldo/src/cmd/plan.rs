@@ -282,7 +282,7 @@ pub fn print_hand_report(r: &HandReport, indent: &str) -> Result<()> {
     }
     if let Some(c) = &p.closest_tips {
         let overlap = if c.gap_mm < 0.0 {
-            " (the spheres overlap: fingertips are kept apart where the grasp is chosen and a finger lands, not for fingers left out of the grasp)"
+            " (the spheres overlap: fingertips are kept apart where the grasp is chosen, where a finger lands and where a finger rests, not along the rolling)"
         } else {
             ""
         };
