@@ -429,6 +429,9 @@ pub fn read_execution(
     Ok(Some((path, run)))
 }
 
+/// How far a layer's frame time may be from its program sample's (s).
+const FRAME_TIME_TOL_S: f64 = 1e-6;
+
 /// The session's frames for a robot program: the program's samples when the folder gave
 /// none; a note when the program ends before them. Returns the first frame's time, from
 /// which the program is played.
@@ -529,8 +532,21 @@ fn add_robot_hand(
     let run = layout::session_beside(pp);
     if run.is_file() {
         let layer = Session::read(&run)?;
-        session.overlay(&layer);
-        session.header.sources.push(format!("the hand's object: its simulated run ({})", file_name(&run)));
+        // The layer's frames are the program's samples; each frame of the folder takes
+        // the sample at or before its time, as the hand is posed.
+        let aligned = layer.frames.len() <= program.samples.len()
+            && layer.frames.iter().zip(&program.samples).all(|(l, p)| (l.t - p.t).abs() <= FRAME_TIME_TOL_S);
+        if aligned {
+            for frame in &mut session.frames {
+                if let Some(l) = layer.frames.get(sample_at(&program, frame.t - t0)) {
+                    frame.overlay(l);
+                }
+            }
+            session.header.sources.extend(layer.header.sources.iter().cloned());
+            session.header.sources.push(format!("the hand's object: its simulated run ({})", file_name(&run)));
+        } else {
+            notes.push(format!("{} is not shown: its frames are not the program's samples", file_name(&run)));
+        }
     } else {
         notes.push(format!(
             "no record of the hand's run ({}): `waldo demo --robot {}` writes one",

@@ -170,19 +170,31 @@ fn a_hands_program_is_drawn_as_the_urdf_hand_with_its_run() {
     for i in 0..3 {
         assert!((at(1)[i] - (at(0)[i] + at(2)[i]) / 2.0).abs() < 0.05, "{:?} {:?} {:?}", at(0), at(1), at(2));
     }
-    // The run's layer: the object in the hand's frame and a label.
+    // The run's layer, a frame per program sample (0 and 0.02 s): the object in the
+    // hand's frame and a label, each folder frame taking the sample at or before it.
     std::fs::write(
         dir.path().join("demo_roll_allegro_session.json"),
         r#"{"format": "waldo-session/1", "frames": [{"t": 0, "robot_object": [80,20,30, 1,0,0,0]},
-            {"t": 0.01, "robot_object": [81,20,30, 1,0,0,0], "label": "link_7.0_tip gaits"}]}"#,
+            {"t": 0.02, "robot_object": [81,20,30, 1,0,0,0], "label": "link_7.0_tip gaits"}]}"#,
     )
     .unwrap();
     let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
     assert!(f.notes.is_empty(), "{:?}", f.notes);
     let s = &f.session;
-    assert_eq!(s.frames[1].robot_object, Some([81.0, 20.0, 30.0, 1.0, 0.0, 0.0, 0.0]));
-    assert_eq!(s.frames[1].label.as_deref(), Some("link_7.0_tip gaits"));
-    assert!(s.frames[2].robot_object.is_none());
+    let x = |k: usize| s.frames[k].robot_object.map(|p| p[0]);
+    assert_eq!((x(0), x(1), x(2)), (Some(80.0), Some(80.0), Some(81.0)));
+    assert_eq!(s.frames[2].label.as_deref(), Some("link_7.0_tip gaits"));
+    assert!(s.frames[1].label.is_none());
+    // A layer whose frames are not the program's samples is not laid over.
+    std::fs::write(
+        dir.path().join("demo_roll_allegro_session.json"),
+        r#"{"format": "waldo-session/1", "frames": [{"t": 0, "robot_object": [80,20,30, 1,0,0,0]},
+            {"t": 0.5, "robot_object": [81,20,30, 1,0,0,0]}]}"#,
+    )
+    .unwrap();
+    let f = session_from_folder(dir.path(), &FolderOptions::default()).unwrap();
+    assert!(f.session.frames.iter().all(|fr| fr.robot_object.is_none()));
+    assert_eq!(f.notes, ["demo_roll_allegro_session.json is not shown: its frames are not the program's samples"]);
     // A program outside the hand's limits is refused, naming the file.
     let mut wild = program.clone();
     wild.samples[1].q[1] = 9.0;
