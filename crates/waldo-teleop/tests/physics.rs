@@ -62,12 +62,7 @@ fn on_the_three_joint_robot_the_sensed_force_is_the_impedance_law() {
     for k in [300.0, 525.0, 1000.0] {
         let setup = Setup::new(Robot::explorer(), Some(ObjectSpec::rigid_block(60.0)), k, true);
         let (rows, _) = hold_explorer(&setup, &explorer_cmd(45.0), 1500);
-        for i in 0..2 {
-            let f = mean_last(&rows, 300, |r| r.force[i].x);
-            let dx = mean_last(&rows, 300, |r| r.cmd[i].x - r.pos[i].x);
-            let ratio = f / dx * 1e3;
-            assert!((ratio - k).abs() < 0.03 * k, "K = {k}: finger {i}: {f} N over {dx} mm = {ratio} N/m");
-        }
+        assert_impedance_law(&rows, k);
     }
 }
 
@@ -89,6 +84,18 @@ fn the_three_joint_posture_does_not_push_the_tip() {
     assert!(rows.iter().all(|r| r.force.iter().all(|f| f.norm() < 0.5)), "nothing touched");
 }
 
+/// Over the last 300 rows, each fingertip's sensed force over its command's offset is
+/// the stiffness `k` (N/m) within 3 %: the tip pushes the object away from itself (the
+/// left tip toward +x), toward where it is commanded.
+fn assert_impedance_law(rows: &[LogRow], k: f64) {
+    for i in 0..2 {
+        let f = mean_last(rows, 300, |r| r.force[i].x);
+        let dx = mean_last(rows, 300, |r| r.cmd[i].x - r.pos[i].x);
+        let ratio = f / dx * 1e3;
+        assert!((ratio - k).abs() < 0.03 * k, "K = {k}: finger {i}: {f} N over {dx} mm = {ratio} N/m");
+    }
+}
+
 /// Mean of the last `n` rows of `f`.
 fn mean_last(rows: &[LogRow], n: usize, f: impl Fn(&LogRow) -> f64) -> f64 {
     rows[rows.len() - n..].iter().map(f).sum::<f64>() / n as f64
@@ -99,14 +106,7 @@ fn in_contact_the_sensed_force_is_the_impedance_law() {
     for k in [300.0, 525.0, 1000.0] {
         let setup = Setup::dexter(Some(ObjectSpec::rigid_block(75.0)), k, true);
         let rows = hold(&setup, &cmd(55.0), 1500);
-        for i in 0..2 {
-            let f = mean_last(&rows, 300, |r| r.force[i].x);
-            let dx = mean_last(&rows, 300, |r| r.cmd[i].x - r.pos[i].x);
-            // The tip pushes the object away from itself (the left tip toward +x), toward
-            // where it is commanded.
-            let ratio = f / dx * 1e3;
-            assert!((ratio - k).abs() < 0.03 * k, "K = {k}: finger {i}: {f} N over {dx} mm = {ratio} N/m");
-        }
+        assert_impedance_law(&rows, k);
     }
 }
 
