@@ -229,7 +229,7 @@ fn joints_array(j: &HandJoints, out: &mut Vec<f64>) {
 
 /// Joint angles (rad) of the sensor model: (N, 21) for (N, 22) sensors, (21,) for one
 /// record. Columns: thumb tr, abd, mctwist, mpj, ij; then abd, mpj, pij, dij of the
-/// index, middle, ring and pinky (docs/hand-model.md).
+/// index, middle, ring and pinky (docs/hand.md).
 #[pyfunction]
 #[pyo3(signature = (sensors, profile=None))]
 fn joints<'py>(

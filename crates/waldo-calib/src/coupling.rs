@@ -1,4 +1,4 @@
-//! The glove's abduction–flexion coupling fitted with the hand (`docs/hand-model.md`,
+//! The glove's abduction–flexion coupling fitted with the hand (`docs/hand.md`,
 //! "Glove coupling"; `waldo calibrate --coupling`).
 //!
 //! A CyberGlove's abduction sensors sit between the knuckles and bend with them: each

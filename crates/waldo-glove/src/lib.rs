@@ -4,7 +4,7 @@
 //! in for a person until a real CyberGlove is attached (thesis Sec. 5.1.1, 6.1; the file
 //! formats, glove CSV, profile, scene, trajectory and truth CSV, are in this
 //! repository's `docs/formats.md`, the hand's frames and sensor model in its
-//! `docs/hand-model.md`).
+//! `docs/hand.md`).
 //!
 //! - [`GloveSource`]: a stream of timestamped 22-sensor [`TimedRecord`]s, blocking like a
 //!   serial read, with recoverable errors for dropped and corrupt records

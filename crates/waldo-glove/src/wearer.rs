@@ -6,7 +6,7 @@
 //!   relative bone lengths vary little between people, Sec. 4.2.1.1), offsets, gains,
 //!   the thumb's cross gains (Sec. 4.2.1.2) and the middle and ring knuckle offsets
 //!   (Sec. 4.2.2.1), each within a fraction of its well radius ρ (the section "The parameter
-//!   vector p and the well radii ρ" of this repository's `docs/hand-model.md`).
+//!   vector p and the well radii ρ" of this repository's `docs/hand.md`).
 //! - [`SensorModel`]: what the glove does to the true joint angles: the linear sensor
 //!   model of the true profile inverted (so the cross-coupling of the thumb sensors is the
 //!   true profile's), a saturating thumb TR sensor (Sec. 4.2.2.4, 6.4.2), Gaussian noise,

@@ -120,7 +120,7 @@ pub fn length_jacobian(_model: &HandModel, data: &HandData, f: Finger) -> Length
 
 /// The derivatives of one digit's tip point with respect to every profile parameter
 /// it depends on (Eq. 4-11, 4-13, 4-14, B-12, B-13): the chain rule from the joint
-/// and length Jacobians through the sensor model (`docs/hand-model.md`, "Jacobians"). `data` must hold the
+/// and length Jacobians through the sensor model (`docs/hand.md`, "Jacobians"). `data` must hold the
 /// frames of `record` under `model`.
 ///
 /// Besides the digit's own parameters this includes the abduction chain: the index
@@ -190,7 +190,7 @@ pub fn tip_param_jacobian(model: &HandModel, data: &HandData, record: &GloveReco
             if f != Finger::Index {
                 out.push(id(12), Vector3::z());
             }
-            // The abduction chain (Sec. 4.2.2.2; `docs/hand-model.md`, "Sensor model").
+            // The abduction chain (Sec. 4.2.2.2; `docs/hand.md`, "Sensor model").
             let upstream: &[Finger] = match f {
                 Finger::Index => &[Finger::Middle, Finger::Ring],
                 Finger::Middle | Finger::Pinky => &[Finger::Ring],
@@ -205,7 +205,7 @@ pub fn tip_param_jacobian(model: &HandModel, data: &HandData, record: &GloveReco
     out
 }
 
-/// The abduction sensor whose gain is the finger's own `gain.abd` (`docs/hand-model.md`, "Sensor model").
+/// The abduction sensor whose gain is the finger's own `gain.abd` (`docs/hand.md`, "Sensor model").
 pub fn own_abduction_sensor(f: Finger) -> Sensor {
     match f {
         Finger::Index => Sensor::MiddleIndexAbduction,

@@ -35,7 +35,7 @@ pub fn forward_kinematics(model: &HandModel, data: &mut HandData, joints: &HandJ
     }
 }
 
-/// Joint angles (the sensor model: `docs/hand-model.md`, "Sensor model") and all frames of a glove record.
+/// Joint angles (the sensor model: `docs/hand.md`, "Sensor model") and all frames of a glove record.
 #[inline]
 pub fn forward_kinematics_record(model: &HandModel, data: &mut HandData, record: &GloveRecord) {
     let j = joints_from_sensors(model.profile(), record);

@@ -1,7 +1,7 @@
 //! # waldo-hand
 //!
 //! The kinematic model of the human hand for a 22-sensor CyberGlove (thesis Ch. 4.1, 4.3
-//! and Appendix A; described in `docs/hand-model.md`).
+//! and Appendix A; described in `docs/hand.md`).
 //!
 //! Laid out as Pinocchio is: an immutable model, the data of one evaluation, and the
 //! algorithms as free functions taking both.

@@ -91,7 +91,7 @@ pub struct FingerParams {
 }
 
 /// How much each abduction sensor of the glove reads of the flexion beside it, beyond the
-/// linear sensor model (docs/hand-model.md, "Glove coupling"): the value the model uses
+/// linear sensor model (docs/hand.md, "Glove coupling"): the value the model uses
 /// is the raw one less `c` times the mean raw MPJ value of the knuckles on either side
 /// (the index's alone for the thumb–index sensor). All zero (the default) is the linear
 /// model itself; `waldo calibrate --coupling` fits them.
@@ -420,7 +420,7 @@ impl ParamId {
         self == ParamId::base_z(Finger::Index)
     }
 
-    /// The acceptable deviation radius ρ of the calibration's potential well (docs/hand-model.md,
+    /// The acceptable deviation radius ρ of the calibration's potential well (docs/hand.md,
     /// B-17..B-20 without the thesis's duplicated entries). The pinky, which the thesis
     /// does not calibrate, takes the ring's radii.
     pub fn rho(self) -> f64 {

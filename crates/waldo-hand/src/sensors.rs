@@ -1,5 +1,5 @@
 //! The 22-sensor CyberGlove record and the sensor → joint model (Eq. 4-10, 4-12, B-3;
-//! docs/hand-model.md and docs/formats.md).
+//! docs/hand.md and docs/formats.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -242,7 +242,7 @@ pub const COUPLED_SENSORS: [(Sensor, [Sensor; 2]); 4] = [
 
 /// The record the linear sensor model reads under a profile's glove coupling: each
 /// abduction sensor less its coupling times the mean of its neighbours' MPJ sensors
-/// (docs/hand-model.md, "Glove coupling"). The identity when the coupling is zero.
+/// (docs/hand.md, "Glove coupling"). The identity when the coupling is zero.
 pub fn decouple(p: &HandProfile, s: &GloveRecord) -> GloveRecord {
     let mut out = *s;
     for ((abd, [a, b]), c) in COUPLED_SENSORS.iter().zip(p.coupling.as_array()) {

@@ -217,7 +217,7 @@ impl KeypointFitter {
                 let (cost, it) = levenberg_marquardt::<4, 12>(&mut q, &pick(&lo), &pick(&hi), |q, r, jac| {
                     let mut full = SMatrix::<f64, 12, 5>::zeros();
                     thumb_residuals(model, data, &joints_of(q), targets, r, &mut full);
-                    // The chain rule through MCtwist (docs/hand-model.md, Eq. 4-12).
+                    // The chain rule through MCtwist (docs/hand.md, Eq. 4-12).
                     jac.set_column(0, &(full.column(0) + full.column(2) * c_tr));
                     jac.set_column(1, &(full.column(1) + full.column(2) * c_abd));
                     jac.set_column(2, &full.column(3));

@@ -3,7 +3,7 @@
 //! (docs/keypoints.md).
 //!
 //! Under the profile every sensed joint is its own sensor (offset 0, gain 1, no cross
-//! gains), except where the glove's sensor model ties joints (docs/hand-model.md, "Sensor model: from glove sensors to joint angles"):
+//! gains), except where the glove's sensor model ties joints (docs/hand.md, "Sensor model: from glove sensors to joint angles"):
 //! MCtwist = c0 + c_tr·TR + c_abd·ABD (its offset and two cross gains), and the abduction
 //! chain from the ring, whose own abduction is held (gain 0, offset the held angle) so
 //! that the pinky–ring sensor carries the little finger's abduction alone.

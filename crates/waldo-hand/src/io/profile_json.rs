@@ -43,7 +43,7 @@ impl HandProfile {
                 merge(m.get_mut(f.name()).expect("default finger"), v);
             }
         }
-        // The glove coupling (docs/hand-model.md, "Glove coupling"): optional, every term
+        // The glove coupling (docs/hand.md, "Glove coupling"): optional, every term
         // defaulting to 0.
         if let Some(v) = obj.get("coupling").filter(|v| !v.is_null()) {
             let default = serde_json::to_value(crate::profile::GloveCoupling::default()).expect("coupling serialises");

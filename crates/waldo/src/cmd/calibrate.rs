@@ -95,7 +95,7 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub json: bool,
     /// Fit the glove's abduction–flexion coupling too (each abduction sensor's share of
-    /// the knuckle flexion beside it, docs/hand-model.md "Glove coupling"); the profile
+    /// the knuckle flexion beside it, docs/hand.md "Glove coupling"); the profile
     /// then carries a `coupling` block.
     #[arg(long)]
     pub coupling: bool,

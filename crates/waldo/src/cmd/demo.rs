@@ -66,7 +66,7 @@ pub struct DemoArgs {
     pub pinches_only: bool,
     /// Fit the glove's abduction–flexion coupling with the hand (as `waldo calibrate
     /// --coupling`): the profiles then carry a `coupling` block, which the linear sensor
-    /// model of docs/hand-model.md does not have.
+    /// model of docs/hand.md does not have.
     #[arg(long, conflicts_with = "no_coupling")]
     pub coupling: bool,
     /// Calibrate with the linear sensor model alone (the default).
@@ -109,7 +109,7 @@ pub struct DemoReport {
     pub calibration_rms_mm: f64,
     pub calibration_pairs: Vec<(String, f64)>,
     pub calibration_iterations: usize,
-    /// The glove coupling fitted with the hand (by abduction sensor, docs/hand-model.md),
+    /// The glove coupling fitted with the hand (by abduction sensor, docs/hand.md),
     /// and the closure the linear model alone reached (mm RMS); only with `--coupling`.
     pub calibration_coupling: Option<[f64; 4]>,
     pub calibration_linear_rms_mm: Option<f64>,
